@@ -1,0 +1,84 @@
+"""What every baseline shares: the observation layout it reads and SB3's `predict` face.
+
+The envs build their observations with `pack_observation` and the controllers read them with
+`unpack_observation`, so both sides use one definition. All quantities are in the book's frames
+(z down, see `inertial_gym.models.frames`) and expressed in the body frame where marked `_body`.
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import gymnasium as gym
+import numpy as np
+
+
+class TrackingObservation(NamedTuple):
+    """Fields of a pose-tracking observation; sizes in `OBSERVATION_SIZES`.
+
+    pos_error_body: R^T (p_d - p) (m); R: world <- body rotation, row-major (9 values);
+    v_body: v_r (m/s); omega_body: omega_r (rad/s); target_vel_body: R^T p_d' (m/s);
+    target_acc_body: R^T p_d'' (m/s^2); att_error_body: R^T Log(R_d R^T) (rad, §5.3 step 3);
+    target_omega: R_d^T omega_d (rad/s); target_domega: R_d^T omega_d' (rad/s^2).
+    """
+
+    pos_error_body: np.ndarray
+    R: np.ndarray
+    v_body: np.ndarray
+    omega_body: np.ndarray
+    target_vel_body: np.ndarray
+    target_acc_body: np.ndarray
+    att_error_body: np.ndarray
+    target_omega: np.ndarray
+    target_domega: np.ndarray
+
+
+OBSERVATION_SIZES = (3, 9, 3, 3, 3, 3, 3, 3, 3)
+OBSERVATION_DIM = sum(OBSERVATION_SIZES)
+_SPLITS = np.cumsum(OBSERVATION_SIZES)[:-1]
+
+
+def pack_observation(obs: TrackingObservation) -> np.ndarray:
+    """Concatenate the fields (R flattened row-major) into one (..., OBSERVATION_DIM) array."""
+    fields = list(obs)
+    fields[1] = np.reshape(fields[1], fields[1].shape[:-2] + (9,))
+    return np.concatenate(fields, axis=-1)
+
+
+def unpack_observation(obs: np.ndarray) -> TrackingObservation:
+    """Split a (..., OBSERVATION_DIM) observation into its fields (views, R as (..., 3, 3))."""
+    obs = np.asarray(obs, dtype=float)
+    if obs.shape[-1] != OBSERVATION_DIM:
+        raise ValueError(f"expected observations of size {OBSERVATION_DIM}, got shape {obs.shape}")
+    parts = np.split(obs, _SPLITS, axis=-1)
+    parts[1] = parts[1].reshape(obs.shape[:-1] + (3, 3))
+    return TrackingObservation(*parts)
+
+
+class BaselinePolicy:
+    """An analytic controller with stable-baselines3's policy face.
+
+    Subclasses implement `act(obs) -> action` on batched arrays (..., obs_dim) -> (..., act_dim);
+    `predict` accepts one observation or a batch (as from a VecEnv) and clips to the action space.
+    """
+
+    def __init__(self, action_space: gym.spaces.Box) -> None:
+        self.action_space = action_space
+
+    def act(self, obs: np.ndarray) -> np.ndarray:
+        raise NotImplementedError
+
+    def predict(
+        self,
+        observation: np.ndarray,
+        state: tuple | None = None,
+        episode_start: np.ndarray | None = None,
+        deterministic: bool = True,
+    ) -> tuple[np.ndarray, tuple | None]:
+        """Return (action, state) like `stable_baselines3.common.base_class.BaseAlgorithm.predict`.
+
+        The controller is memoryless: `state` is passed through and `episode_start` ignored.
+        """
+        action = self.act(np.asarray(observation, dtype=float))
+        low, high = self.action_space.low, self.action_space.high
+        return np.clip(action, low, high).astype(self.action_space.dtype), state

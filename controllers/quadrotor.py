@@ -1,0 +1,82 @@
+"""Baseline for the quadrotor: chapter 5's inertial controller on an under-actuated vehicle.
+
+The positioner (5.2) gives the wanted acceleration and acceleration control (5.1) the wanted body
+force f_r^d. The rotors can only push along the body's -z axis (§4.3), so the thrust is the part of
+f_r^d along that axis (tau0 = -f_r^d_z) and the wanted orientation R_d turns the body's -z axis
+onto R f_r^d, with the heading of the target. The orientator (5.3) and (5.1) give the torques, and
+the inverse of the mixing matrix gives the rotor speeds, clipped to [0, omega_max].
+"""
+
+from __future__ import annotations
+
+import gymnasium as gym
+import numpy as np
+
+from inertial_gym.controllers.base import BaselinePolicy, unpack_observation
+from inertial_gym.controllers.inertial import acceleration_control, orientator_body, positioner
+from inertial_gym.models import so3
+from inertial_gym.models.quadrotor import QuadrotorParams
+
+
+def _normalize(v: np.ndarray) -> np.ndarray:
+    return v / np.maximum(np.linalg.norm(v, axis=-1, keepdims=True), 1e-12)
+
+
+def thrust_attitude(
+    f_world: np.ndarray, heading: np.ndarray
+) -> np.ndarray:
+    """R_d whose body z axis (down) points along -f_world and whose heading is `heading` (rad).
+
+    Built as in Euler's (2.1) order: x_d is the heading direction projected on the plane normal to
+    z_d, y_d = z_d ^ x_c completes the right-handed frame (x forward, y right, z down).
+    """
+    z_d = _normalize(-f_world)
+    x_c = np.stack([np.cos(heading), np.sin(heading), np.zeros_like(heading)], axis=-1)
+    y_d = _normalize(np.cross(z_d, x_c))
+    x_d = np.cross(y_d, z_d)
+    return np.stack([x_d, y_d, z_d], axis=-1)
+
+
+class QuadrotorBaseline(BaselinePolicy):
+    """Position and heading tracking for `inertial_gym/Quadrotor-v0`.
+
+    Gains: the positioner's error polynomial (s + 1)^2 (alpha0 = 1, alpha1 = 2, the book's §5.3
+    example) and a four times faster attitude loop, (s + 4)^2, so that the orientation settles
+    before the position needs it (time-scale separation; R_d' and R_d'' are then neglected).
+    Uses only the nominal parameters m, I, beta, delta, l, omega_max given at construction.
+    """
+
+    def __init__(
+        self,
+        action_space: gym.spaces.Box,
+        params: QuadrotorParams | None = None,
+        position_gains: tuple[float, float] = (1.0, 2.0),
+        attitude_gains: tuple[float, float] = (16.0, 8.0),
+    ) -> None:
+        super().__init__(action_space)
+        self.params = params or QuadrotorParams()
+        self.position_gains = position_gains
+        self.attitude_gains = attitude_gains
+        self._mixing_inv = np.linalg.inv(self.params.mixing_matrix)
+
+    def act(self, obs: np.ndarray) -> np.ndarray:
+        o = unpack_observation(obs)
+        p, R, w = self.params, o.R, o.omega_body
+        zero = np.zeros_like(w)
+        dv_d = positioner(o.pos_error_body, o.v_body, w, o.target_vel_body, o.target_acc_body,
+                          *self.position_gains)  # (5.2)
+        f_d, _ = acceleration_control(p.mass, p.rigid.inertia, p.rigid.g_world, R, o.v_body, w,
+                                      dv_d, zero)  # (5.1)
+        thrust = np.maximum(-f_d[..., 2], 0.0)  # the part of f_r^d along the rotor axis
+        f_world = np.einsum("...ij,...j->...i", R, f_d)
+        R_target = so3.exp(np.einsum("...ij,...j->...i", R, o.att_error_body)) @ R
+        heading = np.arctan2(R_target[..., 1, 0], R_target[..., 0, 0])
+        R_d = thrust_attitude(f_world, heading)
+        e_r = np.einsum("...ji,...j->...i", R, so3.log(R_d @ np.swapaxes(R, -1, -2)))  # 5.3 step 3
+        dw_d = orientator_body(e_r, w, zero, zero, *self.attitude_gains)  # (5.3), R_d' neglected
+        _, tau_r = acceleration_control(p.mass, p.rigid.inertia, p.rigid.g_world, R, o.v_body, w,
+                                        zero, dw_d)  # (5.1)
+        tau = np.concatenate([thrust[..., None], tau_r], axis=-1)
+        squares = np.einsum("ij,...j->...i", self._mixing_inv, tau)  # §4.3 inverted
+        omega = np.sqrt(np.clip(squares, 0.0, p.omega_max**2))
+        return 2.0 * omega / p.omega_max - 1.0

@@ -1,0 +1,222 @@
+"""What every inertial_gym env shares: a MuJoCo free body tracking a target pose.
+
+`InertialEnv` builds on Gymnasium's `MujocoEnv` (model, `frame_skip`, rendering, seeding) and owns
+everything that is not vehicle-specific: the pose-tracking observation (book frames, see
+`inertial_gym.controllers.base`), the reward, termination on crash, leaving the arena or diverging
+physics, checks on actions and reset options, and the target shown as a mocap body. A vehicle
+subclass gives its model, its action-to-control map and its tasks (`_action_to_ctrl`,
+`_sample_task`).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any, ClassVar
+
+import mujoco
+import numpy as np
+from gymnasium import spaces
+from gymnasium.envs.mujoco.mujoco_env import MujocoEnv
+
+from inertial_gym.controllers.base import OBSERVATION_DIM, TrackingObservation, pack_observation
+from inertial_gym.envs.targets import TargetSample
+from inertial_gym.models import so3
+from inertial_gym.models.frames import (
+    RigidState,
+    flip_rotation,
+    flip_vector,
+    matrix_to_quat,
+    state_from_mujoco,
+    state_to_mujoco,
+)
+
+_DIVERGENCE_WARNINGS = (
+    mujoco.mjtWarning.mjWARN_BADQPOS,
+    mujoco.mjtWarning.mjWARN_BADQVEL,
+    mujoco.mjtWarning.mjWARN_BADQACC,
+)
+DEFAULT_REWARD_WEIGHTS = {"alive": 1.0, "position": 0.2, "attitude": 0.1, "rate": 0.01, "action": 0.01}
+
+
+class InertialEnv(MujocoEnv):
+    """Base class: one free body named ``vehicle`` (freejoint first in qpos) and a mocap ``target``.
+
+    Subclasses set `vehicle` (the key of its baseline), `scenarios`, and implement
+    `_action_to_ctrl(action) -> ctrl` and `_sample_task(scenario) -> (RigidState, target)`.
+    """
+
+    metadata: ClassVar[dict[str, Any]] = {"render_modes": ["human", "rgb_array", "depth_array"]}
+    vehicle: ClassVar[str] = ""
+    scenarios: ClassVar[tuple[str, ...]] = ("default", "book")
+    reset_options: ClassVar[frozenset[str]] = frozenset({"scenario"})
+
+    def __init__(
+        self,
+        model: mujoco.MjModel,
+        xml_path: Path,
+        frame_skip: int,
+        scenario: str,
+        render_mode: str | None,
+        width: int,
+        height: int,
+        camera_name: str | None,
+        reward_weights: dict[str, float] | None,
+        success_position_m: float,
+        success_attitude_rad: float,
+        max_distance_m: float,
+        max_speed: float,
+    ) -> None:
+        self._check_scenario(scenario)
+        unknown = set(reward_weights or {}) - set(DEFAULT_REWARD_WEIGHTS)
+        if unknown:
+            raise ValueError(f"unknown reward weights {sorted(unknown)}; "
+                             f"known: {sorted(DEFAULT_REWARD_WEIGHTS)}")
+        self.scenario = scenario
+        self.reward_weights = {**DEFAULT_REWARD_WEIGHTS, **(reward_weights or {})}
+        self.success_position_m = success_position_m
+        self.success_attitude_rad = success_attitude_rad
+        self.max_distance_m = max_distance_m
+        self.max_speed = max_speed
+        self._prebuilt_model = model
+        fps = int(np.round(1.0 / (model.opt.timestep * frame_skip)))
+        self.metadata = {**type(self).metadata, "render_fps": fps}
+        observation_space = spaces.Box(-np.inf, np.inf, (OBSERVATION_DIM,), np.float64)
+        super().__init__(
+            str(xml_path), frame_skip, observation_space, render_mode=render_mode,
+            width=width, height=height, camera_name=camera_name,
+        )
+        self.action_space = spaces.Box(-1.0, 1.0, (self.model.nu,), np.float32)
+        self._target_mocap = int(self.model.body("target").mocapid[0])
+        self._target: Any = None
+        self._episode_scenario = scenario
+        self._last_obs = np.zeros(OBSERVATION_DIM)
+
+    # -- MujocoEnv hooks ------------------------------------------------------------------------
+    def _initialize_simulation(self) -> tuple[mujoco.MjModel, mujoco.MjData]:
+        model = self._prebuilt_model
+        model.vis.global_.offwidth = max(model.vis.global_.offwidth, self.width)
+        model.vis.global_.offheight = max(model.vis.global_.offheight, self.height)
+        return model, mujoco.MjData(model)
+
+    def _step_mujoco_simulation(self, ctrl: np.ndarray, n_frames: int) -> None:
+        # Unlike MujocoEnv's, no mj_rnePostConstraint: nothing here reads cacc/cfrc.
+        self.data.ctrl[:] = ctrl
+        mujoco.mj_step(self.model, self.data, nstep=n_frames)
+
+    # -- subclass hooks -------------------------------------------------------------------------
+    def _action_to_ctrl(self, action: np.ndarray) -> np.ndarray:
+        raise NotImplementedError
+
+    def _sample_task(self, scenario: str) -> tuple[RigidState, Any]:
+        raise NotImplementedError
+
+    def _crashed(self) -> bool:
+        """Any contact of the vehicle (only its collision geoms and the floor can touch)."""
+        return self.data.ncon > 0
+
+    # -- Gymnasium API --------------------------------------------------------------------------
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
+        options = dict(options or {})
+        unknown = set(options) - self.reset_options
+        if unknown:
+            raise ValueError(f"unknown reset options {sorted(unknown)}; "
+                             f"supported: {sorted(self.reset_options)}")
+        scenario = options.get("scenario", self.scenario)
+        self._check_scenario(scenario)
+        self._episode_scenario = scenario
+        return super().reset(seed=seed, options=options)
+
+    def reset_model(self) -> np.ndarray:
+        start, self._target = self._sample_task(self._episode_scenario)
+        qpos, qvel = state_to_mujoco(start)
+        full_qpos, full_qvel = self.init_qpos.copy(), self.init_qvel.copy()
+        full_qpos[:7], full_qvel[:6] = qpos, qvel
+        self.set_state(full_qpos, full_qvel)
+        self._warnings_at_reset = self._divergence_warning_count()
+        obs, _ = self._observe(self._target.at(0.0))
+        return obs
+
+    def _get_reset_info(self) -> dict[str, Any]:
+        return self._info(self._target.at(0.0), diverged=False, crashed=False, far=False)
+
+    def step(self, action: np.ndarray):
+        action = self._check_action(action)
+        self.do_simulation(self._action_to_ctrl(action), self.frame_skip)
+        sample = self._target.at(self.data.time)
+        diverged = self._diverged()
+        if diverged:
+            obs, reward = self._last_obs.copy(), 0.0
+            crashed = far = False
+        else:
+            obs, reward = self._observe(sample, action)
+            crashed = self._crashed()
+            far = bool(np.linalg.norm(self._position_error(sample)) > self.max_distance_m)
+        info = self._info(sample, diverged=diverged, crashed=crashed, far=far)
+        if self.render_mode == "human":
+            self.render()
+        return obs, reward, diverged or crashed or far, False, info
+
+    # -- helpers --------------------------------------------------------------------------------
+    def _check_scenario(self, scenario: str) -> None:
+        if scenario not in self.scenarios:
+            raise ValueError(f"unknown scenario {scenario!r}; choose one of {self.scenarios}")
+
+    def _check_action(self, action: np.ndarray) -> np.ndarray:
+        """Reject wrong shapes and non-finite values before touching the state; clip to [-1, 1]."""
+        a = np.asarray(action, dtype=np.float64)
+        if a.shape != self.action_space.shape:
+            raise ValueError(f"action must have shape {self.action_space.shape}, got {a.shape}")
+        if not np.all(np.isfinite(a)):
+            raise ValueError(f"action must be finite, got {a}")
+        return np.clip(a, -1.0, 1.0)
+
+    def rigid_state(self) -> RigidState:
+        """The vehicle's state in the book's frames (see `inertial_gym.models.frames`)."""
+        return state_from_mujoco(self.data.qpos[:7], self.data.qvel[:6])
+
+    def _position_error(self, sample: TargetSample) -> np.ndarray:
+        return sample.p - flip_vector(self.data.qpos[:3])
+
+    def _observe(self, sample: TargetSample, action: np.ndarray | None = None):
+        """Observation (book frames) and reward; also moves the target marker."""
+        s = self.rigid_state()
+        Rt = s.R.T
+        att_world = so3.log(sample.R @ Rt)
+        obs = pack_observation(TrackingObservation(
+            Rt @ (sample.p - s.p), s.R, s.v_r, s.omega_r, Rt @ sample.dp, Rt @ sample.ddp,
+            Rt @ att_world, sample.R.T @ sample.omega, sample.R.T @ sample.domega,
+        ))
+        w = self.reward_weights
+        effort = 0.0 if action is None else float(action @ action)
+        reward = (w["alive"] - w["position"] * np.linalg.norm(sample.p - s.p)
+                  - w["attitude"] * np.linalg.norm(att_world)
+                  - w["rate"] * float(s.omega_r @ s.omega_r) - w["action"] * effort)
+        self.data.mocap_pos[self._target_mocap] = flip_vector(sample.p)
+        self.data.mocap_quat[self._target_mocap] = matrix_to_quat(flip_rotation(sample.R))
+        self._last_obs = obs
+        return obs, float(reward)
+
+    def _info(self, sample: TargetSample, *, diverged: bool, crashed: bool, far: bool) -> dict:
+        s = self.rigid_state()
+        position_error = float(np.linalg.norm(sample.p - s.p))
+        attitude_error = float(so3.geodesic_distance(s.R, sample.R))
+        return {
+            "time": float(self.data.time),
+            "position_error": position_error,
+            "attitude_error": attitude_error,
+            "is_success": position_error < self.success_position_m
+            and attitude_error < self.success_attitude_rad,
+            "crashed": crashed,
+            "out_of_arena": far,
+            "diverged": diverged,
+        }
+
+    def _divergence_warning_count(self) -> int:
+        return int(sum(self.data.warning[w].number for w in _DIVERGENCE_WARNINGS))
+
+    def _diverged(self) -> bool:
+        """MuJoCo reset the state after a bad qpos/qvel/qacc, or the state left sane bounds."""
+        if self._divergence_warning_count() != self._warnings_at_reset:
+            return True
+        qvel = self.data.qvel
+        return not (np.all(np.isfinite(self.data.qpos)) and np.all(np.abs(qvel) < self.max_speed))

@@ -1,0 +1,75 @@
+"""Target poses p_d(t), R_d(t) and the derivatives the chapter-5 controllers feed forward.
+
+Book frames (z down). A target is any object with `at(t) -> TargetSample`. Derivatives of
+trajectories given in closed form are taken by 5-point central differences (h = 1e-3 s: error
+O(h^4) ~ 1e-12 for the smooth, slow trajectories used here), which keeps each trajectory a
+one-line formula.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import NamedTuple
+
+import numpy as np
+
+from inertial_gym.controllers.inertial import target_rates
+from inertial_gym.models import so3
+
+
+class TargetSample(NamedTuple):
+    """p_d (m), p_d' (m/s), p_d'' (m/s^2) in the world frame; R_d; omega_d, omega_d' (world)."""
+
+    p: np.ndarray
+    dp: np.ndarray
+    ddp: np.ndarray
+    R: np.ndarray
+    omega: np.ndarray
+    domega: np.ndarray
+
+
+_STENCIL_H = 1e-3
+_D1 = np.array([1.0, -8.0, 0.0, 8.0, -1.0]) / (12.0 * _STENCIL_H)
+_D2 = np.array([-1.0, 16.0, -30.0, 16.0, -1.0]) / (12.0 * _STENCIL_H**2)
+_OFFSETS = np.arange(-2, 3) * _STENCIL_H
+
+
+@dataclass(frozen=True)
+class StaticTarget:
+    """A fixed pose."""
+
+    position: np.ndarray
+    rotation: np.ndarray
+
+    def at(self, t: float) -> TargetSample:
+        zero = np.zeros(3)
+        return TargetSample(self.position, zero, zero, self.rotation, zero, zero)
+
+
+@dataclass(frozen=True)
+class TrajectoryTarget:
+    """A pose given by closed-form functions of time: position(t) -> (3,), rotation(t) -> (3, 3)."""
+
+    position: Callable[[float], np.ndarray]
+    rotation: Callable[[float], np.ndarray]
+
+    def at(self, t: float) -> TargetSample:
+        ts = t + _OFFSETS
+        ps = np.stack([self.position(s) for s in ts])
+        Rs = np.stack([self.rotation(s) for s in ts])
+        R_dot = np.tensordot(_D1, Rs, axes=1)
+        R_ddot = np.tensordot(_D2, Rs, axes=1)
+        omega, domega = target_rates(Rs[2], R_dot, R_ddot)
+        return TargetSample(ps[2], _D1 @ ps, _D2 @ ps, Rs[2], omega, domega)
+
+
+def docking_platform(t: float, depth_offset: float = -10.0) -> np.ndarray:
+    """Ex. 26.3's platform p_d(t) = (sin 0.3t, cos 0.4t, 0.1 sin 0.3t), shifted by the course's
+    z offset (-10 m, i.e. 10 m above the floor in the book's z-down frame)."""
+    return np.array([np.sin(0.3 * t), np.cos(0.4 * t), depth_offset + 0.1 * np.sin(0.3 * t)])
+
+
+def docking_attitude(t: float) -> np.ndarray:
+    """Ex. 26.3's platform attitude R_d(t) = Exp(sin t, cos 2t, t)."""
+    return so3.exp(np.array([np.sin(t), np.cos(2 * t), t]))

@@ -1,0 +1,112 @@
+"""The one map between the book's frames (z down) and MuJoCo's (z up).
+
+The book (ch. 2-4) uses a world frame with z pointing down (gravity g = (0, 0, +9.81)) and a body
+frame x forward, y right, z down. MuJoCo's world has z up. Both frames are joined by the rotation
+T = diag(1, -1, -1) (a half turn about x), applied to the world frame *and* to the body frame:
+
+    p_mj = T p_book,    R_mj = T R_book T,    v_body_mj = T v_body_book,    omega_body_mj = T omega_book.
+
+T is its own inverse and transpose, so the same functions map both ways. The MJCF models are written
+in MuJoCo's frames (rotors on top, thrust along +z); every book formula stays as written, in the
+book's frames. Everything here accepts a leading batch axis.
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+
+T_FLIP = np.diag([1.0, -1.0, -1.0])
+_FLIP = np.array([1.0, -1.0, -1.0])
+
+
+class RigidState(NamedTuple):
+    """State of (4.2) in the book's frames: p (m, world), R (world <- body), v_r (m/s, body),
+    omega_r (rad/s, body). Each field may carry a leading batch axis."""
+
+    p: np.ndarray
+    R: np.ndarray
+    v_r: np.ndarray
+    omega_r: np.ndarray
+
+
+def flip_vector(v: np.ndarray) -> np.ndarray:
+    """T·v: a world or body vector from one convention to the other (its own inverse)."""
+    return np.asarray(v, dtype=float) * _FLIP
+
+
+def flip_rotation(R: np.ndarray) -> np.ndarray:
+    """T·R·T: a world <- body rotation from one convention to the other (its own inverse)."""
+    return np.asarray(R, dtype=float) * (_FLIP[:, None] * _FLIP[None, :])
+
+
+def quat_to_matrix(q: np.ndarray) -> np.ndarray:
+    """Rotation matrix of a unit quaternion (w, x, y, z), MuJoCo's convention; shape (..., 4)."""
+    q = np.asarray(q, dtype=float)
+    q = q / np.linalg.norm(q, axis=-1, keepdims=True)
+    w, x, y, z = np.moveaxis(q, -1, 0)
+    rows = [
+        [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+        [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+        [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
+    ]
+    return np.stack([np.stack(r, axis=-1) for r in rows], axis=-2)
+
+
+def matrix_to_quat(R: np.ndarray) -> np.ndarray:
+    """Unit quaternion (w, x, y, z) with w >= 0 of a rotation matrix (Shepperd's method)."""
+    R = np.asarray(R, dtype=float)
+    batch = R.shape[:-2]
+    R = R.reshape(-1, 3, 3)
+    tr = np.trace(R, axis1=-2, axis2=-1)
+    # Candidate 4q_i^2 for each component; pick the largest for numerical safety.
+    diag = np.stack([tr, R[:, 0, 0], R[:, 1, 1], R[:, 2, 2]], axis=-1)
+    k = np.argmax(diag, axis=-1)
+    q = np.empty((R.shape[0], 4))
+    for idx in range(4):
+        sel = k == idx
+        if not np.any(sel):
+            continue
+        r = R[sel]
+        if idx == 0:
+            s = 2.0 * np.sqrt(1.0 + tr[sel])
+            q[sel] = np.stack(
+                [s / 4, (r[:, 2, 1] - r[:, 1, 2]) / s, (r[:, 0, 2] - r[:, 2, 0]) / s,
+                 (r[:, 1, 0] - r[:, 0, 1]) / s], axis=-1)
+        else:
+            i = idx - 1
+            j, m = (i + 1) % 3, (i + 2) % 3
+            s = 2.0 * np.sqrt(1.0 + r[:, i, i] - r[:, j, j] - r[:, m, m])
+            comp = np.empty((r.shape[0], 4))
+            comp[:, 0] = (r[:, m, j] - r[:, j, m]) / s
+            comp[:, 1 + i] = s / 4
+            comp[:, 1 + j] = (r[:, j, i] + r[:, i, j]) / s
+            comp[:, 1 + m] = (r[:, m, i] + r[:, i, m]) / s
+            q[sel] = comp
+    q *= np.where(q[:, :1] < 0, -1.0, 1.0)
+    return q.reshape(*batch, 4)
+
+
+def state_from_mujoco(qpos: np.ndarray, qvel: np.ndarray) -> RigidState:
+    """Book-frame state of a free body from MuJoCo's qpos (pos, quat) and qvel.
+
+    MuJoCo's free joint stores the world-frame linear velocity and the body-frame angular velocity.
+    """
+    qpos = np.asarray(qpos, dtype=float)
+    qvel = np.asarray(qvel, dtype=float)
+    R = flip_rotation(quat_to_matrix(qpos[..., 3:7]))
+    p = flip_vector(qpos[..., 0:3])
+    v_world = flip_vector(qvel[..., 0:3])
+    v_r = np.einsum("...ji,...j->...i", R, v_world)  # v_r = R^T p_dot, (4.2 i)
+    return RigidState(p, R, v_r, flip_vector(qvel[..., 3:6]))
+
+
+def state_to_mujoco(state: RigidState) -> tuple[np.ndarray, np.ndarray]:
+    """MuJoCo free-joint (qpos, qvel) of a book-frame state; inverse of `state_from_mujoco`."""
+    p, R, v_r, omega_r = (np.asarray(x, dtype=float) for x in state)
+    quat = matrix_to_quat(flip_rotation(R))
+    v_world = np.einsum("...ij,...j->...i", R, v_r)
+    qpos = np.concatenate([flip_vector(p), quat], axis=-1)
+    qvel = np.concatenate([flip_vector(v_world), flip_vector(omega_r)], axis=-1)
+    return qpos, qvel

@@ -1,0 +1,139 @@
+"""The rigid body of the book: state equations (4.2) and the integration schemes of §3.3.
+
+State (book frames, see `frames`): p (world, m), R (world <- body), v_r (body, m/s),
+omega_r (body, rad/s). Forces and torques are given in the body frame by a `Wrench` callable, so a
+vehicle plugs in its own actuator and drag laws. All arrays may carry a leading batch axis.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from inertial_gym.models import so3
+from inertial_gym.models.frames import RigidState
+
+Wrench = Callable[[RigidState], tuple[np.ndarray, np.ndarray]]
+"""Maps a state to the body-frame resultant f_r (N) and torque tau_r (N m)."""
+
+
+@dataclass(frozen=True)
+class RigidBodyParams:
+    """Inertial parameters of (4.2): mass (kg), body-frame inertia (kg m^2), gravity (m/s^2)."""
+
+    mass: float
+    inertia: np.ndarray
+    gravity: float = 9.81
+
+    @property
+    def g_world(self) -> np.ndarray:
+        """Gravity in the book's world frame, z down: g = (0, 0, g) as in (4.2)."""
+        return np.array([0.0, 0.0, self.gravity])
+
+
+def _mat_t_vec(R: np.ndarray, v: np.ndarray) -> np.ndarray:
+    return np.einsum("...ji,...j->...i", R, v)
+
+
+def derivative(
+    state: RigidState, f_r: np.ndarray, tau_r: np.ndarray, params: RigidBodyParams
+) -> RigidState:
+    """Time derivative of the state, eq. (4.2) (i)-(iv); the R component is R_dot."""
+    p, R, v_r, w = state
+    inertia = params.inertia
+    p_dot = np.einsum("...ij,...j->...i", R, v_r)  # (4.2 i)
+    R_dot = R @ so3.hat(w)  # (4.2 ii)
+    v_dot = _mat_t_vec(R, params.g_world) + f_r / params.mass - np.cross(w, v_r)  # (4.2 iii)
+    Iw = np.einsum("ij,...j->...i", inertia, w)
+    w_dot = np.linalg.solve(inertia, (tau_r - np.cross(w, Iw))[..., None])[..., 0]  # (4.2 iv)
+    return RigidState(p_dot, R_dot, v_dot, w_dot)
+
+
+def _advance(state: RigidState, k: RigidState, h: float, rotate_with: np.ndarray) -> RigidState:
+    """x + h*k for (p, v_r, omega_r) and R <- R Exp(h*omega) (1.8) with the given omega."""
+    p, R, v_r, w = state
+    return RigidState(p + h * k.p, R @ so3.exp(h * rotate_with), v_r + h * k.v_r, w + h * k.omega_r)
+
+
+def step_euler(state: RigidState, wrench: Wrench, params: RigidBodyParams, dt: float) -> RigidState:
+    """Euler scheme of §3.3: x <- x + dt f(x), R <- R Exp(dt omega_r(t))."""
+    k = derivative(state, *wrench(state), params)
+    return _advance(state, k, dt, state.omega_r)
+
+
+def step_rk_midpoint(
+    state: RigidState, wrench: Wrench, params: RigidBodyParams, dt: float
+) -> RigidState:
+    """Runge-Kutta midpoint scheme of §3.3.
+
+    The book writes R(t+dt) = R(t) Exp(dt omega_r(t)) because omega_r is an input of the
+    mechanization equations there; in the dynamic model (4.2) omega_r is a state, so the rotation
+    uses the midpoint omega_r, which keeps the scheme second order (checked in the tests).
+    """
+    k1 = derivative(state, *wrench(state), params)
+    mid = _advance(state, k1, dt / 2, state.omega_r)
+    k2 = derivative(mid, *wrench(mid), params)
+    return _advance(state, k2, dt, mid.omega_r)
+
+
+def step_rk4(state: RigidState, wrench: Wrench, params: RigidBodyParams, dt: float) -> RigidState:
+    """Reference integrator: classical RK4 on the embedding (p, R as 9 numbers, v_r, omega_r).
+
+    RK4 on R^18 is exactly fourth order for (4.2); R leaves SO(3) by O(dt^5) per step, so it is
+    projected back after each step (§1.6).
+    """
+
+    def f(s: RigidState) -> RigidState:
+        return derivative(s, *wrench(s), params)
+
+    def add(s: RigidState, k: RigidState, h: float) -> RigidState:
+        return RigidState(*(x + h * dx for x, dx in zip(s, k, strict=True)))
+
+    k1 = f(state)
+    k2 = f(add(state, k1, dt / 2))
+    k3 = f(add(state, k2, dt / 2))
+    k4 = f(add(state, k3, dt))
+    nxt = RigidState(
+        *(x + dt / 6 * (a + 2 * b + 2 * c + d) for x, a, b, c, d in zip(state, k1, k2, k3, k4, strict=True))
+    )
+    return nxt._replace(R=so3.project(nxt.R))
+
+
+STEPPERS: dict[str, Callable[[RigidState, Wrench, RigidBodyParams, float], RigidState]] = {
+    "euler": step_euler,
+    "rk_midpoint": step_rk_midpoint,
+    "rk4": step_rk4,
+}
+
+
+def simulate(
+    state: RigidState,
+    wrench: Wrench,
+    params: RigidBodyParams,
+    dt: float,
+    n_steps: int,
+    scheme: str = "rk4",
+) -> RigidState:
+    """Integrate n_steps of size dt with a scheme of `STEPPERS`; returns the final state."""
+    try:
+        step = STEPPERS[scheme]
+    except KeyError:
+        raise ValueError(f"unknown scheme {scheme!r}; choose one of {sorted(STEPPERS)}") from None
+    for _ in range(n_steps):
+        state = step(state, wrench, params, dt)
+    return state
+
+
+def kinetic_energy(state: RigidState, params: RigidBodyParams) -> np.ndarray:
+    """Translational plus rotational kinetic energy (J)."""
+    w = state.omega_r
+    Iw = np.einsum("ij,...j->...i", params.inertia, w)
+    return 0.5 * params.mass * np.sum(state.v_r**2, axis=-1) + 0.5 * np.sum(w * Iw, axis=-1)
+
+
+def angular_momentum_world(state: RigidState, params: RigidBodyParams) -> np.ndarray:
+    """Angular momentum about the centre of mass in the world frame, L = R I omega_r (§4.1)."""
+    Iw = np.einsum("ij,...j->...i", params.inertia, state.omega_r)
+    return np.einsum("...ij,...j->...i", state.R, Iw)
