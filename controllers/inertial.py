@@ -71,7 +71,8 @@ def orientator_body(
     e_r = R^T Log(R_d R^T) (step 3), omega_d_rd = R_d^T omega_d and domega_d_rd = R_d^T omega_d'
     (the target's angular velocity and acceleration in the target frame). Step 5 reads
 
-        omega_r'^d = ((omega_r ^) R_d^T + R_d'^T) omega_d + R_d^T omega_d' + alpha1 e_r' + alpha0 e_r
+        omega_r'^d = ((omega_r ^) R_d^T + R_d'^T) omega_d + R_d^T omega_d'
+                     + alpha1 e_r' + alpha0 e_r
 
     and its term R_d'^T omega_d = -R_d^T (omega_d ^ omega_d) vanishes identically, since
     R_d' = (omega_d ^) R_d; it is dropped here (a test checks the full form gives the same).

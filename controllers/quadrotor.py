@@ -22,9 +22,7 @@ def _normalize(v: np.ndarray) -> np.ndarray:
     return v / np.maximum(np.linalg.norm(v, axis=-1, keepdims=True), 1e-12)
 
 
-def thrust_attitude(
-    f_world: np.ndarray, heading: np.ndarray
-) -> np.ndarray:
+def thrust_attitude(f_world: np.ndarray, heading: np.ndarray) -> np.ndarray:
     """R_d whose body z axis (down) points along -f_world and whose heading is `heading` (rad).
 
     Built as in Euler's (2.1) order: x_d is the heading direction projected on the plane normal to
@@ -63,10 +61,17 @@ class QuadrotorBaseline(BaselinePolicy):
         o = unpack_observation(obs)
         p, R, w = self.params, o.R, o.omega_body
         zero = np.zeros_like(w)
-        dv_d = positioner(o.pos_error_body, o.v_body, w, o.target_vel_body, o.target_acc_body,
-                          *self.position_gains)  # (5.2)
-        f_d, _ = acceleration_control(p.mass, p.rigid.inertia, p.rigid.g_world, R, o.v_body, w,
-                                      dv_d, zero)  # (5.1)
+        dv_d = positioner(
+            o.pos_error_body,
+            o.v_body,
+            w,
+            o.target_vel_body,
+            o.target_acc_body,
+            *self.position_gains,
+        )  # (5.2)
+        f_d, _ = acceleration_control(
+            p.mass, p.rigid.inertia, p.rigid.g_world, R, o.v_body, w, dv_d, zero
+        )  # (5.1)
         thrust = np.maximum(-f_d[..., 2], 0.0)  # the part of f_r^d along the rotor axis
         f_world = np.einsum("...ij,...j->...i", R, f_d)
         R_target = so3.exp(np.einsum("...ij,...j->...i", R, o.att_error_body)) @ R
@@ -74,8 +79,9 @@ class QuadrotorBaseline(BaselinePolicy):
         R_d = thrust_attitude(f_world, heading)
         e_r = np.einsum("...ji,...j->...i", R, so3.log(R_d @ np.swapaxes(R, -1, -2)))  # 5.3 step 3
         dw_d = orientator_body(e_r, w, zero, zero, *self.attitude_gains)  # (5.3), R_d' neglected
-        _, tau_r = acceleration_control(p.mass, p.rigid.inertia, p.rigid.g_world, R, o.v_body, w,
-                                        zero, dw_d)  # (5.1)
+        _, tau_r = acceleration_control(
+            p.mass, p.rigid.inertia, p.rigid.g_world, R, o.v_body, w, zero, dw_d
+        )  # (5.1)
         tau = np.concatenate([thrust[..., None], tau_r], axis=-1)
         squares = np.einsum("ij,...j->...i", self._mixing_inv, tau)  # §4.3 inverted
         omega = np.sqrt(np.clip(squares, 0.0, p.omega_max**2))

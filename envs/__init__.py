@@ -1,8 +1,8 @@
 """Gymnasium environments of inertial_gym; importing this module registers them.
 
-    import gymnasium as gym
-    import inertial_gym.envs
-    env = gym.make("inertial_gym/Quadrotor-v0")
+import gymnasium as gym
+import inertial_gym.envs
+env = gym.make("inertial_gym/Quadrotor-v0")
 """
 
 from __future__ import annotations
@@ -18,7 +18,8 @@ MAX_EPISODE_STEPS = {"inertial_gym/Quadrotor-v0": 1000}
 
 for _env_id, _entry_point in ENV_IDS.items():
     if _env_id not in gym.registry:
-        gym.register(id=_env_id, entry_point=_entry_point,
-                     max_episode_steps=MAX_EPISODE_STEPS[_env_id])
+        gym.register(
+            id=_env_id, entry_point=_entry_point, max_episode_steps=MAX_EPISODE_STEPS[_env_id]
+        )
 
 __all__ = ["ENV_IDS", "InertialEnv"]

@@ -10,6 +10,8 @@ subclass gives its model, its action-to-control map and its tasks (`_action_to_c
 
 from __future__ import annotations
 
+import os
+import sys
 from pathlib import Path
 from typing import Any, ClassVar
 
@@ -35,7 +37,24 @@ _DIVERGENCE_WARNINGS = (
     mujoco.mjtWarning.mjWARN_BADQVEL,
     mujoco.mjtWarning.mjWARN_BADQACC,
 )
-DEFAULT_REWARD_WEIGHTS = {"alive": 1.0, "position": 0.2, "attitude": 0.1, "rate": 0.01, "action": 0.01}
+DEFAULT_REWARD_WEIGHTS = {
+    "alive": 1.0,
+    "position": 0.2,
+    "attitude": 0.1,
+    "rate": 0.01,
+    "action": 0.01,
+}
+
+
+def _check_display(render_mode: str | None) -> None:
+    """A clear error instead of GLFW's abort when a window is asked for on a headless machine."""
+    if render_mode != "human" or sys.platform != "linux":
+        return
+    if not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
+        raise RuntimeError(
+            "render_mode='human' opens a window but there is no display "
+            "(DISPLAY is unset); use render_mode='rgb_array' for offscreen frames"
+        )
 
 
 class InertialEnv(MujocoEnv):
@@ -67,10 +86,12 @@ class InertialEnv(MujocoEnv):
         max_speed: float,
     ) -> None:
         self._check_scenario(scenario)
+        _check_display(render_mode)
         unknown = set(reward_weights or {}) - set(DEFAULT_REWARD_WEIGHTS)
         if unknown:
-            raise ValueError(f"unknown reward weights {sorted(unknown)}; "
-                             f"known: {sorted(DEFAULT_REWARD_WEIGHTS)}")
+            raise ValueError(
+                f"unknown reward weights {sorted(unknown)}; known: {sorted(DEFAULT_REWARD_WEIGHTS)}"
+            )
         self.scenario = scenario
         self.reward_weights = {**DEFAULT_REWARD_WEIGHTS, **(reward_weights or {})}
         self.success_position_m = success_position_m
@@ -82,14 +103,20 @@ class InertialEnv(MujocoEnv):
         self.metadata = {**type(self).metadata, "render_fps": fps}
         observation_space = spaces.Box(-np.inf, np.inf, (OBSERVATION_DIM,), np.float64)
         super().__init__(
-            str(xml_path), frame_skip, observation_space, render_mode=render_mode,
-            width=width, height=height, camera_name=camera_name,
+            str(xml_path),
+            frame_skip,
+            observation_space,
+            render_mode=render_mode,
+            width=width,
+            height=height,
+            camera_name=camera_name,
         )
         self.action_space = spaces.Box(-1.0, 1.0, (self.model.nu,), np.float32)
         self._target_mocap = int(self.model.body("target").mocapid[0])
         self._target: Any = None
         self._episode_scenario = scenario
         self._last_obs = np.zeros(OBSERVATION_DIM)
+        self._errors = (0.0, 0.0)  # position (m) and attitude (rad) errors of the last observation
 
     # -- MujocoEnv hooks ------------------------------------------------------------------------
     def _initialize_simulation(self) -> tuple[mujoco.MjModel, mujoco.MjData]:
@@ -119,8 +146,9 @@ class InertialEnv(MujocoEnv):
         options = dict(options or {})
         unknown = set(options) - self.reset_options
         if unknown:
-            raise ValueError(f"unknown reset options {sorted(unknown)}; "
-                             f"supported: {sorted(self.reset_options)}")
+            raise ValueError(
+                f"unknown reset options {sorted(unknown)}; supported: {sorted(self.reset_options)}"
+            )
         scenario = options.get("scenario", self.scenario)
         self._check_scenario(scenario)
         self._episode_scenario = scenario
@@ -137,21 +165,20 @@ class InertialEnv(MujocoEnv):
         return obs
 
     def _get_reset_info(self) -> dict[str, Any]:
-        return self._info(self._target.at(0.0), diverged=False, crashed=False, far=False)
+        return self._info(diverged=False, crashed=False, far=False)
 
     def step(self, action: np.ndarray):
         action = self._check_action(action)
         self.do_simulation(self._action_to_ctrl(action), self.frame_skip)
-        sample = self._target.at(self.data.time)
         diverged = self._diverged()
-        if diverged:
+        if diverged:  # keep the last sane observation and errors; the flag tells the story
             obs, reward = self._last_obs.copy(), 0.0
             crashed = far = False
         else:
-            obs, reward = self._observe(sample, action)
+            obs, reward = self._observe(self._target.at(self.data.time), action)
             crashed = self._crashed()
-            far = bool(np.linalg.norm(self._position_error(sample)) > self.max_distance_m)
-        info = self._info(sample, diverged=diverged, crashed=crashed, far=far)
+            far = self._errors[0] > self.max_distance_m
+        info = self._info(diverged=diverged, crashed=crashed, far=far)
         if self.render_mode == "human":
             self.render()
         return obs, reward, diverged or crashed or far, False, info
@@ -174,32 +201,42 @@ class InertialEnv(MujocoEnv):
         """The vehicle's state in the book's frames (see `inertial_gym.models.frames`)."""
         return state_from_mujoco(self.data.qpos[:7], self.data.qvel[:6])
 
-    def _position_error(self, sample: TargetSample) -> np.ndarray:
-        return sample.p - flip_vector(self.data.qpos[:3])
-
     def _observe(self, sample: TargetSample, action: np.ndarray | None = None):
-        """Observation (book frames) and reward; also moves the target marker."""
+        """Observation (book frames) and reward; records the errors and moves the target marker."""
         s = self.rigid_state()
         Rt = s.R.T
-        att_world = so3.log(sample.R @ Rt)
-        obs = pack_observation(TrackingObservation(
-            Rt @ (sample.p - s.p), s.R, s.v_r, s.omega_r, Rt @ sample.dp, Rt @ sample.ddp,
-            Rt @ att_world, sample.R.T @ sample.omega, sample.R.T @ sample.domega,
-        ))
+        att_world = so3.log(sample.R @ Rt)  # ||Log(R_d R^T)|| is the geodesic distance R -> R_d
+        pos_world = sample.p - s.p
+        obs = pack_observation(
+            TrackingObservation(
+                Rt @ pos_world,
+                s.R,
+                s.v_r,
+                s.omega_r,
+                Rt @ sample.dp,
+                Rt @ sample.ddp,
+                Rt @ att_world,
+                sample.R.T @ sample.omega,
+                sample.R.T @ sample.domega,
+            )
+        )
+        self._errors = (float(np.linalg.norm(pos_world)), float(np.linalg.norm(att_world)))
         w = self.reward_weights
         effort = 0.0 if action is None else float(action @ action)
-        reward = (w["alive"] - w["position"] * np.linalg.norm(sample.p - s.p)
-                  - w["attitude"] * np.linalg.norm(att_world)
-                  - w["rate"] * float(s.omega_r @ s.omega_r) - w["action"] * effort)
+        reward = (
+            w["alive"]
+            - w["position"] * self._errors[0]
+            - w["attitude"] * self._errors[1]
+            - w["rate"] * float(s.omega_r @ s.omega_r)
+            - w["action"] * effort
+        )
         self.data.mocap_pos[self._target_mocap] = flip_vector(sample.p)
         self.data.mocap_quat[self._target_mocap] = matrix_to_quat(flip_rotation(sample.R))
         self._last_obs = obs
         return obs, float(reward)
 
-    def _info(self, sample: TargetSample, *, diverged: bool, crashed: bool, far: bool) -> dict:
-        s = self.rigid_state()
-        position_error = float(np.linalg.norm(sample.p - s.p))
-        attitude_error = float(so3.geodesic_distance(s.R, sample.R))
+    def _info(self, *, diverged: bool, crashed: bool, far: bool) -> dict[str, Any]:
+        position_error, attitude_error = self._errors
         return {
             "time": float(self.data.time),
             "position_error": position_error,

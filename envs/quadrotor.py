@@ -32,12 +32,12 @@ class QuadrotorEnv(InertialEnv, utils.EzPickle):
     ω_max = 7 rad/s (thrust-to-weight ratio 4), so a ≈ 0 is hover (aᵢ = 0.0005). Values outside
     [-1, 1] are clipped; NaN/inf or a wrong shape raise `ValueError` and leave the state as it was.
 
-    | Num | Action                        | Min | Max | Rotor position (book body frame) | XML actuator |
-    |-----|-------------------------------|-----|-----|----------------------------------|--------------|
-    | 0   | speed of rotor 1 (right)      | -1  | 1   | (0, ℓ, 0)                        | rotor1       |
-    | 1   | speed of rotor 2 (rear)       | -1  | 1   | (−ℓ, 0, 0)                       | rotor2       |
-    | 2   | speed of rotor 3 (left)       | -1  | 1   | (0, −ℓ, 0)                       | rotor3       |
-    | 3   | speed of rotor 4 (front)      | -1  | 1   | (ℓ, 0, 0)                        | rotor4       |
+    | Num | Action                   | Min | Max | Position (book body frame) | XML actuator |
+    |-----|--------------------------|-----|-----|----------------------------|--------------|
+    | 0   | speed of rotor 1 (right) | -1  | 1   | (0, ℓ, 0)                  | rotor1       |
+    | 1   | speed of rotor 2 (rear)  | -1  | 1   | (−ℓ, 0, 0)                 | rotor2       |
+    | 2   | speed of rotor 3 (left)  | -1  | 1   | (0, −ℓ, 0)                 | rotor3       |
+    | 3   | speed of rotor 4 (front) | -1  | 1   | (ℓ, 0, 0)                  | rotor4       |
 
     ## Observation Space
     `Box(-inf, inf, (33,), float64)`, the pose-tracking layout shared by every inertial_gym env
@@ -68,7 +68,8 @@ class QuadrotorEnv(InertialEnv, utils.EzPickle):
     below 1 m altitude), tilted up to 0.3 rad in roll and pitch with any heading, and moving up to
     0.5 m/s and 0.3 rad/s per axis. `scenario="book"`: the moving docking platform of §5 /
     ex. 26.3, p_d(t) = (sin 0.3t, cos 0.4t, −10 + 0.1 sin 0.3t) (book frame, 10 m up) with
-    heading 0, from the course's initial state p = (10, 0, −20), R = R_euler(0.2, 0.3, 0.4), at rest.
+    heading 0, from the course's initial state p = (10, 0, −20), R = R_euler(0.2, 0.3, 0.4),
+    at rest.
 
     ## Episode End
     Terminates when the vehicle touches the floor (`info["crashed"]`), gets farther than
@@ -109,18 +110,36 @@ class QuadrotorEnv(InertialEnv, utils.EzPickle):
         if kwargs:
             raise TypeError(f"unknown arguments {sorted(kwargs)} for QuadrotorEnv")
         utils.EzPickle.__init__(
-            self, scenario, params, frame_skip, render_mode, width, height, camera_name,
-            reward_weights, start_offset_m, success_position_m, success_attitude_rad,
+            self,
+            scenario,
+            params,
+            frame_skip,
+            render_mode,
+            width,
+            height,
+            camera_name,
+            reward_weights,
+            start_offset_m,
+            success_position_m,
+            success_attitude_rad,
             max_distance_m,
         )
         self.params = params or QuadrotorParams()
         self.start_offset_m = start_offset_m
         super().__init__(
-            model=build_model(self.params), xml_path=XML_PATH, frame_skip=frame_skip,
-            scenario=scenario, render_mode=render_mode, width=width, height=height,
-            camera_name=camera_name, reward_weights=reward_weights,
-            success_position_m=success_position_m, success_attitude_rad=success_attitude_rad,
-            max_distance_m=max_distance_m, max_speed=1e3,
+            model=build_model(self.params),
+            xml_path=XML_PATH,
+            frame_skip=frame_skip,
+            scenario=scenario,
+            render_mode=render_mode,
+            width=width,
+            height=height,
+            camera_name=camera_name,
+            reward_weights=reward_weights,
+            success_position_m=success_position_m,
+            success_attitude_rad=success_attitude_rad,
+            max_distance_m=max_distance_m,
+            max_speed=1e3,
         )
 
     def _action_to_ctrl(self, action: np.ndarray) -> np.ndarray:
@@ -130,8 +149,10 @@ class QuadrotorEnv(InertialEnv, utils.EzPickle):
     def _sample_task(self, scenario: str) -> tuple[RigidState, Any]:
         if scenario == "book":
             start = RigidState(
-                np.array([10.0, 0.0, -20.0]), so3.euler_to_matrix(np.array([0.2, 0.3, 0.4])),
-                np.zeros(3), np.zeros(3),
+                np.array([10.0, 0.0, -20.0]),
+                so3.euler_to_matrix(np.array([0.2, 0.3, 0.4])),
+                np.zeros(3),
+                np.zeros(3),
             )
             return start, TrajectoryTarget(docking_platform, lambda t: np.eye(3))
         rng = self.np_random
@@ -139,8 +160,10 @@ class QuadrotorEnv(InertialEnv, utils.EzPickle):
         target_R = so3.euler_to_matrix(np.array([0.0, 0.0, rng.uniform(-np.pi, np.pi)]))
         p = target_p + rng.uniform(-self.start_offset_m, self.start_offset_m, 3)
         p[2] = min(p[2], -1.0)  # z down: at least 1 m above the floor
-        angles = np.array([rng.uniform(-0.3, 0.3), rng.uniform(-0.3, 0.3),
-                           rng.uniform(-np.pi, np.pi)])
-        start = RigidState(p, so3.euler_to_matrix(angles), rng.uniform(-0.5, 0.5, 3),
-                           rng.uniform(-0.3, 0.3, 3))
+        angles = np.array(
+            [rng.uniform(-0.3, 0.3), rng.uniform(-0.3, 0.3), rng.uniform(-np.pi, np.pi)]
+        )
+        start = RigidState(
+            p, so3.euler_to_matrix(angles), rng.uniform(-0.5, 0.5, 3), rng.uniform(-0.3, 0.3, 3)
+        )
         return start, StaticTarget(target_p, target_R)

@@ -35,16 +35,17 @@ _D2 = np.array([-1.0, 16.0, -30.0, 16.0, -1.0]) / (12.0 * _STENCIL_H**2)
 _OFFSETS = np.arange(-2, 3) * _STENCIL_H
 
 
-@dataclass(frozen=True)
 class StaticTarget:
     """A fixed pose."""
 
-    position: np.ndarray
-    rotation: np.ndarray
+    def __init__(self, position: np.ndarray, rotation: np.ndarray) -> None:
+        zero = np.zeros(3)
+        self._sample = TargetSample(
+            np.asarray(position, float), zero, zero, np.asarray(rotation, float), zero, zero
+        )
 
     def at(self, t: float) -> TargetSample:
-        zero = np.zeros(3)
-        return TargetSample(self.position, zero, zero, self.rotation, zero, zero)
+        return self._sample
 
 
 @dataclass(frozen=True)

@@ -4,7 +4,7 @@ The book (ch. 2-4) uses a world frame with z pointing down (gravity g = (0, 0, +
 frame x forward, y right, z down. MuJoCo's world has z up. Both frames are joined by the rotation
 T = diag(1, -1, -1) (a half turn about x), applied to the world frame *and* to the body frame:
 
-    p_mj = T p_book,    R_mj = T R_book T,    v_body_mj = T v_body_book,    omega_body_mj = T omega_book.
+    p_mj = T p_book,   R_mj = T R_book T,   v_body_mj = T v_body_book,   omega_mj = T omega_book.
 
 T is its own inverse and transpose, so the same functions map both ways. The MJCF models are written
 in MuJoCo's frames (rotors on top, thrust along +z); every book formula stays as written, in the
@@ -15,6 +15,7 @@ from __future__ import annotations
 
 from typing import NamedTuple
 
+import mujoco
 import numpy as np
 
 T_FLIP = np.diag([1.0, -1.0, -1.0])
@@ -44,6 +45,10 @@ def flip_rotation(R: np.ndarray) -> np.ndarray:
 def quat_to_matrix(q: np.ndarray) -> np.ndarray:
     """Rotation matrix of a unit quaternion (w, x, y, z), MuJoCo's convention; shape (..., 4)."""
     q = np.asarray(q, dtype=float)
+    if q.ndim == 1:  # one env step: MuJoCo's C routine is ~50x cheaper than the numpy path
+        out = np.empty(9)
+        mujoco.mju_quat2Mat(out, q / np.linalg.norm(q))
+        return out.reshape(3, 3)
     q = q / np.linalg.norm(q, axis=-1, keepdims=True)
     w, x, y, z = np.moveaxis(q, -1, 0)
     rows = [
@@ -57,6 +62,10 @@ def quat_to_matrix(q: np.ndarray) -> np.ndarray:
 def matrix_to_quat(R: np.ndarray) -> np.ndarray:
     """Unit quaternion (w, x, y, z) with w >= 0 of a rotation matrix (Shepperd's method)."""
     R = np.asarray(R, dtype=float)
+    if R.ndim == 2:
+        q = np.empty(4)
+        mujoco.mju_mat2Quat(q, R.ravel())
+        return q if q[0] >= 0 else -q
     batch = R.shape[:-2]
     R = R.reshape(-1, 3, 3)
     tr = np.trace(R, axis1=-2, axis2=-1)
@@ -72,8 +81,14 @@ def matrix_to_quat(R: np.ndarray) -> np.ndarray:
         if idx == 0:
             s = 2.0 * np.sqrt(1.0 + tr[sel])
             q[sel] = np.stack(
-                [s / 4, (r[:, 2, 1] - r[:, 1, 2]) / s, (r[:, 0, 2] - r[:, 2, 0]) / s,
-                 (r[:, 1, 0] - r[:, 0, 1]) / s], axis=-1)
+                [
+                    s / 4,
+                    (r[:, 2, 1] - r[:, 1, 2]) / s,
+                    (r[:, 0, 2] - r[:, 2, 0]) / s,
+                    (r[:, 1, 0] - r[:, 0, 1]) / s,
+                ],
+                axis=-1,
+            )
         else:
             i = idx - 1
             j, m = (i + 1) % 3, (i + 2) % 3

@@ -30,11 +30,13 @@ def _rk4(f, x, h):
 def test_acceleration_control_gives_wanted_accelerations():
     """§5.1 plugged into (4.2) gives v_r' = v_r'^d and omega_r' = omega_r'^d."""
     rng = np.random.default_rng(0)
-    state = RigidState(rng.normal(size=3), so3.exp(rng.normal(size=3)), rng.normal(size=3),
-                       rng.normal(size=3))
+    state = RigidState(
+        rng.normal(size=3), so3.exp(rng.normal(size=3)), rng.normal(size=3), rng.normal(size=3)
+    )
     dv, dw = rng.normal(size=3), rng.normal(size=3)
-    f_r, tau_r = inertial.acceleration_control(PARAMS.mass, PARAMS.inertia, PARAMS.g_world,
-                                               state.R, state.v_r, state.omega_r, dv, dw)
+    f_r, tau_r = inertial.acceleration_control(
+        PARAMS.mass, PARAMS.inertia, PARAMS.g_world, state.R, state.v_r, state.omega_r, dv, dw
+    )
     d = rigid_body.derivative(state, f_r, tau_r, PARAMS)
     assert np.allclose(d.v_r, dv, atol=1e-12) and np.allclose(d.omega_r, dw, atol=1e-12)
 
@@ -42,17 +44,25 @@ def test_acceleration_control_gives_wanted_accelerations():
 def test_positioner_error_obeys_linear_ode():
     """§5.2 on the kinematic model: e(t) = (e0 + (e0' + e0) t) exp(-t) for alpha = (1, 2)."""
     alpha0, alpha1 = 1.0, 2.0
-    p_d = lambda t: np.array([np.sin(0.3 * t), np.cos(0.4 * t), 0.1 * np.sin(0.3 * t)])  # noqa: E731
-    dp_d = lambda t: np.array([0.3 * np.cos(0.3 * t), -0.4 * np.sin(0.4 * t),  # noqa: E731
-                               0.03 * np.cos(0.3 * t)])
-    ddp_d = lambda t: np.array([-0.09 * np.sin(0.3 * t), -0.16 * np.cos(0.4 * t),  # noqa: E731
-                                -0.009 * np.sin(0.3 * t)])
+
+    def p_d(t):
+        return np.array([np.sin(0.3 * t), np.cos(0.4 * t), 0.1 * np.sin(0.3 * t)])
+
+    def dp_d(t):
+        return np.array([0.3 * np.cos(0.3 * t), -0.4 * np.sin(0.4 * t), 0.03 * np.cos(0.3 * t)])
+
+    def ddp_d(t):
+        return np.array(
+            [-0.09 * np.sin(0.3 * t), -0.16 * np.cos(0.4 * t), -0.009 * np.sin(0.3 * t)]
+        )
+
     omega_r = np.array([0.2, -0.3, 0.5])  # the body keeps turning: the frames must not matter
 
     def f(x):  # x = (t, p, R (9), v_r)
         t, p, R, v = x[0], x[1:4], x[4:13].reshape(3, 3), x[13:16]
-        dv = inertial.positioner(R.T @ (p_d(t) - p), v, omega_r, R.T @ dp_d(t), R.T @ ddp_d(t),
-                                 alpha0, alpha1)
+        dv = inertial.positioner(
+            R.T @ (p_d(t) - p), v, omega_r, R.T @ dp_d(t), R.T @ ddp_d(t), alpha0, alpha1
+        )
         return np.concatenate([[1.0], R @ v, (R @ so3.hat(omega_r)).ravel(), dv])
 
     R0 = so3.exp(np.array([0.1, 0.2, 0.3]))
@@ -95,13 +105,18 @@ def test_orientator_body_form_equals_listing():
     w = np.array([0.4, 0.1, -0.7])
     omega_d, domega_d = inertial.target_rates(R_d, dR_d, ddR_d)
     e_r = R.T @ so3.log(R_d @ R.T)
-    full = (so3.hat(w) @ R_d.T + dR_d.T) @ omega_d + R_d.T @ domega_d \
-        + 2.0 * (-w + R_d.T @ omega_d) + 1.0 * e_r
+    full = (
+        (so3.hat(w) @ R_d.T + dR_d.T) @ omega_d
+        + R_d.T @ domega_d
+        + 2.0 * (-w + R_d.T @ omega_d)
+        + 1.0 * e_r
+    )
     assert np.allclose(inertial.orientator(R, w, R_d, dR_d, ddR_d, 1.0, 2.0), full, atol=1e-10)
 
 
 def _track_attitude(domega_fn, seconds=15.0, h=1e-2):
     """Kinematic model R' = R (w^), w' = orientator output, RK4; returns the final error."""
+
     def f(x):
         t, R, w = x[0], x[1:10].reshape(3, 3), x[10:13]
         return np.concatenate([[1.0], (R @ so3.hat(w)).ravel(), domega_fn(t, R, w)])
@@ -163,8 +178,9 @@ def test_quadrotor_baseline_hovers_at_target():
     space = gym.spaces.Box(-1.0, 1.0, (4,), np.float32)
     policy = QuadrotorBaseline(space, params)
     zero = np.zeros(3)
-    obs = pack_observation(TrackingObservation(zero, np.eye(3), zero, zero, zero, zero, zero,
-                                               zero, zero))
+    obs = pack_observation(
+        TrackingObservation(zero, np.eye(3), zero, zero, zero, zero, zero, zero, zero)
+    )
     action, state = policy.predict(obs)
     assert state is None and action.dtype == np.float32
     omega = params.omega_max * (action.astype(float) + 1) / 2

@@ -6,8 +6,8 @@ import pytest
 
 from inertial_gym.models import so3
 from inertial_gym.models.frames import (
-    RigidState,
     T_FLIP,
+    RigidState,
     flip_rotation,
     flip_vector,
     matrix_to_quat,
@@ -18,8 +18,9 @@ from inertial_gym.models.frames import (
 
 
 def _random_state(rng: np.random.Generator) -> RigidState:
-    return RigidState(rng.normal(size=3), so3.exp(rng.normal(size=3)), rng.normal(size=3),
-                      rng.normal(size=3))
+    return RigidState(
+        rng.normal(size=3), so3.exp(rng.normal(size=3)), rng.normal(size=3), rng.normal(size=3)
+    )
 
 
 def test_flip_is_a_proper_rotation_and_its_own_inverse():
@@ -77,8 +78,12 @@ def test_mujoco_velocity_conventions():
         "</worldbody></mujoco>"
     )
     data = mujoco.MjData(model)
-    start = RigidState(np.zeros(3), so3.euler_to_matrix(np.array([0.0, 0.4, 0.3])),
-                       np.array([1.0, 0.0, 0.0]), np.array([0.0, 0.0, 0.5]))
+    start = RigidState(
+        np.zeros(3),
+        so3.euler_to_matrix(np.array([0.0, 0.4, 0.3])),
+        np.array([1.0, 0.0, 0.0]),
+        np.array([0.0, 0.0, 0.5]),
+    )
     data.qpos[:], data.qvel[:] = state_to_mujoco(start)
     mujoco.mj_step(model, data, nstep=100)  # 0.01 s, omega constant (spherical inertia)
     end = state_from_mujoco(data.qpos, data.qvel)

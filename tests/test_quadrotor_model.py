@@ -45,7 +45,8 @@ def test_hover_speed_carries_weight():
     assert np.allclose(tau[1:], 0.0)
     # Thrust-to-weight ratio at full speed, as documented.
     assert 4 * PARAMS.beta * PARAMS.omega_max**2 / (PARAMS.mass * PARAMS.gravity) == (
-        pytest.approx(4.0, rel=2e-3))
+        pytest.approx(4.0, rel=2e-3)
+    )
 
 
 def _compiled_values(model: mujoco.MjModel) -> dict:

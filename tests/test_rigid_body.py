@@ -7,8 +7,12 @@ from inertial_gym.models import rigid_body, so3
 from inertial_gym.models.frames import RigidState
 
 PARAMS = rigid_body.RigidBodyParams(mass=2.0, inertia=np.diag([1.0, 2.0, 3.0]), gravity=9.81)
-START = RigidState(np.zeros(3), so3.exp(np.array([0.2, -0.1, 0.3])), np.array([1.0, 0.5, 0.0]),
-                   np.array([0.3, 1.0, 0.2]))
+START = RigidState(
+    np.zeros(3),
+    so3.exp(np.array([0.2, -0.1, 0.3])),
+    np.array([1.0, 0.5, 0.0]),
+    np.array([0.3, 1.0, 0.2]),
+)
 
 
 def _torque_free(state):
@@ -27,8 +31,9 @@ def test_derivative_matches_finite_difference_of_reference():
     bwd = rigid_body.step_rk4(START, _wrench, PARAMS, -h)
     d = rigid_body.derivative(START, *_wrench(START), PARAMS)
     # Central difference error O(h^2 * third derivative) ~ 1e-8 here.
-    for fd, exact in zip(((f - b) / (2 * h) for f, b in zip(fwd, bwd, strict=True)), d,
-                         strict=True):
+    for fd, exact in zip(
+        ((f - b) / (2 * h) for f, b in zip(fwd, bwd, strict=True)), d, strict=True
+    ):
         assert np.allclose(fd, exact, atol=1e-6)
 
 
@@ -59,8 +64,9 @@ def test_convergence_order(scheme, order):
     errors = []
     for n in (50, 100, 200):
         end = rigid_body.simulate(START, _wrench, PARAMS, 2.0 / n, n, scheme)
-        errors.append(np.linalg.norm(end.p - reference.p)
-                      + so3.geodesic_distance(end.R, reference.R))
+        errors.append(
+            np.linalg.norm(end.p - reference.p) + so3.geodesic_distance(end.R, reference.R)
+        )
     observed = np.log2(np.array(errors[:-1]) / np.array(errors[1:]))
     # Asymptotic range: the observed order sits within 0.3 of the theoretical one.
     assert np.all(np.abs(observed - order) < 0.3), observed

@@ -1,0 +1,216 @@
+"""Tests every registered env passes: API conformance, determinism, bad input, pickling,
+divergence, rendering, and the book's baseline solving the task."""
+
+import pickle
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env
+
+import inertial_gym.envs
+from inertial_gym.controllers import make_baseline
+
+ENV_IDS = list(inertial_gym.envs.ENV_IDS)
+INFO_KEYS = {
+    "time",
+    "position_error",
+    "attitude_error",
+    "is_success",
+    "crashed",
+    "out_of_arena",
+    "diverged",
+}
+
+
+@pytest.fixture(params=ENV_IDS)
+def env_id(request):
+    return request.param
+
+
+def _rollout(env, seed, n_steps, actions_seed=0):
+    obs, _ = env.reset(seed=seed)
+    rng = np.random.default_rng(actions_seed)
+    trace = [obs]
+    for _ in range(n_steps):
+        action = rng.uniform(-1, 1, env.action_space.shape)
+        obs, reward, terminated, truncated, _ = env.step(action)
+        trace.append(np.append(obs, reward))
+        if terminated or truncated:
+            break
+    return trace
+
+
+def test_gymnasium_env_checker(env_id):
+    # Built without gym.make: with a spec, check_env would also open render_mode="human", which
+    # needs a display; here it checks the offscreen mode (test_rendering covers depth too).
+    env_class = gym.envs.registration.load_env_creator(gym.spec(env_id).entry_point)
+    env = env_class(render_mode="rgb_array", width=64, height=48)
+    with pytest.warns(UserWarning, match="alternative render modes"):
+        check_env(env)
+    env.close()
+
+
+def test_human_rendering_without_display_is_a_clear_error(env_id, monkeypatch):
+    monkeypatch.delenv("DISPLAY", raising=False)
+    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
+    with pytest.raises(RuntimeError, match="no display"):
+        gym.make(env_id, render_mode="human")
+
+
+def test_sb3_env_checker(env_id):
+    from stable_baselines3.common.env_checker import check_env as sb3_check_env
+
+    env = gym.make(env_id)
+    sb3_check_env(env, warn=True)
+
+
+def test_seeded_runs_are_bit_identical(env_id):
+    a = _rollout(gym.make(env_id), seed=123, n_steps=60)
+    b = _rollout(gym.make(env_id), seed=123, n_steps=60)
+    c = _rollout(gym.make(env_id), seed=124, n_steps=60)
+    assert len(a) == len(b) and all(np.array_equal(x, y) for x, y in zip(a, b, strict=True))
+    assert not np.array_equal(a[0], c[0])
+
+
+def test_reset_info_and_spaces(env_id):
+    env = gym.make(env_id)
+    obs, info = env.reset(seed=0)
+    assert env.observation_space.contains(obs)
+    assert INFO_KEYS <= set(info)
+    _, _, _, _, info = env.step(env.action_space.sample())
+    assert INFO_KEYS <= set(info)
+
+
+@pytest.mark.parametrize("bad", ["nan", "inf", "short", "long", "matrix"])
+def test_bad_actions_raise_and_leave_state(env_id, bad):
+    env = gym.make(env_id)
+    env.reset(seed=0)
+    inner = env.unwrapped
+    n = env.action_space.shape[0]
+    action = {
+        "nan": np.full(n, np.nan),
+        "inf": np.r_[np.inf, np.zeros(n - 1)],
+        "short": np.zeros(n - 1),
+        "long": np.zeros(n + 1),
+        "matrix": np.zeros((1, n)),
+    }[bad]
+    before = (inner.data.qpos.copy(), inner.data.qvel.copy(), inner.data.time)
+    with pytest.raises(ValueError, match="action must"):
+        env.step(action)
+    assert np.array_equal(inner.data.qpos, before[0]) and np.array_equal(inner.data.qvel, before[1])
+    assert inner.data.time == before[2]
+    env.step(np.zeros(n))  # the env still works
+
+
+def test_out_of_range_actions_are_clipped(env_id):
+    a, b = gym.make(env_id), gym.make(env_id)
+    a.reset(seed=5)
+    b.reset(seed=5)
+    n = a.action_space.shape[0]
+    obs_a = a.step(np.full(n, 7.0))[0]
+    obs_b = b.step(np.ones(n))[0]
+    assert np.array_equal(obs_a, obs_b)
+
+
+def test_unknown_options_and_arguments(env_id):
+    env = gym.make(env_id)
+    with pytest.raises(ValueError, match="unknown reset options"):
+        env.reset(seed=0, options={"gravity": 0})
+    with pytest.raises(ValueError, match="unknown scenario"):
+        env.reset(seed=0, options={"scenario": "moon"})
+    with pytest.raises(ValueError, match="unknown scenario"):
+        gym.make(env_id, scenario="moon")
+    with pytest.raises(TypeError, match="unknown arguments"):
+        gym.make(env_id, colour="red")
+    with pytest.raises(ValueError, match="unknown reward weights"):
+        gym.make(env_id, reward_weights={"speed": 1.0})
+    obs, _ = env.reset(seed=0, options={"scenario": "book"})
+    assert env.observation_space.contains(obs)
+
+
+def test_pickle_round_trip(env_id):
+    env = gym.make(env_id)
+    clone = pickle.loads(pickle.dumps(env))
+    a = _rollout(env, seed=9, n_steps=20)
+    b = _rollout(clone, seed=9, n_steps=20)
+    assert all(np.array_equal(x, y) for x, y in zip(a, b, strict=True))
+
+
+def test_subproc_vec_env(env_id):
+    from stable_baselines3.common.env_util import make_vec_env
+    from stable_baselines3.common.vec_env import SubprocVecEnv
+
+    # "module:id" makes gym.make import inertial_gym.envs in the fresh worker processes.
+    venv = make_vec_env(f"inertial_gym.envs:{env_id}", n_envs=2, seed=0, vec_env_cls=SubprocVecEnv)
+    try:
+        obs = venv.reset()
+        policy = make_baseline(gym.make(env_id))
+        for _ in range(5):
+            obs, rewards, dones, infos = venv.step(policy.predict(obs)[0])
+        assert obs.shape == (2, *venv.observation_space.shape) and np.all(np.isfinite(rewards))
+    finally:
+        venv.close()
+
+
+def test_diverging_physics_ends_episode_and_reset_is_clean(env_id):
+    env = gym.make(env_id)
+    env.reset(seed=0)
+    env.unwrapped.data.qvel[:] = 1e12  # beyond MuJoCo's mjMAXVAL: it flags and resets the state
+    obs, reward, terminated, truncated, info = env.step(np.zeros(env.action_space.shape))
+    assert terminated and info["diverged"] and np.all(np.isfinite(obs))
+    obs, info = env.reset(seed=0)
+    assert not info["diverged"] and np.all(np.isfinite(obs))
+    _, _, terminated, _, info = env.step(np.zeros(env.action_space.shape))
+    assert not info["diverged"] and not terminated
+
+
+def test_rendering(env_id):
+    env = gym.make(env_id, render_mode="rgb_array", width=160, height=120)
+    env.reset(seed=0)
+    frame = env.render()
+    assert frame.shape == (120, 160, 3) and frame.dtype == np.uint8
+    assert frame.std() > 5  # a scene, not a blank buffer
+    env.close()
+    depth = gym.make(env_id, render_mode="depth_array", width=160, height=120)
+    depth.reset(seed=0)
+    assert depth.render().shape == (120, 160)
+    depth.close()
+
+
+def test_baseline_solves_default_task(env_id):
+    """The book's controller reaches the target on random starts (all seeds, no crash)."""
+    env = gym.make(env_id)
+    policy = make_baseline(env)
+    for seed in range(3):
+        obs, info = env.reset(seed=seed)
+        done = False
+        while not done:
+            obs, _, terminated, truncated, info = env.step(policy.predict(obs)[0])
+            done = terminated or truncated
+        assert truncated and not terminated, info
+        assert info["is_success"], info
+
+
+def test_baseline_book_scenario(env_id):
+    env = gym.make(env_id, scenario="book")
+    policy = make_baseline(env)
+    obs, info = env.reset(seed=0)
+    errors = []
+    done = False
+    while not done:
+        obs, _, terminated, truncated, info = env.step(policy.predict(obs)[0])
+        errors.append(info["position_error"])
+        done = terminated or truncated
+    assert not terminated
+    assert errors[-1] < 0.1 * errors[0]
+
+
+def test_sb3_ppo_trains(env_id):
+    from stable_baselines3 import PPO
+
+    env = gym.make(env_id)
+    model = PPO("MlpPolicy", env, n_steps=64, batch_size=32, n_epochs=1, seed=0, device="cpu")
+    model.learn(total_timesteps=128)
+    action, _ = model.predict(env.reset(seed=0)[0], deterministic=True)
+    assert env.action_space.contains(action)
