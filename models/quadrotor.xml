@@ -3,8 +3,9 @@
      models/quadrotor.py (QuadrotorParams) for the one source of every number written here. -->
 <mujoco model="quadrotor">
   <compiler autolimits="true" angle="radian"/>
-  <!-- RK4: the dynamics are smooth (no contact in flight), so RK4 lets MuJoCo follow the book's
-       equations (4.2) to ~1e-9 at the book's dt = 0.01 s; the agreement script prints the table. -->
+  <!-- RK4: the dynamics are smooth (no contact in flight), so MuJoCo's RK4 (4th order for free
+       bodies since MuJoCo 4.0) follows the book's equations (4.2) to ~5e-10 relative at the book's
+       dt = 0.01 s over 10 s of tumbling flight; scripts/agreement.py prints the table. -->
   <option timestep="0.01" integrator="RK4" gravity="0 0 -9.81"/>
 
   <visual>

@@ -153,7 +153,8 @@ def test_subproc_vec_env(env_id):
         venv.close()
 
 
-def test_diverging_physics_ends_episode_and_reset_is_clean(env_id):
+def test_diverging_physics_ends_episode_and_reset_is_clean(env_id, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)  # MuJoCo logs its warning to ./MUJOCO_LOG.TXT
     env = gym.make(env_id)
     env.reset(seed=0)
     env.unwrapped.data.qvel[:] = 1e12  # beyond MuJoCo's mjMAXVAL: it flags and resets the state
