@@ -92,3 +92,15 @@ def test_mujoco_velocity_conventions():
     # v_r rotates against the body: the world velocity R v_r stays constant without forces.
     assert np.allclose(end.R @ end.v_r, start.R @ start.v_r, atol=1e-10)
     assert np.allclose(end.p, start.R @ start.v_r * h, atol=1e-10)
+
+
+def test_single_and_batched_quaternion_paths_agree():
+    """One quaternion goes through MuJoCo's C routines, a batch through numpy: same results."""
+    rng = np.random.default_rng(4)
+    q = rng.normal(size=(20, 4))
+    q /= np.linalg.norm(q, axis=1, keepdims=True)
+    batched_R = quat_to_matrix(q)
+    batched_q = matrix_to_quat(batched_R)
+    for i in range(20):
+        assert np.allclose(quat_to_matrix(q[i]), batched_R[i], atol=1e-15)
+        assert np.allclose(matrix_to_quat(batched_R[i]), batched_q[i], atol=1e-12)
