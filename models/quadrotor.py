@@ -3,9 +3,9 @@
 Book frames (z down). Rotors i = 1..4 sit at (0, l, 0), (-l, 0, 0), (0, -l, 0), (l, 0, 0) in the
 body frame (right, rear, left, front); rotor i spinning at omega_i (rad/s) pushes with
 beta*omega_i*|omega_i| along the body's -z axis (up) and reacts with a yaw torque
-+-delta*omega_i*|omega_i|. `QuadrotorParams` is the one source of every number; `quadrotor.xml` holds
-the same values so that it can be opened on its own, and `build_model` writes the parameters into it
-(a test proves that the file and the parameters agree).
++-delta*omega_i*|omega_i|. `QuadrotorParams` is the one source of every number; `quadrotor.xml`
+holds the same values so that it can be opened on its own, and `build_model` writes the parameters
+into it (a test proves that the file and the parameters agree).
 """
 
 from __future__ import annotations
@@ -73,7 +73,7 @@ class QuadrotorParams:
 
 
 def rotor_wrench(omega: np.ndarray, params: QuadrotorParams) -> np.ndarray:
-    """(tau0, tau1, tau2, tau3) of §4.3 for rotor speeds omega (..., 4): thrust (N), torques (N m)."""
+    """(tau0, tau1, tau2, tau3) of §4.3 for rotor speeds omega (..., 4): thrust N, torques N m."""
     omega = np.asarray(omega, dtype=float)
     return np.einsum("ij,...j->...i", params.mixing_matrix, omega * np.abs(omega))
 
@@ -103,9 +103,7 @@ def constant_speed_wrench(omega: np.ndarray, params: QuadrotorParams):
 
 def hover_state(altitude_m: float = 2.0) -> RigidState:
     """Level, motionless state at the given altitude above the floor (book frame: z = -altitude)."""
-    return RigidState(
-        np.array([0.0, 0.0, -altitude_m]), np.eye(3), np.zeros(3), np.zeros(3)
-    )
+    return RigidState(np.array([0.0, 0.0, -altitude_m]), np.eye(3), np.zeros(3), np.zeros(3))
 
 
 def build_model(params: QuadrotorParams | None = None, xml_path: Path = XML_PATH) -> mujoco.MjModel:

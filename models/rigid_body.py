@@ -96,7 +96,10 @@ def step_rk4(state: RigidState, wrench: Wrench, params: RigidBodyParams, dt: flo
     k3 = f(add(state, k2, dt / 2))
     k4 = f(add(state, k3, dt))
     nxt = RigidState(
-        *(x + dt / 6 * (a + 2 * b + 2 * c + d) for x, a, b, c, d in zip(state, k1, k2, k3, k4, strict=True))
+        *(
+            x + dt / 6 * (a + 2 * b + 2 * c + d)
+            for x, a, b, c, d in zip(state, k1, k2, k3, k4, strict=True)
+        )
     )
     return nxt._replace(R=so3.project(nxt.R))
 

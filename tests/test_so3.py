@@ -11,8 +11,9 @@ import numpy as np
 import pytest
 from hypothesis import example, given, settings
 from hypothesis import strategies as st
-from inertial_gym.models import so3
 from scipy.spatial.transform import Rotation
+
+from inertial_gym.models import so3
 
 TOL = 1e-12  # see module docstring
 settings.register_profile("so3", max_examples=60, deadline=None)

@@ -1,0 +1,399 @@
+"""Helpers shared by the scripts of this folder: policies, episodes, videos, tables, rendering.
+
+The scripts import it as `common` (run as `python scripts/NAME.py`, their folder is on sys.path).
+Import it before anything that imports mujoco: on a machine without a display it selects
+MuJoCo's EGL backend (MuJoCo reads MUJOCO_GL once, on its first import), and it turns a missing
+EGL into one line saying what to install instead of a traceback.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import sys
+import warnings
+import zipfile
+from collections import Counter
+from collections.abc import Callable, Sequence
+from pathlib import Path
+from typing import Any, Protocol
+
+if "MUJOCO_GL" not in os.environ and not os.environ.get("DISPLAY"):
+    os.environ["MUJOCO_GL"] = "egl"
+
+import gymnasium as gym
+import imageio.v2 as imageio
+import numpy as np
+from tqdm import tqdm
+
+EGL_PACKAGES = "libegl1 libegl-mesa0 libgl1-mesa-dri"
+SB3_ALGORITHMS = ("PPO", "SAC", "TD3", "A2C", "DDPG")
+
+
+def rendering_error(problem: str, error: BaseException, *, on_import: bool = False) -> str:
+    """One line saying why MuJoCo cannot render offscreen and what to install or set instead.
+
+    `on_import`: MuJoCo itself failed to import, which MUJOCO_GL=disable avoids for scripts
+    that render nothing.
+    """
+    backend = os.environ.get("MUJOCO_GL") or "glfw"
+    cause = str(error).strip().split("\n")[0].split(". ")[0] or type(error).__name__
+    install = f"the Debian packages {EGL_PACKAGES} (apt-get install {EGL_PACKAGES})"
+    no_rendering = ", or disable to render nothing" if on_import else ""
+    if backend == "egl":
+        return (
+            f"error: offscreen rendering needs EGL: {problem} ({cause}); "
+            f"install {install}, or set MUJOCO_GL=osmesa or glfw{no_rendering}"
+        )
+    return (
+        f"error: offscreen rendering failed with MUJOCO_GL={backend}: {problem} ({cause}); "
+        f"set MUJOCO_GL=egl, which needs {install}{no_rendering}"
+    )
+
+
+try:  # importing MuJoCo loads the MUJOCO_GL backend's libraries: a missing libEGL fails here
+    import mujoco
+except (AttributeError, OSError, RuntimeError) as import_error:
+    sys.exit(
+        rendering_error("MuJoCo could not load its OpenGL library", import_error, on_import=True)
+    )
+
+from inertial_gym.controllers import make_baseline  # noqa: E402 (after the guarded import)
+from inertial_gym.envs import ENV_IDS  # noqa: E402 (importing it registers the envs)
+
+
+class Policy(Protocol):
+    """What the scripts need of a policy: stable-baselines3's `predict`."""
+
+    def predict(
+        self,
+        observation: np.ndarray,
+        state: Any = None,
+        episode_start: np.ndarray | None = None,
+        deterministic: bool = True,
+    ) -> tuple[np.ndarray, Any]: ...
+
+
+# -- envs and policies ----------------------------------------------------------------------------
+def env_name(env_id: str) -> str:
+    """Short lower-case name for file names: "inertial_gym/Quadrotor-v0" -> "quadrotor"."""
+    return env_id.split("/")[-1].rsplit("-v", 1)[0].lower()
+
+
+def env_ids(choice: str) -> list[str]:
+    """The env ids a script's `--env` stands for: one registered id, or "all" of ENV_IDS."""
+    return list(ENV_IDS) if choice == "all" else [choice]
+
+
+def make_env(
+    env_id: str, *, render: bool = False, scenario: str | None = None, **kwargs: Any
+) -> gym.Env:
+    """`gym.make(env_id)` (with its TimeLimit), rendering to arrays if `render`.
+
+    `scenario` and `kwargs` (e.g. `camera_name`, `width`, `height`) go to the env; a camera name
+    the model does not have raises ValueError (MuJoCo would silently use its free camera).
+    """
+    if scenario is not None:
+        kwargs["scenario"] = scenario
+    env = gym.make(env_id, render_mode="rgb_array" if render else None, **kwargs)
+    camera = kwargs.get("camera_name")
+    if camera is not None and camera not in camera_names(env):
+        env.close()
+        raise ValueError(
+            f"{env_id} has no camera {camera!r}; its cameras: {', '.join(camera_names(env))}"
+        )
+    return env
+
+
+def camera_names(env: gym.Env) -> list[str]:
+    """Names of the cameras in the env's MuJoCo model."""
+    model = env.unwrapped.model
+    return [model.camera(i).name for i in range(model.ncam)]
+
+
+def sb3_algorithm(path: Path) -> str:
+    """Which stable-baselines3 algorithm saved the model zip at `path`.
+
+    The zip names only the policy class (shared by PPO and A2C, and by TD3 and DDPG), so this
+    reads the hyperparameters saved next to it in the zip's `data` entry.
+    """
+    try:
+        with zipfile.ZipFile(path) as archive:
+            data = json.loads(archive.read("data"))
+    except (zipfile.BadZipFile, KeyError, json.JSONDecodeError) as error:
+        raise ValueError(f"{path} is not a stable-baselines3 model zip ({error})") from None
+    if "clip_range" in data:
+        return "PPO"
+    if "gae_lambda" in data:
+        return "A2C"
+    if "target_entropy" in data:
+        return "SAC"
+    if "policy_delay" in data:  # DDPG is TD3 without its delay and target-smoothing tricks
+        return "DDPG" if data["policy_delay"] == 1 and data["target_noise_clip"] == 0 else "TD3"
+    raise ValueError(f"cannot tell which of {', '.join(SB3_ALGORITHMS)} saved {path}")
+
+
+def load_policy(env: gym.Env, spec: str) -> Policy:
+    """The env's baseline for spec "baseline", else the stable-baselines3 model saved at `spec`.
+
+    Raises ValueError if the file is missing, is not an SB3 zip, or was trained on other spaces,
+    and ImportError if stable-baselines3 is not installed (`pip install inertial-gym[rl]`).
+    """
+    if spec == "baseline":
+        return make_baseline(env)
+    path = Path(spec)
+    if not path.is_file():
+        raise ValueError(f"no policy file {path}: give 'baseline' or a stable-baselines3 .zip")
+    algorithm = sb3_algorithm(path)
+    try:
+        import stable_baselines3  # here: the baseline needs neither SB3 nor torch
+    except ImportError as error:
+        raise ImportError(f"loading {path} needs stable-baselines3: {error}") from None
+
+    model = getattr(stable_baselines3, algorithm).load(path, device="cpu")
+    for name in ("observation_space", "action_space"):
+        trained, wanted = getattr(model, name).shape, getattr(env, name).shape
+        if trained != wanted:
+            raise ValueError(
+                f"{path} ({algorithm}) was trained with an {name} of shape {trained}, "
+                f"but {env.spec.id} has {wanted}"
+            )
+    return model
+
+
+def policy_label(spec: str) -> str:
+    """Short name of a policy spec for file names: "baseline" or the zip's stem."""
+    return spec if spec == "baseline" else Path(spec).stem
+
+
+# -- rendering and videos -------------------------------------------------------------------------
+def check_rendering() -> None:
+    """Exit with one line if MuJoCo cannot open an offscreen OpenGL context (e.g. no EGL driver).
+
+    A failed context inside Gymnasium's renderer also prints noise from its destructor, so this
+    probes with a bare context first.
+    """
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")  # glfw warns before it fails; the exit line says why
+            context = mujoco.GLContext(16, 16)
+            context.make_current()
+            empty = mujoco.MjModel.from_xml_string("<mujoco/>")
+            mujoco.MjrContext(empty, mujoco.mjtFontScale.mjFONTSCALE_100).free()
+            context.free()
+    except Exception as error:  # each backend fails its own way: ImportError, RuntimeError, ...
+        sys.exit(rendering_error("no OpenGL context could be created", error))
+
+
+def check_video_size(width: int, height: int) -> None:
+    """H.264 in yuv420p (the format every player reads) needs even, positive sizes."""
+    if width <= 0 or height <= 0 or width % 2 or height % 2:
+        raise ValueError(f"video width and height must be even and positive, got {width}x{height}")
+
+
+class VideoRecorder:
+    """Renders an env while an episode runs and writes the frames to an mp4 (H.264, yuv420p).
+
+    Frame k shows the state nearest to k / fps seconds after the reset; `fps` defaults to the
+    env's `render_fps` (one frame a step) and may be lower (steps are skipped), not higher.
+    With `seconds`, frames stop after that much simulated time; the episode may go on.
+    Exits with one line if MuJoCo cannot render offscreen. Use as a context manager.
+    """
+
+    def __init__(
+        self,
+        env: gym.Env,
+        path: Path,
+        fps: float | None = None,
+        seconds: float | None = None,
+        progress: bool = True,
+    ) -> None:
+        render_fps = env.metadata["render_fps"]
+        self.fps = fps or render_fps
+        if not 0 < self.fps <= render_fps:
+            raise ValueError(f"fps must be in (0, {render_fps}] for {env.spec.id}, got {fps}")
+        self.width, self.height = env.unwrapped.width, env.unwrapped.height
+        check_video_size(self.width, self.height)
+        check_rendering()
+        self.env, self.path, self.frames = env, Path(path), 0
+        self._half_step = env.unwrapped.dt / 2
+        episode_s = env.spec.max_episode_steps * env.unwrapped.dt
+        self._max_frames = math.ceil(min(seconds or episode_s, episode_s) * self.fps - 1e-9)
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        self._writer = imageio.get_writer(
+            self.path,
+            format="FFMPEG",
+            fps=self.fps,
+            codec="libx264",
+            pixelformat="yuv420p",
+            macro_block_size=2,
+            ffmpeg_log_level="error",
+        )  # macro_block_size=2: sizes are even (checked), so imageio never rescales
+        self._bar = tqdm(
+            total=self._max_frames,
+            desc="frames",
+            unit="frame",
+            leave=False,
+            disable=None if progress else True,  # None: only on a terminal
+        )
+
+    def capture(self, time_s: float) -> None:
+        """Render the current state if a frame is due at `time_s` seconds after the reset."""
+        if self.frames >= self._max_frames or time_s + self._half_step < self.frames / self.fps:
+            return
+        frame = self.env.render()
+        if frame.shape != (self.height, self.width, 3):
+            raise RuntimeError(f"the env rendered {frame.shape}, not {self.height, self.width}")
+        self._writer.append_data(frame)
+        self.frames += 1
+        self._bar.update()
+
+    @property
+    def duration_s(self) -> float:
+        """Length of the video written so far, s."""
+        return self.frames / self.fps
+
+    def close(self) -> None:
+        self._bar.close()
+        self._writer.close()
+
+    def __enter__(self) -> VideoRecorder:
+        return self
+
+    def __exit__(self, *exc_info: object) -> None:
+        self.close()
+
+
+# -- episodes -------------------------------------------------------------------------------------
+def run_episode(
+    env: gym.Env,
+    policy: Policy,
+    seed: int,
+    *,
+    max_seconds: float | None = None,
+    recorder: VideoRecorder | None = None,
+) -> dict[str, Any]:
+    """Run one deterministic episode from `env.reset(seed=seed)` and return its metrics.
+
+    The episode ends when the env terminates or truncates, or after `max_seconds` of simulated
+    time. Errors are the env's `info` after each step (means over the steps, "final" at the end);
+    `success` is `info["is_success"]` at the end and `end` says why the episode stopped.
+    `recorder`, if given, captures frames as the episode runs.
+    """
+    obs, info = env.reset(seed=seed)
+    dt = env.unwrapped.dt
+    if recorder is not None:
+        recorder.capture(0.0)
+    total_reward, position_errors, attitude_errors = 0.0, [], []
+    steps, end = 0, ""
+    while not end:
+        action, _ = policy.predict(obs, deterministic=True)
+        obs, reward, terminated, truncated, info = env.step(action)
+        steps += 1
+        total_reward += float(reward)
+        position_errors.append(info["position_error"])
+        attitude_errors.append(info["attitude_error"])
+        end = episode_end(info, terminated, truncated)
+        if not end and max_seconds is not None and steps * dt >= max_seconds - dt / 2:
+            end = "stopped"
+        if recorder is not None:
+            recorder.capture(steps * dt)
+    return {
+        "env": env.spec.id,
+        "seed": seed,
+        "return": total_reward,
+        "final_position_error_m": position_errors[-1],
+        "mean_position_error_m": float(np.mean(position_errors)),
+        "final_attitude_error_rad": attitude_errors[-1],
+        "mean_attitude_error_rad": float(np.mean(attitude_errors)),
+        "success": bool(info["is_success"]),
+        "end": end,
+        "steps": steps,
+        "seconds": steps * dt,
+    }
+
+
+def episode_end(info: dict[str, Any], terminated: bool, truncated: bool) -> str:
+    """Why an inertial_gym episode stopped at this step ("" while it goes on)."""
+    if info["crashed"]:
+        return "crashed"
+    if info["out_of_arena"]:
+        return "out of arena"
+    if info["diverged"]:
+        return "diverged"
+    if terminated:
+        return "terminated"
+    return "time limit" if truncated else ""
+
+
+# -- tables ---------------------------------------------------------------------------------------
+EPISODE_COLUMNS = (
+    ("return", "return"),
+    ("final_position_error_m", "final pos. err. (m)"),
+    ("mean_position_error_m", "mean pos. err. (m)"),
+    ("final_attitude_error_rad", "final att. err. (rad)"),
+    ("mean_attitude_error_rad", "mean att. err. (rad)"),
+)
+
+
+def markdown_table(headers: Sequence[str], rows: Sequence[Sequence[str]]) -> str:
+    """A GitHub-flavoured markdown table, columns padded to their widest cell."""
+    widths = [max(len(str(cell)) for cell in column) for column in zip(headers, *rows, strict=True)]
+
+    def line(cells: Sequence[str]) -> str:
+        return "| " + " | ".join(str(c).ljust(w) for c, w in zip(cells, widths, strict=True)) + " |"
+
+    return "\n".join([line(headers), line(["-" * w for w in widths]), *map(line, rows)])
+
+
+def _number(x: float) -> str:
+    return f"{x:.1f}" if abs(x) >= 100 else f"{x:.3g}"
+
+
+def episodes_table(results: Sequence[dict[str, Any]]) -> str:
+    """One row per episode of `run_episode` results."""
+    headers = ["env", "seed", *(label for _, label in EPISODE_COLUMNS), "success", "end", "steps"]
+    rows = [
+        [
+            r["env"],
+            str(r["seed"]),
+            *(_number(r[key]) for key, _ in EPISODE_COLUMNS),
+            "yes" if r["success"] else "no",
+            r["end"],
+            str(r["steps"]),
+        ]
+        for r in results
+    ]
+    return markdown_table(headers, rows)
+
+
+def summary_table(results: Sequence[dict[str, Any]]) -> str:
+    """One row per env: mean ± std (over episodes) of each metric, successes and how runs ended."""
+    headers = [
+        "env",
+        "episodes",
+        *(label for _, label in EPISODE_COLUMNS),
+        "success",
+        "ends",
+        "steps",
+    ]
+    rows = []
+    for env_id in dict.fromkeys(r["env"] for r in results):
+        runs = [r for r in results if r["env"] == env_id]
+        ends = Counter(r["end"] for r in runs)
+        rows.append(
+            [
+                env_id,
+                str(len(runs)),
+                *(_mean_std([r[key] for r in runs]) for key, _ in EPISODE_COLUMNS),
+                f"{sum(r['success'] for r in runs)}/{len(runs)}",
+                ", ".join(f"{n}× {end}" for end, n in ends.items()),
+                _mean_std([r["steps"] for r in runs], "{:.0f}".format),
+            ]
+        )
+    return markdown_table(headers, rows)
+
+
+def _mean_std(values: Sequence[float], fmt: Callable[[float], str] = _number) -> str:
+    return f"{fmt(float(np.mean(values)))} ± {fmt(float(np.std(values)))}"

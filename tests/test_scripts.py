@@ -1,0 +1,172 @@
+"""The scripts end to end (in subprocesses, as a user runs them) and their shared helpers.
+
+Videos are read back with imageio to check their frame count, size and content. A missing EGL is
+simulated two ways: empty libEGL.so* files first on LD_LIBRARY_PATH (libegl1 not installed:
+importing mujoco fails) and a libglvnd vendor list that names no driver (libegl-mesa0 not
+installed: creating the context fails).
+"""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import gymnasium as gym
+import imageio.v2 as imageio
+import numpy as np
+import pytest
+
+import inertial_gym.envs  # noqa: F401 (registers the envs)
+
+ROOT = Path(__file__).resolve().parents[1]
+SCRIPTS = ROOT / "scripts"
+ENV_ID = "inertial_gym/Quadrotor-v0"
+SUMMARY_LABELS = ("return", "final pos. err. (m)", "mean att. err. (rad)", "success", "steps")
+
+
+def run_script(name: str, *args: str, env: dict[str, str] | None = None, check: bool = True):
+    """Run scripts/`name` with MUJOCO_GL=egl (plus `env`) from the repository root."""
+    environment = {**os.environ, "MUJOCO_GL": "egl", **(env or {})}
+    result = subprocess.run(
+        [sys.executable, str(SCRIPTS / name), *args],
+        cwd=ROOT,
+        env=environment,
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    if check:
+        assert result.returncode == 0, result.stderr
+    return result
+
+
+def read_video(path: Path) -> tuple[list[np.ndarray], dict]:
+    """All frames of an mp4 and its metadata (iterated: the reader's length is unknown)."""
+    assert path.is_file() and path.stat().st_size > 0
+    with imageio.get_reader(path) as reader:
+        frames = [frame for frame in reader]  # not list(reader): it asks for a length (inf)
+        return frames, reader.get_meta_data()
+
+
+def test_run_baseline_prints_tables_and_writes_video(tmp_path: Path) -> None:
+    video = tmp_path / "{env}.mp4"
+    result = run_script(
+        "run_baseline.py",
+        *("--episodes", "1", "--video", str(video), "--video-seconds", "1", "--video-fps", "10"),
+    )
+    assert "## Episodes" in result.stdout and "## Summary" in result.stdout
+    for label in SUMMARY_LABELS:
+        assert label in result.stdout
+    episode_rows = [line for line in result.stdout.splitlines() if line.startswith(f"| {ENV_ID}")]
+    assert len(episode_rows) == 2  # one episode, one summary
+    frames, meta = read_video(tmp_path / "quadrotor.mp4")
+    assert len(frames) == 10 and meta["fps"] == 10
+    assert all(frame.shape == (480, 640, 3) for frame in frames)
+    assert frames[0].std() > 10, "the frame is blank"
+
+
+def test_run_baseline_runs_a_saved_sb3_model(tmp_path: Path) -> None:
+    ppo = pytest.importorskip("stable_baselines3").PPO
+    path = tmp_path / "ppo_tiny.zip"
+    ppo("MlpPolicy", gym.make(ENV_ID), policy_kwargs={"net_arch": [8]}, device="cpu").save(path)
+    result = run_script("run_baseline.py", "--episodes", "1", "--no-video", "--policy", str(path))
+    assert f"policy {path}" in result.stdout and ENV_ID in result.stdout
+
+
+def test_render_video_writes_the_requested_frames(tmp_path: Path) -> None:
+    out = tmp_path / "clip.mp4"
+    result = run_script(
+        "render_video.py", "--seconds", "1", "--width", "320", "--height", "240", "--out", str(out)
+    )
+    frames, meta = read_video(out)
+    fps = gym.make(ENV_ID).metadata["render_fps"]
+    assert len(frames) == fps and meta["fps"] == fps  # one frame a step for 1 s
+    assert all(frame.shape == (240, 320, 3) for frame in frames)
+    assert frames[0].std() > 10, "the frame is blank"
+    assert str(out) in result.stdout and f"{fps} frames" in result.stdout
+
+
+@pytest.mark.parametrize(
+    "args",
+    [("--width", "321"), ("--camera", "no_such_camera"), ("--fps", "1000"), ("--policy", "x.zip")],
+)
+def test_render_video_rejects_bad_arguments(tmp_path: Path, args: tuple[str, str]) -> None:
+    result = run_script("render_video.py", *args, "--out", str(tmp_path / "x.mp4"), check=False)
+    assert result.returncode != 0 and "error:" in result.stderr
+    assert not (tmp_path / "x.mp4").exists()
+
+
+def test_benchmark_prints_every_column() -> None:
+    result = run_script("benchmark.py", "--seconds", "0.05", "--repeats", "1", "--batch", "8")
+    header = next(line for line in result.stdout.splitlines() if line.startswith("| env "))
+    for column in ("gym.make", "unwrapped", "raw mj_step", "make/raw", "overhead", "baseline"):
+        assert column in header
+    row = next(line for line in result.stdout.splitlines() if line.startswith(f"| {ENV_ID}"))
+    assert "n/a" not in row and row.count("|") == header.count("|")
+
+
+@pytest.fixture(params=["libEGL missing", "no EGL driver"])
+def missing_egl(request: pytest.FixtureRequest, tmp_path: Path) -> dict[str, str]:
+    """Environment variables under which this process's EGL cannot work."""
+    if request.param == "libEGL missing":
+        for name in ["libEGL.so", *(f"libEGL.so.{i}" for i in range(10))]:
+            (tmp_path / name).touch()  # dlopen stops at the first file found, and fails on it
+        return {
+            "LD_LIBRARY_PATH": os.pathsep.join(
+                [str(tmp_path), os.environ.get("LD_LIBRARY_PATH", "")]
+            )
+        }
+    return {"__EGL_VENDOR_LIBRARY_FILENAMES": str(tmp_path / "none.json")}
+
+
+def test_missing_egl_exits_with_one_line(tmp_path: Path, missing_egl: dict[str, str]) -> None:
+    out = tmp_path / "x.mp4"
+    result = run_script(
+        "render_video.py", "--seconds", "0.1", "--out", str(out), env=missing_egl, check=False
+    )
+    if result.returncode == 0:
+        pytest.skip("this machine's libEGL ignores the simulation")
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1, result.stderr
+    assert lines[0].startswith("error: offscreen rendering needs EGL")
+    assert "apt-get install libegl1 libegl-mesa0 libgl1-mesa-dri" in lines[0]
+    assert not out.exists()
+
+
+@pytest.fixture
+def common(monkeypatch: pytest.MonkeyPatch):
+    """The scripts' helper module, imported as the scripts import it."""
+    monkeypatch.syspath_prepend(str(SCRIPTS))
+    import common
+
+    return common
+
+
+def test_sb3_algorithm_is_read_from_the_zip(tmp_path: Path, common) -> None:
+    sb3 = pytest.importorskip("stable_baselines3")
+    env = gym.make(ENV_ID)
+    for name in common.SB3_ALGORITHMS:
+        kwargs = {"policy_kwargs": {"net_arch": [8]}, "device": "cpu"}
+        if name in ("SAC", "TD3", "DDPG"):
+            kwargs["buffer_size"] = 10
+        path = tmp_path / f"{name}.zip"
+        getattr(sb3, name)("MlpPolicy", env, **kwargs).save(path)
+        assert common.sb3_algorithm(path) == name
+        policy = common.load_policy(env, str(path))
+        assert type(policy).__name__ == name
+        action, _ = policy.predict(env.reset(seed=0)[0], deterministic=True)
+        assert env.action_space.contains(action)
+    (tmp_path / "bad.zip").write_text("not a zip")
+    with pytest.raises(ValueError, match="not a stable-baselines3 model"):
+        common.load_policy(env, str(tmp_path / "bad.zip"))
+
+
+def test_markdown_table_pads_columns(common) -> None:
+    table = common.markdown_table(["a", "long header"], [["xyz", "1"]])
+    assert table.splitlines() == [
+        "| a   | long header |",
+        "| --- | ----------- |",
+        "| xyz | 1           |",
+    ]
