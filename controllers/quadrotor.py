@@ -35,13 +35,32 @@ def thrust_attitude(f_world: np.ndarray, heading: np.ndarray) -> np.ndarray:
     return np.stack([x_d, y_d, z_d], axis=-1)
 
 
+def limit_tilt(f_world: np.ndarray, weight: float, max_tilt: float, min_lift: float) -> np.ndarray:
+    """Keep a wanted world force (book frame, z down) where rotors can produce it.
+
+    The positioner (5.2) may ask for any acceleration, but a quadrotor's thrust points along its
+    body's up axis: a force pointing down would turn the vehicle over. The upward part is kept
+    at least `min_lift` times the weight and the horizontal part within `max_tilt` (rad) of the
+    vertical, which only bites far from the target (the book's analysis holds inside the cone).
+    """
+    up = np.maximum(-f_world[..., 2], min_lift * weight)
+    horizontal = f_world[..., :2]
+    norm = np.linalg.norm(horizontal, axis=-1, keepdims=True)
+    limit = np.tan(max_tilt) * up[..., None]
+    horizontal = horizontal * np.minimum(1.0, limit / np.maximum(norm, 1e-12))
+    return np.concatenate([horizontal, -up[..., None]], axis=-1)
+
+
 class QuadrotorBaseline(BaselinePolicy):
     """Position and heading tracking for `inertial_gym/Quadrotor-v0`.
 
     Gains: the positioner's error polynomial (s + 1)^2 (alpha0 = 1, alpha1 = 2, the book's §5.3
     example) and a four times faster attitude loop, (s + 4)^2, so that the orientation settles
     before the position needs it (time-scale separation; R_d' and R_d'' are then neglected).
-    Uses only the nominal parameters m, I, beta, delta, l, omega_max given at construction.
+    Two limits keep the under-actuated vehicle upright where the book's fully-actuated analysis
+    does not hold: the wanted force stays in a cone of `max_tilt` about the vertical (see
+    `limit_tilt`) and the heading command moves at most `max_heading_step` ahead of the current
+    heading. Uses only the nominal parameters m, I, beta, delta, l, omega_max.
     """
 
     def __init__(
@@ -50,12 +69,28 @@ class QuadrotorBaseline(BaselinePolicy):
         params: QuadrotorParams | None = None,
         position_gains: tuple[float, float] = (1.0, 2.0),
         attitude_gains: tuple[float, float] = (16.0, 8.0),
+        max_tilt: float = 0.8,
+        min_lift: float = 0.3,
+        max_heading_step: float = 0.5,
     ) -> None:
         super().__init__(action_space)
         self.params = params or QuadrotorParams()
         self.position_gains = position_gains
         self.attitude_gains = attitude_gains
+        self.max_tilt = max_tilt
+        self.min_lift = min_lift
+        self.max_heading_step = max_heading_step
         self._mixing_inv = np.linalg.inv(self.params.mixing_matrix)
+
+    def _heading_command(self, R: np.ndarray, att_error_body: np.ndarray) -> np.ndarray:
+        """The target's heading, approached at most `max_heading_step` rad ahead of the current
+        one, so that R_d never asks for a large turn that the geodesic error would take partly
+        through roll and pitch (a half-turn in heading would flip the vehicle)."""
+        R_target = so3.exp(np.einsum("...ij,...j->...i", R, att_error_body)) @ R
+        heading = np.arctan2(R[..., 1, 0], R[..., 0, 0])
+        wanted = np.arctan2(R_target[..., 1, 0], R_target[..., 0, 0])
+        step = np.angle(np.exp(1j * (wanted - heading)))  # wrapped to (-pi, pi]
+        return heading + np.clip(step, -self.max_heading_step, self.max_heading_step)
 
     def act(self, obs: np.ndarray) -> np.ndarray:
         o = unpack_observation(obs)
@@ -72,11 +107,11 @@ class QuadrotorBaseline(BaselinePolicy):
         f_d, _ = acceleration_control(
             p.mass, p.rigid.inertia, p.rigid.g_world, R, o.v_body, w, dv_d, zero
         )  # (5.1)
-        thrust = np.maximum(-f_d[..., 2], 0.0)  # the part of f_r^d along the rotor axis
-        f_world = np.einsum("...ij,...j->...i", R, f_d)
-        R_target = so3.exp(np.einsum("...ij,...j->...i", R, o.att_error_body)) @ R
-        heading = np.arctan2(R_target[..., 1, 0], R_target[..., 0, 0])
-        R_d = thrust_attitude(f_world, heading)
+        f_world = limit_tilt(
+            np.einsum("...ij,...j->...i", R, f_d), p.mass * p.gravity, self.max_tilt, self.min_lift
+        )
+        thrust = np.maximum(-np.einsum("...ji,...j->...i", R, f_world)[..., 2], 0.0)  # along -z_b
+        R_d = thrust_attitude(f_world, self._heading_command(R, o.att_error_body))
         e_r = np.einsum("...ji,...j->...i", R, so3.log(R_d @ np.swapaxes(R, -1, -2)))  # 5.3 step 3
         dw_d = orientator_body(e_r, w, zero, zero, *self.attitude_gains)  # (5.3), R_d' neglected
         _, tau_r = acceleration_control(

@@ -102,6 +102,11 @@ class InertialEnv(MujocoEnv):
         fps = int(np.round(1.0 / (model.opt.timestep * frame_skip)))
         self.metadata = {**type(self).metadata, "render_fps": fps}
         observation_space = spaces.Box(-np.inf, np.inf, (OBSERVATION_DIM,), np.float64)
+        if camera_name is not None:
+            try:
+                model.camera(camera_name)
+            except KeyError as error:  # MuJoCo's message lists the valid names
+                raise ValueError(f"unknown camera: {error}") from None
         super().__init__(
             str(xml_path),
             frame_skip,

@@ -10,7 +10,10 @@
 
   <visual>
     <global offwidth="1280" offheight="720"/>
-    <quality shadowsize="4096"/>
+    <!-- Software (Mesa) rendering: a 2048 shadow map and 2x multisampling keep a frame ~0.1 s;
+         shadowclip keeps the shadow map tight around the vehicle (no acne on the floor). -->
+    <quality shadowsize="2048" offsamples="2"/>
+    <map shadowclip="3"/>
     <headlight ambient="0.3 0.3 0.3" diffuse="0.5 0.5 0.5"/>
   </visual>
 
@@ -19,7 +22,7 @@
              width="512" height="512"/>
     <texture name="grid" type="2d" builtin="checker" rgb1="0.22 0.26 0.3" rgb2="0.3 0.34 0.38"
              width="512" height="512" mark="edge" markrgb="0.5 0.55 0.6"/>
-    <material name="grid" texture="grid" texrepeat="50 50" reflectance="0.1"/>
+    <material name="grid" texture="grid" texrepeat="50 50"/>
     <material name="hull" rgba="0.85 0.85 0.88 1"/>
     <material name="arm" rgba="0.3 0.3 0.32 1"/>
     <material name="front" rgba="0.15 0.35 0.9 0.8"/>
@@ -54,7 +57,7 @@
     <body name="vehicle" pos="0 0 2">
       <freejoint name="root"/>
       <inertial pos="0 0 0" mass="10" diaginertia="10 10 20"/>
-      <camera name="track" mode="trackcom" pos="-6 -6 3.5" xyaxes="1 -1 0 3.5 3.5 12"/>
+      <camera name="track" mode="trackcom" pos="-4 -4 2.4" xyaxes="1 -1 0 2.4 2.4 8"/>
       <site name="imu" pos="0 0 0" size="0.02" group="5"/>
 
       <geom name="hull" class="collision" type="box" size="0.3 0.3 0.1"/>

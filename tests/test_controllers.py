@@ -11,7 +11,7 @@ from inertial_gym.controllers.base import (
     pack_observation,
     unpack_observation,
 )
-from inertial_gym.controllers.quadrotor import QuadrotorBaseline, thrust_attitude
+from inertial_gym.controllers.quadrotor import QuadrotorBaseline, limit_tilt, thrust_attitude
 from inertial_gym.models import rigid_body, so3
 from inertial_gym.models.frames import RigidState
 from inertial_gym.models.quadrotor import QuadrotorParams, body_wrench
@@ -189,3 +189,17 @@ def test_quadrotor_baseline_hovers_at_target():
     assert np.allclose(tau_r, 0, atol=1e-4)
     batch, _ = policy.predict(np.stack([obs, obs, obs]))
     assert batch.shape == (3, 4) and np.allclose(batch, action)
+
+
+def test_limit_tilt_keeps_force_in_cone():
+    weight, max_tilt, min_lift = 98.1, 0.8, 0.3
+    inside = np.array([5.0, -3.0, -90.0])  # up (z down), 3.8 deg from the vertical
+    assert np.allclose(limit_tilt(inside, weight, max_tilt, min_lift), inside)
+    down = np.array([40.0, 0.0, 50.0])  # wants to accelerate down faster than g
+    limited = limit_tilt(down, weight, max_tilt, min_lift)
+    assert limited[2] == pytest.approx(-min_lift * weight)
+    tilt = np.arctan2(np.linalg.norm(limited[:2]), -limited[2])
+    assert tilt == pytest.approx(max_tilt)
+    assert np.allclose(limited[:2] / np.linalg.norm(limited[:2]), [1.0, 0.0])  # same direction
+    batch = limit_tilt(np.stack([inside, down]), weight, max_tilt, min_lift)
+    assert np.allclose(batch, [inside, limited])

@@ -123,6 +123,8 @@ def test_unknown_options_and_arguments(env_id):
         gym.make(env_id, scenario="moon")
     with pytest.raises(TypeError, match="unknown arguments"):
         gym.make(env_id, colour="red")
+    with pytest.raises(ValueError, match="unknown camera"):
+        gym.make(env_id, camera_name="nope")
     with pytest.raises(ValueError, match="unknown reward weights"):
         gym.make(env_id, reward_weights={"speed": 1.0})
     obs, _ = env.reset(seed=0, options={"scenario": "book"})

@@ -5,6 +5,7 @@ import numpy as np
 import pytest
 
 import inertial_gym.envs  # noqa: F401
+from inertial_gym.controllers import make_baseline
 from inertial_gym.models.frames import flip_vector
 from inertial_gym.models.quadrotor import QuadrotorParams
 
@@ -59,3 +60,20 @@ def test_render_fps_matches_dt(scenario):
     env = gym.make("inertial_gym/Quadrotor-v0", scenario=scenario, frame_skip=5)
     assert env.unwrapped.metadata["render_fps"] == 20
     assert env.unwrapped.dt == pytest.approx(0.05)
+
+
+@pytest.mark.parametrize("scenario", ["default", "book"])
+def test_baseline_stays_upright(scenario):
+    """Half-turn heading errors (seeds 2-4) and the book's 10 m dive do not flip the vehicle:
+    the tilt stays inside the baseline's 0.8 rad force cone plus a small attitude lag."""
+    env = gym.make("inertial_gym/Quadrotor-v0", scenario=scenario)
+    policy = make_baseline(env)
+    for seed in (2, 3, 4) if scenario == "default" else (0,):
+        obs, _ = env.reset(seed=seed)
+        max_tilt, done = 0.0, False
+        while not done:
+            obs, _, terminated, truncated, info = env.step(policy.predict(obs)[0])
+            R = obs[3:12].reshape(3, 3)
+            max_tilt = max(max_tilt, float(np.arccos(np.clip(R[2, 2], -1.0, 1.0))))
+            done = terminated or truncated
+        assert info["is_success"] and max_tilt < 0.9, (seed, max_tilt)
