@@ -34,9 +34,9 @@ def acceleration_control(
         f_r   = m v_r'^d - m R^T g + m omega_r ^ v_r
         tau_r = I omega_r'^d + omega_r ^ (I omega_r)
     """
-    f_r = mass * (dv_r_wanted - _rt(R, g_world) + np.cross(omega_r, v_r))
+    f_r = mass * (dv_r_wanted - _rt(R, g_world) + so3.cross(omega_r, v_r))
     Iw = np.einsum("ij,...j->...i", inertia, omega_r)
-    tau_r = np.einsum("ij,...j->...i", inertia, domega_r_wanted) + np.cross(omega_r, Iw)
+    tau_r = np.einsum("ij,...j->...i", inertia, domega_r_wanted) + so3.cross(omega_r, Iw)
     return f_r, tau_r
 
 
@@ -55,7 +55,7 @@ def positioner(
 
         v_r'^d = R^T p_d'' - omega_r ^ v_r + alpha1 (R^T p_d' - v_r) + alpha0 R^T (p_d - p)
     """
-    return ddp_d_r - np.cross(omega_r, v_r) + alpha1 * (dp_d_r - v_r) + alpha0 * e_r
+    return ddp_d_r - so3.cross(omega_r, v_r) + alpha1 * (dp_d_r - v_r) + alpha0 * e_r
 
 
 def orientator_body(
@@ -78,7 +78,7 @@ def orientator_body(
     R_d' = (omega_d ^) R_d; it is dropped here (a test checks the full form gives the same).
     """
     de_r = omega_d_rd - omega_r  # step 4: e_r' = -omega_r + R_d^T omega_d
-    return np.cross(omega_r, omega_d_rd) + domega_d_rd + alpha1 * de_r + alpha0 * e_r
+    return so3.cross(omega_r, omega_d_rd) + domega_d_rd + alpha1 * de_r + alpha0 * e_r
 
 
 def target_rates(

@@ -30,8 +30,8 @@ def thrust_attitude(f_world: np.ndarray, heading: np.ndarray) -> np.ndarray:
     """
     z_d = _normalize(-f_world)
     x_c = np.stack([np.cos(heading), np.sin(heading), np.zeros_like(heading)], axis=-1)
-    y_d = _normalize(np.cross(z_d, x_c))
-    x_d = np.cross(y_d, z_d)
+    y_d = _normalize(so3.cross(z_d, x_c))
+    x_d = so3.cross(y_d, z_d)
     return np.stack([x_d, y_d, z_d], axis=-1)
 
 

@@ -45,9 +45,9 @@ def derivative(
     inertia = params.inertia
     p_dot = np.einsum("...ij,...j->...i", R, v_r)  # (4.2 i)
     R_dot = R @ so3.hat(w)  # (4.2 ii)
-    v_dot = _mat_t_vec(R, params.g_world) + f_r / params.mass - np.cross(w, v_r)  # (4.2 iii)
+    v_dot = _mat_t_vec(R, params.g_world) + f_r / params.mass - so3.cross(w, v_r)  # (4.2 iii)
     Iw = np.einsum("ij,...j->...i", inertia, w)
-    w_dot = np.linalg.solve(inertia, (tau_r - np.cross(w, Iw))[..., None])[..., 0]  # (4.2 iv)
+    w_dot = np.linalg.solve(inertia, (tau_r - so3.cross(w, Iw))[..., None])[..., 0]  # (4.2 iv)
     return RigidState(p_dot, R_dot, v_dot, w_dot)
 
 

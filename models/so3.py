@@ -10,6 +10,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 __all__ = [
+    "cross",
     "euler_rate_matrix",
     "euler_to_matrix",
     "exp",
@@ -55,6 +56,17 @@ def hat(w: ArrayLike) -> Array:
     # §1.4, ∧(ω) = [[0, -ωz, ωy], [ωz, 0, -ωx], [-ωy, ωx, 0]] (as in (1.1)), written as ω times
     # a constant 0/±1 tensor: exact, and one matmul instead of a 9-way stack.
     return (w @ _HAT).reshape((*w.shape[:-1], 3, 3))
+
+
+_NEXT, _PREV = np.array([1, 2, 0]), np.array([2, 0, 1])
+
+
+def cross(a: ArrayLike, b: ArrayLike) -> Array:
+    """ω ∧ x of §1.4, batched (...,3) x (...,3) -> (...,3); same as np.cross on the last axis,
+    written with two index permutations because np.cross costs ~15 µs on single vectors."""
+    a = np.asarray(a, dtype=np.float64)
+    b = np.asarray(b, dtype=np.float64)
+    return a[..., _NEXT] * b[..., _PREV] - a[..., _PREV] * b[..., _NEXT]
 
 
 def vee(A: ArrayLike) -> Array:

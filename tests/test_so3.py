@@ -349,3 +349,14 @@ def test_batched_shapes() -> None:
     # a batch mixing the Taylor, generic and near-π branches of log
     ws = np.array([[0, 0, 0], [1e-9, 0, 0], [0, 1.0, 0], [0, 0, np.pi - 1e-8]])
     np.testing.assert_allclose(so3.log(so3.exp(ws)), ws, atol=1e-9)
+
+
+@given(vec3, vec3)
+@settings(max_examples=60, deadline=None)
+def test_cross_matches_numpy_and_hat(a, b):
+    # §1.4: ω ∧ x = ∧(ω)·x; same operations as np.cross up to rounding of two products
+    a, b = np.asarray(a), np.asarray(b)
+    assert np.allclose(so3.cross(a, b), np.cross(a, b), rtol=1e-12, atol=1e-12)
+    assert np.allclose(so3.cross(a, b), so3.hat(a) @ b, rtol=1e-12, atol=1e-12)
+    batch = so3.cross(np.stack([a, b]), b)
+    assert batch.shape == (2, 3) and np.allclose(batch[1], 0.0, atol=1e-12)
