@@ -134,14 +134,28 @@ def sb3_algorithm(path: Path) -> str:
     raise ValueError(f"cannot tell which of {', '.join(SB3_ALGORITHMS)} saved {path}")
 
 
+class ZeroPolicy:
+    """Zero actions (SB3's predict face): what the vehicle does with its actuators at 0."""
+
+    def __init__(self, action_space: gym.spaces.Box) -> None:
+        self.action_space = action_space
+
+    def predict(self, observation, state=None, episode_start=None, deterministic=True):
+        shape = np.shape(observation)[:-1] + self.action_space.shape
+        return np.zeros(shape, dtype=self.action_space.dtype), state
+
+
 def load_policy(env: gym.Env, spec: str) -> Policy:
-    """The env's baseline for spec "baseline", else the stable-baselines3 model saved at `spec`.
+    """The env's baseline for spec "baseline", zero actions for "zero" (the passive dynamics,
+    e.g. the parallelepiped's flips), else the stable-baselines3 model saved at `spec`.
 
     Raises ValueError if the file is missing, is not an SB3 zip, or was trained on other spaces,
     and ImportError if stable-baselines3 is not installed (`pip install inertial-gym[rl]`).
     """
     if spec == "baseline":
         return make_baseline(env)
+    if spec == "zero":
+        return ZeroPolicy(env.action_space)
     path = Path(spec)
     if not path.is_file():
         raise ValueError(f"no policy file {path}: give 'baseline' or a stable-baselines3 .zip")
@@ -164,7 +178,7 @@ def load_policy(env: gym.Env, spec: str) -> Policy:
 
 def policy_label(spec: str) -> str:
     """Short name of a policy spec for file names: "baseline" or the zip's stem."""
-    return spec if spec == "baseline" else Path(spec).stem
+    return spec if spec in ("baseline", "zero") else Path(spec).stem
 
 
 # -- rendering and videos -------------------------------------------------------------------------

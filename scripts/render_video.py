@@ -38,8 +38,8 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     parser.add_argument(
         "--policy",
         default="baseline",
-        metavar="baseline|PATH.zip",
-        help="the env's baseline controller (default) or a stable-baselines3 model zip",
+        metavar="baseline|zero|PATH.zip",
+        help="the env's baseline controller (default), zero actions, or an SB3 model zip",
     )
     parser.add_argument(
         "--scenario", help="the env's scenario, e.g. book (default: the env's default one)"

@@ -170,3 +170,14 @@ def test_markdown_table_pads_columns(common) -> None:
         "| --- | ----------- |",
         "| xyz | 1           |",
     ]
+
+
+def test_zero_policy_shows_passive_dynamics() -> None:
+    """--policy zero: no actuation, e.g. the parallelepiped of ex. 16.5 keeps tumbling (it never
+    reaches its target attitude, unlike the baseline)."""
+    common_args = ("--env", "inertial_gym/Parallelepiped-v0", "--scenario", "book",
+                   "--episodes", "1", "--no-video")  # fmt: skip
+    zero = run_script("run_baseline.py", *common_args, "--policy", "zero")
+    baseline = run_script("run_baseline.py", *common_args)
+    assert "policy zero" in zero.stdout and "| no " in zero.stdout
+    assert "| yes " in baseline.stdout
