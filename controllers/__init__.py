@@ -7,10 +7,20 @@ from typing import Any
 import gymnasium as gym
 
 from inertial_gym.controllers.base import BaselinePolicy
+from inertial_gym.controllers.helicopter import HelicopterBaseline
+from inertial_gym.controllers.hexarotor import HexarotorBaseline
+from inertial_gym.controllers.parallelepiped import ParallelepipedBaseline
 from inertial_gym.controllers.quadrotor import QuadrotorBaseline
+from inertial_gym.controllers.rolling_disk import RollingDiskBaseline
+from inertial_gym.controllers.torpedo import TorpedoBaseline
 
 BASELINES: dict[str, type[BaselinePolicy]] = {
     "quadrotor": QuadrotorBaseline,
+    "helicopter": HelicopterBaseline,
+    "hexarotor": HexarotorBaseline,
+    "parallelepiped": ParallelepipedBaseline,
+    "rolling_disk": RollingDiskBaseline,
+    "torpedo": TorpedoBaseline,
 }
 
 

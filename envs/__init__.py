@@ -13,8 +13,20 @@ from inertial_gym.envs.base import InertialEnv
 
 ENV_IDS: dict[str, str] = {
     "inertial_gym/Quadrotor-v0": "inertial_gym.envs.quadrotor:QuadrotorEnv",
+    "inertial_gym/Helicopter-v0": "inertial_gym.envs.helicopter:HelicopterEnv",
+    "inertial_gym/Hexarotor-v0": "inertial_gym.envs.hexarotor:HexarotorEnv",
+    "inertial_gym/Parallelepiped-v0": "inertial_gym.envs.parallelepiped:ParallelepipedEnv",
+    "inertial_gym/RollingDisk-v0": "inertial_gym.envs.rolling_disk:RollingDiskEnv",
+    "inertial_gym/Torpedo-v0": "inertial_gym.envs.torpedo:TorpedoEnv",
 }
-MAX_EPISODE_STEPS = {"inertial_gym/Quadrotor-v0": 1000}
+MAX_EPISODE_STEPS = {
+    "inertial_gym/Quadrotor-v0": 1000,
+    "inertial_gym/Helicopter-v0": 1000,
+    "inertial_gym/Hexarotor-v0": 1000,
+    "inertial_gym/Parallelepiped-v0": 1000,
+    "inertial_gym/RollingDisk-v0": 1000,
+    "inertial_gym/Torpedo-v0": 1200,
+}
 
 for _env_id, _entry_point in ENV_IDS.items():
     if _env_id not in gym.registry:

@@ -46,7 +46,14 @@ import mujoco
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from inertial_gym.models import quadrotor, rigid_body, so3
+from inertial_gym.models import (
+    helicopter,
+    hexarotor,
+    parallelepiped,
+    quadrotor,
+    rigid_body,
+    so3,
+)
 from inertial_gym.models.frames import (
     RigidState,
     flip_rotation,
@@ -70,6 +77,8 @@ __all__ = [
     "actuator_wrench_check",
     "convergence_table",
     "dead_reckoning",
+    "helicopter_case",
+    "hexarotor_case",
     "hover_drift",
     "mechanization_rates",
     "mechanize",
@@ -161,7 +170,96 @@ def quadrotor_case(
     )
 
 
-CASES: dict[str, Callable[[], AgreementCase]] = {"quadrotor": quadrotor_case}
+def hexarotor_case(
+    params: hexarotor.HexarotorParams | None = None,
+    altitude_m: float = 500.0,
+    force_spread_N: float = 15.0,
+) -> AgreementCase:
+    """The hexarotor of ex. 26 with held random rotor forces f_i ∈ f_hover,i ± force_spread_N (N).
+
+    ctrl = f_i (N, see `hexarotor.build_model`), wrench by (4.3). With the default spread the
+    torques reach ±15 N m (I = 10-20 kg m²), so the body tumbles moderately (|ω_r| ≤ 0.92 rad/s
+    over 10 s, seeds 0-5) while the thrust keeps roughly the weight but points anywhere; it falls
+    by up to ~300 m in 10 s (seeds 0-5), so it starts 500 m up; the runs disable contacts.
+    """
+    params = params or hexarotor.HexarotorParams()
+    hover = params.hover_forces
+
+    def wrench_fn(ctrl: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        return hexarotor.body_wrench(ctrl, params)  # (4.3): (f_r, τ_r) = W·f
+
+    def sample_controls(rng: np.random.Generator, n: int) -> np.ndarray:
+        return random_controls(rng, n, hover - force_spread_N, hover + force_spread_N)
+
+    return AgreementCase(
+        name="hexarotor",
+        model=hexarotor.build_model(params),
+        wrench_fn=wrench_fn,
+        params=params.rigid,
+        sample_controls=sample_controls,
+        start=hexarotor.hover_state(altitude_m),
+    )
+
+
+def parallelepiped_case(torque_band: float = 0.3) -> AgreementCase:
+    """Ex. 16's box with held random reaction torques in ±torque_band·torque_max per axis.
+
+    No gravity and no force: the box stays where it starts while tumbling (|ω_r| up to a few
+    rad/s in 10 s); there is no hover keyframe.
+    """
+    params = parallelepiped.ParallelepipedParams()
+
+    def sample_controls(rng: np.random.Generator, n: int) -> np.ndarray:
+        return random_controls(rng, n, np.full(3, -torque_band), np.full(3, torque_band))
+
+    return AgreementCase(
+        name="parallelepiped",
+        model=parallelepiped.build_model(params),
+        wrench_fn=lambda u: parallelepiped.body_wrench(u, params),
+        params=params.rigid,
+        sample_controls=sample_controls,
+        start=parallelepiped.flip_state(),
+        hover_key=None,
+    )
+
+
+def helicopter_case(
+    params: helicopter.HelicopterParams | None = None,
+    altitude_m: float = 500.0,
+    cyclic_band: float = 2.0,
+) -> AgreementCase:
+    """The helicopter of ex. 25 with held random inputs u (ctrl = u, see `helicopter.build_model`).
+
+    u1 ∈ [0.6, 1.4]·u1_hover (thrust 59-137 N), u2, u3 ∈ ±cyclic_band (±40 N m by default) and
+    u4 ∈ u4_hover ± 0.5 (the yaw torque −40·(u1 + u4) N m then spans about ±28 N m). The body
+    tumbles moderately (|ω_r| ≤ 1.74 rad/s over 10 s for seeds 0-5, turning by up to ~π) while
+    its thrust points anywhere, so it falls by up to ~390 m in 10 s (seeds 0-5): it starts 500 m
+    up; the runs disable contacts.
+    """
+    params = params or helicopter.HelicopterParams()
+    u1, _, _, u4 = params.hover_inputs
+    low = np.array([0.6 * u1, -cyclic_band, -cyclic_band, u4 - 0.5])
+    high = np.array([1.4 * u1, cyclic_band, cyclic_band, u4 + 0.5])
+
+    def sample_controls(rng: np.random.Generator, n: int) -> np.ndarray:
+        return random_controls(rng, n, low, high)
+
+    return AgreementCase(
+        name="helicopter",
+        model=helicopter.build_model(params),
+        wrench_fn=lambda u: helicopter.body_wrench(u, params),  # ex. 25's input matrix
+        params=params.rigid,
+        sample_controls=sample_controls,
+        start=helicopter.hover_state(altitude_m),
+    )
+
+
+CASES: dict[str, Callable[[], AgreementCase]] = {
+    "quadrotor": quadrotor_case,
+    "hexarotor": hexarotor_case,
+    "parallelepiped": parallelepiped_case,
+    "helicopter": helicopter_case,
+}
 """Vehicles known to the agreement script, by name."""
 
 
@@ -413,7 +511,11 @@ def trajectory_errors(a: RigidState, b: RigidState) -> TrajectoryErrors:
 
 
 def observed_order(err_coarse: float, err_fine: float, dt_coarse: float, dt_fine: float) -> float:
-    """p in err ≈ C·dt^p from two runs: log(err_coarse/err_fine) / log(dt_coarse/dt_fine)."""
+    """p in err ≈ C·dt^p from two runs: log(err_coarse/err_fine) / log(dt_coarse/dt_fine).
+
+    NaN where an error is exactly 0 (e.g. the position of a body that no force moves)."""
+    if err_coarse <= 0.0 or err_fine <= 0.0:
+        return math.nan
     return math.log(err_coarse / err_fine) / math.log(dt_coarse / dt_fine)
 
 

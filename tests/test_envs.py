@@ -196,6 +196,8 @@ def test_baseline_solves_default_task(env_id):
 
 
 def test_baseline_book_scenario(env_id):
+    """The baseline brings the book's setting's pose error (m + rad) down by 10x or more; the sum
+    serves vehicles whose task is mostly a position (quadrotor) or an attitude (parallelepiped)."""
     env = gym.make(env_id, scenario="book")
     policy = make_baseline(env)
     obs, info = env.reset(seed=0)
@@ -203,7 +205,7 @@ def test_baseline_book_scenario(env_id):
     done = False
     while not done:
         obs, _, terminated, truncated, info = env.step(policy.predict(obs)[0])
-        errors.append(info["position_error"])
+        errors.append(info["position_error"] + info["attitude_error"])
         done = terminated or truncated
     assert not terminated
     assert errors[-1] < 0.1 * errors[0]

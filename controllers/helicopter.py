@@ -1,0 +1,264 @@
+"""Ex. 25, "Helicopter looping": attitude-and-thrust control (25.1), a looping controller (25.2)
+and the baseline of `inertial_gym/Helicopter-v0`, in the book's frames (z down).
+
+(25.1) The orientator (5.3) gives the wanted angular acceleration for a wanted orientation R_d,
+acceleration control (5.1) the torque tau_r = I omega_r'^d + omega_r ^ (I omega_r), and the
+inverse of ex. 25's input matrix the inputs for that torque and a wanted thrust tau0^d.
+
+(25.2) A loop is a path p_d(t) (`LoopPath`). The positioner (5.2) and (5.1) give the wanted body
+force f_r^d; the main rotor only pushes along the body's -z axis, so, as for the quadrotor, the
+wanted orientation turns -z onto the wanted force R f_r^d and the thrust is the part of f_r^d along
+-z. The remaining freedom, the rotation about the force, keeps the body's y axis on the loop's
+lateral axis (`lateral_attitude`): the body pitches through 360 degrees about it, nose along the
+path. The helicopter is differentially flat in (p, lateral axis): on the reference path itself
+this orientation is the reference's R_d(t), so its rates feed the orientator forward.
+
+Every function accepts a leading batch axis.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import gymnasium as gym
+import numpy as np
+
+from inertial_gym.controllers.base import BaselinePolicy, unpack_observation
+from inertial_gym.controllers.inertial import acceleration_control, orientator_body, positioner
+from inertial_gym.models import so3
+from inertial_gym.models.helicopter import HelicopterParams
+
+
+def _normalize(v: np.ndarray) -> np.ndarray:
+    return v / np.maximum(np.linalg.norm(v, axis=-1, keepdims=True), 1e-12)
+
+
+def _rt(R: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """R^T v, batched."""
+    return np.einsum("...ji,...j->...i", R, v)
+
+
+def lateral_attitude(f_world: np.ndarray, lateral_world: np.ndarray) -> np.ndarray:
+    """R_d (world <- body) whose body z axis (down) points along -f_world and whose body y axis
+    (right) is as close to `lateral_world` as that allows (equal when f_world is normal to it).
+
+    z_d = -f/|f|, x_d = lateral ^ z_d normalised (forward), y_d = z_d ^ x_d. Undefined only if the
+    force is along the lateral axis, which a loop in the plane normal to that axis never asks.
+    """
+    z_d = _normalize(-f_world)
+    x_d = _normalize(np.cross(lateral_world, z_d))
+    y_d = np.cross(z_d, x_d)
+    return np.stack([x_d, y_d, z_d], axis=-1)
+
+
+def attitude_thrust_control(
+    params: HelicopterParams,
+    R: np.ndarray,
+    omega_r: np.ndarray,
+    R_d: np.ndarray,
+    omega_d_rd: np.ndarray,
+    domega_d_rd: np.ndarray,
+    thrust_N: np.ndarray,
+    attitude_gains: tuple[float, float],
+) -> np.ndarray:
+    """(25.1) Inputs u (..., 4) for a wanted orientation R_d and a wanted thrust tau0^d (N).
+
+    omega_d_rd = R_d^T omega_d and domega_d_rd = R_d^T omega_d' are R_d's angular velocity
+    (rad/s) and acceleration (rad/s^2) in the R_d frame (`inertial.target_rates` gives them from
+    R_d', R_d''). The orientator (5.3, steps 3-5) with attitude_gains = (alpha0, alpha1) gives
+    omega_r'^d, (5.1) the torque, and ex. 25's matrix, inverted, the inputs. The thrust is first
+    clipped to the collective's range, so that u4 cancels the drag of the u1 actually applied;
+    u2..u4 are then clipped to their limits.
+    """
+    e_r = _rt(R, so3.log(R_d @ np.swapaxes(R, -1, -2)))  # (5.3) step 3
+    domega = orientator_body(e_r, omega_r, omega_d_rd, domega_d_rd, *attitude_gains)  # (5.3)
+    Iw = np.einsum("ij,...j->...i", params.rigid.inertia, omega_r)
+    tau_r = np.einsum("ij,...j->...i", params.rigid.inertia, domega) + np.cross(omega_r, Iw)  # 5.1
+    M = params.input_matrix
+    thrust = np.clip(thrust_N, params.u_low[0] * M[0, 0], params.u_high[0] * M[0, 0])
+    tau = np.concatenate([np.asarray(thrust)[..., None], tau_r], axis=-1)
+    u = np.linalg.solve(M, tau[..., None])[..., 0]  # ex. 25's matrix inverted
+    return np.clip(u, params.u_low, params.u_high)
+
+
+def path_tracking_control(
+    params: HelicopterParams,
+    R: np.ndarray,
+    v_r: np.ndarray,
+    omega_r: np.ndarray,
+    e_r: np.ndarray,
+    dp_d_r: np.ndarray,
+    ddp_d_r: np.ndarray,
+    lateral_world: np.ndarray,
+    omega_d_rd: np.ndarray,
+    domega_d_rd: np.ndarray,
+    position_gains: tuple[float, float],
+    attitude_gains: tuple[float, float],
+) -> np.ndarray:
+    """(25.2) Inputs u (..., 4) that make the helicopter follow a path p_d(t) (e.g. a loop).
+
+    Body-frame inputs as in the positioner (5.2): e_r = R^T (p_d - p) (m), dp_d_r = R^T p_d'
+    (m/s), ddp_d_r = R^T p_d'' (m/s^2); lateral_world: the path's lateral axis (world); omega_d_rd,
+    domega_d_rd: the reference orientation's rates in its own frame, fed forward (exact on the
+    path, where the commanded orientation is the reference's; elsewhere the orientator's
+    feedback takes up the difference).
+    """
+    zero = np.zeros_like(omega_r)
+    dv_d = positioner(e_r, v_r, omega_r, dp_d_r, ddp_d_r, *position_gains)  # (5.2)
+    f_d, _ = acceleration_control(
+        params.mass, params.rigid.inertia, params.rigid.g_world, R, v_r, omega_r, dv_d, zero
+    )  # (5.1)
+    R_d = lateral_attitude(np.einsum("...ij,...j->...i", R, f_d), lateral_world)
+    thrust = np.maximum(-f_d[..., 2], 0.0)  # the part of f_r^d along the body's -z axis
+    return attitude_thrust_control(
+        params, R, omega_r, R_d, omega_d_rd, domega_d_rd, thrust, attitude_gains
+    )
+
+
+def _ramp(tau: float, ramp_s: float) -> tuple[float, float, float]:
+    """Integral, value and derivative of the smooth step s(x) = 35x^4 - 84x^5 + 70x^6 - 20x^7,
+    x = tau/ramp_s clipped to [0, 1]: 0 before tau = 0, 1 after tau = ramp_s, its first three
+    derivatives 0 at both ends (so a path built on its integral is C^4, and omega_d' continuous).
+    Scalars in plain floats: a `TrajectoryTarget` evaluates the path 10 times per env step."""
+    x = min(max(tau / ramp_s, 0.0), 1.0)
+    if tau >= ramp_s:
+        integral = tau - ramp_s / 2
+    else:
+        integral = ramp_s * x**5 * (7.0 - 14.0 * x + 10.0 * x**2 - 2.5 * x**3)
+    value = x**4 * (35.0 - 84.0 * x + 70.0 * x**2 - 20.0 * x**3)
+    slope = 140.0 * x**3 * (1.0 - x) ** 3 / ramp_s
+    return integral, value, slope
+
+
+@dataclass(frozen=True)
+class LoopPath:
+    """A reference path of n_loops vertical loops between two level, straight legs (book frame).
+
+    The path flies level at `speed_mps` along `heading_rad` from `start` (m, world), then its
+    loop angle phi(t) rises smoothly (`_ramp` of `ramp_s` at both ends of phi') at the rate
+    Omega = speed/radius through 2 pi n_loops from `loop_start_s` on, and it flies level again.
+    With the loop centre c(t) = start + h (v t - r phi) + r up (h the heading direction, up =
+    (0, 0, -1)), the path is
+
+        p_d(t) = c(t) + r (sin(phi) h - cos(phi) up):
+
+    a circle of radius r flown at v while phi' = Omega (c stands still), a straight line while
+    phi' = 0, and a C^4 blend between. R_d(t) is the orientation the helicopter needs on that
+    path: body -z along the force m (p_d'' - g), body y on the lateral axis (the heading's right),
+    i.e. `lateral_attitude` of that force, which in the loop's plane is the Euler rotation (2.1)
+    R(0, theta, psi) with theta the pitch of the force. `position` and `rotation` are the closed
+    forms `envs.targets.TrajectoryTarget` takes.
+    """
+
+    start: tuple[float, float, float]
+    heading_rad: float
+    speed_mps: float = 13.0
+    radius_m: float = 10.0
+    n_loops: int = 1
+    loop_start_s: float = 2.0
+    ramp_s: float = 1.0
+    gravity: float = 9.81
+
+    @property
+    def loop_rate(self) -> float:
+        """Omega = v / r (rad/s), the pitch rate of a loop flown at constant speed."""
+        return self.speed_mps / self.radius_m
+
+    @property
+    def loop_end_s(self) -> float:
+        """Time (s) at which phi is back to level, 2 pi n_loops."""
+        return self.loop_start_s + 2 * math.pi * self.n_loops / self.loop_rate + self.ramp_s
+
+    @property
+    def heading(self) -> np.ndarray:
+        """h = (cos psi, sin psi, 0), the direction of the level legs (world)."""
+        return np.array([math.cos(self.heading_rad), math.sin(self.heading_rad), 0.0])
+
+    @property
+    def lateral(self) -> np.ndarray:
+        """The loop's lateral axis (world): the right of heading_rad, (-sin psi, cos psi, 0)."""
+        return np.array([-math.sin(self.heading_rad), math.cos(self.heading_rad), 0.0])
+
+    def _phi(self, t: float) -> tuple[float, float, float]:
+        """phi, phi', phi'' at t: Omega (ramp(t - t0) - ramp(t - t1)), t1 = t0 + 2 pi n / Omega."""
+        t1 = self.loop_start_s + 2 * math.pi * self.n_loops / self.loop_rate
+        a = _ramp(t - self.loop_start_s, self.ramp_s)
+        b = _ramp(t - t1, self.ramp_s)
+        return tuple(self.loop_rate * (x - y) for x, y in zip(a, b, strict=True))
+
+    def _in_plane(self, t: float) -> tuple[float, float, float, float]:
+        """Along-heading and upward coordinates of p_d - start (m) and their second derivatives:
+        X = v t - r phi + r sin(phi), Z = r (1 - cos(phi)), differentiated by hand."""
+        phi, dphi, ddphi = self._phi(t)
+        r, s, c = self.radius_m, math.sin(phi), math.cos(phi)
+        x = self.speed_mps * t - r * phi + r * s
+        ddx = r * ddphi * (c - 1.0) - r * dphi * dphi * s
+        ddz = r * ddphi * s + r * dphi * dphi * c
+        return x, r * (1.0 - c), ddx, ddz
+
+    def position(self, t: float) -> np.ndarray:
+        """p_d(t) (m, world): start + X h + Z up."""
+        x, z, _, _ = self._in_plane(t)
+        cp, sp = math.cos(self.heading_rad), math.sin(self.heading_rad)
+        return np.array([self.start[0] + x * cp, self.start[1] + x * sp, self.start[2] - z])
+
+    def acceleration(self, t: float) -> np.ndarray:
+        """p_d''(t) (m/s^2, world): X'' h + Z'' up."""
+        _, _, ddx, ddz = self._in_plane(t)
+        return ddx * self.heading - ddz * np.array([0.0, 0.0, 1.0])
+
+    def rotation(self, t: float) -> np.ndarray:
+        """R_d(t) = R_psi R_theta, (2.1) with no bank: the body's -z axis, (-sin theta) h +
+        (cos theta) up, along the force per kg p_d'' - g = X'' h + (Z'' + g) up."""
+        _, _, ddx, ddz = self._in_plane(t)
+        theta = math.atan2(-ddx, ddz + self.gravity)
+        ct, st = math.cos(theta), math.sin(theta)
+        cp, sp = math.cos(self.heading_rad), math.sin(self.heading_rad)
+        return np.array([[cp * ct, -sp, cp * st], [sp * ct, cp, sp * st], [-st, 0.0, ct]])
+
+
+class HelicopterBaseline(BaselinePolicy):
+    """Path tracking (25.2) for `inertial_gym/Helicopter-v0`, from observations only.
+
+    The path's lateral axis is the y axis of the target orientation, rebuilt from the observed
+    attitude error: R_d = Exp(R e_r) R with e_r = R^T Log(R_d R^T). Gains: the positioner's error
+    polynomial (s + 1.5)^2 (alpha0 = 2.25, alpha1 = 3), and an attitude loop four times faster,
+    (s + 6)^2, so that the orientation settles before the position needs it (time-scale
+    separation); the reference's rates are fed forward, so on the path neither loop lags. Uses
+    only the nominal parameters (m, I, the input matrix and its limits).
+    """
+
+    def __init__(
+        self,
+        action_space: gym.spaces.Box,
+        params: HelicopterParams | None = None,
+        position_gains: tuple[float, float] = (2.25, 3.0),
+        attitude_gains: tuple[float, float] = (36.0, 12.0),
+    ) -> None:
+        super().__init__(action_space)
+        self.params = params or HelicopterParams()
+        self.position_gains = position_gains
+        self.attitude_gains = attitude_gains
+        self._u_low = np.asarray(self.params.u_low)
+        self._u_span = np.asarray(self.params.u_high) - self._u_low
+
+    def act(self, obs: np.ndarray) -> np.ndarray:
+        o = unpack_observation(obs)
+        R = o.R
+        R_target = so3.exp(np.einsum("...ij,...j->...i", R, o.att_error_body)) @ R
+        u = path_tracking_control(
+            self.params,
+            R,
+            o.v_body,
+            o.omega_body,
+            o.pos_error_body,
+            o.target_vel_body,
+            o.target_acc_body,
+            R_target[..., :, 1],
+            o.target_omega,
+            o.target_domega,
+            self.position_gains,
+            self.attitude_gains,
+        )
+        return 2.0 * (u - self._u_low) / self._u_span - 1.0

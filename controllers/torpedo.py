@@ -1,0 +1,106 @@
+"""Baseline for the torpedo of ex. 23: the closed loop of (23.3) under a leader-tracking layer.
+
+Inner loop (23.3): the dynamic model (23.2) is inverted, so that the closed loop has the wanted
+rotation vector ω̄_r and longitudinal acceleration ā_rx,
+
+    p1·u0|u0| = ā_rx + p2·v|v|,      sin(u1:3) = B⁻¹·ω̄_r / (v|v|),
+
+with the fins' demand scaled down as a whole (keeping the direction of ω̄_r) when one fin would
+pass its ±fin_max stop, and v|v| kept above v_min² (fins have no authority at rest).
+
+Outer loop: the positioner (5.2) asks for the body-frame acceleration A = Rᵀ·p̈* of the point p,
+with the error polynomial (s + a)². Without side slip p̈ = R·(a_rx, v·ω_z, −v·ω_y) (from (23.1):
+ṗ = R·(v, 0, 0)), so ā_rx = A_x, ω̄_z = A_y / v and ω̄_y = −A_z / v (the dynamic extension of
+the unicycle); ω̄_x levels the roll. Reads observations only; batched.
+"""
+
+from __future__ import annotations
+
+import gymnasium as gym
+import numpy as np
+
+from inertial_gym.controllers.base import BaselinePolicy, unpack_observation
+from inertial_gym.controllers.inertial import positioner
+from inertial_gym.models import so3
+from inertial_gym.models.torpedo import TorpedoParams
+
+
+def closed_loop_inputs(
+    v: np.ndarray,
+    omega_wanted: np.ndarray,
+    a_wanted: np.ndarray,
+    params: TorpedoParams,
+    v_min: float,
+) -> np.ndarray:
+    """(23.3): u = (u0, u1, u2, u3) (..., 4) giving ω_r = ω̄_r (rad/s, body) and v̇ = ā_rx (m/s²)
+    in (23.2) at forward speed v (m/s), within the propeller's and the fins' limits."""
+    vv = v * np.abs(v)
+    thrust = a_wanted + params.p2 * vv  # p1·u0|u0|
+    u0 = np.sign(thrust) * np.sqrt(np.abs(thrust) / params.p1)
+    u0 = np.clip(u0, -params.propeller_max, params.propeller_max)
+    vv_eff = np.maximum(vv, v_min * v_min)
+    sin_u = np.einsum("ij,...j->...i", np.linalg.inv(params.B), omega_wanted) / vv_eff[..., None]
+    limit = np.sin(params.fin_max_rad)
+    excess = np.max(np.abs(sin_u), axis=-1, keepdims=True) / limit
+    sin_u = sin_u / np.maximum(excess, 1.0)
+    return np.concatenate([u0[..., None], np.arcsin(sin_u)], axis=-1)
+
+
+class TorpedoBaseline(BaselinePolicy):
+    """Leader tracking for `inertial_gym/Torpedo-v0` through the (23.3) closed loop.
+
+    position_gains (α0, α1) = (a², 2a), a = 0.4 rad/s: slower than the turns the fins can
+    make at 1 m/s (about 0.3 rad/s), far slower than the plant's lag (0.25 s). roll_gain
+    (1/s): ω̄_x = −roll_gain·φ. v_min (m/s): the speed the loop never lets the vehicle drop
+    below (speed_gain (1/s) pushes it back), since a torpedo steers only while moving.
+    max_rate (rad/s) and max_accel (m/s²) bound the wanted ω̄_r and ā_rx far from the target.
+    Uses only the nominal parameters p1..p4, B and the input limits.
+    """
+
+    def __init__(
+        self,
+        action_space: gym.spaces.Box,
+        params: TorpedoParams | None = None,
+        position_gains: tuple[float, float] = (0.16, 0.8),
+        roll_gain: float = 2.0,
+        v_min: float = 0.4,
+        speed_gain: float = 1.0,
+        max_rate: float = 0.3,
+        max_accel: float = 1.0,
+    ) -> None:
+        super().__init__(action_space)
+        self.params = params or TorpedoParams()
+        self.position_gains = position_gains
+        self.roll_gain = roll_gain
+        self.v_min = v_min
+        self.speed_gain = speed_gain
+        self.max_rate = max_rate
+        self.max_accel = max_accel
+
+    def wanted_rates(self, obs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Outer loop: ω̄_r (..., 3) rad/s and ā_rx (...) m/s² from observations."""
+        o = unpack_observation(obs)
+        w, v_r = o.omega_body, o.v_body
+        dv_d = positioner(
+            o.pos_error_body, v_r, w, o.target_vel_body, o.target_acc_body, *self.position_gains
+        )  # (5.2)
+        accel = dv_d + so3.cross(w, v_r)  # A = Rᵀ p̈*, since v̇_r + ω ∧ v_r = Rᵀ p̈
+        v = v_r[..., 0]
+        v_eff = np.maximum(v, self.v_min)
+        roll = np.arctan2(o.R[..., 2, 1], o.R[..., 2, 2])
+        omega = np.stack(
+            [-self.roll_gain * roll, -accel[..., 2] / v_eff, accel[..., 1] / v_eff], axis=-1
+        )
+        a_rx = np.maximum(accel[..., 0], self.speed_gain * (self.v_min - v))
+        return (
+            np.clip(omega, -self.max_rate, self.max_rate),
+            np.clip(a_rx, -self.max_accel, self.max_accel),
+        )
+
+    def act(self, obs: np.ndarray) -> np.ndarray:
+        omega, a_rx = self.wanted_rates(obs)
+        v = unpack_observation(obs).v_body[..., 0]
+        u = closed_loop_inputs(v, omega, a_rx, self.params, self.v_min)  # (23.3)
+        p = self.params
+        scale = np.array([p.propeller_max, p.fin_max_rad, p.fin_max_rad, p.fin_max_rad])
+        return u / scale

@@ -1,0 +1,214 @@
+"""`inertial_gym/Helicopter-v0`: the helicopter of ex. 25 following a looping reference path."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+from gymnasium import utils
+
+from inertial_gym.controllers.helicopter import LoopPath
+from inertial_gym.envs.base import InertialEnv
+from inertial_gym.envs.targets import TrajectoryTarget
+from inertial_gym.models import so3
+from inertial_gym.models.frames import RigidState
+from inertial_gym.models.helicopter import XML_PATH, HelicopterParams, build_model
+
+BOOK_START = RigidState(
+    np.array([0.0, 0.0, -10.0]),
+    so3.euler_to_matrix(np.array([0.4, 0.2, 0.4])),
+    np.array([13.0, 0.0, 0.0]),
+    np.zeros(3),
+)
+"""The course's initial state of ex. 25: 10 m up, R_euler(0.4, 0.2, 0.4), v_r = (13, 0, 0)."""
+BOOK_LEAD_M = 4.0
+"""In the book scenario the reference starts this far ahead of the vehicle on its heading."""
+
+
+class HelicopterEnv(InertialEnv, utils.EzPickle):
+    r"""
+    ## Description
+    The helicopter of L. Jaulin, *Mobile robotics: Inertial* (2024), ex. 25 "Helicopter looping",
+    with the course's parameters (m = 10 kg, I = diag(10, 20, 20) kg m², tail arm ℓ = 2 m,
+    ω1 = ω2 = 100 rad/s, β1 = 0.02, β2 = β3 = β1/10, β4 = 0.002, δ1 = β1/5): a main rotor whose
+    collective u1 gives the thrust τ0 = β1ω1²·u1 along the body's up axis (and a drag torque
+    −δ1ω1²·u1 about the body's down axis), whose cyclic u2, u3 give the roll and pitch torques
+    β2ω1²·u2, β3ω1²·u3, and a tail rotor whose collective u4 gives the yaw torque −β4ℓω2²·u4.
+    The task is to follow a reference path p_d(t), R_d(t) that flies level, loops vertically
+    `n_loops` times at constant speed and flies level again; R_d(t) is the orientation the
+    helicopter needs on that path (thrust along the path's p̈_d − g, body y on the loop's lateral
+    axis), so the body pitches through 360° per loop. MuJoCo integrates the model with RK4 at
+    0.01 s (the book's dt); the env acts every `frame_skip` = 2 steps (50 Hz).
+
+    All observations are in the book's frames: world x north, y east, z **down**; body x forward,
+    y right, z down (MuJoCo's world is z up; `inertial_gym.models.frames` is the map).
+
+    ## Action Space
+    `Box(-1, 1, (4,), float32)`; aᵢ maps linearly onto uᵢ's range, uᵢ = lowᵢ + (aᵢ + 1)/2·(highᵢ −
+    lowᵢ) (`HelicopterParams.u_low`, `u_high`). Hover is u = (0.4905, 0, 0, −0.4905), i.e.
+    a = (−0.5095, 0, 0, 0.2548). Values outside [-1, 1] are clipped; NaN/inf or a wrong shape
+    raise `ValueError` and leave the state as it was.
+
+    | Num | Action             | Min | Max | u range | Effect (book body frame)   | XML actuator |
+    |-----|--------------------|-----|-----|---------|----------------------------|--------------|
+    | 0   | collective u1      | -1  | 1   | [0, 2]  | thrust 200·u1 N, τ3 −40·u1 | collective   |
+    | 1   | roll cyclic u2     | -1  | 1   | [−5, 5] | τ1 = 20·u2 N m             | roll_cyclic  |
+    | 2   | pitch cyclic u3    | -1  | 1   | [−5, 5] | τ2 = 20·u3 N m             | pitch_cyclic |
+    | 3   | tail collective u4 | -1  | 1   | [−3, 1] | τ3 = −40·u4 N m            | tail_rotor   |
+
+    ## Observation Space
+    `Box(-inf, inf, (33,), float64)`, the pose-tracking layout shared by every inertial_gym env
+    (`inertial_gym.controllers.base.TrackingObservation`); R is the world ← body rotation.
+
+    | Num   | Observation                                        | Unit   |
+    |-------|----------------------------------------------------|--------|
+    | 0-2   | position error in the body frame Rᵀ(p_d − p)       | m      |
+    | 3-11  | attitude R, row-major                              | -      |
+    | 12-14 | velocity in the body frame v_r                     | m/s    |
+    | 15-17 | angular velocity in the body frame ω_r             | rad/s  |
+    | 18-20 | target velocity in the body frame Rᵀṗ_d            | m/s    |
+    | 21-23 | target acceleration in the body frame Rᵀp̈_d        | m/s²   |
+    | 24-26 | attitude error Rᵀ·Log(R_d Rᵀ) (§5.3, step 3)       | rad    |
+    | 27-29 | target angular velocity R_dᵀω_d                    | rad/s  |
+    | 30-32 | target angular acceleration R_dᵀω̇_d               | rad/s² |
+
+    ## Rewards
+    Per step, with the `reward_weights` (defaults in brackets):
+    `alive [1.0] − position [0.2]·‖p_d − p‖ − attitude [0.1]·‖Log(R_d Rᵀ)‖ − rate [0.01]·‖ω_r‖²
+    − action [0.01]·‖a‖²`. The alive bonus makes crashing early a bad bargain; a loop pitches at
+    0.8-3.3 rad/s, so the rate term costs up to ~0.1 a step even on the path.
+
+    ## Starting State
+    `scenario="default"`: a random loop: heading uniform in [−π, π], speed v uniform in
+    [12, 14] m/s, radius r = v²/(k g) with k uniform in [1.8, 2.2] (6.7-11.1 m: the thrust
+    points down at the top with (k − 1) g, the bottom needs (k + 1) g ≤ 3.2 g of the 4.1 g
+    available, and the reference needs at most 4.1 of the pitch cyclic's ±5), level legs 8-15 m
+    above the floor, loop starting 2-3 s in. The vehicle starts at the reference's
+    start shifted by up to `start_offset_m` (2 m) per axis, with the reference's velocity plus up
+    to 1 m/s per axis, rolled and pitched up to 0.3 rad, its heading off by up to 0.3 rad, and
+    turning at up to 0.3 rad/s per axis. `scenario="book"`: the course's initial state of
+    ex. 25, p = (0, 0, −10) (10 m up), R = R_euler(0.4, 0.2, 0.4), v_r = (13, 0, 0) m/s; the
+    reference flies at 13 m/s on the vehicle's heading (0.4 rad), starts 4 m ahead of the
+    vehicle (so that the episode starts with a position error to take out, not on the path),
+    10 m up, and loops with radius 10 m from t = 3 s (loop top 30 m up).
+
+    ## Episode End
+    Terminates when the vehicle touches the floor (`info["crashed"]`), gets farther than
+    `max_distance_m` (30 m) from the target (`info["out_of_arena"]`) or the physics diverges
+    (`info["diverged"]`, or a speed above 100 m/s; the next reset is clean). Truncated after 1000
+    steps (20 s) by the registration's time limit: with the default single loop, the last
+    11-13.5 s are level flight. `info` also reports `position_error` (m), `attitude_error` (rad,
+    geodesic) and `is_success` (errors below 0.3 m and 0.1 rad).
+
+    ## Arguments
+    `gym.make("inertial_gym/Helicopter-v0", scenario="default", params=None, frame_skip=2,
+    render_mode=None, width=640, height=480, camera_name="track", reward_weights=None,
+    n_loops=1, start_offset_m=2.0, success_position_m=0.3, success_attitude_rad=0.1,
+    max_distance_m=30.0)`. `params` (`HelicopterParams`) changes the simulated plant only; the
+    baseline keeps the nominal parameters. `n_loops` loops follow each other (pass a larger
+    `max_episode_steps` to `gym.make` for more than 2). `camera_name="track"` follows the
+    vehicle from the right of the book's loop; None gives MuJoCo's free camera.
+
+    ## Version History
+    * v0: initial release.
+    """
+
+    vehicle = "helicopter"
+
+    def __init__(
+        self,
+        scenario: str = "default",
+        params: HelicopterParams | None = None,
+        frame_skip: int = 2,
+        render_mode: str | None = None,
+        width: int = 640,
+        height: int = 480,
+        camera_name: str | None = "track",
+        reward_weights: dict[str, float] | None = None,
+        n_loops: int = 1,
+        start_offset_m: float = 2.0,
+        success_position_m: float = 0.3,
+        success_attitude_rad: float = 0.1,
+        max_distance_m: float = 30.0,
+        **kwargs: Any,
+    ) -> None:
+        if kwargs:
+            raise TypeError(f"unknown arguments {sorted(kwargs)} for HelicopterEnv")
+        utils.EzPickle.__init__(
+            self,
+            scenario,
+            params,
+            frame_skip,
+            render_mode,
+            width,
+            height,
+            camera_name,
+            reward_weights,
+            n_loops,
+            start_offset_m,
+            success_position_m,
+            success_attitude_rad,
+            max_distance_m,
+        )
+        self.params = params or HelicopterParams()
+        self.n_loops = n_loops
+        self.start_offset_m = start_offset_m
+        self._u_low = np.asarray(self.params.u_low)
+        self._u_span = np.asarray(self.params.u_high) - self._u_low
+        self.path: LoopPath | None = None
+        super().__init__(
+            model=build_model(self.params),
+            xml_path=XML_PATH,
+            frame_skip=frame_skip,
+            scenario=scenario,
+            render_mode=render_mode,
+            width=width,
+            height=height,
+            camera_name=camera_name,
+            reward_weights=reward_weights,
+            success_position_m=success_position_m,
+            success_attitude_rad=success_attitude_rad,
+            max_distance_m=max_distance_m,
+            max_speed=100.0,
+        )
+
+    def _action_to_ctrl(self, action: np.ndarray) -> np.ndarray:
+        return self._u_low + (action + 1.0) / 2.0 * self._u_span  # the actuators take u
+
+    def _sample_task(self, scenario: str) -> tuple[RigidState, TrajectoryTarget]:
+        start, self.path = self._book_task() if scenario == "book" else self._random_task()
+        return start, TrajectoryTarget(self.path.position, self.path.rotation)
+
+    def _book_task(self) -> tuple[RigidState, LoopPath]:
+        heading = float(so3.matrix_to_euler(BOOK_START.R)[2])
+        ahead = BOOK_LEAD_M * np.array([np.cos(heading), np.sin(heading), 0.0])
+        path = LoopPath(
+            tuple(BOOK_START.p + ahead),
+            heading,
+            speed_mps=13.0,
+            radius_m=10.0,
+            n_loops=self.n_loops,
+            loop_start_s=3.0,
+            gravity=self.params.gravity,
+        )
+        return BOOK_START, path
+
+    def _random_task(self) -> tuple[RigidState, LoopPath]:
+        rng = self.np_random
+        g = self.params.gravity
+        speed = rng.uniform(12.0, 14.0)
+        path = LoopPath(
+            (rng.uniform(-5, 5), rng.uniform(-5, 5), -rng.uniform(8.0, 15.0)),
+            rng.uniform(-np.pi, np.pi),
+            speed_mps=speed,
+            radius_m=speed**2 / (rng.uniform(1.8, 2.2) * g),
+            n_loops=self.n_loops,
+            loop_start_s=rng.uniform(2.0, 3.0),
+            gravity=g,
+        )
+        p = path.position(0.0) + rng.uniform(-self.start_offset_m, self.start_offset_m, 3)
+        p[2] = min(p[2], -5.0)  # z down: at least 5 m above the floor
+        noise = np.array([rng.uniform(-0.3, 0.3), rng.uniform(-0.3, 0.3), rng.uniform(-0.3, 0.3)])
+        R = path.rotation(0.0) @ so3.euler_to_matrix(noise)
+        v_r = R.T @ (speed * path.rotation(0.0)[:, 0]) + rng.uniform(-1.0, 1.0, 3)
+        return RigidState(p, R, v_r, rng.uniform(-0.3, 0.3, 3)), path

@@ -1,0 +1,188 @@
+"""`inertial_gym/Hexarotor-v0`: the hexarotor of ex. 26 docking on a moving platform."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+from gymnasium import utils
+
+from inertial_gym.envs.base import InertialEnv
+from inertial_gym.envs.targets import TrajectoryTarget, docking_attitude, docking_platform
+from inertial_gym.models import so3
+from inertial_gym.models.frames import RigidState, quat_to_matrix
+from inertial_gym.models.hexarotor import XML_PATH, HexarotorParams, build_model
+
+
+class HexarotorEnv(InertialEnv, utils.EzPickle):
+    r"""
+    ## Description
+    The hexarotor of L. Jaulin, *Mobile robotics: Inertial* (2024), ex. 26, with the course's
+    parameters (m = 10 kg, I = diag(10, 10, 20) kg m², arm ℓ = 1 m): six reversible rotors, rotor
+    i at q(i) pushing with a force fᵢ (either sign) along d(i), both from the exercise's table.
+    By (4.3) the rotors give the body wrench (f_r, τ_r) = W·f with an invertible 6×6 matrix W:
+    the vehicle is fully actuated and can hold any attitude anywhere. The task is to dock on a
+    moving, turning platform: to track a target pose p_d(t), R_d(t). MuJoCo integrates the model
+    with RK4 at 0.01 s (the book's dt); the env acts every `frame_skip` = 2 steps (50 Hz).
+
+    All observations are in the book's frames: world x north, y east, z **down**; body x forward,
+    y right, z down (MuJoCo's world is z up; `inertial_gym.models.frames` is the map).
+
+    ## Action Space
+    `Box(-1, 1, (6,), float32)`; aᵢ maps linearly to the rotor force fᵢ = f_max·aᵢ (N) with
+    f_max = 200 N (about 2 m g). Hover (level) is a = (0, −0.24525, 0, −0.24525, 0, 0): rotors 2
+    and 4, whose d(i) points down, push up with m g / 2 each. Values outside [-1, 1] are clipped;
+    NaN/inf or a wrong shape raise `ValueError` and leave the state as it was.
+
+    | Num | Action     | Min | Max | q(i), book body frame  | d(i)      | colour  | XML actuator |
+    |-----|------------|-----|-----|------------------------|-----------|---------|--------------|
+    | 0   | force f₁   | -1  | 1   | (0, ℓ, 0), right end   | (1, 0, 0) | red     | rotor1       |
+    | 1   | force f₂   | -1  | 1   | (−ℓ, 0, 0), rear end   | (0, 0, 1) | black   | rotor2       |
+    | 2   | force f₃   | -1  | 1   | (0, −ℓ, 0), left end   | (0, 0, 1) | green   | rotor3       |
+    | 3   | force f₄   | -1  | 1   | (ℓ, 0, 0), front end   | (0, 0, 1) | blue    | rotor4       |
+    | 4   | force f₅   | -1  | 1   | (ℓ/2, 0, 0), front arm | (1, 0, 0) | magenta | rotor5       |
+    | 5   | force f₆   | -1  | 1   | (0, ℓ/2, 0), right arm | (0, 1, 0) | yellow  | rotor6       |
+
+    In renders each rotor has the colour above and a pointer along +d(i), the direction of a
+    positive fᵢ; the orange plate is the platform (its long arm is its x axis).
+
+    ## Observation Space
+    `Box(-inf, inf, (33,), float64)`, the pose-tracking layout shared by every inertial_gym env
+    (`inertial_gym.controllers.base.TrackingObservation`); R is the world ← body rotation.
+
+    | Num   | Observation                                        | Unit   |
+    |-------|----------------------------------------------------|--------|
+    | 0-2   | position error in the body frame Rᵀ(p_d − p)       | m      |
+    | 3-11  | attitude R, row-major                              | -      |
+    | 12-14 | velocity in the body frame v_r                     | m/s    |
+    | 15-17 | angular velocity in the body frame ω_r             | rad/s  |
+    | 18-20 | target velocity in the body frame Rᵀṗ_d            | m/s    |
+    | 21-23 | target acceleration in the body frame Rᵀp̈_d        | m/s²   |
+    | 24-26 | attitude error Rᵀ·Log(R_d Rᵀ) (§5.3, step 3)       | rad    |
+    | 27-29 | target angular velocity R_dᵀω_d                    | rad/s  |
+    | 30-32 | target angular acceleration R_dᵀω̇_d               | rad/s² |
+
+    ## Rewards
+    Per step, with the `reward_weights` (defaults in brackets):
+    `alive [1.0] − position [0.2]·‖p_d − p‖ − attitude [0.1]·‖Log(R_d Rᵀ)‖ − rate [0.01]·‖ω_r‖²
+    − action [0.01]·‖a‖²`. The alive bonus makes crashing early a bad bargain. The platform
+    turns, so the rate term cannot reach 0 while tracking.
+
+    ## Starting State
+    `scenario="default"`: a platform centred uniformly in x, y ∈ [−2, 2] m at 4-6 m altitude
+    moves on a sinusoid per axis, amplitude up to 1 m (0.5 m vertically), angular frequency
+    0.1-0.5 rad/s, random phase; its attitude is R_d(t) = Exp(b ⊙ sin(μt + χ))·R_ψ with
+    amplitudes bᵢ up to 1 rad, frequencies μᵢ in 0.2-1 rad/s, random phases χ and a random
+    heading ψ. The vehicle starts `start_offset_m` (2 m) away per axis (never below 2.5 m
+    altitude), in a uniformly random attitude, moving up to 0.5 m/s and 0.3 rad/s per axis.
+    `scenario="book"`: ex. 26.3, the platform p_d(t) = (sin 0.3t, cos 0.4t, −10 + 0.1 sin 0.3t)
+    (book frame, 10 m up: the course's offset) with R_d(t) = Exp(sin t, cos 2t, t), from the
+    course's initial state p = (10, 0, −20), R = R_euler(0.2, 0.3, 0.4), at rest.
+
+    ## Episode End
+    Terminates when the vehicle touches the floor (`info["crashed"]`), gets farther than
+    `max_distance_m` (30 m) from the target (`info["out_of_arena"]`) or the physics diverges
+    (`info["diverged"]`; the next reset is clean). Truncated after 1000 steps (20 s) by the
+    registration's time limit. `info` also reports `position_error` (m), `attitude_error` (rad,
+    geodesic) and `is_success` (errors below 0.1 m and 0.1 rad).
+
+    ## Arguments
+    `gym.make("inertial_gym/Hexarotor-v0", scenario="default", params=None, frame_skip=2,
+    render_mode=None, width=640, height=480, camera_name="track", reward_weights=None,
+    start_offset_m=2.0, success_position_m=0.1, success_attitude_rad=0.1, max_distance_m=30.0)`.
+    `params` (`HexarotorParams`) changes the simulated plant only; the baseline keeps the nominal
+    parameters. `camera_name="track"` follows the vehicle; None gives MuJoCo's free camera.
+
+    ## Version History
+    * v0: initial release.
+    """
+
+    vehicle = "hexarotor"
+
+    def __init__(
+        self,
+        scenario: str = "default",
+        params: HexarotorParams | None = None,
+        frame_skip: int = 2,
+        render_mode: str | None = None,
+        width: int = 640,
+        height: int = 480,
+        camera_name: str | None = "track",
+        reward_weights: dict[str, float] | None = None,
+        start_offset_m: float = 2.0,
+        success_position_m: float = 0.1,
+        success_attitude_rad: float = 0.1,
+        max_distance_m: float = 30.0,
+        **kwargs: Any,
+    ) -> None:
+        if kwargs:
+            raise TypeError(f"unknown arguments {sorted(kwargs)} for HexarotorEnv")
+        utils.EzPickle.__init__(
+            self,
+            scenario,
+            params,
+            frame_skip,
+            render_mode,
+            width,
+            height,
+            camera_name,
+            reward_weights,
+            start_offset_m,
+            success_position_m,
+            success_attitude_rad,
+            max_distance_m,
+        )
+        self.params = params or HexarotorParams()
+        self.start_offset_m = start_offset_m
+        super().__init__(
+            model=build_model(self.params),
+            xml_path=XML_PATH,
+            frame_skip=frame_skip,
+            scenario=scenario,
+            render_mode=render_mode,
+            width=width,
+            height=height,
+            camera_name=camera_name,
+            reward_weights=reward_weights,
+            success_position_m=success_position_m,
+            success_attitude_rad=success_attitude_rad,
+            max_distance_m=max_distance_m,
+            max_speed=1e3,
+        )
+
+    def _action_to_ctrl(self, action: np.ndarray) -> np.ndarray:
+        return self.params.f_max * action  # the actuators take f_i in N (see hexarotor.xml)
+
+    def _sample_task(self, scenario: str) -> tuple[RigidState, Any]:
+        if scenario == "book":
+            start = RigidState(
+                np.array([10.0, 0.0, -20.0]),
+                so3.euler_to_matrix(np.array([0.2, 0.3, 0.4])),
+                np.zeros(3),
+                np.zeros(3),
+            )
+            return start, TrajectoryTarget(docking_platform, docking_attitude)
+        rng = self.np_random
+        target = self._random_platform()
+        p = target.position(0.0) + rng.uniform(-self.start_offset_m, self.start_offset_m, 3)
+        p[2] = min(p[2], -2.5)  # z down: at least 2.5 m above the floor (rotor tips reach 1.33 m)
+        R = quat_to_matrix(rng.normal(size=4))  # a normalised Gaussian quaternion: uniform on SO(3)
+        start = RigidState(p, R, rng.uniform(-0.5, 0.5, 3), rng.uniform(-0.3, 0.3, 3))
+        return start, target
+
+    def _random_platform(self) -> TrajectoryTarget:
+        """A platform on random sinusoids in position and attitude (see Starting State)."""
+        rng = self.np_random
+        centre = np.array([rng.uniform(-2, 2), rng.uniform(-2, 2), -rng.uniform(4, 6)])
+        amplitude = rng.uniform(0, 1, 3) * np.array([1.0, 1.0, 0.5])
+        nu, phase = rng.uniform(0.1, 0.5, 3), rng.uniform(0, 2 * np.pi, 3)
+        b, mu, chi = rng.uniform(0, 1, 3), rng.uniform(0.2, 1.0, 3), rng.uniform(0, 2 * np.pi, 3)
+        heading = so3.euler_to_matrix(np.array([0.0, 0.0, rng.uniform(-np.pi, np.pi)]))
+
+        def position(t: float) -> np.ndarray:
+            return centre + amplitude * np.sin(nu * t + phase)
+
+        def rotation(t: float) -> np.ndarray:
+            return so3.exp(b * np.sin(mu * t + chi)) @ heading
+
+        return TrajectoryTarget(position, rotation)

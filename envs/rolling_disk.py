@@ -1,0 +1,236 @@
+"""`inertial_gym/RollingDisk-v0`: the rolling disk of ex. 20 riding a wanted circle."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+from gymnasium import utils
+
+from inertial_gym.envs.base import InertialEnv
+from inertial_gym.envs.targets import TargetSample, TrajectoryTarget
+from inertial_gym.models import so3
+from inertial_gym.models.frames import RigidState, flip_rotation, flip_vector
+from inertial_gym.models.rolling_disk import (
+    XML_PATH,
+    RollingDiskParams,
+    SteadyCircle,
+    build_model,
+    from_mujoco,
+    rigid_state,
+    steady_heading_rate,
+    steady_lean,
+)
+
+BOOK_START = np.array([2.0, 0.0, 0.0, 0.1, 0.0, 2.5, 0.0, 0.0])
+"""Ex. 20.6's initial state (c1, c2, phi, theta, psi, phi', theta', psi')."""
+
+
+class RollingDiskEnv(InertialEnv, utils.EzPickle):
+    r"""
+    ## Description
+    The rolling disk of L. Jaulin, *Mobile robotics: Inertial* (2024), ex. 20: a thin uniform
+    disk (m = 5 kg, r = 1 m) rolling without sliding on a plane, with two torques a rolling
+    robot could have: a drive torque about its axle and a steer torque about the vertical (a
+    reaction wheel, say). It falls over unless it is steered into its lean, as a bicycle. The
+    task is to roll along a wanted circle: the target is a point moving on it with the wanted
+    heading and lean, a steady rolling motion of ex. 20.7. MuJoCo integrates the disk with RK4
+    at 1 ms on a stiff, non-sliding contact; the env acts every `frame_skip` = 20 steps (50 Hz).
+
+    Observations are in the book's chapter frames: world x north, y east, z **down**; body x
+    along the axle (`inertial_gym.models.frames` maps MuJoCo's z-up frames, which are ex. 20's
+    own frames, see `inertial_gym.models.rolling_disk`).
+
+    ## Action Space
+    `Box(-1, 1, (2,), float32)`, linear in the torques; values outside [-1, 1] are clipped;
+    NaN/inf or a wrong shape raise `ValueError` and leave the state as it was.
+
+    | Num | Action                                  | Min | Max | Full scale | XML actuator |
+    |-----|-----------------------------------------|-----|-----|------------|--------------|
+    | 0   | drive torque about the axle (body x)    | -1  | 1   | 10 N m     | drive        |
+    | 1   | steer torque about the world's vertical | -1  | 1   | 20 N m     | steer        |
+
+    A positive drive torque rolls the disk forward, along (sin ψ, −cos ψ) in ex. 20's world; a
+    positive steer torque turns the heading ψ counter-clockwise seen from above.
+
+    ## Observation Space
+    `Box(-inf, inf, (33,), float64)`, the pose-tracking layout shared by every inertial_gym env
+    (`inertial_gym.controllers.base.TrackingObservation`); R is the world ← body rotation.
+
+    | Num   | Observation                                        | Unit   |
+    |-------|----------------------------------------------------|--------|
+    | 0-2   | position error in the body frame Rᵀ(p_d − p)       | m      |
+    | 3-11  | attitude R, row-major                              | -      |
+    | 12-14 | velocity in the body frame v_r                     | m/s    |
+    | 15-17 | angular velocity in the body frame ω_r             | rad/s  |
+    | 18-20 | target velocity in the body frame Rᵀṗ_d            | m/s    |
+    | 21-23 | target acceleration in the body frame Rᵀp̈_d        | m/s²   |
+    | 24-26 | attitude error Rᵀ·Log(R_d Rᵀ) (§5.3, step 3)       | rad    |
+    | 27-29 | target angular velocity R_dᵀω_d                    | rad/s  |
+    | 30-32 | target angular acceleration R_dᵀω̇_d               | rad/s² |
+
+    p is the disk's centre. The spin angle is a symmetry of the disk, so R_d takes the disk's own
+    spin φ with the target's lean and heading: the attitude error is the lean and heading error.
+
+    ## Rewards
+    Per step, with the `reward_weights` (defaults in brackets):
+    `alive [1.0] − position [0.2]·‖p_d − p‖ − attitude [0.1]·‖Log(R_d Rᵀ)‖ − rate [0.01]·‖ω_r‖²
+    − action [0.01]·‖a‖²`. The spin makes the rate term a constant ~0.06 on the task's circles.
+
+    ## Starting State
+    `scenario="default"`: a circle of radius 5-12 m (centre uniform in [−3, 3]² m), either way
+    round, at a forward speed of 1.5-3 m/s, ridden by the target from a uniform heading; the
+    disk starts near the target's start (±`start_offset_m` = 1 m per axis, ±0.3 rad heading,
+    ±0.05 rad lean about the steady lean, spin ×0.8-1.2, ±0.1 rad/s lean and heading rates).
+    `scenario="book"`: the disk starts in ex. 20.6's state (2, 0, 0, 0.1, 0, 2.5, 0, 0) and must
+    settle on the 20.7 circle of the same lean (0.1 rad) and spin (2.5 rad/s), heading rate
+    0.264 rad/s (radius 9.35 m), placed `book_offset_m` = 2 m to the disk's left: the target
+    starts 2 m from the disk with the disk's heading.
+
+    ## Episode End
+    Terminates when the disk falls (`info["crashed"]`: lean beyond `max_lean_rad` = 1 rad, or
+    the rim leaves the floor by more than 1 cm), gets farther than `max_distance_m` (30 m) from
+    the target (`info["out_of_arena"]`) or the physics diverges (`info["diverged"]`). Truncated
+    after 1000 steps (20 s) by the registration's time limit. `info` also reports
+    `position_error` (m), `attitude_error` (rad) and `is_success` (below 0.25 m and 0.1 rad).
+
+    ## Arguments
+    `gym.make("inertial_gym/RollingDisk-v0", scenario="default", params=None, frame_skip=20,
+    render_mode=None, width=640, height=480, camera_name="track", reward_weights=None,
+    start_offset_m=1.0, book_offset_m=2.0, success_position_m=0.25, success_attitude_rad=0.1,
+    max_distance_m=30.0, max_lean_rad=1.0)`. `params` (`RollingDiskParams`) changes the
+    simulated plant only; the baseline keeps the nominal parameters.
+
+    ## Version History
+    * v0: initial release.
+    """
+
+    vehicle = "rolling_disk"
+
+    def __init__(
+        self,
+        scenario: str = "default",
+        params: RollingDiskParams | None = None,
+        frame_skip: int = 20,
+        render_mode: str | None = None,
+        width: int = 640,
+        height: int = 480,
+        camera_name: str | None = "track",
+        reward_weights: dict[str, float] | None = None,
+        start_offset_m: float = 1.0,
+        book_offset_m: float = 2.0,
+        success_position_m: float = 0.25,
+        success_attitude_rad: float = 0.1,
+        max_distance_m: float = 30.0,
+        max_lean_rad: float = 1.0,
+        **kwargs: Any,
+    ) -> None:
+        if kwargs:
+            raise TypeError(f"unknown arguments {sorted(kwargs)} for RollingDiskEnv")
+        utils.EzPickle.__init__(
+            self,
+            scenario,
+            params,
+            frame_skip,
+            render_mode,
+            width,
+            height,
+            camera_name,
+            reward_weights,
+            start_offset_m,
+            book_offset_m,
+            success_position_m,
+            success_attitude_rad,
+            max_distance_m,
+            max_lean_rad,
+        )
+        self.params = params or RollingDiskParams()
+        self.start_offset_m = start_offset_m
+        self.book_offset_m = book_offset_m
+        self.max_lean_rad = max_lean_rad
+        super().__init__(
+            model=build_model(self.params),
+            xml_path=XML_PATH,
+            frame_skip=frame_skip,
+            scenario=scenario,
+            render_mode=render_mode,
+            width=width,
+            height=height,
+            camera_name=camera_name,
+            reward_weights=reward_weights,
+            success_position_m=success_position_m,
+            success_attitude_rad=success_attitude_rad,
+            max_distance_m=max_distance_m,
+            max_speed=1e3,
+        )
+
+    def disk_state(self) -> np.ndarray:
+        """The state x of ex. 20 (c1, c2, phi, theta, psi, rates), ex. 20's frames (z up)."""
+        return from_mujoco(self.data.qpos[:7], self.data.qvel[:6])
+
+    def _action_to_ctrl(self, action: np.ndarray) -> np.ndarray:
+        return action * np.array([self.params.drive_torque_max, self.params.steer_torque_max])
+
+    def _crashed(self) -> bool:
+        """Fallen: leaning beyond max_lean_rad, or the rim more than 1 cm above the floor (the
+        disk hops or lies on its side). Rolling contact with the floor is the normal state."""
+        theta = self.disk_state()[3]
+        lowest_rim_m = self.data.qpos[2] - self.params.radius * np.cos(theta)
+        return bool(abs(theta) > self.max_lean_rad or lowest_rim_m > 0.01)
+
+    def _observe(self, sample: TargetSample, action: np.ndarray | None = None):
+        """The base's observation with R_d taking the disk's own spin (a symmetry of the disk)."""
+        target_mj = so3.matrix_to_euler(flip_rotation(sample.R))
+        spin = self.disk_state()[2]
+        angles = np.array([spin, target_mj[1], target_mj[2]])
+        aligned = sample._replace(R=flip_rotation(so3.euler_to_matrix(angles)))
+        return super()._observe(aligned, action)
+
+    def _target_for(self, circle: SteadyCircle) -> TrajectoryTarget:
+        """The target riding `circle`, in the book's chapter frames; kept as `_target_circle`."""
+        p = self.params
+        self._target_circle = circle
+
+        def position(t: float) -> np.ndarray:
+            x = circle.state(t, p)
+            return flip_vector(np.array([x[0], x[1], p.radius * np.cos(x[3])]))
+
+        def rotation(t: float) -> np.ndarray:
+            return flip_rotation(so3.euler_to_matrix(circle.state(t, p)[2:5]))
+
+        return TrajectoryTarget(position, rotation)
+
+    def _sample_task(self, scenario: str) -> tuple[RigidState, Any]:
+        p = self.params
+        if scenario == "book":
+            theta, phi_dot = BOOK_START[3], BOOK_START[5]
+            psi_dot = steady_heading_rate(theta, phi_dot, p)
+            # The 20.7 circle through the point book_offset_m to the left of the start
+            # (left of the forward direction (sin psi, -cos psi) at psi = 0 is +x).
+            circle = SteadyCircle((0.0, 0.0), theta, phi_dot, psi_dot)
+            start_on_circle = circle.state(0.0, p)[:2]
+            shift = BOOK_START[:2] + np.array([self.book_offset_m, 0.0]) - start_on_circle
+            circle = SteadyCircle(tuple(shift), theta, phi_dot, psi_dot)
+            return rigid_state(BOOK_START, p), self._target_for(circle)
+        return self._random_task()
+
+    def _random_task(self) -> tuple[RigidState, Any]:
+        p, rng = self.params, self.np_random
+        speed = rng.uniform(1.5, 3.0)
+        turn = rng.choice([-1.0, 1.0]) * speed / rng.uniform(5.0, 12.0)  # rad/s
+        phi_dot = speed / p.radius
+        theta = float(steady_lean(turn, phi_dot, p))
+        phi_dot = speed / p.radius + np.sin(theta) * turn  # (20.3): the centre's speed is speed
+        theta = float(steady_lean(turn, phi_dot, p))
+        psi_dot = steady_heading_rate(theta, phi_dot, p)
+        circle = SteadyCircle(
+            tuple(rng.uniform(-3.0, 3.0, 2)), theta, phi_dot, psi_dot, rng.uniform(-np.pi, np.pi)
+        )
+        x = circle.state(0.0, p)
+        x[:2] += rng.uniform(-self.start_offset_m, self.start_offset_m, 2)
+        x[2] = rng.uniform(-np.pi, np.pi)
+        x[3] += rng.uniform(-0.05, 0.05)
+        x[4] += rng.uniform(-0.3, 0.3)
+        x[5] *= rng.uniform(0.8, 1.2)
+        x[6:8] += rng.uniform(-0.1, 0.1, 2)
+        return rigid_state(x, p), self._target_for(circle)

@@ -1,0 +1,200 @@
+"""`inertial_gym/Torpedo-v0`: the torpedo AUV of ex. 23 following a leader along a path."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+from gymnasium import utils
+
+from inertial_gym.envs.base import InertialEnv
+from inertial_gym.envs.targets import TrajectoryTarget
+from inertial_gym.models import so3
+from inertial_gym.models.frames import RigidState
+from inertial_gym.models.torpedo import XML_PATH, TorpedoParams, build_model, step_mujoco
+
+
+def arc_leader(
+    start_m: np.ndarray, heading_rad: float, speed_mps: float, yaw_rate_rps: float
+) -> TrajectoryTarget:
+    """A level leader from start_m (book frame) at heading_rad, speed_mps and a constant yaw
+    rate (rad/s; < 0 turns left, the book's z points down); its attitude is the path's tangent
+    frame R_euler(0, 0, ψ(t)). A zero yaw rate is a straight line."""
+
+    def heading(t: float) -> float:
+        return heading_rad + yaw_rate_rps * t
+
+    def position(t: float) -> np.ndarray:
+        if yaw_rate_rps == 0.0:
+            offset = speed_mps * t * np.array([np.cos(heading_rad), np.sin(heading_rad), 0.0])
+        else:
+            r = speed_mps / yaw_rate_rps
+            psi, psi0 = heading(t), heading_rad
+            offset = r * np.array([np.sin(psi) - np.sin(psi0), np.cos(psi0) - np.cos(psi), 0.0])
+        return start_m + offset
+
+    return TrajectoryTarget(position, lambda t: so3.euler_to_matrix(np.array([0, 0, heading(t)])))
+
+
+class TorpedoEnv(InertialEnv, utils.EzPickle):
+    r"""
+    ## Description
+    The torpedo AUV "Riptide" of L. Jaulin, *Mobile robotics: Inertial* (2024), ex. 23: a
+    neutrally buoyant cylinder (radius 1 m, length 10 m, as the course draws it) with one
+    propeller (u0) and three stern fins spaced 2π/3 around its axis (u1, u2, u3). With the
+    course's coefficients p1 = p2 = p3 = p4 = 1 it follows the dynamic model (23.2),
+    v̇ = u0|u0| − v|v| and ω_r = v|v|·B·sin(u1:3), up to a 0.25 s lag in ω_r and a small side
+    slip (`inertial_gym.models.torpedo`). The task is to follow a leader (the target pose)
+    moving along a level path: reach it and then stay on it, with its heading. MuJoCo integrates
+    the rigid body with RK4 at 0.01 s (the book's dt) and the hydrodynamic forces are refreshed
+    every step; the env acts every `frame_skip` = 5 steps (20 Hz).
+
+    All observations are in the book's frames: world x north, y east, z **down** (depth = z;
+    the surface is z = 0, the seabed z = 16 m); body x forward, y right, z down.
+
+    ## Action Space
+    `Box(-1, 1, (4,), float32)`, scaled linearly to the inputs of (23.2). Values outside
+    [-1, 1] are clipped; NaN/inf or a wrong shape raise `ValueError` and leave the state as it
+    was.
+
+    | Num | Action                      | Min | Max | Input (23.2)               | XML actuator |
+    |-----|-----------------------------|-----|-----|----------------------------|--------------|
+    | 0   | propeller                   | -1  | 1   | u0 = 2·a0 ∈ [−2, 2]        | propeller    |
+    | 1   | fin 1 (top)                 | -1  | 1   | u1 = 0.35·a1 rad           | fin1         |
+    | 2   | fin 2 (lower right)         | -1  | 1   | u2 = 0.35·a2 rad           | fin2         |
+    | 3   | fin 3 (lower left)          | -1  | 1   | u3 = 0.35·a3 rad           | fin3         |
+
+    u0 = 1 holds 1 m/s, u0 = 2 the top speed of 2 m/s.
+    A positive deflection turns a fin about its outward radial axis; u1 > 0 turns the nose right
+    and rolls the vehicle left (models/torpedo.py derives B).
+
+    ## Observation Space
+    `Box(-inf, inf, (33,), float64)`, the pose-tracking layout shared by every inertial_gym env
+    (`inertial_gym.controllers.base.TrackingObservation`); R is the world ← body rotation.
+
+    | Num   | Observation                                        | Unit   |
+    |-------|----------------------------------------------------|--------|
+    | 0-2   | position error in the body frame Rᵀ(p_d − p)       | m      |
+    | 3-11  | attitude R, row-major                              | -      |
+    | 12-14 | velocity in the body frame v_r                     | m/s    |
+    | 15-17 | angular velocity in the body frame ω_r             | rad/s  |
+    | 18-20 | target velocity in the body frame Rᵀṗ_d            | m/s    |
+    | 21-23 | target acceleration in the body frame Rᵀp̈_d        | m/s²   |
+    | 24-26 | attitude error Rᵀ·Log(R_d Rᵀ) (§5.3, step 3)       | rad    |
+    | 27-29 | target angular velocity R_dᵀω_d                    | rad/s  |
+    | 30-32 | target angular acceleration R_dᵀω̇_d               | rad/s² |
+
+    The target attitude R_d is the path's level tangent frame.
+
+    ## Rewards
+    Per step, with the `reward_weights` (defaults in brackets):
+    `alive [1.0] − position [0.2]·‖p_d − p‖ − attitude [0.1]·‖Log(R_d Rᵀ)‖ − rate [0.01]·‖ω_r‖²
+    − action [0.01]·‖a‖²`.
+
+    ## Starting State
+    `scenario="default"`: the leader starts 8 m deep ± 3 m at a random heading, speed uniform in
+    [0.8, 1.2] m/s and yaw rate uniform in [−0.05, 0.05] rad/s (straight lines to wide arcs); the
+    vehicle starts 2-6 m behind it, up to `start_offset_m` (4 m) to the side and ±2 m in depth,
+    its heading within ±0.5 rad of the leader's, roll and pitch within ±0.1 rad, at a forward
+    speed of 0.3-1.2 m/s. `scenario="book"` (fig. 5.6): the leader turns left at 1 m/s on a
+    circle of radius 10 m, 5 m deep, from (0, 0, 5) heading north; the vehicle starts at rest,
+    level, heading north, at (−6, 4, 7), i.e. 7.5 m from it, and must join the turn.
+
+    ## Episode End
+    Terminates when the vehicle touches the seabed (`info["crashed"]`), gets farther than
+    `max_distance_m` (40 m) from the target (`info["out_of_arena"]`) or the physics diverges
+    (`info["diverged"]`). Truncated after 1200 steps (60 s) by the registration's time limit.
+    `info` also reports `position_error` (m), `attitude_error` (rad, geodesic) and `is_success`
+    (errors below `success_position_m` (0.3 m) and `success_attitude_rad` (0.1 rad)).
+
+    ## Arguments
+    `gym.make("inertial_gym/Torpedo-v0", scenario="default", params=None, frame_skip=5,
+    render_mode=None, width=640, height=480, camera_name="track", reward_weights=None,
+    start_offset_m=4.0, success_position_m=0.3, success_attitude_rad=0.1, max_distance_m=40.0)`.
+    `params` (`TorpedoParams`) changes the simulated plant only; the baseline keeps the nominal
+    parameters. `camera_name="track"` follows the vehicle; None gives MuJoCo's free camera.
+
+    ## Version History
+    * v0: initial release.
+    """
+
+    vehicle = "torpedo"
+
+    def __init__(
+        self,
+        scenario: str = "default",
+        params: TorpedoParams | None = None,
+        frame_skip: int = 5,
+        render_mode: str | None = None,
+        width: int = 640,
+        height: int = 480,
+        camera_name: str | None = "track",
+        reward_weights: dict[str, float] | None = None,
+        start_offset_m: float = 4.0,
+        success_position_m: float = 0.3,
+        success_attitude_rad: float = 0.1,
+        max_distance_m: float = 40.0,
+        **kwargs: Any,
+    ) -> None:
+        if kwargs:
+            raise TypeError(f"unknown arguments {sorted(kwargs)} for TorpedoEnv")
+        utils.EzPickle.__init__(
+            self,
+            scenario,
+            params,
+            frame_skip,
+            render_mode,
+            width,
+            height,
+            camera_name,
+            reward_weights,
+            start_offset_m,
+            success_position_m,
+            success_attitude_rad,
+            max_distance_m,
+        )
+        self.params = params or TorpedoParams()
+        self.start_offset_m = start_offset_m
+        super().__init__(
+            model=build_model(self.params),
+            xml_path=XML_PATH,
+            frame_skip=frame_skip,
+            scenario=scenario,
+            render_mode=render_mode,
+            width=width,
+            height=height,
+            camera_name=camera_name,
+            reward_weights=reward_weights,
+            success_position_m=success_position_m,
+            success_attitude_rad=success_attitude_rad,
+            max_distance_m=max_distance_m,
+            max_speed=1e3,
+        )
+
+    def _action_to_ctrl(self, action: np.ndarray) -> np.ndarray:
+        """The physical inputs u = (u0, u1, u2, u3) of (23.2); `_step_mujoco_simulation` turns
+        them into MuJoCo's controls, which depend on the state (fin lift ~ v|v|)."""
+        p = self.params
+        return action * np.array([p.propeller_max, p.fin_max_rad, p.fin_max_rad, p.fin_max_rad])
+
+    def _step_mujoco_simulation(self, ctrl: np.ndarray, n_frames: int) -> None:
+        # The fin controls and the hull's xfrc_applied are refreshed before every mj_step.
+        step_mujoco(self.model, self.data, ctrl, self.params, n_frames)
+
+    def _sample_task(self, scenario: str) -> tuple[RigidState, Any]:
+        if scenario == "book":
+            start = RigidState(np.array([-6.0, 4.0, 7.0]), np.eye(3), np.zeros(3), np.zeros(3))
+            return start, arc_leader(np.array([0.0, 0.0, 5.0]), 0.0, 1.0, -0.1)
+        rng = self.np_random
+        heading = rng.uniform(-np.pi, np.pi)
+        leader_start = np.array([0.0, 0.0, 8.0 + rng.uniform(-3.0, 3.0)])
+        target = arc_leader(leader_start, heading, rng.uniform(0.8, 1.2), rng.uniform(-0.05, 0.05))
+        behind = -rng.uniform(2.0, 6.0)
+        side = rng.uniform(-self.start_offset_m, self.start_offset_m)
+        offset = so3.euler_to_matrix(np.array([0.0, 0.0, heading])) @ np.array([behind, side, 0.0])
+        p = leader_start + offset + np.array([0.0, 0.0, rng.uniform(-2.0, 2.0)])
+        angles = np.array(
+            [rng.uniform(-0.1, 0.1), rng.uniform(-0.1, 0.1), heading + rng.uniform(-0.5, 0.5)]
+        )
+        v_r = np.array([rng.uniform(0.3, 1.2), 0.0, 0.0])
+        return RigidState(p, so3.euler_to_matrix(angles), v_r, np.zeros(3)), target

@@ -1,0 +1,260 @@
+"""The rolling disk of ex. 20: derivation, the book's printed formulas, MJCF, MuJoCo vs (20.5)."""
+
+import importlib.util
+from pathlib import Path
+
+import gymnasium as gym
+import mujoco
+import numpy as np
+import pytest
+
+import inertial_gym.envs  # noqa: F401
+from inertial_gym.controllers import make_baseline
+from inertial_gym.models import rolling_disk_equations, so3
+from inertial_gym.models.rolling_disk import (
+    XML_PATH,
+    RollingDiskParams,
+    SteadyCircle,
+    build_model,
+    energy,
+    from_mujoco,
+    lean_acceleration_terms,
+    rigid_state,
+    rk4_step,
+    simulate,
+    state_derivative,
+    steady_heading_rate,
+    steady_lean,
+    to_mujoco,
+)
+
+PARAMS = RollingDiskParams()
+BOOK_START = np.array([2.0, 0.0, 0.0, 0.1, 0.0, 2.5, 0.0, 0.0])  # ex. 20.6
+SCRIPT = Path(__file__).resolve().parents[1] / "scripts" / "derive_rolling_disk.py"
+
+
+@pytest.fixture(scope="module")
+def derivation():
+    spec = importlib.util.spec_from_file_location("derive_rolling_disk", SCRIPT)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_generated_equations_are_in_sync(derivation):
+    """models/rolling_disk_equations.py is what the derivation writes today, to the byte."""
+    generated = derivation.formatted(derivation.generate_source())
+    assert Path(rolling_disk_equations.__file__).read_text() == generated
+
+
+def test_printed_rolling_constraints_20_3(derivation):
+    """(20.3) as printed equals w ^ (c - p); its vertical row is d/dt (r cos theta) (z up)."""
+    import sympy as sp
+
+    d = derivation
+    r, theta, psi = d.r, d.theta, d.psi
+    dphi, dth, dpsi = d.RATES
+    printed = [
+        r * sp.sin(psi) * dphi
+        + r * sp.cos(psi) * sp.cos(theta) * dth
+        - r * sp.sin(psi) * sp.sin(theta) * dpsi,
+        -r * sp.cos(psi) * dphi
+        + r * sp.sin(psi) * sp.cos(theta) * dth
+        + r * sp.cos(psi) * sp.sin(theta) * dpsi,
+    ]
+    c_dot = d.rolling_velocity()
+    for k in range(2):
+        assert sp.simplify(c_dot[k] - printed[k]) == 0
+    assert sp.simplify(c_dot[2] - sp.diff(r * sp.cos(theta), d.t)) == 0
+
+
+def test_printed_multipliers_20_4(derivation):
+    """(20.4): tau = A^T lambda with A the printed vectors; it does no work on rolling motions."""
+    import sympy as sp
+
+    d = derivation
+    r, theta, psi = d.r, d.theta, d.psi
+    s, c = sp.sin, sp.cos
+    printed = sp.Matrix(
+        [
+            [1, 0, -r * s(psi), -r * c(psi) * c(theta), r * s(psi) * s(theta)],
+            [0, 1, r * c(psi), -r * s(psi) * c(theta), -r * c(psi) * s(theta)],
+        ]
+    )
+    A = d.constraint_matrix()
+    assert sp.simplify(A - printed) == sp.zeros(2, 5)
+    allowed = sp.Matrix.vstack(-A[:, 2:], sp.eye(3))  # q' = S nu satisfies (20.3)
+    assert sp.simplify(printed * allowed) == sp.zeros(2, 3)  # d'Alembert: no work
+
+
+def test_generated_equations_match_controller_terms():
+    """theta'' of (20.5) is a psi'^2 + b psi' + c (`lean_acceleration_terms`), torque-free."""
+    rng = np.random.default_rng(0)
+    x = rng.uniform(-1, 1, (50, 8))
+    u = rng.uniform(-5, 5, (50, 2))
+    a, b, c = lean_acceleration_terms(x[:, 3], x[:, 5], PARAMS)
+    theta_ddot = state_derivative(x, u, PARAMS)[:, 6]
+    assert np.allclose(theta_ddot, a * x[:, 7] ** 2 + b * x[:, 7] + c, rtol=1e-12, atol=1e-12)
+
+
+def _compiled_values(model: mujoco.MjModel) -> dict:
+    rim = model.geom("rim")
+    return {
+        "mass": model.body("vehicle").mass.copy(),
+        "inertia": model.body("vehicle").inertia.copy(),
+        "size": rim.size.copy(),
+        "friction": rim.friction.copy(),
+        "solref": rim.solref.copy(),
+        "solimp": rim.solimp.copy(),
+        "floor_solref": model.geom("floor").solref.copy(),
+        "timestep": model.opt.timestep,
+        "gravity": model.opt.gravity.copy(),
+        "ctrlrange": model.actuator_ctrlrange.copy(),
+    }
+
+
+def test_mjcf_file_agrees_with_parameters():
+    from_file = _compiled_values(mujoco.MjModel.from_xml_path(str(XML_PATH)))
+    from_params = _compiled_values(build_model(PARAMS))
+    for key, value in from_file.items():
+        assert np.allclose(value, from_params[key], rtol=1e-12, atol=0), key
+    assert np.allclose(from_params["inertia"], [2.5, 1.25, 1.25])  # m r^2 (1/2, 1/4, 1/4)
+    assert build_model(RollingDiskParams(mass=6.0)).body("vehicle").mass == 6.0
+
+
+def test_state_maps_round_trip_and_frames():
+    rng = np.random.default_rng(1)
+    x = np.column_stack([rng.uniform(-3, 3, (20, 2)), rng.uniform(-1.5, 1.5, (20, 6))])
+    x[:, 3] = rng.uniform(-1, 1, 20)  # away from gimbal lock (theta = +-pi/2: disk lying flat)
+    qpos, qvel = to_mujoco(x, PARAMS)
+    assert np.allclose(from_mujoco(qpos, qvel), x, atol=1e-12)
+    s = rigid_state(x, PARAMS)  # the book's chapter frames: z down
+    assert np.allclose(s.p[:, 2], -PARAMS.radius * np.cos(x[:, 3]))
+    axle_world_up = so3.euler_to_matrix(x[:, 2:5])[:, :, 0]
+    assert np.allclose(s.R[:, :, 0], axle_world_up * [1, -1, -1])
+
+
+def _mujoco_run(x0, seconds, ctrl=(0.0, 0.0), every=10):
+    """MuJoCo from x0; returns the final disk state and the largest contact-point speed (m/s)."""
+    model = build_model(PARAMS)
+    data = mujoco.MjData(model)
+    data.qpos[:], data.qvel[:] = to_mujoco(x0, PARAMS)
+    data.ctrl[:] = ctrl
+    body = model.body("vehicle").id
+    worst = 0.0
+    for i in range(round(seconds / model.opt.timestep)):
+        mujoco.mj_step(model, data)
+        if i % every:
+            continue
+        assert data.ncon >= 1  # always rolling on the floor
+        omega_world = data.xmat[body].reshape(3, 3) @ data.qvel[3:6]
+        for contact in data.contact[: data.ncon]:
+            v = data.qvel[:3] + np.cross(omega_world, contact.pos - data.xpos[body])
+            worst = max(worst, float(np.linalg.norm(v)))
+    return from_mujoco(data.qpos, data.qvel), worst
+
+
+def _book_run(x0, seconds, u=(0.0, 0.0), dt=1e-3):
+    x, u = np.asarray(x0, float), np.asarray(u, float)
+    for _ in range(round(seconds / dt)):
+        x = rk4_step(x, u, dt, PARAMS)
+    return x
+
+
+def _angle_differences(a, b):
+    return np.abs(np.angle(np.exp(1j * (a[2:5] - b[2:5]))))
+
+
+@pytest.fixture(scope="module")
+def book_20_6():
+    """Ex. 20.6 for 10 s: MuJoCo (final state, worst contact speed) and (20.5) by RK4."""
+    x_mj, worst = _mujoco_run(BOOK_START, 10.0)
+    return x_mj, worst, _book_run(BOOK_START, 10.0)
+
+
+def test_contact_point_does_not_slide(book_20_6):
+    """The material point at data.contact.pos moves at < 1e-3 m/s (measured: 2.0e-4 m/s, the
+    creep of MuJoCo's soft contact), against a rolling speed of ~2.5 m/s."""
+    assert book_20_6[1] < 1e-3
+
+
+def test_mujoco_agrees_with_book_20_6(book_20_6):
+    """Measured after 10 s (~25 m rolled): 5 mm in position, < 1e-3 rad in the angles.
+
+    Tolerances 2 cm (0.08 % of the path) and 0.01 rad: the creep above (2e-4 m/s x 10 s = 2 mm),
+    the contact 10 um off the ideal rim (half-thickness x sin(theta)) and the ~4 um penetration
+    of the soft contact; RK4 at 1 ms in both models adds < 1e-8.
+    """
+    x_mj, _, x_book = book_20_6
+    assert np.linalg.norm(x_mj[:2] - x_book[:2]) < 0.02
+    assert np.all(_angle_differences(x_mj, x_book) < 0.01)
+    assert np.allclose(x_mj[5:], x_book[5:], atol=0.01)  # rates, rad/s, same sources
+
+
+def test_book_20_6_precesses_without_falling():
+    xs = simulate(BOOK_START, 10.0, 0.01)
+    assert np.all(np.abs(xs[:, 3]) < 0.5) and np.ptp(xs[:, 4]) > 1.0  # heading turns
+
+
+def test_energy_is_conserved_by_book_model():
+    xs = simulate(BOOK_START, 10.0, 1e-3)
+    e = energy(xs)
+    assert np.ptp(e) / e[0] < 1e-10  # RK4 error at 1 ms: ~dt^4 ~ 1e-12 relative
+
+
+def _circle():
+    theta, phi_dot = 0.2, 3.0
+    return SteadyCircle((1.0, -2.0), theta, phi_dot, steady_heading_rate(theta, phi_dot, PARAMS))
+
+
+def test_steady_circle_20_7_kept_by_both_models():
+    circle = _circle()
+    x0, x10 = circle.state(0.0, PARAMS), circle.state(10.0, PARAMS)
+    rho = np.hypot(*(x0[:2] - circle.centre))
+    book = _book_run(x0, 10.0)
+    # (20.5) from the closed form: RK4 error only (~1e-10)
+    assert np.allclose(book[[0, 1, 3, 5, 6, 7]], x10[[0, 1, 3, 5, 6, 7]], atol=1e-8)
+    mj, _ = _mujoco_run(x0, 10.0, every=100)
+    # MuJoCo: the centre stays on the circle within 1 cm (soft-contact sources as for 20.6),
+    # the lean within 0.01 rad; the position along the circle within 2 cm.
+    assert abs(np.hypot(*(mj[:2] - circle.centre)) - rho) < 0.01
+    assert abs(mj[3] - circle.theta) < 0.01
+    assert np.linalg.norm(mj[:2] - x10[:2]) < 0.02
+    assert steady_lean(circle.psi_dot, circle.phi_dot, PARAMS) == pytest.approx(circle.theta)
+
+
+def test_actuators_match_generalised_forces():
+    """Constant torques for 1 s from upright rolling: MuJoCo's actuators (axle motor, world-z
+    motor through refsite) drive the disk as (20.5)'s J^T tau: same signs, same responses."""
+    x0 = np.array([0.0, 0.0, 0.0, 0.05, 0.3, 3.0, 0.0, 0.2])
+    u = np.array([2.0, 1.5])
+    mj, _ = _mujoco_run(x0, 1.0, ctrl=u, every=100)
+    book = _book_run(x0, 1.0, u)
+    free = _book_run(x0, 1.0)
+    assert np.linalg.norm(book[5:] - free[5:]) > 0.5  # the torques matter
+    assert np.allclose(mj[5:], book[5:], atol=5e-3)  # soft-contact sources, as above
+    assert np.linalg.norm(mj[:2] - book[:2]) < 5e-3
+
+
+def test_baseline_holds_steady_circle_with_no_torque():
+    """On the exact 20.7 motion the baseline's torques vanish: the circle is free rolling."""
+    env = gym.make("inertial_gym/RollingDisk-v0", scenario="book")
+    env.reset(seed=0)
+    inner = env.unwrapped
+    circle = inner._target_circle
+    inner.set_state(*to_mujoco(circle.state(0.0, PARAMS), PARAMS))
+    obs, _ = inner._observe(inner._target.at(0.0))
+    action = make_baseline(env).act(obs)
+    assert np.all(np.abs(action) < 1e-3)  # target derivatives by finite differences: ~1e-9
+
+
+def test_falls_without_spin():
+    env = gym.make("inertial_gym/RollingDisk-v0")
+    env.reset(seed=0)
+    inner = env.unwrapped
+    inner.set_state(*to_mujoco(np.array([0, 0, 0, 0.1, 0, 0, 0, 0.0]), PARAMS))
+    for _ in range(200):
+        _, _, terminated, _, info = env.step(np.zeros(2))
+        if terminated:
+            break
+    assert terminated and info["crashed"] and info["time"] < 3.0  # ~1.5 s to topple

@@ -1,0 +1,192 @@
+"""The torpedo of ex. 23: fin geometry and B, MJCF vs parameters, MuJoCo vs the book's models,
+side slip, neutral buoyancy, and the baseline on the book's left turn and the default task.
+
+Agreement scenario (unless stated): start level 8 m deep at 1 m/s, inputs u0 ∈ [0.5, 1.5] and
+fins ∈ [−0.35, 0.35] rad drawn with seed 0, each held 0.5 s, 24 holds (12 s), contacts off.
+Deterministic: the margins on measured figures only absorb platform rounding.
+"""
+
+from __future__ import annotations
+
+import gymnasium as gym
+import mujoco
+import numpy as np
+import pytest
+
+import inertial_gym.envs  # noqa: F401
+from inertial_gym.controllers import make_baseline
+from inertial_gym.models import agreement as ag
+from inertial_gym.models import rigid_body, so3
+from inertial_gym.models import torpedo as tp
+from inertial_gym.models.frames import RigidState, state_from_mujoco, state_to_mujoco
+
+PARAMS = tp.TorpedoParams()
+HOLD_S = 0.5
+N_HOLDS = 24
+START = RigidState(np.array([0.0, 0.0, 8.0]), np.eye(3), np.array([1.0, 0.0, 0.0]), np.zeros(3))
+
+
+@pytest.fixture(scope="module")
+def controls() -> np.ndarray:
+    rng = np.random.default_rng(0)
+    fins = rng.uniform(-PARAMS.fin_max_rad, PARAMS.fin_max_rad, (N_HOLDS, 3))
+    return np.column_stack([rng.uniform(0.5, 1.5, N_HOLDS), fins])
+
+
+@pytest.fixture(scope="module")
+def mujoco_run(controls) -> RigidState:
+    """MuJoCo's states after every timestep (0.01 s) of the agreement scenario."""
+    model = ag.prepare_model(tp.build_model(PARAMS))
+    data = mujoco.MjData(model)
+    data.qpos[:7], data.qvel[:6] = state_to_mujoco(START)
+    qpos, qvel = [], []
+    for u in controls:
+        for _ in range(round(HOLD_S / model.opt.timestep)):
+            tp.step_mujoco(model, data, u, PARAMS, 1)
+            qpos.append(data.qpos[:7].copy())
+            qvel.append(data.qvel[:6].copy())
+    return state_from_mujoco(np.array(qpos), np.array(qvel))
+
+
+def test_B_from_fin_geometry():
+    """B = D⁻¹K with K's columns q_i ∧ (−k n_i) (4.3) has the closed form of the docstring."""
+    s = np.sqrt(3.0) / 2.0
+    expected = np.array([[-1.0, -1.0, -1.0], [0.0, -s, s], [1.0, -0.5, -0.5]])
+    assert np.allclose(PARAMS.B, expected, atol=1e-12)  # exact up to rounding
+    assert np.allclose(np.linalg.norm(PARAMS.fin_normals, axis=1), 1.0)
+    assert np.allclose(np.einsum("ij,ij->i", PARAMS.fin_normals, PARAMS.fin_radial), 0.0)
+
+
+def test_positive_top_fin_turns_right_and_rolls_left():
+    """u1 > 0 at 1 m/s in MuJoCo: the nose turns right (ψ grows, z down) and the vehicle rolls
+    left (φ < 0), as the derivation says; the course's model agrees in sign and size."""
+    model = ag.prepare_model(tp.build_model(PARAMS))
+    data = mujoco.MjData(model)
+    data.qpos[:7], data.qvel[:6] = state_to_mujoco(START)
+    u = np.array([1.0, 0.1, 0.0, 0.0])  # u0 = 1 holds v = 1 m/s
+    tp.step_mujoco(model, data, u, PARAMS, 200)
+    s = state_from_mujoco(data.qpos[:7], data.qvel[:6])
+    omega_course, _ = tp.course_rates(1.0, u, PARAMS)
+    assert s.omega_r[2] > 0 and s.omega_r[0] < 0
+    assert so3.matrix_to_euler(s.R)[2] > 0
+    # steady after 2 s = 8 turn time constants: yaw and roll within 0.3 % of (23.2); the pitch
+    # rate -2.3e-3 is the gyroscopic term ω_x·ω_z·(I_xx − I_zz)/D_y that (23.2) leaves out
+    assert np.allclose(s.omega_r, omega_course, rtol=0.01, atol=3e-3)
+
+
+def test_actuator_torques_are_the_fin_torque_matrix():
+    """MuJoCo's fin motors (force at the fin sites) give τ_r = K·ctrl, f_r = −k Σ n_i ctrl_i."""
+    model = tp.build_model(PARAMS)
+    rng = np.random.default_rng(3)
+    ctrl = np.column_stack([rng.uniform(-4, 4, 5), rng.uniform(-1, 1, (5, 3))])
+    attitudes = so3.exp(rng.normal(size=(5, 3)))
+
+    def wrench_fn(c: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        f = -PARAMS.fin_lift_coefficient * c[:, 1:] @ PARAMS.fin_normals
+        f[:, 0] += PARAMS.thrust_gain * c[:, 0]
+        return f, c[:, 1:] @ PARAMS.fin_torque_matrix.T
+
+    check = ag.actuator_wrench_check(model, ctrl, wrench_fn, attitudes)
+    assert check.max_rel_error < 1e-12  # same numbers, rounding only
+
+
+def test_mjcf_file_matches_params():
+    """torpedo.xml on its own describes the vehicle that build_model writes from TorpedoParams."""
+    built = tp.build_model(PARAMS)
+    raw = mujoco.MjModel.from_xml_path(str(tp.XML_PATH))
+    for name in ("body_mass", "body_inertia", "body_gravcomp", "site_pos", "actuator_ctrlrange"):
+        assert np.allclose(getattr(raw, name), getattr(built, name), rtol=1e-12), name
+    assert np.allclose(raw.actuator_gear, built.actuator_gear, rtol=1e-15, atol=1e-9)  # 17 digits
+    assert max(ag.model_consistency(built, PARAMS.rigid).values()) <= 1e-9
+
+
+def test_neutral_buoyancy():
+    """At rest with zero inputs the vehicle neither sinks nor rises (gravcomp = buoyancy)."""
+    drift = ag.hover_drift(tp.build_model(PARAMS), seconds=10.0, key="rest")
+    # gravity and gravcomp cancel to the last bit: nothing moves at all
+    assert drift.position < 1e-9 and drift.speed < 1e-9 and drift.attitude < 1e-9
+
+
+def test_mujoco_integrates_the_rigid_body_model(controls, mujoco_run):
+    """MuJoCo vs (4.2) with the same force laws (`rigid_wrench`), RK4 at 1 ms as reference.
+
+    The hull and fin forces depend on the state and are held over each 0.01 s step: first order,
+    measured 0.041 m over the 14 m run (0.3 %) and 0.008 rad, halving with the step.
+    """
+    state, ref = START, []
+    for u in controls:
+        state = rigid_body.simulate(state, tp.rigid_wrench(u, PARAMS), PARAMS.rigid, 1e-3, 500)
+        ref.append(state)
+    at_holds = RigidState(*(x[49::50] for x in mujoco_run))
+    errors = ag.trajectory_errors(
+        at_holds, RigidState(*(np.stack(x) for x in zip(*ref, strict=True)))
+    )
+    assert errors.position < 0.06 and errors.attitude < 0.012  # measured x 1.5
+
+
+def test_mujoco_follows_the_course_model(controls, mujoco_run):
+    """MuJoCo vs the course's dynamic model (23.2), same inputs, 12 s.
+
+    Where they differ: ω_r reaches v|v|·B·sin(u) after a first-order lag τ = 0.25 s, so the
+    heading lags by at most τ·Δω (the integral of a first-order lag's error telescopes), and the
+    lateral speed (side slip, next test) bends the path a little. Measured: attitude 0.22 rad
+    against τ·max|Δω| = 0.28 rad; position 0.30 m over the 14.2 m path; speed 0.015 m/s.
+    """
+    x = tp.simulate_course(tp.course_state(START), controls, HOLD_S, 0.01, PARAMS)[1:]
+    R_course = so3.euler_to_matrix(x[:, 3:6])
+    omega = mujoco_run.omega_r
+    lag_bound = PARAMS.turn_time_constant_s * np.max(np.linalg.norm(omega - omega[0], axis=1))
+    attitude = np.max(so3.geodesic_distance(mujoco_run.R, R_course))
+    position = np.max(np.linalg.norm(mujoco_run.p - x[:, :3], axis=1))
+    speed = np.max(np.abs(mujoco_run.v_r[:, 0] - x[:, 6]))
+    assert attitude < 1.2 * lag_bound  # the lag bound plus slip and gyroscopic terms
+    path_m = np.sum(np.linalg.norm(np.diff(x[:, :3], axis=0), axis=1))
+    assert position < 0.05 * path_m  # 2 % measured: the heading lag times the distance run
+    assert speed < 0.03  # the speed law is the same; slip and turning cost ~2 %
+
+
+def test_side_slip_is_small(mujoco_run):
+    """Lateral/forward speed ≈ τ_sway·(fin side force / m) ≈ τ_sway·7.6·|ω_yz| = 0.095·|ω_yz|
+    (the fins push the stern sideways to turn): with full-range random fins (|ω_yz| up to
+    0.6 rad/s) measured mean 4.3 %, max 8.2 %."""
+    v = mujoco_run.v_r
+    ratio = np.linalg.norm(v[:, 1:], axis=1) / v[:, 0]
+    assert np.mean(ratio) < 0.06 and np.max(ratio) < 0.12
+
+
+def _book_run():
+    env = gym.make("inertial_gym/Torpedo-v0", scenario="book")
+    policy = make_baseline(env)
+    obs, info = env.reset(seed=0)
+    log, done = [], False
+    while not done:
+        obs, _, terminated, truncated, info = env.step(policy.predict(obs)[0])
+        log.append(np.r_[obs[12:18], env.unwrapped.rigid_state().p, info["time"]])
+        done = terminated or truncated
+    return np.array(log), info, terminated
+
+
+def test_baseline_turns_left_at_one_metre_per_second():
+    """Book scenario (fig. 5.6): after the join-up (t > 30 s), speed 1 m/s, yaw rate −0.1 rad/s
+    (left, z down), circle radius 10 m about (0, −10), side slip about 1 %."""
+    log, info, terminated = _book_run()
+    late = log[log[:, -1] > 30.0]
+    speed, yaw_rate = late[:, 0], late[:, 5]
+    radius = np.linalg.norm(late[:, 6:8] - np.array([0.0, -10.0]), axis=1)
+    assert not terminated and info["is_success"]
+    assert np.allclose(speed, 1.0, atol=0.01)  # measured within 2e-3
+    assert np.allclose(yaw_rate, -0.1, atol=0.005)  # measured within 1e-3
+    assert np.allclose(radius, 10.0, atol=0.05)  # measured within 0.01 m
+    assert np.max(np.linalg.norm(late[:, 1:3], axis=1) / speed) < 0.015  # measured 1.08 %
+
+
+def test_baseline_default_task_more_seeds():
+    env = gym.make("inertial_gym/Torpedo-v0")
+    policy = make_baseline(env)
+    for seed in range(3, 8):
+        obs, info = env.reset(seed=seed)
+        done = False
+        while not done:
+            obs, _, terminated, truncated, info = env.step(policy.predict(obs)[0])
+            done = terminated or truncated
+        assert truncated and not terminated and info["is_success"], (seed, info)
