@@ -17,7 +17,7 @@ from typing import Any, ClassVar
 
 import mujoco
 import numpy as np
-from gymnasium import spaces
+from gymnasium import spaces, utils
 from gymnasium.envs.mujoco.mujoco_env import MujocoEnv
 
 from inertial_gym.controllers.base import OBSERVATION_DIM, TrackingObservation, pack_observation
@@ -57,10 +57,28 @@ def _check_display(render_mode: str | None) -> None:
         )
 
 
-class InertialEnv(MujocoEnv):
+COMMON_ARGUMENTS: dict[str, Any] = {
+    "scenario": "default",
+    "frame_skip": 2,
+    "render_mode": None,
+    "width": 640,
+    "height": 480,
+    "camera_name": "track",
+    "reward_weights": None,
+    "success_position_m": 0.1,
+    "success_attitude_rad": 0.1,
+    "max_distance_m": 30.0,
+}
+"""Constructor keywords every env takes, with their defaults (a vehicle may change a default in
+its `defaults`); each env's docstring lists them under Arguments."""
+
+
+class InertialEnv(MujocoEnv, utils.EzPickle):
     """Base class: one free body named ``vehicle`` (freejoint first in qpos) and a mocap ``target``.
 
-    Subclasses set `vehicle` (the key of its baseline), `scenarios`, and implement
+    Subclasses set `vehicle` (the key of its baseline), `scenarios`, `defaults` and `max_speed`,
+    call ``super().__init__(model, xml_path, vehicle_arguments, **kwargs)`` with their compiled
+    model and their own keyword arguments (for pickling), and implement
     `_action_to_ctrl(action) -> ctrl` and `_sample_task(scenario) -> (RigidState, target)`.
     """
 
@@ -68,13 +86,30 @@ class InertialEnv(MujocoEnv):
     vehicle: ClassVar[str] = ""
     scenarios: ClassVar[tuple[str, ...]] = ("default", "book")
     reset_options: ClassVar[frozenset[str]] = frozenset({"scenario"})
+    defaults: ClassVar[dict[str, Any]] = {}
+    """The vehicle's own defaults for some of `COMMON_ARGUMENTS`."""
+    max_speed: ClassVar[float] = 1e3
+    """Largest |qvel| component (m/s, rad/s) before the physics counts as diverged."""
 
     def __init__(
         self,
         model: mujoco.MjModel,
         xml_path: Path,
-        frame_skip: int,
+        vehicle_arguments: dict[str, Any],
+        **kwargs: Any,
+    ) -> None:
+        unknown = set(kwargs) - set(COMMON_ARGUMENTS)
+        if unknown:
+            raise TypeError(f"unknown arguments {sorted(unknown)} for {type(self).__name__}")
+        utils.EzPickle.__init__(self, **vehicle_arguments, **kwargs)
+        self._setup(model, xml_path, **{**COMMON_ARGUMENTS, **self.defaults, **kwargs})
+
+    def _setup(
+        self,
+        model: mujoco.MjModel,
+        xml_path: Path,
         scenario: str,
+        frame_skip: int,
         render_mode: str | None,
         width: int,
         height: int,
@@ -83,7 +118,6 @@ class InertialEnv(MujocoEnv):
         success_position_m: float,
         success_attitude_rad: float,
         max_distance_m: float,
-        max_speed: float,
     ) -> None:
         self._check_scenario(scenario)
         _check_display(render_mode)
@@ -97,7 +131,6 @@ class InertialEnv(MujocoEnv):
         self.success_position_m = success_position_m
         self.success_attitude_rad = success_attitude_rad
         self.max_distance_m = max_distance_m
-        self.max_speed = max_speed
         self._prebuilt_model = model
         fps = int(np.round(1.0 / (model.opt.timestep * frame_skip)))
         self.metadata = {**type(self).metadata, "render_fps": fps}

@@ -2,10 +2,9 @@
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
-from gymnasium import utils
 
 from inertial_gym.controllers.helicopter import LoopPath
 from inertial_gym.envs.base import InertialEnv
@@ -25,7 +24,7 @@ BOOK_LEAD_M = 4.0
 """In the book scenario the reference starts this far ahead of the vehicle on its heading."""
 
 
-class HelicopterEnv(InertialEnv, utils.EzPickle):
+class HelicopterEnv(InertialEnv):
     r"""
     ## Description
     The helicopter of L. Jaulin, *Mobile robotics: Inertial* (2024), ex. 25 "Helicopter looping",
@@ -114,42 +113,16 @@ class HelicopterEnv(InertialEnv, utils.EzPickle):
     """
 
     vehicle = "helicopter"
+    defaults: ClassVar[dict[str, Any]] = {"success_position_m": 0.3}
+    max_speed = 100.0
 
     def __init__(
         self,
-        scenario: str = "default",
         params: HelicopterParams | None = None,
-        frame_skip: int = 2,
-        render_mode: str | None = None,
-        width: int = 640,
-        height: int = 480,
-        camera_name: str | None = "track",
-        reward_weights: dict[str, float] | None = None,
         n_loops: int = 1,
         start_offset_m: float = 2.0,
-        success_position_m: float = 0.3,
-        success_attitude_rad: float = 0.1,
-        max_distance_m: float = 30.0,
         **kwargs: Any,
     ) -> None:
-        if kwargs:
-            raise TypeError(f"unknown arguments {sorted(kwargs)} for HelicopterEnv")
-        utils.EzPickle.__init__(
-            self,
-            scenario,
-            params,
-            frame_skip,
-            render_mode,
-            width,
-            height,
-            camera_name,
-            reward_weights,
-            n_loops,
-            start_offset_m,
-            success_position_m,
-            success_attitude_rad,
-            max_distance_m,
-        )
         self.params = params or HelicopterParams()
         self.n_loops = n_loops
         self.start_offset_m = start_offset_m
@@ -157,19 +130,10 @@ class HelicopterEnv(InertialEnv, utils.EzPickle):
         self._u_span = np.asarray(self.params.u_high) - self._u_low
         self.path: LoopPath | None = None
         super().__init__(
-            model=build_model(self.params),
-            xml_path=XML_PATH,
-            frame_skip=frame_skip,
-            scenario=scenario,
-            render_mode=render_mode,
-            width=width,
-            height=height,
-            camera_name=camera_name,
-            reward_weights=reward_weights,
-            success_position_m=success_position_m,
-            success_attitude_rad=success_attitude_rad,
-            max_distance_m=max_distance_m,
-            max_speed=100.0,
+            build_model(self.params),
+            XML_PATH,
+            {"params": params, "n_loops": n_loops, "start_offset_m": start_offset_m},
+            **kwargs,
         )
 
     def _action_to_ctrl(self, action: np.ndarray) -> np.ndarray:

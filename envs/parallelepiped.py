@@ -2,10 +2,9 @@
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
-from gymnasium import utils
 
 from inertial_gym.envs.base import InertialEnv
 from inertial_gym.envs.targets import StaticTarget
@@ -19,7 +18,7 @@ from inertial_gym.models.parallelepiped import (
 )
 
 
-class ParallelepipedEnv(InertialEnv, utils.EzPickle):
+class ParallelepipedEnv(InertialEnv):
     r"""
     ## Description
     The uniform parallelepiped of L. Jaulin, *Mobile robotics: Inertial* (2024), ex. 16-17:
@@ -79,33 +78,15 @@ class ParallelepipedEnv(InertialEnv, utils.EzPickle):
     """
 
     vehicle = "parallelepiped"
+    defaults: ClassVar[dict[str, Any]] = {"success_attitude_rad": 0.05, "max_distance_m": 10.0}
 
     def __init__(
         self,
-        scenario: str = "default",
         params: ParallelepipedParams | None = None,
-        frame_skip: int = 2,
-        render_mode: str | None = None,
-        width: int = 640,
-        height: int = 480,
-        camera_name: str | None = "track",
-        reward_weights: dict[str, float] | None = None,
-        success_attitude_rad: float = 0.05,
         **kwargs: Any,
     ) -> None:
-        if kwargs:
-            raise TypeError(f"unknown arguments {sorted(kwargs)} for ParallelepipedEnv")
-        utils.EzPickle.__init__(
-            self, scenario, params, frame_skip, render_mode, width, height, camera_name,
-            reward_weights, success_attitude_rad,
-        )  # fmt: skip
         self.params = params or ParallelepipedParams()
-        super().__init__(
-            model=build_model(self.params), xml_path=XML_PATH, frame_skip=frame_skip,
-            scenario=scenario, render_mode=render_mode, width=width, height=height,
-            camera_name=camera_name, reward_weights=reward_weights, success_position_m=0.1,
-            success_attitude_rad=success_attitude_rad, max_distance_m=10.0, max_speed=1e3,
-        )  # fmt: skip
+        super().__init__(build_model(self.params), XML_PATH, {"params": params}, **kwargs)
 
     def _action_to_ctrl(self, action: np.ndarray) -> np.ndarray:
         return action  # the gears carry torque_max and the book-frame signs

@@ -5,7 +5,6 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
-from gymnasium import utils
 
 from inertial_gym.envs.base import InertialEnv
 from inertial_gym.envs.targets import StaticTarget, TrajectoryTarget, docking_platform
@@ -14,7 +13,7 @@ from inertial_gym.models.frames import RigidState
 from inertial_gym.models.quadrotor import XML_PATH, QuadrotorParams, build_model
 
 
-class QuadrotorEnv(InertialEnv, utils.EzPickle):
+class QuadrotorEnv(InertialEnv):
     r"""
     ## Description
     The quadrotor of L. Jaulin, *Mobile robotics: Inertial* (2024), §4.3, with the course's
@@ -93,53 +92,17 @@ class QuadrotorEnv(InertialEnv, utils.EzPickle):
 
     def __init__(
         self,
-        scenario: str = "default",
         params: QuadrotorParams | None = None,
-        frame_skip: int = 2,
-        render_mode: str | None = None,
-        width: int = 640,
-        height: int = 480,
-        camera_name: str | None = "track",
-        reward_weights: dict[str, float] | None = None,
         start_offset_m: float = 2.0,
-        success_position_m: float = 0.1,
-        success_attitude_rad: float = 0.1,
-        max_distance_m: float = 30.0,
         **kwargs: Any,
     ) -> None:
-        if kwargs:
-            raise TypeError(f"unknown arguments {sorted(kwargs)} for QuadrotorEnv")
-        utils.EzPickle.__init__(
-            self,
-            scenario,
-            params,
-            frame_skip,
-            render_mode,
-            width,
-            height,
-            camera_name,
-            reward_weights,
-            start_offset_m,
-            success_position_m,
-            success_attitude_rad,
-            max_distance_m,
-        )
         self.params = params or QuadrotorParams()
         self.start_offset_m = start_offset_m
         super().__init__(
-            model=build_model(self.params),
-            xml_path=XML_PATH,
-            frame_skip=frame_skip,
-            scenario=scenario,
-            render_mode=render_mode,
-            width=width,
-            height=height,
-            camera_name=camera_name,
-            reward_weights=reward_weights,
-            success_position_m=success_position_m,
-            success_attitude_rad=success_attitude_rad,
-            max_distance_m=max_distance_m,
-            max_speed=1e3,
+            build_model(self.params),
+            XML_PATH,
+            {"params": params, "start_offset_m": start_offset_m},
+            **kwargs,
         )
 
     def _action_to_ctrl(self, action: np.ndarray) -> np.ndarray:

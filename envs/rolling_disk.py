@@ -2,10 +2,9 @@
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
-from gymnasium import utils
 
 from inertial_gym.envs.base import InertialEnv
 from inertial_gym.envs.targets import TargetSample, TrajectoryTarget
@@ -26,7 +25,7 @@ BOOK_START = np.array([2.0, 0.0, 0.0, 0.1, 0.0, 2.5, 0.0, 0.0])
 """Ex. 20.6's initial state (c1, c2, phi, theta, psi, phi', theta', psi')."""
 
 
-class RollingDiskEnv(InertialEnv, utils.EzPickle):
+class RollingDiskEnv(InertialEnv):
     r"""
     ## Description
     The rolling disk of L. Jaulin, *Mobile robotics: Inertial* (2024), ex. 20: a thin uniform
@@ -106,62 +105,30 @@ class RollingDiskEnv(InertialEnv, utils.EzPickle):
     """
 
     vehicle = "rolling_disk"
+    defaults: ClassVar[dict[str, Any]] = {"frame_skip": 20, "success_position_m": 0.25}
 
     def __init__(
         self,
-        scenario: str = "default",
         params: RollingDiskParams | None = None,
-        frame_skip: int = 20,
-        render_mode: str | None = None,
-        width: int = 640,
-        height: int = 480,
-        camera_name: str | None = "track",
-        reward_weights: dict[str, float] | None = None,
         start_offset_m: float = 1.0,
         book_offset_m: float = 2.0,
-        success_position_m: float = 0.25,
-        success_attitude_rad: float = 0.1,
-        max_distance_m: float = 30.0,
         max_lean_rad: float = 1.0,
         **kwargs: Any,
     ) -> None:
-        if kwargs:
-            raise TypeError(f"unknown arguments {sorted(kwargs)} for RollingDiskEnv")
-        utils.EzPickle.__init__(
-            self,
-            scenario,
-            params,
-            frame_skip,
-            render_mode,
-            width,
-            height,
-            camera_name,
-            reward_weights,
-            start_offset_m,
-            book_offset_m,
-            success_position_m,
-            success_attitude_rad,
-            max_distance_m,
-            max_lean_rad,
-        )
         self.params = params or RollingDiskParams()
         self.start_offset_m = start_offset_m
         self.book_offset_m = book_offset_m
         self.max_lean_rad = max_lean_rad
         super().__init__(
-            model=build_model(self.params),
-            xml_path=XML_PATH,
-            frame_skip=frame_skip,
-            scenario=scenario,
-            render_mode=render_mode,
-            width=width,
-            height=height,
-            camera_name=camera_name,
-            reward_weights=reward_weights,
-            success_position_m=success_position_m,
-            success_attitude_rad=success_attitude_rad,
-            max_distance_m=max_distance_m,
-            max_speed=1e3,
+            build_model(self.params),
+            XML_PATH,
+            {
+                "params": params,
+                "start_offset_m": start_offset_m,
+                "book_offset_m": book_offset_m,
+                "max_lean_rad": max_lean_rad,
+            },
+            **kwargs,
         )
 
     def disk_state(self) -> np.ndarray:

@@ -2,10 +2,9 @@
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
-from gymnasium import utils
 
 from inertial_gym.envs.base import InertialEnv
 from inertial_gym.envs.targets import TrajectoryTarget
@@ -36,7 +35,7 @@ def arc_leader(
     return TrajectoryTarget(position, lambda t: so3.euler_to_matrix(np.array([0, 0, heading(t)])))
 
 
-class TorpedoEnv(InertialEnv, utils.EzPickle):
+class TorpedoEnv(InertialEnv):
     r"""
     ## Description
     The torpedo AUV "Riptide" of L. Jaulin, *Mobile robotics: Inertial* (2024), ex. 23: a
@@ -119,56 +118,25 @@ class TorpedoEnv(InertialEnv, utils.EzPickle):
     """
 
     vehicle = "torpedo"
+    defaults: ClassVar[dict[str, Any]] = {
+        "frame_skip": 5,
+        "success_position_m": 0.3,
+        "max_distance_m": 40.0,
+    }
 
     def __init__(
         self,
-        scenario: str = "default",
         params: TorpedoParams | None = None,
-        frame_skip: int = 5,
-        render_mode: str | None = None,
-        width: int = 640,
-        height: int = 480,
-        camera_name: str | None = "track",
-        reward_weights: dict[str, float] | None = None,
         start_offset_m: float = 4.0,
-        success_position_m: float = 0.3,
-        success_attitude_rad: float = 0.1,
-        max_distance_m: float = 40.0,
         **kwargs: Any,
     ) -> None:
-        if kwargs:
-            raise TypeError(f"unknown arguments {sorted(kwargs)} for TorpedoEnv")
-        utils.EzPickle.__init__(
-            self,
-            scenario,
-            params,
-            frame_skip,
-            render_mode,
-            width,
-            height,
-            camera_name,
-            reward_weights,
-            start_offset_m,
-            success_position_m,
-            success_attitude_rad,
-            max_distance_m,
-        )
         self.params = params or TorpedoParams()
         self.start_offset_m = start_offset_m
         super().__init__(
-            model=build_model(self.params),
-            xml_path=XML_PATH,
-            frame_skip=frame_skip,
-            scenario=scenario,
-            render_mode=render_mode,
-            width=width,
-            height=height,
-            camera_name=camera_name,
-            reward_weights=reward_weights,
-            success_position_m=success_position_m,
-            success_attitude_rad=success_attitude_rad,
-            max_distance_m=max_distance_m,
-            max_speed=1e3,
+            build_model(self.params),
+            XML_PATH,
+            {"params": params, "start_offset_m": start_offset_m},
+            **kwargs,
         )
 
     def _action_to_ctrl(self, action: np.ndarray) -> np.ndarray:
