@@ -14,14 +14,14 @@ that the file and the parameters agree).
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 
 import mujoco
 import numpy as np
 
 from inertial_gym.models.frames import RigidState
-from inertial_gym.models.rigid_body import RigidBodyParams
+from inertial_gym.models.rigid_body import RigidBodyMixin, thrust_wrench
 
 XML_PATH = Path(__file__).with_name("helicopter.xml")
 ACTUATORS = ("collective", "roll_cyclic", "pitch_cyclic", "tail_rotor")
@@ -29,7 +29,7 @@ ACTUATORS = ("collective", "roll_cyclic", "pitch_cyclic", "tail_rotor")
 
 
 @dataclass(frozen=True)
-class HelicopterParams:
+class HelicopterParams(RigidBodyMixin):
     """Parameters of ex. 25 (SI units, book frames).
 
     mass (kg), inertia_diag (kg m^2, body principal axes), gravity (m/s^2), tail_arm: l, distance
@@ -60,11 +60,6 @@ class HelicopterParams:
     delta1: float = 0.004
     u_low: tuple[float, float, float, float] = (0.0, -5.0, -5.0, -3.0)
     u_high: tuple[float, float, float, float] = (2.0, 5.0, 5.0, 1.0)
-    rigid: RigidBodyParams = field(init=False, repr=False, compare=False)
-
-    def __post_init__(self) -> None:
-        rigid = RigidBodyParams(self.mass, np.diag(self.inertia_diag), self.gravity)
-        object.__setattr__(self, "rigid", rigid)
 
     @property
     def input_matrix(self) -> np.ndarray:
@@ -92,10 +87,7 @@ def wrench(u: np.ndarray, params: HelicopterParams) -> np.ndarray:
 
 def body_wrench(u: np.ndarray, params: HelicopterParams) -> tuple[np.ndarray, np.ndarray]:
     """Body-frame resultant f_r = (0, 0, -tau0) (N) and torque tau_r = (tau1, tau2, tau3) (N m)."""
-    tau = wrench(u, params)
-    f_r = np.zeros(tau.shape[:-1] + (3,))
-    f_r[..., 2] = -tau[..., 0]
-    return f_r, tau[..., 1:]
+    return thrust_wrench(wrench(u, params))
 
 
 def inputs_for(tau: np.ndarray, params: HelicopterParams) -> np.ndarray:

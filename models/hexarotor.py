@@ -12,14 +12,14 @@ into it (a test proves that the file and the parameters agree).
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 
 import mujoco
 import numpy as np
 
 from inertial_gym.models.frames import RigidState, flip_vector
-from inertial_gym.models.rigid_body import RigidBodyParams
+from inertial_gym.models.rigid_body import RigidBodyMixin
 
 XML_PATH = Path(__file__).with_name("hexarotor.xml")
 N_ROTORS = 6
@@ -36,7 +36,7 @@ ROTOR_DIRECTIONS = np.array(
 
 
 @dataclass(frozen=True)
-class HexarotorParams:
+class HexarotorParams(RigidBodyMixin):
     """Parameters of the book's hexarotor (ex. 26; course values m, I, arm).
 
     mass (kg), inertia_diag (kg m^2, body principal axes), gravity (m/s^2), arm: scale of the
@@ -56,11 +56,6 @@ class HexarotorParams:
     gravity: float = 9.81
     arm: float = 1.0
     f_max: float = 200.0
-    rigid: RigidBodyParams = field(init=False, repr=False, compare=False)
-
-    def __post_init__(self) -> None:
-        rigid = RigidBodyParams(self.mass, np.diag(self.inertia_diag), self.gravity)
-        object.__setattr__(self, "rigid", rigid)
 
     @property
     def rotor_positions(self) -> np.ndarray:

@@ -10,14 +10,14 @@ into it (a test proves that the file and the parameters agree).
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 
 import mujoco
 import numpy as np
 
 from inertial_gym.models.frames import RigidState, flip_vector
-from inertial_gym.models.rigid_body import RigidBodyParams
+from inertial_gym.models.rigid_body import RigidBodyMixin, thrust_wrench
 
 XML_PATH = Path(__file__).with_name("quadrotor.xml")
 ROTOR_YAW_SIGNS = np.array([-1.0, 1.0, -1.0, 1.0])
@@ -25,7 +25,7 @@ ROTOR_YAW_SIGNS = np.array([-1.0, 1.0, -1.0, 1.0])
 
 
 @dataclass(frozen=True)
-class QuadrotorParams:
+class QuadrotorParams(RigidBodyMixin):
     """Parameters of the book's quadrotor (§4.3; values of the course's Python skeletons).
 
     mass (kg), inertia_diag (kg m^2, body principal axes), gravity (m/s^2), beta: thrust factor
@@ -41,11 +41,6 @@ class QuadrotorParams:
     delta: float = 1.0
     arm: float = 1.0
     omega_max: float = 7.0
-    rigid: RigidBodyParams = field(init=False, repr=False, compare=False)
-
-    def __post_init__(self) -> None:
-        rigid = RigidBodyParams(self.mass, np.diag(self.inertia_diag), self.gravity)
-        object.__setattr__(self, "rigid", rigid)
 
     @property
     def rotor_positions(self) -> np.ndarray:
@@ -80,10 +75,7 @@ def rotor_wrench(omega: np.ndarray, params: QuadrotorParams) -> np.ndarray:
 
 def body_wrench(omega: np.ndarray, params: QuadrotorParams) -> tuple[np.ndarray, np.ndarray]:
     """Body-frame resultant f_r = (0, 0, -tau0) and torque tau_r = (tau1, tau2, tau3), §4.3."""
-    tau = rotor_wrench(omega, params)
-    f_r = np.zeros(tau.shape[:-1] + (3,))
-    f_r[..., 2] = -tau[..., 0]
-    return f_r, tau[..., 1:]
+    return thrust_wrench(rotor_wrench(omega, params))
 
 
 def rotor_speeds_for(tau: np.ndarray, params: QuadrotorParams) -> np.ndarray:

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -35,6 +36,25 @@ class RigidBodyParams:
 
 def _mat_t_vec(R: np.ndarray, v: np.ndarray) -> np.ndarray:
     return np.einsum("...ji,...j->...i", R, v)
+
+
+class RigidBodyMixin:
+    """Gives a vehicle's parameter dataclass (fields `mass` kg, `inertia_diag` kg m^2 about the
+    body principal axes, `gravity` m/s^2) its `rigid` parameters of (4.2), built once."""
+
+    @cached_property
+    def rigid(self) -> RigidBodyParams:
+        return RigidBodyParams(self.mass, np.diag(self.inertia_diag), self.gravity)
+
+
+def thrust_wrench(tau: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Body wrench of a rotorcraft from (tau0, tau1, tau2, tau3) (..., 4): one thrust tau0 (N)
+    along the body's up axis, f_r = (0, 0, -tau0) (z down, §4.3 and ex. 25), and the torques
+    tau_r = (tau1, tau2, tau3) (N m)."""
+    tau = np.asarray(tau, dtype=float)
+    f_r = np.zeros(tau.shape[:-1] + (3,))
+    f_r[..., 2] = -tau[..., 0]
+    return f_r, tau[..., 1:]
 
 
 def derivative(
