@@ -323,13 +323,45 @@ def test_mechanization_is_exact_for_constant_inputs():
 # the script
 
 
-def test_script_runs(capsys):
-    """scripts/agreement.py prints the five tables (short run to keep the suite fast)."""
+def _script():
     path = Path(__file__).resolve().parents[1] / "scripts" / "agreement.py"
     spec = importlib.util.spec_from_file_location("agreement_script", path)
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
-    assert module.main(["--seconds", "0.4"]) == 0
+    return module
+
+
+def test_script_runs(capsys):
+    """scripts/agreement.py prints the five tables (short run to keep the suite fast)."""
+    assert _script().main(["--seconds", "0.4"]) == 0
     out = capsys.readouterr().out
     for title in ("## (a)", "## (b)", "## (c)", "## (d)", "## (e)"):
         assert title in out
+
+
+@pytest.mark.parametrize(
+    ("vehicle", "titles"),
+    [
+        ("torpedo", ("(4.2) with the same force laws", "(23.2)", "Side slip", "Neutral buoyancy")),
+        ("rolling_disk", ("Ex. 20.6", "Contact point", "20.7", "Actuators")),
+    ],
+)
+def test_script_runs_for_torpedo_and_rolling_disk(capsys, vehicle, titles):
+    """The torpedo's and the disk's tables, 1 s runs (the torpedo's turn keeps its 30 s)."""
+    assert _script().main(["--vehicle", vehicle, "--seconds", "1"]) == 0
+    out = capsys.readouterr().out
+    assert out.count("\n## (") == len(titles)
+    for title in titles:
+        assert title in out
+    assert " nan " not in out
+
+
+def test_script_all_prints_every_vehicle(capsys):
+    """--vehicle all prints each vehicle in turn (0.5 s runs)."""
+    module = _script()
+    assert module.main(["--vehicle", "all", "--seconds", "0.5"]) == 0
+    out = capsys.readouterr().out
+    headers = [line for line in out.splitlines() if line.startswith("# MuJoCo vs the book: ")]
+    assert len(headers) == len(module.VEHICLES) == 6
+    for name, header in zip(module.VEHICLES, headers, strict=True):
+        assert header.split(": ")[1].startswith(name.replace("_", " "))

@@ -10,26 +10,24 @@ import pytest
 
 import inertial_gym.envs  # noqa: F401
 from inertial_gym.controllers import make_baseline
+from inertial_gym.models import rolling_disk as rd
 from inertial_gym.models import rolling_disk_equations, so3
 from inertial_gym.models.rolling_disk import (
     XML_PATH,
     RollingDiskParams,
-    SteadyCircle,
     build_model,
     energy,
     from_mujoco,
     lean_acceleration_terms,
     rigid_state,
-    rk4_step,
     simulate,
     state_derivative,
-    steady_heading_rate,
     steady_lean,
     to_mujoco,
 )
 
 PARAMS = RollingDiskParams()
-BOOK_START = np.array([2.0, 0.0, 0.0, 0.1, 0.0, 2.5, 0.0, 0.0])  # ex. 20.6
+BOOK_START = rd.START_20_6
 SCRIPT = Path(__file__).resolve().parents[1] / "scripts" / "derive_rolling_disk.py"
 
 
@@ -134,48 +132,18 @@ def test_state_maps_round_trip_and_frames():
     assert np.allclose(s.R[:, :, 0], axle_world_up * [1, -1, -1])
 
 
-def _mujoco_run(x0, seconds, ctrl=(0.0, 0.0), every=10):
-    """MuJoCo from x0; returns the final disk state and the largest contact-point speed (m/s)."""
-    model = build_model(PARAMS)
-    data = mujoco.MjData(model)
-    data.qpos[:], data.qvel[:] = to_mujoco(x0, PARAMS)
-    data.ctrl[:] = ctrl
-    body = model.body("vehicle").id
-    worst = 0.0
-    for i in range(round(seconds / model.opt.timestep)):
-        mujoco.mj_step(model, data)
-        if i % every:
-            continue
-        assert data.ncon >= 1  # always rolling on the floor
-        omega_world = data.xmat[body].reshape(3, 3) @ data.qvel[3:6]
-        for contact in data.contact[: data.ncon]:
-            v = data.qvel[:3] + np.cross(omega_world, contact.pos - data.xpos[body])
-            worst = max(worst, float(np.linalg.norm(v)))
-    return from_mujoco(data.qpos, data.qvel), worst
-
-
-def _book_run(x0, seconds, u=(0.0, 0.0), dt=1e-3):
-    x, u = np.asarray(x0, float), np.asarray(u, float)
-    for _ in range(round(seconds / dt)):
-        x = rk4_step(x, u, dt, PARAMS)
-    return x
-
-
-def _angle_differences(a, b):
-    return np.abs(np.angle(np.exp(1j * (a[2:5] - b[2:5]))))
-
-
 @pytest.fixture(scope="module")
 def book_20_6():
-    """Ex. 20.6 for 10 s: MuJoCo (final state, worst contact speed) and (20.5) by RK4."""
-    x_mj, worst = _mujoco_run(BOOK_START, 10.0)
-    return x_mj, worst, _book_run(BOOK_START, 10.0)
+    """Ex. 20.6 for 10 s: MuJoCo (sampled every 10 ms) and (20.5) by RK4 at 1 ms (final state)."""
+    return rd.simulate_mujoco(BOOK_START, 10.0), rd.simulate_book(BOOK_START, 10.0)[-1]
 
 
 def test_contact_point_does_not_slide(book_20_6):
     """The material point at data.contact.pos moves at < 1e-3 m/s (measured: 2.0e-4 m/s, the
     creep of MuJoCo's soft contact), against a rolling speed of ~2.5 m/s."""
-    assert book_20_6[1] < 1e-3
+    run, _ = book_20_6
+    assert np.all(run.contacts >= 1)  # always rolling on the floor
+    assert np.max(run.contact_speed) < 1e-3
 
 
 def test_mujoco_agrees_with_book_20_6(book_20_6):
@@ -185,9 +153,10 @@ def test_mujoco_agrees_with_book_20_6(book_20_6):
     the contact 10 um off the ideal rim (half-thickness x sin(theta)) and the ~4 um penetration
     of the soft contact; RK4 at 1 ms in both models adds < 1e-8.
     """
-    x_mj, _, x_book = book_20_6
+    run, x_book = book_20_6
+    x_mj = run.states[-1]
     assert np.linalg.norm(x_mj[:2] - x_book[:2]) < 0.02
-    assert np.all(_angle_differences(x_mj, x_book) < 0.01)
+    assert np.all(rd.angle_differences(x_mj, x_book) < 0.01)
     assert np.allclose(x_mj[5:], x_book[5:], atol=0.01)  # rates, rad/s, same sources
 
 
@@ -202,35 +171,29 @@ def test_energy_is_conserved_by_book_model():
     assert np.ptp(e) / e[0] < 1e-10  # RK4 error at 1 ms: ~dt^4 ~ 1e-12 relative
 
 
-def _circle():
-    theta, phi_dot = 0.2, 3.0
-    return SteadyCircle((1.0, -2.0), theta, phi_dot, steady_heading_rate(theta, phi_dot, PARAMS))
-
-
 def test_steady_circle_20_7_kept_by_both_models():
-    circle = _circle()
+    circle = rd.circle_20_7(PARAMS)
     x0, x10 = circle.state(0.0, PARAMS), circle.state(10.0, PARAMS)
-    rho = np.hypot(*(x0[:2] - circle.centre))
-    book = _book_run(x0, 10.0)
+    book = rd.simulate_book(x0, 10.0)[-1]
     # (20.5) from the closed form: RK4 error only (~1e-10)
     assert np.allclose(book[[0, 1, 3, 5, 6, 7]], x10[[0, 1, 3, 5, 6, 7]], atol=1e-8)
-    mj, _ = _mujoco_run(x0, 10.0, every=100)
+    run = rd.simulate_mujoco(x0, 10.0, every=100)
+    assert np.all(run.contacts >= 1)
+    mj = rd.circle_errors(run.states[-1], 10.0, circle, PARAMS)
     # MuJoCo: the centre stays on the circle within 1 cm (soft-contact sources as for 20.6),
     # the lean within 0.01 rad; the position along the circle within 2 cm.
-    assert abs(np.hypot(*(mj[:2] - circle.centre)) - rho) < 0.01
-    assert abs(mj[3] - circle.theta) < 0.01
-    assert np.linalg.norm(mj[:2] - x10[:2]) < 0.02
+    assert mj.radius[0] < 0.01
+    assert mj.lean[0] < 0.01
+    assert mj.position[0] < 0.02
     assert steady_lean(circle.psi_dot, circle.phi_dot, PARAMS) == pytest.approx(circle.theta)
 
 
 def test_actuators_match_generalised_forces():
     """Constant torques for 1 s from upright rolling: MuJoCo's actuators (axle motor, world-z
     motor through refsite) drive the disk as (20.5)'s J^T tau: same signs, same responses."""
-    x0 = np.array([0.0, 0.0, 0.0, 0.05, 0.3, 3.0, 0.0, 0.2])
-    u = np.array([2.0, 1.5])
-    mj, _ = _mujoco_run(x0, 1.0, ctrl=u, every=100)
-    book = _book_run(x0, 1.0, u)
-    free = _book_run(x0, 1.0)
+    check = rd.actuator_check(1.0)
+    mj, book, free = check.mujoco.states[-1], check.book, check.free
+    assert np.all(check.mujoco.contacts >= 1)
     assert np.linalg.norm(book[5:] - free[5:]) > 0.5  # the torques matter
     assert np.allclose(mj[5:], book[5:], atol=5e-3)  # soft-contact sources, as above
     assert np.linalg.norm(mj[:2] - book[:2]) < 5e-3

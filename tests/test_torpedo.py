@@ -16,36 +16,25 @@ import pytest
 import inertial_gym.envs  # noqa: F401
 from inertial_gym.controllers import make_baseline
 from inertial_gym.models import agreement as ag
-from inertial_gym.models import rigid_body, so3
+from inertial_gym.models import so3
 from inertial_gym.models import torpedo as tp
-from inertial_gym.models.frames import RigidState, state_from_mujoco, state_to_mujoco
+from inertial_gym.models.frames import state_from_mujoco, state_to_mujoco
 
 PARAMS = tp.TorpedoParams()
-HOLD_S = 0.5
-N_HOLDS = 24
-START = RigidState(np.array([0.0, 0.0, 8.0]), np.eye(3), np.array([1.0, 0.0, 0.0]), np.zeros(3))
+HOLD_S = tp.AGREEMENT_HOLD_S
+N_HOLDS = round(tp.AGREEMENT_SECONDS / HOLD_S)
+START = tp.AGREEMENT_START
 
 
 @pytest.fixture(scope="module")
 def controls() -> np.ndarray:
-    rng = np.random.default_rng(0)
-    fins = rng.uniform(-PARAMS.fin_max_rad, PARAMS.fin_max_rad, (N_HOLDS, 3))
-    return np.column_stack([rng.uniform(0.5, 1.5, N_HOLDS), fins])
+    return tp.random_inputs(np.random.default_rng(0), N_HOLDS, PARAMS)
 
 
 @pytest.fixture(scope="module")
-def mujoco_run(controls) -> RigidState:
+def mujoco_run(controls) -> tp.MujocoRun:
     """MuJoCo's states after every timestep (0.01 s) of the agreement scenario."""
-    model = ag.prepare_model(tp.build_model(PARAMS))
-    data = mujoco.MjData(model)
-    data.qpos[:7], data.qvel[:6] = state_to_mujoco(START)
-    qpos, qvel = [], []
-    for u in controls:
-        for _ in range(round(HOLD_S / model.opt.timestep)):
-            tp.step_mujoco(model, data, u, PARAMS, 1)
-            qpos.append(data.qpos[:7].copy())
-            qvel.append(data.qvel[:6].copy())
-    return state_from_mujoco(np.array(qpos), np.array(qvel))
+    return tp.simulate_mujoco(controls, HOLD_S, PARAMS, START)
 
 
 def test_B_from_fin_geometry():
@@ -102,7 +91,7 @@ def test_mjcf_file_matches_params():
 
 def test_neutral_buoyancy():
     """At rest with zero inputs the vehicle neither sinks nor rises (gravcomp = buoyancy)."""
-    drift = ag.hover_drift(tp.build_model(PARAMS), seconds=10.0, key="rest")
+    drift = tp.neutral_buoyancy_drift(10.0, PARAMS)
     # gravity and gravcomp cancel to the last bit: nothing moves at all
     assert drift.position < 1e-9 and drift.speed < 1e-9 and drift.attitude < 1e-9
 
@@ -113,14 +102,7 @@ def test_mujoco_integrates_the_rigid_body_model(controls, mujoco_run):
     The hull and fin forces depend on the state and are held over each 0.01 s step: first order,
     measured 0.041 m over the 14 m run (0.3 %) and 0.008 rad, halving with the step.
     """
-    state, ref = START, []
-    for u in controls:
-        state = rigid_body.simulate(state, tp.rigid_wrench(u, PARAMS), PARAMS.rigid, 1e-3, 500)
-        ref.append(state)
-    at_holds = RigidState(*(x[49::50] for x in mujoco_run))
-    errors = ag.trajectory_errors(
-        at_holds, RigidState(*(np.stack(x) for x in zip(*ref, strict=True)))
-    )
+    errors = tp.rigid_body_errors(mujoco_run, controls, HOLD_S, PARAMS, START, dt=1e-3)
     assert errors.position < 0.06 and errors.attitude < 0.012  # measured x 1.5
 
 
@@ -132,25 +114,17 @@ def test_mujoco_follows_the_course_model(controls, mujoco_run):
     lateral speed (side slip, next test) bends the path a little. Measured: attitude 0.22 rad
     against τ·max|Δω| = 0.28 rad; position 0.30 m over the 14.2 m path; speed 0.015 m/s.
     """
-    x = tp.simulate_course(tp.course_state(START), controls, HOLD_S, 0.01, PARAMS)[1:]
-    R_course = so3.euler_to_matrix(x[:, 3:6])
-    omega = mujoco_run.omega_r
-    lag_bound = PARAMS.turn_time_constant_s * np.max(np.linalg.norm(omega - omega[0], axis=1))
-    attitude = np.max(so3.geodesic_distance(mujoco_run.R, R_course))
-    position = np.max(np.linalg.norm(mujoco_run.p - x[:, :3], axis=1))
-    speed = np.max(np.abs(mujoco_run.v_r[:, 0] - x[:, 6]))
-    assert attitude < 1.2 * lag_bound  # the lag bound plus slip and gyroscopic terms
-    path_m = np.sum(np.linalg.norm(np.diff(x[:, :3], axis=0), axis=1))
-    assert position < 0.05 * path_m  # 2 % measured: the heading lag times the distance run
-    assert speed < 0.03  # the speed law is the same; slip and turning cost ~2 %
+    errors = tp.course_errors(mujoco_run, controls, HOLD_S, PARAMS, START)
+    assert errors.attitude < 1.2 * errors.lag_bound  # the lag bound plus slip and gyroscopic terms
+    assert errors.position < 0.05 * errors.path  # 2 % measured: the heading lag times the distance
+    assert errors.speed < 0.03  # the speed law is the same; slip and turning cost ~2 %
 
 
 def test_side_slip_is_small(mujoco_run):
     """Lateral/forward speed ≈ τ_sway·(fin side force / m) ≈ τ_sway·7.6·|ω_yz| = 0.095·|ω_yz|
     (the fins push the stern sideways to turn): with full-range random fins (|ω_yz| up to
     0.6 rad/s) measured mean 4.3 %, max 8.2 %."""
-    v = mujoco_run.v_r
-    ratio = np.linalg.norm(v[:, 1:], axis=1) / v[:, 0]
+    ratio = mujoco_run.side_slip
     assert np.mean(ratio) < 0.06 and np.max(ratio) < 0.12
 
 
@@ -177,7 +151,7 @@ def test_baseline_turns_left_at_one_metre_per_second():
     assert np.allclose(speed, 1.0, atol=0.01)  # measured within 2e-3
     assert np.allclose(yaw_rate, -0.1, atol=0.005)  # measured within 1e-3
     assert np.allclose(radius, 10.0, atol=0.05)  # measured within 0.01 m
-    assert np.max(np.linalg.norm(late[:, 1:3], axis=1) / speed) < 0.015  # measured 1.08 %
+    assert np.max(tp.side_slip(late[:, 0:3])) < 0.015  # measured 1.08 %
 
 
 def test_baseline_default_task_more_seeds():
