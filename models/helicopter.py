@@ -21,6 +21,7 @@ import mujoco
 import numpy as np
 
 from inertial_gym.models.frames import RigidState
+from inertial_gym.models.mjcf import vehicle_spec
 from inertial_gym.models.rigid_body import RigidBodyMixin, thrust_wrench
 
 XML_PATH = Path(__file__).with_name("helicopter.xml")
@@ -131,12 +132,7 @@ def build_model(
     passes through the centre of mass as in ex. 25, and torque gears do not depend on the site.
     """
     params = params or HelicopterParams()
-    spec = mujoco.MjSpec.from_file(str(xml_path))
-    spec.option.gravity = [0.0, 0.0, -params.gravity]
-    body = spec.body("vehicle")
-    body.mass = params.mass
-    body.inertia = list(params.inertia_diag)
-    body.ipos = [0.0, 0.0, 0.0]
+    spec = vehicle_spec(xml_path, params.mass, params.inertia_diag, params.gravity)
     for name, gear, low, high in zip(
         ACTUATORS, actuator_gears(params), params.u_low, params.u_high, strict=True
     ):

@@ -19,6 +19,7 @@ import mujoco
 import numpy as np
 
 from inertial_gym.models.frames import RigidState, flip_vector
+from inertial_gym.models.mjcf import vehicle_spec
 from inertial_gym.models.rigid_body import RigidBodyMixin
 
 XML_PATH = Path(__file__).with_name("hexarotor.xml")
@@ -112,12 +113,7 @@ def build_model(params: HexarotorParams | None = None, xml_path: Path = XML_PATH
     site, and MuJoCo adds its moment q(i) ∧ d(i)·f_i itself.
     """
     params = params or HexarotorParams()
-    spec = mujoco.MjSpec.from_file(str(xml_path))
-    spec.option.gravity = [0.0, 0.0, -params.gravity]
-    body = spec.body("vehicle")
-    body.mass = params.mass
-    body.inertia = list(params.inertia_diag)
-    body.ipos = [0.0, 0.0, 0.0]
+    spec = vehicle_spec(xml_path, params.mass, params.inertia_diag, params.gravity)
     positions, directions = params.rotor_positions, params.rotor_directions
     for i in range(N_ROTORS):
         site = spec.site(f"rotor{i + 1}")

@@ -17,6 +17,7 @@ import mujoco
 import numpy as np
 
 from inertial_gym.models.frames import RigidState, flip_vector
+from inertial_gym.models.mjcf import vehicle_spec
 from inertial_gym.models.rigid_body import RigidBodyMixin, thrust_wrench
 
 XML_PATH = Path(__file__).with_name("quadrotor.xml")
@@ -107,12 +108,7 @@ def build_model(params: QuadrotorParams | None = None, xml_path: Path = XML_PATH
     Actuator controls are omega_i*|omega_i| (rad^2/s^2), so the gears carry beta and delta directly.
     """
     params = params or QuadrotorParams()
-    spec = mujoco.MjSpec.from_file(str(xml_path))
-    spec.option.gravity = [0.0, 0.0, -params.gravity]
-    body = spec.body("vehicle")
-    body.mass = params.mass
-    body.inertia = list(params.inertia_diag)
-    body.ipos = [0.0, 0.0, 0.0]
+    spec = vehicle_spec(xml_path, params.mass, params.inertia_diag, params.gravity)
     for i, (q_book, sign) in enumerate(zip(params.rotor_positions, ROTOR_YAW_SIGNS, strict=True)):
         spec.site(f"rotor{i + 1}").pos = flip_vector(q_book).tolist()
         actuator = spec.actuator(f"rotor{i + 1}")

@@ -31,6 +31,7 @@ import numpy as np
 from inertial_gym.models import rolling_disk_equations as eqs
 from inertial_gym.models import so3
 from inertial_gym.models.frames import RigidState, matrix_to_quat, quat_to_matrix, state_from_mujoco
+from inertial_gym.models.mjcf import vehicle_spec
 
 XML_PATH = Path(__file__).with_name("rolling_disk.xml")
 
@@ -228,13 +229,8 @@ def build_model(
 ) -> mujoco.MjModel:
     """Compile rolling_disk.xml with the given parameters written into it (MjSpec)."""
     params = params or RollingDiskParams()
-    spec = mujoco.MjSpec.from_file(str(xml_path))
-    spec.option.gravity = [0.0, 0.0, -params.gravity]
+    spec = vehicle_spec(xml_path, params.mass, params.inertia_diag, params.gravity)
     spec.option.timestep = params.timestep
-    body = spec.body("vehicle")
-    body.mass = params.mass
-    body.inertia = list(params.inertia_diag)
-    body.ipos = [0.0, 0.0, 0.0]
     for name in ("rim", "floor"):
         geom = spec.geom(name)
         geom.friction = [params.friction, 0.0, 0.0]

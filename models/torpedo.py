@@ -58,6 +58,7 @@ from inertial_gym.models.frames import (
     state_from_mujoco,
     state_to_mujoco,
 )
+from inertial_gym.models.mjcf import vehicle_spec
 from inertial_gym.models.rigid_body import RigidBodyParams, Wrench
 
 XML_PATH = Path(__file__).with_name("torpedo.xml")
@@ -345,13 +346,8 @@ def build_model(params: TorpedoParams | None = None, xml_path: Path = XML_PATH) 
     gravcomp = 1 (buoyancy; see `rigid_wrench`).
     """
     params = params or TorpedoParams()
-    spec = mujoco.MjSpec.from_file(str(xml_path))
-    spec.option.gravity = [0.0, 0.0, -params.gravity]
-    body = spec.body("vehicle")
-    body.mass = params.mass_kg
-    body.inertia = list(params.inertia_diag)
-    body.ipos = [0.0, 0.0, 0.0]
-    body.gravcomp = 1.0
+    spec = vehicle_spec(xml_path, params.mass_kg, params.inertia_diag, params.gravity)
+    spec.body("vehicle").gravcomp = 1.0
     spec.site("propeller").pos = flip_vector(params.propeller_position).tolist()
     prop = spec.actuator("propeller")
     prop.gear = [params.thrust_gain, 0.0, 0.0, 0.0, 0.0, 0.0]

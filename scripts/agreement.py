@@ -63,6 +63,19 @@ def table(headers: Sequence[str], rows: Sequence[Sequence[str]]) -> str:
     return "\n".join([line(headers), sep, *(line(r) for r in rows)])
 
 
+def errors_table(err: ag.TrajectoryErrors) -> str:
+    """The max error, scale and relative error of each quantity of a `TrajectoryErrors`."""
+    rows = [
+        ("position (m)", err.position, err.position_scale, err.rel_position),
+        ("attitude (rad)", err.attitude, err.attitude_scale, err.rel_attitude),
+        ("velocity (m/s)", err.velocity, err.velocity_scale, err.rel_velocity),
+        ("ang. velocity (rad/s)", err.angular_velocity, err.angular_velocity_scale,
+         err.rel_angular_velocity),
+    ]  # fmt: skip
+    return table(["quantity", "max error", "scale", "relative"],
+                 [[name, *(e(x) for x in values)] for name, *values in rows])  # fmt: skip
+
+
 def e(x: float | None) -> str:
     return "" if x is None else f"{x:.3e}"
 
@@ -118,22 +131,7 @@ def print_case(name: str, seconds: float, seed: int, hold: float) -> None:
         "Max over the hold boundaries; scale = the reference's largest excursion from its start; "
         "velocity in the world frame (ṗ = R v_r).\n"
     )
-    print(
-        table(
-            ["quantity", "max error", "scale", "relative"],
-            [
-                ["position (m)", e(err.position), e(err.position_scale), e(err.rel_position)],
-                ["attitude (rad)", e(err.attitude), e(err.attitude_scale), e(err.rel_attitude)],
-                ["velocity (m/s)", e(err.velocity), e(err.velocity_scale), e(err.rel_velocity)],
-                [
-                    "ang. velocity (rad/s)",
-                    e(err.angular_velocity),
-                    e(err.angular_velocity_scale),
-                    e(err.rel_angular_velocity),
-                ],
-            ],
-        )
-    )
+    print(errors_table(err))
 
     progress("(b) convergence table")
     rows = ag.convergence_table(
@@ -280,22 +278,7 @@ def print_torpedo(seconds: float, seed: int, hold: float) -> None:
         "excursion from its first sample. First order: MuJoCo holds the state-dependent forces "
         "over each step.\n"
     )
-    print(
-        table(
-            ["quantity", "max error", "scale", "relative"],
-            [
-                ["position (m)", e(err.position), e(err.position_scale), e(err.rel_position)],
-                ["attitude (rad)", e(err.attitude), e(err.attitude_scale), e(err.rel_attitude)],
-                ["velocity (m/s)", e(err.velocity), e(err.velocity_scale), e(err.rel_velocity)],
-                [
-                    "ang. velocity (rad/s)",
-                    e(err.angular_velocity),
-                    e(err.angular_velocity_scale),
-                    e(err.rel_angular_velocity),
-                ],
-            ],
-        )
-    )
+    print(errors_table(err))
 
     progress("(b) the course's model (23.2)")
     ce = tp.course_errors(run, inputs, hold, params, start)
