@@ -166,7 +166,7 @@ def quadrotor_case(
         wrench_fn=wrench_fn,
         params=params.rigid,
         sample_controls=sample_controls,
-        start=quadrotor.hover_state(altitude_m),
+        start=rigid_body.level_state(altitude_m),
     )
 
 
@@ -197,7 +197,7 @@ def hexarotor_case(
         wrench_fn=wrench_fn,
         params=params.rigid,
         sample_controls=sample_controls,
-        start=hexarotor.hover_state(altitude_m),
+        start=rigid_body.level_state(altitude_m),
     )
 
 
@@ -250,7 +250,7 @@ def helicopter_case(
         wrench_fn=lambda u: helicopter.body_wrench(u, params),  # ex. 25's input matrix
         params=params.rigid,
         sample_controls=sample_controls,
-        start=helicopter.hover_state(altitude_m),
+        start=rigid_body.level_state(altitude_m),
     )
 
 

@@ -20,7 +20,6 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-from inertial_gym.models.frames import RigidState
 from inertial_gym.models.mjcf import vehicle_spec
 from inertial_gym.models.rigid_body import RigidBodyMixin, thrust_wrench
 
@@ -95,11 +94,6 @@ def inputs_for(tau: np.ndarray, params: HelicopterParams) -> np.ndarray:
     """Inputs u (..., 4) giving (tau0, tau1, tau2, tau3): M^-1 tau, not clipped to the limits."""
     tau = np.asarray(tau, dtype=float)
     return np.linalg.solve(params.input_matrix, tau[..., None])[..., 0]
-
-
-def hover_state(altitude_m: float = 10.0) -> RigidState:
-    """Level, motionless state at the given altitude above the floor (book frame: z = -altitude)."""
-    return RigidState(np.array([0.0, 0.0, -altitude_m]), np.eye(3), np.zeros(3), np.zeros(3))
 
 
 def actuator_gears(params: HelicopterParams) -> np.ndarray:

@@ -18,7 +18,7 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-from inertial_gym.models.frames import RigidState, flip_vector
+from inertial_gym.models.frames import flip_vector
 from inertial_gym.models.mjcf import vehicle_spec
 from inertial_gym.models.rigid_body import RigidBodyMixin
 
@@ -97,11 +97,6 @@ def forces_for(f_r: np.ndarray, tau_r: np.ndarray, params: HexarotorParams) -> n
     """
     wrench = np.concatenate(np.broadcast_arrays(f_r, tau_r), axis=-1)
     return np.linalg.solve(params.wrench_matrix, wrench[..., None])[..., 0]
-
-
-def hover_state(altitude_m: float = 2.0) -> RigidState:
-    """Level, motionless state at the given altitude above the floor (book frame: z = -altitude)."""
-    return RigidState(np.array([0.0, 0.0, -altitude_m]), np.eye(3), np.zeros(3), np.zeros(3))
 
 
 def build_model(params: HexarotorParams | None = None, xml_path: Path = XML_PATH) -> mujoco.MjModel:

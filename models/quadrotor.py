@@ -16,7 +16,7 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-from inertial_gym.models.frames import RigidState, flip_vector
+from inertial_gym.models.frames import flip_vector
 from inertial_gym.models.mjcf import vehicle_spec
 from inertial_gym.models.rigid_body import RigidBodyMixin, thrust_wrench
 
@@ -92,11 +92,6 @@ def constant_speed_wrench(omega: np.ndarray, params: QuadrotorParams):
     """A `rigid_body.Wrench` that holds the rotor speeds omega (no state dependence)."""
     f_r, tau_r = body_wrench(omega, params)
     return lambda state: (f_r, tau_r)
-
-
-def hover_state(altitude_m: float = 2.0) -> RigidState:
-    """Level, motionless state at the given altitude above the floor (book frame: z = -altitude)."""
-    return RigidState(np.array([0.0, 0.0, -altitude_m]), np.eye(3), np.zeros(3), np.zeros(3))
 
 
 def build_model(params: QuadrotorParams | None = None, xml_path: Path = XML_PATH) -> mujoco.MjModel:

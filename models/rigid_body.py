@@ -57,6 +57,11 @@ def thrust_wrench(tau: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return f_r, tau[..., 1:]
 
 
+def level_state(altitude_m: float) -> RigidState:
+    """Level, motionless state at the given altitude above the floor (book frame: z = -altitude)."""
+    return RigidState(np.array([0.0, 0.0, -altitude_m]), np.eye(3), np.zeros(3), np.zeros(3))
+
+
 def derivative(
     state: RigidState, f_r: np.ndarray, tau_r: np.ndarray, params: RigidBodyParams
 ) -> RigidState:
