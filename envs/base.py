@@ -46,6 +46,39 @@ DEFAULT_REWARD_WEIGHTS = {
 }
 
 
+MISMATCH_KEYS = ("mass", "inertia", "actuator_gain")
+"""Plant factors every env takes in `mismatch`: the vehicle's mass, its inertia (all three
+principal moments), and the gain of every actuator (thrusts, torques, fin lifts)."""
+
+
+def check_mismatch(
+    mismatch: dict[str, float | tuple[float, float]] | None, keys: tuple[str, ...]
+) -> dict[str, float | tuple[float, float]]:
+    """Validate a `mismatch` argument: {key: factor} or {key: (low, high)}, factors > 0.
+
+    A factor is held for every episode; a (low, high) range is drawn uniformly at each reset.
+    Returns a copy with floats and float pairs.
+    """
+    if mismatch is None:
+        return {}
+    if not isinstance(mismatch, dict):
+        raise TypeError(f"mismatch must be a dict of factors, got {type(mismatch).__name__}")
+    unknown = set(mismatch) - set(keys)
+    if unknown:
+        raise ValueError(f"unknown mismatch keys {sorted(unknown)}; known: {list(keys)}")
+    checked: dict[str, float | tuple[float, float]] = {}
+    for key, value in mismatch.items():
+        values = np.atleast_1d(np.asarray(value, dtype=float))
+        if values.shape not in ((1,), (2,)) or not np.all(np.isfinite(values) & (values > 0)):
+            raise ValueError(
+                f"mismatch[{key!r}] must be a positive factor or a (low, high) range, got {value!r}"
+            )
+        if values.shape == (2,) and values[0] > values[1]:
+            raise ValueError(f"mismatch[{key!r}] range must have low <= high, got {value!r}")
+        checked[key] = float(values[0]) if values.shape == (1,) else (values[0], values[1])
+    return checked
+
+
 def _check_display(render_mode: str | None) -> None:
     """A clear error instead of GLFW's abort when a window is asked for on a headless machine."""
     if render_mode != "human" or sys.platform != "linux":
@@ -68,6 +101,7 @@ COMMON_ARGUMENTS: dict[str, Any] = {
     "success_position_m": 0.1,
     "success_attitude_rad": 0.1,
     "max_distance_m": 30.0,
+    "mismatch": None,
 }
 """Constructor keywords every env takes, with their defaults (a vehicle may change a default in
 its `defaults`); each env's docstring lists them under Arguments."""
@@ -90,6 +124,8 @@ class InertialEnv(MujocoEnv, utils.EzPickle):
     """The vehicle's own defaults for some of `COMMON_ARGUMENTS`."""
     max_speed: ClassVar[float] = 1e3
     """Largest |qvel| component (m/s, rad/s) before the physics counts as diverged."""
+    mismatch_keys: ClassVar[tuple[str, ...]] = MISMATCH_KEYS
+    """The plant factors `mismatch` may set (a vehicle may add its own, e.g. hydrodynamics)."""
 
     def __init__(
         self,
@@ -118,8 +154,10 @@ class InertialEnv(MujocoEnv, utils.EzPickle):
         success_position_m: float,
         success_attitude_rad: float,
         max_distance_m: float,
+        mismatch: dict[str, float | tuple[float, float]] | None,
     ) -> None:
         self._check_scenario(scenario)
+        self.mismatch = check_mismatch(mismatch, self.mismatch_keys)
         _check_display(render_mode)
         unknown = set(reward_weights or {}) - set(DEFAULT_REWARD_WEIGHTS)
         if unknown:
@@ -155,6 +193,14 @@ class InertialEnv(MujocoEnv, utils.EzPickle):
         self._episode_scenario = scenario
         self._last_obs = np.zeros(OBSERVATION_DIM)
         self._errors = (0.0, 0.0)  # position (m) and attitude (rad) errors of the last observation
+        body = self.model.body("vehicle").id
+        self._nominal_plant = {
+            "mass": self.model.body_mass[body].copy(),
+            "inertia": self.model.body_inertia[body].copy(),
+            "actuator_gain": self.model.actuator_gainprm[:, 0].copy(),
+        }
+        self.plant = dict.fromkeys(self.mismatch_keys, 1.0)
+        """The factors of the plant simulated now (1.0: nominal); see `mismatch`."""
 
     # -- MujocoEnv hooks ------------------------------------------------------------------------
     def _initialize_simulation(self) -> tuple[mujoco.MjModel, mujoco.MjData]:
@@ -175,6 +221,9 @@ class InertialEnv(MujocoEnv, utils.EzPickle):
     def _sample_task(self, scenario: str) -> tuple[RigidState, Any]:
         raise NotImplementedError
 
+    def _apply_plant(self, factors: dict[str, float]) -> None:
+        """Write the vehicle-specific factors (beyond `MISMATCH_KEYS`) into the simulation."""
+
     def _crashed(self) -> bool:
         """Any contact of the vehicle (only its collision geoms and the floor can touch)."""
         return self.data.ncon > 0
@@ -194,6 +243,7 @@ class InertialEnv(MujocoEnv, utils.EzPickle):
 
     def reset_model(self) -> np.ndarray:
         start, self._target = self._sample_task(self._episode_scenario)
+        self._set_plant(self._sample_plant())  # after the task: the same seed, the same task
         qpos, qvel = state_to_mujoco(start)
         full_qpos, full_qvel = self.init_qpos.copy(), self.init_qvel.copy()
         full_qpos[:7], full_qvel[:6] = qpos, qvel
@@ -203,7 +253,7 @@ class InertialEnv(MujocoEnv, utils.EzPickle):
         return obs
 
     def _get_reset_info(self) -> dict[str, Any]:
-        return self._info(diverged=False, crashed=False, far=False)
+        return {**self._info(diverged=False, crashed=False, far=False), "plant": dict(self.plant)}
 
     def step(self, action: np.ndarray):
         action = self._check_action(action)
@@ -220,6 +270,30 @@ class InertialEnv(MujocoEnv, utils.EzPickle):
         if self.render_mode == "human":
             self.render()
         return obs, reward, diverged or crashed or far, False, info
+
+    # -- model mismatch -------------------------------------------------------------------------
+    def _sample_plant(self) -> dict[str, float]:
+        """This episode's factors: the fixed ones as given, the ranges drawn uniformly."""
+        factors = dict.fromkeys(self.mismatch_keys, 1.0)
+        for key, value in self.mismatch.items():
+            factors[key] = value if isinstance(value, float) else self.np_random.uniform(*value)
+        return factors
+
+    def _set_plant(self, factors: dict[str, float]) -> None:
+        """Scale the nominal mass, inertia and actuator gains of the MjModel by `factors`.
+
+        The MjModel is the true plant; `self.params` (and the baseline) stay nominal. MuJoCo's
+        motors apply gain·gear·ctrl, so the gain scales a motor's force and its limit alike.
+        """
+        if factors == self.plant:
+            return
+        model, body, nominal = self.model, self.model.body("vehicle").id, self._nominal_plant
+        model.body_mass[body] = nominal["mass"] * factors["mass"]
+        model.body_inertia[body] = nominal["inertia"] * factors["inertia"]
+        model.actuator_gainprm[:, 0] = nominal["actuator_gain"] * factors["actuator_gain"]
+        self._apply_plant(factors)
+        mujoco.mj_setConst(model, self.data)  # subtree masses, mean inertia (contact solver)
+        self.plant = factors
 
     # -- helpers --------------------------------------------------------------------------------
     def _check_scenario(self, scenario: str) -> None:

@@ -101,12 +101,19 @@ class HelicopterEnv(InertialEnv):
 
     ## Arguments
     `gym.make("inertial_gym/Helicopter-v0", scenario="default", params=None, frame_skip=2,
-    render_mode=None, width=640, height=480, camera_name="track", reward_weights=None,
-    n_loops=1, start_offset_m=2.0, success_position_m=0.3, success_attitude_rad=0.1,
-    max_distance_m=30.0)`. `params` (`HelicopterParams`) changes the simulated plant only; the
-    baseline keeps the nominal parameters. `n_loops` loops follow each other (pass a larger
-    `max_episode_steps` to `gym.make` for more than 2). `camera_name="track"` follows the
-    vehicle from the right of the book's loop; None gives MuJoCo's free camera.
+    render_mode=None, width=640, height=480, camera_name="track", reward_weights=None, n_loops=1,
+    start_offset_m=2.0, success_position_m=0.3, success_attitude_rad=0.1, max_distance_m=30.0,
+    mismatch=None)`. `params` (`HelicopterParams`) changes the simulated plant only; the baseline
+    keeps the nominal parameters. `n_loops` loops follow each other (pass a larger
+    `max_episode_steps` to `gym.make` for more than 2). `camera_name="track"` follows the vehicle
+    from the right of the book's loop; None gives MuJoCo's free camera.
+
+    ## Model mismatch
+    `mismatch` perturbs the simulated plant while `params` and the baseline stay nominal: a dict of
+    factors on the nominal values, each fixed (`{"mass": 1.2}`) or drawn uniformly at every reset
+    (`{"mass": (0.8, 1.2)}`). Keys: `mass` (the vehicle's mass), `inertia` (its three principal
+    moments), `actuator_gain` (the collective thrust and the cyclic and tail-rotor torques). The
+    factors of the episode are in the reset info's `plant` and in `env.unwrapped.plant`.
 
     ## Version History
     * v0: initial release.

@@ -70,8 +70,15 @@ class ParallelepipedEnv(InertialEnv):
     ## Arguments
     `gym.make("inertial_gym/Parallelepiped-v0", scenario="default", params=None, frame_skip=2,
     render_mode=None, width=640, height=480, camera_name="track", reward_weights=None,
-    success_attitude_rad=0.05)`. `params` (`ParallelepipedParams`) changes the simulated box only;
-    the baseline keeps the nominal parameters.
+    success_attitude_rad=0.05, mismatch=None)`. `params` (`ParallelepipedParams`) changes the
+    simulated box only; the baseline keeps the nominal parameters.
+
+    ## Model mismatch
+    `mismatch` perturbs the simulated plant while `params` and the baseline stay nominal: a dict of
+    factors on the nominal values, each fixed (`{"mass": 1.2}`) or drawn uniformly at every reset
+    (`{"mass": (0.8, 1.2)}`). Keys: `mass` (the vehicle's mass), `inertia` (its three principal
+    moments), `actuator_gain` (the three body torques and their limit). The factors of the episode
+    are in the reset info's `plant` and in `env.unwrapped.plant`.
 
     ## Version History
     * v0: initial release.

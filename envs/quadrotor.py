@@ -80,9 +80,18 @@ class QuadrotorEnv(InertialEnv):
     ## Arguments
     `gym.make("inertial_gym/Quadrotor-v0", scenario="default", params=None, frame_skip=2,
     render_mode=None, width=640, height=480, camera_name="track", reward_weights=None,
-    start_offset_m=2.0, success_position_m=0.1, success_attitude_rad=0.1, max_distance_m=30.0)`.
-    `params` (`QuadrotorParams`) changes the simulated plant only; the baseline keeps the nominal
-    parameters. `camera_name="track"` follows the vehicle; None gives MuJoCo's free camera.
+    start_offset_m=2.0, success_position_m=0.1, success_attitude_rad=0.1, max_distance_m=30.0,
+    mismatch=None)`. `params` (`QuadrotorParams`) changes the simulated plant only; the baseline
+    keeps the nominal parameters. `camera_name="track"` follows the vehicle; None gives MuJoCo's
+    free camera.
+
+    ## Model mismatch
+    `mismatch` perturbs the simulated plant while `params` and the baseline stay nominal: a dict of
+    factors on the nominal values, each fixed (`{"mass": 1.2}`) or drawn uniformly at every reset
+    (`{"mass": (0.8, 1.2)}`). Keys: `mass` (the vehicle's mass), `inertia` (its three principal
+    moments), `actuator_gain` (the rotors' thrust and drag factors β and δ (and so the largest
+    thrust)). The factors of the episode are in the reset info's `plant` and in
+    `env.unwrapped.plant`.
 
     ## Version History
     * v0: initial release.

@@ -97,8 +97,15 @@ class RollingDiskEnv(InertialEnv):
     `gym.make("inertial_gym/RollingDisk-v0", scenario="default", params=None, frame_skip=20,
     render_mode=None, width=640, height=480, camera_name="track", reward_weights=None,
     start_offset_m=1.0, book_offset_m=2.0, success_position_m=0.25, success_attitude_rad=0.1,
-    max_distance_m=30.0, max_lean_rad=1.0)`. `params` (`RollingDiskParams`) changes the
-    simulated plant only; the baseline keeps the nominal parameters.
+    max_distance_m=30.0, max_lean_rad=1.0, mismatch=None)`. `params` (`RollingDiskParams`) changes
+    the simulated plant only; the baseline keeps the nominal parameters.
+
+    ## Model mismatch
+    `mismatch` perturbs the simulated plant while `params` and the baseline stay nominal: a dict of
+    factors on the nominal values, each fixed (`{"mass": 1.2}`) or drawn uniformly at every reset
+    (`{"mass": (0.8, 1.2)}`). Keys: `mass` (the vehicle's mass), `inertia` (its three principal
+    moments), `actuator_gain` (the drive and steering torques and their limits). The factors of the
+    episode are in the reset info's `plant` and in `env.unwrapped.plant`.
 
     ## Version History
     * v0: initial release.

@@ -6,7 +6,7 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-from inertial_gym.envs.base import InertialEnv
+from inertial_gym.envs.base import MISMATCH_KEYS, InertialEnv
 from inertial_gym.envs.targets import TrajectoryTarget
 from inertial_gym.models import so3
 from inertial_gym.models.frames import RigidState
@@ -109,9 +109,20 @@ class TorpedoEnv(InertialEnv):
     ## Arguments
     `gym.make("inertial_gym/Torpedo-v0", scenario="default", params=None, frame_skip=5,
     render_mode=None, width=640, height=480, camera_name="track", reward_weights=None,
-    start_offset_m=4.0, success_position_m=0.3, success_attitude_rad=0.1, max_distance_m=40.0)`.
-    `params` (`TorpedoParams`) changes the simulated plant only; the baseline keeps the nominal
-    parameters. `camera_name="track"` follows the vehicle; None gives MuJoCo's free camera.
+    start_offset_m=4.0, success_position_m=0.3, success_attitude_rad=0.1, max_distance_m=40.0,
+    mismatch=None)`. `params` (`TorpedoParams`) changes the simulated plant only; the baseline keeps
+    the nominal parameters. `camera_name="track"` follows the vehicle; None gives MuJoCo's free
+    camera.
+
+    ## Model mismatch
+    `mismatch` perturbs the simulated plant while `params` and the baseline stay nominal: a dict of
+    factors on the nominal values, each fixed (`{"mass": 1.2}`) or drawn uniformly at every reset
+    (`{"mass": (0.8, 1.2)}`). Keys: `mass` (the vehicle's mass), `inertia` (its three principal
+    moments), `actuator_gain` (the propeller thrust (p1) and the fins' lift (p4)); and the torpedo's
+    hydrodynamics: `drag` (axial hull drag p2 and the lateral reaction), `damping` (the rotational
+    damping D) and `buoyancy` (the buoyancy as a fraction of the weight: 1.02 is 2 % positively
+    buoyant, the vehicle rises). The factors of the episode are in the reset info's `plant` and in
+    `env.unwrapped.plant`.
 
     ## Version History
     * v0: initial release.
@@ -123,6 +134,7 @@ class TorpedoEnv(InertialEnv):
         "success_position_m": 0.3,
         "max_distance_m": 40.0,
     }
+    mismatch_keys = (*MISMATCH_KEYS, "drag", "damping", "buoyancy")
 
     def __init__(
         self,
@@ -132,6 +144,7 @@ class TorpedoEnv(InertialEnv):
     ) -> None:
         self.params = params or TorpedoParams()
         self.start_offset_m = start_offset_m
+        self._hull_factors = (1.0, 1.0)
         super().__init__(
             build_model(self.params),
             XML_PATH,
@@ -147,7 +160,12 @@ class TorpedoEnv(InertialEnv):
 
     def _step_mujoco_simulation(self, ctrl: np.ndarray, n_frames: int) -> None:
         # The fin controls and the hull's xfrc_applied are refreshed before every mj_step.
-        step_mujoco(self.model, self.data, ctrl, self.params, n_frames)
+        step_mujoco(self.model, self.data, ctrl, self.params, n_frames, self._hull_factors)
+
+    def _apply_plant(self, factors: dict[str, float]) -> None:
+        """Hull drag and rotational damping factors; buoyancy as a fraction of the weight."""
+        self._hull_factors = (factors["drag"], factors["damping"])
+        self.model.body_gravcomp[self.model.body("vehicle").id] = factors["buoyancy"]
 
     def _sample_task(self, scenario: str) -> tuple[RigidState, Any]:
         if scenario == "book":

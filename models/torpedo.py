@@ -263,19 +263,23 @@ def fin_ctrl(v: np.ndarray, u_fins: np.ndarray) -> np.ndarray:
 
 
 def hull_wrench(
-    v_r: np.ndarray, omega_r: np.ndarray, params: TorpedoParams
+    v_r: np.ndarray,
+    omega_r: np.ndarray,
+    params: TorpedoParams,
+    drag_factor: float = 1.0,
+    damping_factor: float = 1.0,
 ) -> tuple[np.ndarray, np.ndarray]:
     """The hull's hydrodynamic force f_r (N) and torque τ_r (N m) about the centre of mass.
 
     f_r = (−m·p2·v_x|v_x|, −c·v_y, −c·v_z): axial drag of (23.2) and the stiff lateral reaction
-    that keeps the side slip small; τ_r = −D·ω_r (§4.2, damping torque).
+    that keeps the side slip small; τ_r = −D·ω_r (§4.2, damping torque). `drag_factor` scales
+    the drag and the lateral reaction, `damping_factor` scales D (a mismatched plant).
     """
     v_r = np.asarray(v_r, dtype=float)
     vx = v_r[..., :1]
-    f_r = np.concatenate(
-        [-params.drag_gain * vx * np.abs(vx), -params.sway_damping * v_r[..., 1:]], axis=-1
-    )
-    return f_r, -params.rotational_damping * omega_r
+    drag, sway = drag_factor * params.drag_gain, drag_factor * params.sway_damping
+    f_r = np.concatenate([-drag * vx * np.abs(vx), -sway * v_r[..., 1:]], axis=-1)
+    return f_r, -damping_factor * params.rotational_damping * omega_r
 
 
 def actuator_wrench(
@@ -311,7 +315,12 @@ def rigid_wrench(u: np.ndarray, params: TorpedoParams) -> Wrench:
 
 
 def step_mujoco(
-    model: mujoco.MjModel, data: mujoco.MjData, u: np.ndarray, params: TorpedoParams, nstep: int
+    model: mujoco.MjModel,
+    data: mujoco.MjData,
+    u: np.ndarray,
+    params: TorpedoParams,
+    nstep: int,
+    hull_factors: tuple[float, float] = (1.0, 1.0),
 ) -> None:
     """nstep mj_steps with inputs u = (u0, u1, u2, u3) (rad) held, forces updated every step.
 
@@ -319,6 +328,7 @@ def step_mujoco(
     speed, and the hull forces (`hull_wrench`) are written to xfrc_applied (world frame, at the
     centre of mass = body origin). MuJoCo holds both over the step (its RK4 stages included), so
     these state-dependent forces are integrated at first order in the timestep.
+    `hull_factors` (drag, damping) go to `hull_wrench`.
     """
     body = model.body("vehicle").id
     data.ctrl[0] = propeller_ctrl(float(u[0]))
@@ -327,7 +337,7 @@ def step_mujoco(
         v_r = flip_vector(R_mj.T @ data.qvel[0:3])
         omega_r = flip_vector(data.qvel[3:6])
         data.ctrl[1:4] = fin_ctrl(v_r[0], u[1:4])
-        f_r, tau_r = hull_wrench(v_r, omega_r, params)
+        f_r, tau_r = hull_wrench(v_r, omega_r, params, *hull_factors)
         data.xfrc_applied[body, 0:3] = R_mj @ flip_vector(f_r)
         data.xfrc_applied[body, 3:6] = R_mj @ flip_vector(tau_r)
         mujoco.mj_step(model, data)
