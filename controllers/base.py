@@ -82,3 +82,10 @@ class BaselinePolicy:
         action = self.act(np.asarray(observation, dtype=float))
         low, high = self.action_space.low, self.action_space.high
         return np.clip(action, low, high).astype(self.action_space.dtype), state
+
+
+def residual_action(base: np.ndarray, correction: np.ndarray, scale: float) -> np.ndarray:
+    """Residual RL's action: the baseline's `base` plus `scale` times a `correction` in [-1, 1],
+    clipped to the envs' [-1, 1] actions. So the correction moves each actuator by at most
+    `scale` (in the normalised units of the action space) from what the baseline commands."""
+    return np.clip(base + scale * np.clip(correction, -1.0, 1.0), -1.0, 1.0)

@@ -11,6 +11,7 @@ from __future__ import annotations
 import json
 import math
 import os
+import pickle
 import sys
 import warnings
 import zipfile
@@ -60,6 +61,7 @@ except (AttributeError, OSError, RuntimeError) as import_error:
     )
 
 from inertial_gym.controllers import make_baseline  # noqa: E402 (after the guarded import)
+from inertial_gym.controllers.base import residual_action  # noqa: E402
 from inertial_gym.envs import ENV_IDS  # noqa: E402 (importing it registers the envs)
 
 
@@ -145,9 +147,62 @@ class ZeroPolicy:
         return np.zeros(shape, dtype=self.action_space.dtype), state
 
 
+def vecnormalize_path(policy: Path) -> Path:
+    """Where the VecNormalize statistics of the SB3 zip `policy` are kept: NAME.vecnormalize.pkl."""
+    return Path(policy).with_suffix(".vecnormalize.pkl")
+
+
+def policy_metadata_path(policy: Path) -> Path:
+    """Where train.py writes how the SB3 zip `policy` was trained: NAME.yml."""
+    return Path(policy).with_suffix(".yml")
+
+
+class TrainedPolicy:
+    """A stable-baselines3 model with the observation normalisation it was trained with and, for
+    a residual policy, the baseline its action corrects (SB3's predict face, raw observations).
+
+    metadata: what train.py saved next to the zip (algo, residual_scale, ...; may be empty).
+    """
+
+    def __init__(
+        self,
+        model: Any,
+        obs_rms: Any = None,
+        clip_obs: float = 10.0,
+        epsilon: float = 1e-8,
+        baseline: Policy | None = None,
+        metadata: dict[str, Any] | None = None,
+    ) -> None:
+        self.model, self.obs_rms, self.clip_obs, self.epsilon = model, obs_rms, clip_obs, epsilon
+        self.baseline = baseline
+        self.metadata = metadata or {}
+        self.residual_scale = self.metadata.get("residual_scale")
+        if self.residual_scale is not None and baseline is None:
+            raise ValueError("a residual policy needs the baseline it corrects")
+
+    def normalize(self, observation: np.ndarray) -> np.ndarray:
+        """VecNormalize's observation transform with the saved statistics."""
+        if self.obs_rms is None:
+            return observation
+        scaled = (observation - self.obs_rms.mean) / np.sqrt(self.obs_rms.var + self.epsilon)
+        return np.clip(scaled, -self.clip_obs, self.clip_obs).astype(np.float32)
+
+    def predict(self, observation, state=None, episode_start=None, deterministic=True):
+        observation = np.asarray(observation, dtype=np.float64)
+        action, state = self.model.predict(
+            self.normalize(observation), state, episode_start, deterministic
+        )
+        if self.residual_scale is not None:
+            base, _ = self.baseline.predict(observation)
+            action = residual_action(base, action, self.residual_scale).astype(np.float32)
+        return action, state
+
+
 def load_policy(env: gym.Env, spec: str) -> Policy:
     """The env's baseline for spec "baseline", zero actions for "zero" (the passive dynamics,
-    e.g. the parallelepiped's flips), else the stable-baselines3 model saved at `spec`.
+    e.g. the parallelepiped's flips), else the stable-baselines3 model saved at `spec`, with
+    the VecNormalize statistics and the metadata that train.py saved next to it (a residual
+    policy then adds its correction to the env's baseline).
 
     Raises ValueError if the file is missing, is not an SB3 zip, or was trained on other spaces,
     and ImportError if stable-baselines3 is not installed (`pip install inertial-gym[rl]`).
@@ -173,7 +228,26 @@ def load_policy(env: gym.Env, spec: str) -> Policy:
                 f"{path} ({algorithm}) was trained with an {name} of shape {trained}, "
                 f"but {env.spec.id} has {wanted}"
             )
-    return model
+    metadata: dict[str, Any] = {}
+    if policy_metadata_path(path).is_file():
+        import yaml
+
+        metadata = yaml.safe_load(policy_metadata_path(path).read_text()) or {}
+        trained_on = metadata.get("env")
+        if trained_on and trained_on != env.spec.id:
+            raise ValueError(f"{path} was trained on {trained_on}, not on {env.spec.id}")
+    normalizer = None
+    if vecnormalize_path(path).is_file():
+        with open(vecnormalize_path(path), "rb") as file:
+            normalizer = pickle.load(file)  # SB3's VecNormalize, pickled without its envs
+    return TrainedPolicy(
+        model,
+        obs_rms=getattr(normalizer, "obs_rms", None) if normalizer is not None else None,
+        clip_obs=getattr(normalizer, "clip_obs", 10.0),
+        epsilon=getattr(normalizer, "epsilon", 1e-8),
+        baseline=make_baseline(env) if metadata.get("residual_scale") is not None else None,
+        metadata=metadata,
+    )
 
 
 def policy_label(spec: str) -> str:

@@ -155,7 +155,7 @@ def test_sb3_algorithm_is_read_from_the_zip(tmp_path: Path, common) -> None:
         getattr(sb3, name)("MlpPolicy", env, **kwargs).save(path)
         assert common.sb3_algorithm(path) == name
         policy = common.load_policy(env, str(path))
-        assert type(policy).__name__ == name
+        assert type(policy.model).__name__ == name
         action, _ = policy.predict(env.reset(seed=0)[0], deterministic=True)
         assert env.action_space.contains(action)
     (tmp_path / "bad.zip").write_text("not a zip")
