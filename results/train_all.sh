@@ -2,7 +2,7 @@
 # The training runs behind results/: plain PPO and residual PPO on every env, in two lanes of
 # sequential runs (this machine has 2 cores; one process per core, DummyVecEnv with 2 envs each,
 # which measured faster than SubprocVecEnv here), then the best models copied to results/policies.
-#     bash results/train_all.sh            # about 40 minutes on a 2-core machine
+#     bash results/train_all.sh            # about 45 minutes on a 2-core machine
 set -euo pipefail
 cd "$(dirname "$0")/.."
 mkdir -p runs/logs results/policies
@@ -19,7 +19,7 @@ train() {  # NAME ENV TIMESTEPS [--residual]
   train quadrotor_ppo inertial_gym/Quadrotor-v0 800000
   train helicopter_ppo inertial_gym/Helicopter-v0 600000
   train rollingdisk_ppo inertial_gym/RollingDisk-v0 250000
-  train quadrotor_ppo_residual inertial_gym/Quadrotor-v0 200000 --residual
+  train quadrotor_ppo_residual inertial_gym/Quadrotor-v0 600000 --residual
   train helicopter_ppo_residual inertial_gym/Helicopter-v0 200000 --residual
   train rollingdisk_ppo_residual inertial_gym/RollingDisk-v0 100000 --residual
 ) &
@@ -28,7 +28,7 @@ train() {  # NAME ENV TIMESTEPS [--residual]
   train hexarotor_ppo inertial_gym/Hexarotor-v0 500000
   train torpedo_ppo inertial_gym/Torpedo-v0 400000
   train parallelepiped_ppo_residual inertial_gym/Parallelepiped-v0 200000 --residual
-  train hexarotor_ppo_residual inertial_gym/Hexarotor-v0 200000 --residual
+  train hexarotor_ppo_residual inertial_gym/Hexarotor-v0 600000 --residual
   train torpedo_ppo_residual inertial_gym/Torpedo-v0 150000 --residual
 ) &
 wait

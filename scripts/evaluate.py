@@ -190,6 +190,34 @@ def env_table(rows: list[dict[str, Any]]) -> str:
     return markdown_table(headers, cells)
 
 
+def overview_table(rows: list[dict[str, Any]], plants: list[str]) -> str:
+    """One row per env and plant: each policy's final position and attitude errors (means over
+    the episodes) and its success rate."""
+    policies = [p for p in POLICY_LABELS if any(r["policy"] == p for r in rows)]
+    headers = ["env", "plant"]
+    for policy in policies:
+        label = POLICY_LABELS[policy]
+        headers += [f"{label}: final pos. (m)", f"{label}: final att. (rad)", f"{label}: success"]
+    by_key = {(r["env"], r["plant"], r["policy"]): r for r in rows}
+    cells = []
+    for env_id in dict.fromkeys(r["env"] for r in rows):
+        for plant in plants:
+            line = [env_id.split("/")[-1], plant]
+            for policy in policies:
+                r = by_key.get((env_id, plant, policy))
+                line += (
+                    [
+                        f"{r['final_position_error_m']:.2g}",
+                        f"{r['final_attitude_error_rad']:.2g}",
+                        f"{r['success_rate']:.0%}",
+                    ]
+                    if r
+                    else ["-", "-", "-"]
+                )
+            cells.append(line)
+    return markdown_table(headers, cells)
+
+
 def training_notes(specs: dict[str, str]) -> list[str]:
     """One line per trained policy: how it was trained (from its metadata)."""
     import yaml
@@ -200,12 +228,13 @@ def training_notes(specs: dict[str, str]) -> list[str]:
         if key == "baseline" or not meta_path.is_file():
             continue
         meta = yaml.safe_load(meta_path.read_text())
-        wall = meta.get("wall_clock_s")
+        wall = meta.get("run_wall_clock_s")
         lines.append(
-            f"- {POLICY_LABELS[key]}: {meta['algo']}, {meta.get('trained_timesteps')} steps of "
-            f"{meta['n_timesteps']} (best evaluation kept)"
-            + (f", {wall / 60:.0f} min" if wall else "")
-            + f", trained on mismatch {meta.get('mismatch')}: `{meta.get('command')}`"
+            f"- {POLICY_LABELS[key]}: {meta['algo']}, the best evaluation of a "
+            f"{meta.get('run_timesteps', meta['n_timesteps'])}-step run "
+            f"(at {meta.get('trained_timesteps')} steps"
+            + (f"; the run took {wall / 60:.1f} min" if wall else "")
+            + f"), trained on plants drawn from {meta.get('mismatch')}: `{meta.get('command')}`"
         )
     return lines
 
@@ -234,6 +263,7 @@ def plot_errors(env_id: str, traces: dict, plants: list[str], path: Path) -> Non
                 for i, r in enumerate(runs):
                     values[i, : len(r[key])] = r[key]
                 t = np.arange(1, n + 1) * (runs[0]["t"][0])
+                values = np.maximum(values, 1e-9)  # log scale; the box's position error is 0
                 median = np.nanmedian(values, axis=0)
                 q1, q3 = np.nanpercentile(values, [25, 75], axis=0)
                 ax.plot(t, median, color=COLORS[policy], label=POLICY_LABELS[policy])
@@ -271,6 +301,9 @@ def plot_trajectory(env_id: str, traces: dict, path: Path) -> None:
         top.plot(first["p_target"][:, 1], first["p_target"][:, 0], "k--", label="target")
         side.plot(first["t"], -first["p_target"][:, 2], "k--", label="target")
         top.plot(first["p"][0, 1], first["p"][0, 0], "ko", label="start")
+        top.plot(
+            first["p_target"][-1, 1], first["p_target"][-1, 0], "k*", ms=12, label="target, end"
+        )
     top.set_xlabel("east y (m)")
     top.set_ylabel("north x (m)")
     top.set_aspect("equal", adjustable="datalim")
@@ -286,25 +319,29 @@ def plot_trajectory(env_id: str, traces: dict, path: Path) -> None:
 
 
 def plot_bars(env_id: str, rows: list[dict[str, Any]], plants: list[str], path: Path) -> None:
-    """Mean position error (log scale) and success rate, grouped by plant, one bar per policy."""
+    """Final position error (mean over the episodes, log scale) and success rate, grouped by
+    plant, one bar per policy."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     policies = [p for p in POLICY_LABELS if any(r["policy"] == p for r in rows)]
+    key, ylabel = "final_position_error_m", "final position error (m)"
+    if all(r[key] == 0.0 for r in rows):  # a task of attitude only (the parallelepiped)
+        key, ylabel = "final_attitude_error_rad", "final attitude error (rad)"
     fig, (err_ax, ok_ax) = plt.subplots(1, 2, figsize=(12, 4))
     width = 0.8 / len(policies)
     x = np.arange(len(plants))
     for i, policy in enumerate(policies):
         by_plant = {r["plant"]: r for r in rows if r["policy"] == policy}
-        errors = [by_plant[p]["mean_position_error_m"] if p in by_plant else np.nan for p in plants]
+        errors = [by_plant[p][key] if p in by_plant else np.nan for p in plants]
         success = [by_plant[p]["success_rate"] if p in by_plant else np.nan for p in plants]
         offset = (i - (len(policies) - 1) / 2) * width
         kwargs = {"width": width, "color": COLORS[policy], "label": POLICY_LABELS[policy]}
         err_ax.bar(x + offset, errors, **kwargs)
         ok_ax.bar(x + offset, success, **kwargs)
-    for ax, label in ((err_ax, "mean position error (m)"), (ok_ax, "success rate")):
+    for ax, label in ((err_ax, ylabel), (ok_ax, "success rate")):
         ax.set_xticks(x, plants)
         ax.set_ylabel(label)
         ax.grid(True, axis="y", alpha=0.3)
@@ -388,7 +425,7 @@ def main(argv: list[str] | None = None) -> list[dict[str, Any]]:
     seeds = [args.seed + i for i in range(args.episodes)]
     specs = {env_id: policy_specs(env_id, args.policies, args.algo) for env_id in ids}
     total = sum(len(s) for s in specs.values()) * len(args.plants) * len(seeds)
-    records, sections = [], []
+    records, sections, all_rows = [], [], []
     (args.out / "plots").mkdir(parents=True, exist_ok=True)
     with tqdm(total=total, desc="episodes", unit="ep", disable=None) as bar:
         for env_id in ids:
@@ -398,6 +435,7 @@ def main(argv: list[str] | None = None) -> list[dict[str, Any]]:
                 sys.exit(f"error: {error}")
             records += env_records
             rows = summarize(env_records)
+            all_rows += rows
             name = env_name(env_id)
             sections.append(
                 "\n".join(
@@ -431,9 +469,16 @@ def main(argv: list[str] | None = None) -> list[dict[str, Any]]:
         + ". Means over the episodes; effort is the mean ‖a‖² of the env's actions; crash/out "
         "counts crashes, leaving the arena and diverged physics.\n"
     )
-    (args.out / "evaluation.md").write_text(header + "\n" + "\n\n".join(sections) + "\n")
+    overview = (
+        "## Overview: final errors (means over the episodes) and success rates\n\n"
+        + overview_table(all_rows, args.plants)
+        + "\n"
+    )
+    report = "\n".join([header, overview, "\n\n".join(sections), ""])
+    (args.out / "evaluation.md").write_text(report)
     (args.out / "metrics.json").write_text(json.dumps(records, indent=1) + "\n")
     print(header)
+    print(overview)
     for section in sections:
         print(section.split("\n\n![")[0] + "\n")
     print(f"written: {args.out / 'evaluation.md'}, {args.out / 'metrics.json'}, {args.out}/plots")

@@ -303,12 +303,16 @@ def train(args: argparse.Namespace, config: dict[str, Any]) -> Path:
         progress_bar=not args.no_progress and _has_rich(),
         reset_num_timesteps=checkpoint is None,
     )
-    wall_s = time.perf_counter() - start
-    metadata.update(trained_timesteps=int(model.num_timesteps), wall_clock_s=round(wall_s, 1))
+    wall_s = round(time.perf_counter() - start, 1)
+    metadata.update(trained_timesteps=int(model.num_timesteps), wall_clock_s=wall_s)
     save_policy(model, vec_normalize, run_dir / "model.zip", metadata)
     best = run_dir / "best_model.zip"
     if not best.exists():  # no evaluation ran (a very short run): the final model is the best
         save_policy(model, vec_normalize, best, metadata)
+    best_metadata = yaml.safe_load(policy_metadata_path(best).read_text())
+    best_metadata.update(run_timesteps=metadata["trained_timesteps"], run_wall_clock_s=wall_s)
+    with open(policy_metadata_path(best), "w") as file:
+        yaml.safe_dump(best_metadata, file, sort_keys=False)
     venv.close()
     eval_env.close()
     rate = (model.num_timesteps - done) / wall_s
