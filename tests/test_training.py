@@ -122,6 +122,19 @@ def test_short_training_residual_and_resume(scripts, tmp_path):
     assert np.all(np.abs(action - base) <= 0.2 + 1e-6)  # a correction of the baseline
 
 
+@pytest.mark.parametrize("algo", ["SAC", "TD3"])
+def test_short_training_off_policy(scripts, tmp_path, algo):
+    train, _, common = scripts
+    out = tmp_path / algo
+    train.main(
+        ["--algo", algo, "--timesteps", "300", "--out", str(out), "--no-progress"]
+        + ["--no-subprocess", "--set", f"{algo}.learning_starts=100", "eval_freq=100000"]
+    )
+    policy = common.load_policy(gym.make(QUAD), str(out / "model.zip"))
+    assert type(policy.model).__name__ == algo
+    assert yaml.safe_load((out / "model.yml").read_text())["algo"] == algo
+
+
 def _committed(policy: str, plant: str) -> list[dict]:
     records = json.loads((RESULTS / "metrics.json").read_text())
     return [
