@@ -171,3 +171,27 @@ def test_results_cover_every_env_and_policy():
         assert policies == {"baseline", "rl", "residual"}, env_id
     for name in ("evaluation.md", "README.md"):
         assert (RESULTS / name).is_file()
+
+
+def test_evaluate_writes_tables_plots_and_a_side_by_side_video(scripts, tmp_path):
+    _, evaluate, _ = scripts
+    import imageio.v2 as imageio
+
+    env_id = "inertial_gym/Parallelepiped-v0"
+    records = evaluate.main(
+        ["--env", env_id, "--episodes", "1", "--plants", "nominal", "weak"]
+        + ["--policies", str(RESULTS / "policies"), "--out", str(tmp_path)]
+        + ["--video", "--video-seconds", "1"]
+    )
+    assert {(r["policy"], r["plant_name"]) for r in records} == {
+        (p, plant) for p in ("baseline", "rl", "residual") for plant in ("nominal", "weak")
+    }
+    assert json.loads((tmp_path / "metrics.json").read_text()) == records
+    report = (tmp_path / "evaluation.md").read_text()
+    assert "## Overview" in report and "| residual RL | weak" in report
+    for kind in ("errors", "trajectory", "bars"):
+        assert (tmp_path / "plots" / f"parallelepiped_{kind}.png").stat().st_size > 10_000
+    with imageio.get_reader(tmp_path / "videos" / "parallelepiped_side_by_side.mp4") as reader:
+        frames = [frame for frame in reader]
+    assert frames[0].shape == (240, 3 * 320, 3)  # the three policies side by side
+    assert len(frames) == 26  # 1 s at 25 fps, and the frame at t = 0
