@@ -63,6 +63,7 @@ except (AttributeError, OSError, RuntimeError) as import_error:
 from inertial_gym.controllers import make_baseline  # noqa: E402 (after the guarded import)
 from inertial_gym.controllers.base import residual_action  # noqa: E402
 from inertial_gym.envs import ENV_IDS  # noqa: E402 (importing it registers the envs)
+from inertial_gym.models.frames import flip_vector  # noqa: E402
 
 
 class Policy(Protocol):
@@ -361,41 +362,60 @@ def run_episode(
     *,
     max_seconds: float | None = None,
     recorder: VideoRecorder | None = None,
+    trace: dict[str, list] | None = None,
 ) -> dict[str, Any]:
     """Run one deterministic episode from `env.reset(seed=seed)` and return its metrics.
 
     The episode ends when the env terminates or truncates, or after `max_seconds` of simulated
     time. Errors are the env's `info` after each step (means over the steps, "final" at the end);
-    `success` is `info["is_success"]` at the end and `end` says why the episode stopped.
-    `recorder`, if given, captures frames as the episode runs.
+    `success` is `info["is_success"]` at the end and `end` says why the episode stopped;
+    `failed` is a crash, leaving the arena or diverged physics; `effort` is the mean ‖a‖² of the
+    actions the env received (clipped to its [-1, 1] units); `plant` holds the factors of the
+    simulated plant (see the envs' `mismatch`). `recorder`, if given, captures frames as the
+    episode runs; `trace`, if given (a dict), receives per-step arrays: t, pos_err, att_err, and
+    the vehicle's and the target's positions p, p_target (book frame, m).
     """
     obs, info = env.reset(seed=seed)
-    dt = env.unwrapped.dt
+    unwrapped = env.unwrapped
+    dt = unwrapped.dt
+    plant = dict(info.get("plant", {}))
+    target = unwrapped.model.body("target").mocapid[0]
+    series: dict[str, list] = {"t": [], "pos_err": [], "att_err": [], "p": [], "p_target": []}
     if recorder is not None:
         recorder.capture(0.0)
-    total_reward, position_errors, attitude_errors = 0.0, [], []
-    steps, end = 0, ""
+    total_reward, effort, steps, end = 0.0, 0.0, 0, ""
     while not end:
         action, _ = policy.predict(obs, deterministic=True)
         obs, reward, terminated, truncated, info = env.step(action)
+        applied = np.clip(np.asarray(action, dtype=float), -1.0, 1.0)
         steps += 1
         total_reward += float(reward)
-        position_errors.append(info["position_error"])
-        attitude_errors.append(info["attitude_error"])
+        effort += float(applied @ applied)
+        series["pos_err"].append(info["position_error"])
+        series["att_err"].append(info["attitude_error"])
+        if trace is not None:
+            series["t"].append(steps * dt)
+            series["p"].append(unwrapped.rigid_state().p)
+            series["p_target"].append(flip_vector(unwrapped.data.mocap_pos[target]))
         end = episode_end(info, terminated, truncated)
         if not end and max_seconds is not None and steps * dt >= max_seconds - dt / 2:
             end = "stopped"
         if recorder is not None:
             recorder.capture(steps * dt)
+    if trace is not None:
+        trace.update({key: np.asarray(values) for key, values in series.items()})
     return {
         "env": env.spec.id,
         "seed": seed,
+        "plant": plant,
         "return": total_reward,
-        "final_position_error_m": position_errors[-1],
-        "mean_position_error_m": float(np.mean(position_errors)),
-        "final_attitude_error_rad": attitude_errors[-1],
-        "mean_attitude_error_rad": float(np.mean(attitude_errors)),
+        "final_position_error_m": series["pos_err"][-1],
+        "mean_position_error_m": float(np.mean(series["pos_err"])),
+        "final_attitude_error_rad": series["att_err"][-1],
+        "mean_attitude_error_rad": float(np.mean(series["att_err"])),
+        "effort": effort / steps,
         "success": bool(info["is_success"]),
+        "failed": end in ("crashed", "out of arena", "diverged"),
         "end": end,
         "steps": steps,
         "seconds": steps * dt,

@@ -34,15 +34,14 @@ from common import (
     check_rendering,
     env_ids,
     env_name,
-    episode_end,
     load_policy,
     make_env,
     markdown_table,
+    run_episode,
 )
 from tqdm import tqdm
 
 from inertial_gym.envs import ENV_IDS
-from inertial_gym.models.frames import flip_vector
 
 PLANTS: dict[str, dict[str, float]] = {
     "nominal": {},
@@ -64,53 +63,13 @@ METRIC_COLUMNS = (
 
 
 # -- episodes -------------------------------------------------------------------------------------
-def evaluate_episode(env: Any, policy: Any, seed: int, recorder: Any = None) -> dict[str, Any]:
-    """One deterministic episode from `env.reset(seed=seed)`: its metrics and its time series.
-
-    Metrics as `common.run_episode`'s plus `effort` (mean ‖a‖² of the actions the env received,
-    in its [-1, 1] units), `failed` (crashed, out of the arena or diverged) and `plant` (the
-    factors simulated). The trace (not saved in metrics.json) holds per-step errors and the
-    vehicle's and target's positions (book frame, m).
-    """
-    obs, info = env.reset(seed=seed)
-    unwrapped = env.unwrapped
-    target = unwrapped.model.body("target").mocapid[0]
-    plant = dict(info["plant"])
-    trace: dict[str, list] = {"t": [], "pos_err": [], "att_err": [], "p": [], "p_target": []}
-    total_reward, effort, steps, end = 0.0, 0.0, 0, ""
-    if recorder is not None:
-        recorder.capture(0.0)
-    while not end:
-        action, _ = policy.predict(obs, deterministic=True)
-        obs, reward, terminated, truncated, info = env.step(action)
-        applied = np.clip(np.asarray(action, dtype=float), -1.0, 1.0)
-        steps += 1
-        total_reward += float(reward)
-        effort += float(applied @ applied)
-        trace["t"].append(steps * unwrapped.dt)
-        trace["pos_err"].append(info["position_error"])
-        trace["att_err"].append(info["attitude_error"])
-        trace["p"].append(unwrapped.rigid_state().p)
-        trace["p_target"].append(flip_vector(unwrapped.data.mocap_pos[target]))
-        end = episode_end(info, terminated, truncated)
-        if recorder is not None:
-            recorder.capture(steps * unwrapped.dt)
-    record = {
-        "env": env.spec.id,
-        "seed": seed,
-        "plant": plant,
-        "return": total_reward,
-        "mean_position_error_m": float(np.mean(trace["pos_err"])),
-        "final_position_error_m": float(trace["pos_err"][-1]),
-        "mean_attitude_error_rad": float(np.mean(trace["att_err"])),
-        "final_attitude_error_rad": float(trace["att_err"][-1]),
-        "effort": effort / steps,
-        "success": bool(info["is_success"]),
-        "failed": end in ("crashed", "out of arena", "diverged"),
-        "end": end,
-        "steps": steps,
-    }
-    return {"record": record, "trace": {k: np.asarray(v) for k, v in trace.items()}}
+def evaluate_episode(env: Any, policy: Any, seed: int) -> dict[str, Any]:
+    """One deterministic episode from `env.reset(seed=seed)`: its metrics
+    (`common.run_episode`'s) and its time series (the trace, not saved in metrics.json)."""
+    trace: dict[str, Any] = {}
+    record = run_episode(env, policy, seed, trace=trace)
+    record.pop("seconds")
+    return {"record": record, "trace": trace}
 
 
 def policy_specs(env_id: str, policies_dir: Path, algo: str) -> dict[str, str]:
