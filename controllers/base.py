@@ -40,9 +40,8 @@ _SPLITS = np.cumsum(OBSERVATION_SIZES)[:-1]
 
 def pack_observation(obs: TrackingObservation) -> np.ndarray:
     """Concatenate the fields (R flattened row-major) into one (..., OBSERVATION_DIM) array."""
-    fields = list(obs)
-    fields[1] = np.reshape(fields[1], fields[1].shape[:-2] + (9,))
-    return np.concatenate(fields, axis=-1)
+    R = np.asarray(obs.R)
+    return np.concatenate((obs[0], R.reshape(R.shape[:-2] + (9,)), *obs[2:]), axis=-1)
 
 
 def unpack_observation(obs: np.ndarray) -> TrackingObservation:

@@ -10,6 +10,7 @@ subclass gives its model, its action-to-control map and its tasks (`_action_to_c
 
 from __future__ import annotations
 
+import math
 import os
 import sys
 from pathlib import Path
@@ -257,7 +258,9 @@ class InertialEnv(MujocoEnv, utils.EzPickle):
 
     def step(self, action: np.ndarray):
         action = self._check_action(action)
-        self.do_simulation(self._action_to_ctrl(action), self.frame_skip)
+        # MujocoEnv.do_simulation only re-checks the control's shape, which _check_action and
+        # _action_to_ctrl already fix
+        self._step_mujoco_simulation(self._action_to_ctrl(action), self.frame_skip)
         diverged = self._diverged()
         if diverged:  # keep the last sane observation and errors; the flag tells the story
             obs, reward = self._last_obs.copy(), 0.0
@@ -305,9 +308,9 @@ class InertialEnv(MujocoEnv, utils.EzPickle):
         a = np.asarray(action, dtype=np.float64)
         if a.shape != self.action_space.shape:
             raise ValueError(f"action must have shape {self.action_space.shape}, got {a.shape}")
-        if not np.all(np.isfinite(a)):
+        if not np.isfinite(a).all():
             raise ValueError(f"action must be finite, got {a}")
-        return np.clip(a, -1.0, 1.0)
+        return a.clip(-1.0, 1.0)
 
     def rigid_state(self) -> RigidState:
         """The vehicle's state in the book's frames (see `inertial_gym.models.frames`)."""
@@ -319,6 +322,7 @@ class InertialEnv(MujocoEnv, utils.EzPickle):
         Rt = s.R.T
         att_world = so3.log(sample.R @ Rt)  # ||Log(R_d R^T)|| is the geodesic distance R -> R_d
         pos_world = sample.p - s.p
+        target_Rt = sample.R.T
         obs = pack_observation(
             TrackingObservation(
                 Rt @ pos_world,
@@ -328,11 +332,11 @@ class InertialEnv(MujocoEnv, utils.EzPickle):
                 Rt @ sample.dp,
                 Rt @ sample.ddp,
                 Rt @ att_world,
-                sample.R.T @ sample.omega,
-                sample.R.T @ sample.domega,
+                target_Rt @ sample.omega,
+                target_Rt @ sample.domega,
             )
         )
-        self._errors = (float(np.linalg.norm(pos_world)), float(np.linalg.norm(att_world)))
+        self._errors = (math.sqrt(pos_world @ pos_world), math.sqrt(att_world @ att_world))
         w = self.reward_weights
         effort = 0.0 if action is None else float(action @ action)
         reward = (
@@ -361,11 +365,12 @@ class InertialEnv(MujocoEnv, utils.EzPickle):
         }
 
     def _divergence_warning_count(self) -> int:
-        return int(sum(self.data.warning[w].number for w in _DIVERGENCE_WARNINGS))
+        warning = self.data.warning
+        return sum(warning[w].number for w in _DIVERGENCE_WARNINGS)
 
     def _diverged(self) -> bool:
         """MuJoCo reset the state after a bad qpos/qvel/qacc, or the state left sane bounds."""
         if self._divergence_warning_count() != self._warnings_at_reset:
             return True
-        qvel = self.data.qvel
-        return not (np.all(np.isfinite(self.data.qpos)) and np.all(np.abs(qvel) < self.max_speed))
+        data = self.data
+        return not (np.isfinite(data.qpos).all() and (np.abs(data.qvel) < self.max_speed).all())

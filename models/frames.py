@@ -13,6 +13,7 @@ book's frames. Everything here accepts a leading batch axis.
 
 from __future__ import annotations
 
+import math
 from typing import NamedTuple
 
 import mujoco
@@ -20,6 +21,7 @@ import numpy as np
 
 T_FLIP = np.diag([1.0, -1.0, -1.0])
 _FLIP = np.array([1.0, -1.0, -1.0])
+_FLIP_ROTATION = _FLIP[:, None] * _FLIP[None, :]  # T·R·T = R * this, elementwise
 
 
 class RigidState(NamedTuple):
@@ -47,7 +49,7 @@ def quat_to_matrix(q: np.ndarray) -> np.ndarray:
     q = np.asarray(q, dtype=float)
     if q.ndim == 1:  # one env step: MuJoCo's C routine is ~50x cheaper than the numpy path
         out = np.empty(9)
-        mujoco.mju_quat2Mat(out, q / np.linalg.norm(q))
+        mujoco.mju_quat2Mat(out, q / math.sqrt(q @ q))
         return out.reshape(3, 3)
     q = q / np.linalg.norm(q, axis=-1, keepdims=True)
     w, x, y, z = np.moveaxis(q, -1, 0)
@@ -110,6 +112,9 @@ def state_from_mujoco(qpos: np.ndarray, qvel: np.ndarray) -> RigidState:
     """
     qpos = np.asarray(qpos, dtype=float)
     qvel = np.asarray(qvel, dtype=float)
+    if qpos.ndim == 1:  # one body, as in an env step: the same maps with fewer array calls
+        R = quat_to_matrix(qpos[3:7]) * _FLIP_ROTATION
+        return RigidState(qpos[0:3] * _FLIP, R, R.T @ (qvel[0:3] * _FLIP), qvel[3:6] * _FLIP)
     R = flip_rotation(quat_to_matrix(qpos[..., 3:7]))
     p = flip_vector(qpos[..., 0:3])
     v_world = flip_vector(qvel[..., 0:3])

@@ -6,6 +6,8 @@ broadcast with numpy rules, and results are float64. Angles are in radians.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
@@ -117,6 +119,8 @@ def log(R: ArrayLike) -> Array:
     At α = π exactly both ±π·n are valid; one of them is returned.
     """
     R = np.asarray(R, dtype=np.float64)
+    if R.shape == (3, 3):  # one matrix, as in an env step: the same formulas on Python floats
+        return _log_one(R)
     alpha, v, s, c = _angle(R)
     # (1.6) Log, Prop. 6: Log R = α/(2 sin α)·∧⁻¹(R - Rᵀ) = (α / sin α)·vee(R). Numerically
     # unsound as written: 0/0 at α = 0, and near α = π both sin α and R - Rᵀ vanish so the axis
@@ -143,6 +147,34 @@ def log(R: ArrayLike) -> Array:
         sign = np.where(np.einsum("...i,...i->...", n, v) < 0.0, -1.0, 1.0)
         out = np.where(near_pi[..., None], (sign * alpha)[..., None] * n, out)
     return out
+
+
+def _log_one(R: Array) -> Array:
+    """`log` of one 3x3 matrix: `_angle`, (1.6) and the near-π branch as in `log`, term for
+    term, on Python floats; about 10x cheaper than the array path for a single matrix."""
+    (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = R.tolist()
+    v0, v1, v2 = 0.5 * (r21 - r12), 0.5 * (r02 - r20), 0.5 * (r10 - r01)  # vee(R)
+    s = math.sqrt(v0 * v0 + v1 * v1 + v2 * v2)
+    c = min(max(0.5 * (r00 + r11 + r22 - 1.0), -1.0), 1.0)
+    alpha = math.atan2(s, c)
+    if alpha > np.pi - _NEAR_PI:  # the near-π branch of `log`: the axis from (R + Rᵀ)/2
+        den = 1.0 - c
+        B = (
+            ((r00 - c) / den, 0.5 * (r01 + r10) / den, 0.5 * (r02 + r20) / den),
+            (0.5 * (r10 + r01) / den, (r11 - c) / den, 0.5 * (r12 + r21) / den),
+            (0.5 * (r20 + r02) / den, 0.5 * (r21 + r12) / den, (r22 - c) / den),
+        )
+        k = max(range(3), key=lambda i: B[i][i])  # the first largest, as np.argmax
+        norm = math.sqrt(max(B[k][k], 1e-300))
+        n = (B[0][k] / norm, B[1][k] / norm, B[2][k] / norm)
+        sign = -alpha if n[0] * v0 + n[1] * v1 + n[2] * v2 < 0.0 else alpha
+        return np.array([sign * n[0], sign * n[1], sign * n[2]])
+    if alpha < _SMALL:
+        a2 = alpha * alpha
+        f = 1.0 + a2 / 6.0 + 7.0 * a2 * a2 / 360.0
+    else:
+        f = alpha / s
+    return np.array([f * v0, f * v1, f * v2])
 
 
 def euler_to_matrix(angles: ArrayLike) -> Array:
