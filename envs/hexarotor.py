@@ -132,7 +132,7 @@ class HexarotorEnv(InertialEnv):
                 np.zeros(3),
                 np.zeros(3),
             )
-            return start, TrajectoryTarget(docking_platform, docking_attitude)
+            return start, TrajectoryTarget(docking_platform, docking_attitude, vectorized=True)
         rng = self.np_random
         target = self._random_platform()
         p = target.position(0.0) + rng.uniform(-self.start_offset_m, self.start_offset_m, 3)
@@ -150,10 +150,12 @@ class HexarotorEnv(InertialEnv):
         b, mu, chi = rng.uniform(0, 1, 3), rng.uniform(0.2, 1.0, 3), rng.uniform(0, 2 * np.pi, 3)
         heading = so3.euler_to_matrix(np.array([0.0, 0.0, rng.uniform(-np.pi, np.pi)]))
 
-        def position(t: float) -> np.ndarray:
+        def position(t: float | np.ndarray) -> np.ndarray:
+            t = np.asarray(t, dtype=float)[..., None]  # scalar or (n,) times
             return centre + amplitude * np.sin(nu * t + phase)
 
-        def rotation(t: float) -> np.ndarray:
+        def rotation(t: float | np.ndarray) -> np.ndarray:
+            t = np.asarray(t, dtype=float)[..., None]
             return so3.exp(b * np.sin(mu * t + chi)) @ heading
 
-        return TrajectoryTarget(position, rotation)
+        return TrajectoryTarget(position, rotation, vectorized=True)

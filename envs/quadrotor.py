@@ -7,7 +7,7 @@ from typing import Any
 import numpy as np
 
 from inertial_gym.envs.base import InertialEnv
-from inertial_gym.envs.targets import StaticTarget, TrajectoryTarget, docking_platform
+from inertial_gym.envs.targets import StaticTarget, TrajectoryTarget, docking_platform, level
 from inertial_gym.models import so3
 from inertial_gym.models.frames import RigidState
 from inertial_gym.models.quadrotor import XML_PATH, QuadrotorParams, build_model
@@ -126,7 +126,7 @@ class QuadrotorEnv(InertialEnv):
                 np.zeros(3),
                 np.zeros(3),
             )
-            return start, TrajectoryTarget(docking_platform, lambda t: np.eye(3))
+            return start, TrajectoryTarget(docking_platform, level, vectorized=True)
         rng = self.np_random
         target_p = np.array([rng.uniform(-2, 2), rng.uniform(-2, 2), -rng.uniform(1.5, 3.5)])
         target_R = so3.euler_to_matrix(np.array([0.0, 0.0, rng.uniform(-np.pi, np.pi)]))

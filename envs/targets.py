@@ -50,27 +50,42 @@ class StaticTarget:
 
 @dataclass(frozen=True)
 class TrajectoryTarget:
-    """A pose given by closed-form functions of time: position(t) -> (3,), rotation(t) -> (3, 3)."""
+    """A pose given by closed-form functions of time: position(t) -> (3,), rotation(t) -> (3, 3).
+
+    `vectorized`: the functions also take an array of times (n,) and return (n, 3) and
+    (n, 3, 3); the five stencil points are then one call each instead of five.
+    """
 
     position: Callable[[float], np.ndarray]
     rotation: Callable[[float], np.ndarray]
+    vectorized: bool = False
 
     def at(self, t: float) -> TargetSample:
         ts = t + _OFFSETS
-        ps = np.stack([self.position(s) for s in ts])
-        Rs = np.stack([self.rotation(s) for s in ts])
+        if self.vectorized:
+            ps, Rs = self.position(ts), self.rotation(ts)
+        else:
+            ps = np.stack([self.position(s) for s in ts])
+            Rs = np.stack([self.rotation(s) for s in ts])
         R_dot = np.tensordot(_D1, Rs, axes=1)
         R_ddot = np.tensordot(_D2, Rs, axes=1)
         omega, domega = target_rates(Rs[2], R_dot, R_ddot)
         return TargetSample(ps[2], _D1 @ ps, _D2 @ ps, Rs[2], omega, domega)
 
 
-def docking_platform(t: float, depth_offset: float = -10.0) -> np.ndarray:
+def docking_platform(t: float | np.ndarray, depth_offset: float = -10.0) -> np.ndarray:
     """Ex. 26.3's platform p_d(t) = (sin 0.3t, cos 0.4t, 0.1 sin 0.3t), shifted by the course's
-    z offset (-10 m, i.e. 10 m above the floor in the book's z-down frame)."""
-    return np.array([np.sin(0.3 * t), np.cos(0.4 * t), depth_offset + 0.1 * np.sin(0.3 * t)])
+    z offset (-10 m, i.e. 10 m above the floor in the book's z-down frame). t: s, scalar or (n,)."""
+    t = np.asarray(t, dtype=float)
+    return np.stack([np.sin(0.3 * t), np.cos(0.4 * t), depth_offset + 0.1 * np.sin(0.3 * t)], -1)
 
 
-def docking_attitude(t: float) -> np.ndarray:
-    """Ex. 26.3's platform attitude R_d(t) = Exp(sin t, cos 2t, t)."""
-    return so3.exp(np.array([np.sin(t), np.cos(2 * t), t]))
+def docking_attitude(t: float | np.ndarray) -> np.ndarray:
+    """Ex. 26.3's platform attitude R_d(t) = Exp(sin t, cos 2t, t). t: s, scalar or (n,)."""
+    t = np.asarray(t, dtype=float)
+    return so3.exp(np.stack([np.sin(t), np.cos(2 * t), t], -1))
+
+
+def level(t: float | np.ndarray) -> np.ndarray:
+    """R_d(t) = I, a level target heading north, for scalar or (n,) times."""
+    return np.broadcast_to(np.eye(3), np.shape(t) + (3, 3))

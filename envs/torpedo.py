@@ -20,19 +20,28 @@ def arc_leader(
     rate (rad/s; < 0 turns left, the book's z points down); its attitude is the path's tangent
     frame R_euler(0, 0, ψ(t)). A zero yaw rate is a straight line."""
 
-    def heading(t: float) -> float:
+    def heading(t: np.ndarray) -> np.ndarray:
         return heading_rad + yaw_rate_rps * t
 
-    def position(t: float) -> np.ndarray:
+    def position(t: float | np.ndarray) -> np.ndarray:
+        t = np.asarray(t, dtype=float)  # scalar or (n,) times
         if yaw_rate_rps == 0.0:
-            offset = speed_mps * t * np.array([np.cos(heading_rad), np.sin(heading_rad), 0.0])
+            offset = (
+                speed_mps * t[..., None] * np.array([np.cos(heading_rad), np.sin(heading_rad), 0.0])
+            )
         else:
             r = speed_mps / yaw_rate_rps
             psi, psi0 = heading(t), heading_rad
-            offset = r * np.array([np.sin(psi) - np.sin(psi0), np.cos(psi0) - np.cos(psi), 0.0])
+            offset = r * np.stack(
+                [np.sin(psi) - np.sin(psi0), np.cos(psi0) - np.cos(psi), np.zeros_like(psi)], -1
+            )
         return start_m + offset
 
-    return TrajectoryTarget(position, lambda t: so3.euler_to_matrix(np.array([0, 0, heading(t)])))
+    def rotation(t: float | np.ndarray) -> np.ndarray:
+        psi = heading(np.asarray(t, dtype=float))
+        return so3.euler_to_matrix(np.stack([np.zeros_like(psi), np.zeros_like(psi), psi], -1))
+
+    return TrajectoryTarget(position, rotation, vectorized=True)
 
 
 class TorpedoEnv(InertialEnv):

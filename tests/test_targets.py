@@ -1,0 +1,35 @@
+"""Trajectory targets: the vectorised evaluation of the stencil agrees with the scalar one."""
+
+from __future__ import annotations
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+from inertial_gym.envs.targets import TrajectoryTarget, docking_attitude, docking_platform, level
+from inertial_gym.envs.torpedo import arc_leader
+
+
+def _targets() -> dict[str, TrajectoryTarget]:
+    hexarotor = gym.make("inertial_gym/Hexarotor-v0").unwrapped
+    hexarotor.reset(seed=3)
+    return {
+        "docking": TrajectoryTarget(docking_platform, docking_attitude, vectorized=True),
+        "docking, level": TrajectoryTarget(docking_platform, level, vectorized=True),
+        "torpedo arc": arc_leader(np.array([1.0, 2.0, 8.0]), 0.3, 1.1, -0.04),
+        "torpedo line": arc_leader(np.array([1.0, 2.0, 8.0]), -2.0, 0.9, 0.0),
+        "hexarotor platform": hexarotor._random_platform(),
+    }
+
+
+@pytest.mark.parametrize("name", list(_targets()))
+def test_vectorized_stencil_matches_scalar_calls(name):
+    vectorized = _targets()[name]
+    assert vectorized.vectorized
+    scalar = TrajectoryTarget(vectorized.position, vectorized.rotation, vectorized=False)
+    for t in (0.0, 0.37, 12.5):
+        a, b = vectorized.at(t), scalar.at(t)
+        # the stencil divides by 12 h^2 = 1.2e-5: an ulp of difference in R or p becomes ~1e-11
+        for field, x, y in zip(a._fields, a, b, strict=True):
+            np.testing.assert_allclose(x, y, rtol=0, atol=1e-9, err_msg=f"{name}: {field}")
+        assert vectorized.position(t).shape == (3,) and vectorized.rotation(t).shape == (3, 3)
