@@ -35,7 +35,8 @@ class TrackingObservation(NamedTuple):
 
 OBSERVATION_SIZES = (3, 9, 3, 3, 3, 3, 3, 3, 3)
 OBSERVATION_DIM = sum(OBSERVATION_SIZES)
-_SPLITS = np.cumsum(OBSERVATION_SIZES)[:-1]
+_ENDS = np.cumsum(OBSERVATION_SIZES).tolist()
+_SLICES = tuple(slice(a, b) for a, b in zip([0, *_ENDS[:-1]], _ENDS, strict=True))
 
 
 def pack_observation(obs: TrackingObservation) -> np.ndarray:
@@ -49,7 +50,7 @@ def unpack_observation(obs: np.ndarray) -> TrackingObservation:
     obs = np.asarray(obs, dtype=float)
     if obs.shape[-1] != OBSERVATION_DIM:
         raise ValueError(f"expected observations of size {OBSERVATION_DIM}, got shape {obs.shape}")
-    parts = np.split(obs, _SPLITS, axis=-1)
+    parts = [obs[..., part] for part in _SLICES]  # views; np.split costs ~10x more
     parts[1] = parts[1].reshape(obs.shape[:-1] + (3, 3))
     return TrackingObservation(*parts)
 

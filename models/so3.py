@@ -68,6 +68,9 @@ def cross(a: ArrayLike, b: ArrayLike) -> Array:
     written with two index permutations because np.cross costs ~15 µs on single vectors."""
     a = np.asarray(a, dtype=np.float64)
     b = np.asarray(b, dtype=np.float64)
+    if a.shape == b.shape == (3,):  # two single vectors: the same products on Python floats
+        (a0, a1, a2), (b0, b1, b2) = a.tolist(), b.tolist()
+        return np.array([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0])
     return a[..., _NEXT] * b[..., _PREV] - a[..., _PREV] * b[..., _NEXT]
 
 
@@ -88,6 +91,8 @@ def vee(A: ArrayLike) -> Array:
 def exp(w: ArrayLike) -> Array:
     """Exp(ω) = e^{ω∧}, the rotation of angle ‖ω‖ (rad) about ω/‖ω‖. (...,3) -> (...,3,3)."""
     w = np.asarray(w, dtype=np.float64)
+    if w.shape == (3,):  # one vector: the same formulas on Python floats
+        return _exp_one(w)
     a2 = np.einsum("...i,...i->...", w, w)
     a = np.sqrt(a2)
     small = a < _SMALL
@@ -100,6 +105,28 @@ def exp(w: ArrayLike) -> Array:
     c2 = np.where(small, 0.5 - a2 / 24.0 * (1.0 - a2 / 30.0), 2.0 * s * s)
     K = hat(w)
     return _EYE + c1[..., None, None] * K + c2[..., None, None] * (K @ K)
+
+
+def _exp_one(w: Array) -> Array:
+    """`exp` of one vector: (1.5)(i) with the same coefficients as the array path, and
+    (ω∧)² = ω ωᵀ − ‖ω‖² I written out."""
+    x, y, z = w.tolist()
+    a2 = x * x + y * y + z * z
+    a = math.sqrt(a2)
+    if a < _SMALL:
+        c1 = 1.0 - a2 / 6.0 * (1.0 - a2 / 20.0)
+        c2 = 0.5 - a2 / 24.0 * (1.0 - a2 / 30.0)
+    else:
+        s = math.sin(0.5 * a) / a
+        c1, c2 = math.sin(a) / a, 2.0 * s * s
+    xy, xz, yz = c2 * x * y, c2 * x * z, c2 * y * z
+    return np.array(
+        [
+            [1.0 - c2 * (y * y + z * z), xy - c1 * z, xz + c1 * y],
+            [xy + c1 * z, 1.0 - c2 * (x * x + z * z), yz - c1 * x],
+            [xz - c1 * y, yz + c1 * x, 1.0 - c2 * (x * x + y * y)],
+        ]
+    )
 
 
 def _angle(R: Array) -> tuple[Array, Array, Array, Array]:
