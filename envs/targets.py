@@ -67,8 +67,8 @@ class TrajectoryTarget:
         else:
             ps = np.stack([self.position(s) for s in ts])
             Rs = np.stack([self.rotation(s) for s in ts])
-        R_dot = np.tensordot(_D1, Rs, axes=1)
-        R_ddot = np.tensordot(_D2, Rs, axes=1)
+        flat = Rs.reshape(5, 9)  # the stencils as one (5,) @ (5, 9) product each, as tensordot
+        R_dot, R_ddot = (_D1 @ flat).reshape(3, 3), (_D2 @ flat).reshape(3, 3)
         omega, domega = target_rates(Rs[2], R_dot, R_ddot)
         return TargetSample(ps[2], _D1 @ ps, _D2 @ ps, Rs[2], omega, domega)
 

@@ -52,6 +52,7 @@ from inertial_gym.models.agreement import (
     trajectory_errors,
 )
 from inertial_gym.models.frames import (
+    T_FLIP,
     RigidState,
     flip_vector,
     quat_to_matrix,
@@ -276,9 +277,13 @@ def hull_wrench(
     the drag and the lateral reaction, `damping_factor` scales D (a mismatched plant).
     """
     v_r = np.asarray(v_r, dtype=float)
-    vx = v_r[..., :1]
     drag, sway = drag_factor * params.drag_gain, drag_factor * params.sway_damping
-    f_r = np.concatenate([-drag * vx * np.abs(vx), -sway * v_r[..., 1:]], axis=-1)
+    if v_r.ndim == 1:  # one state, as in every MuJoCo substep: the same products on floats
+        vx, vy, vz = v_r.tolist()
+        f_r = np.array([-drag * vx * abs(vx), -sway * vy, -sway * vz])
+    else:
+        vx = v_r[..., :1]
+        f_r = np.concatenate([-drag * vx * np.abs(vx), -sway * v_r[..., 1:]], axis=-1)
     return f_r, -damping_factor * params.rotational_damping * omega_r
 
 
@@ -332,14 +337,19 @@ def step_mujoco(
     """
     body = model.body("vehicle").id
     data.ctrl[0] = propeller_ctrl(float(u[0]))
+    sin_fins = np.sin(u[1:4])  # fin_ctrl's sin(u_i), held over the steps
+    xfrc = data.xfrc_applied[body]
     for _ in range(nstep):
-        R_mj = quat_to_matrix(data.qpos[3:7])  # xmat is one step old after mj_step
-        v_r = flip_vector(R_mj.T @ data.qvel[0:3])
+        # world (MuJoCo) <- book body: R_mj·T, so v_r = (R_mj T)^T v and the forces map back
+        # with R_mj T (flip_vector folded into the matrix); xmat is one step old after mj_step
+        R_T = quat_to_matrix(data.qpos[3:7]) @ T_FLIP
+        v_r = R_T.T @ data.qvel[0:3]
         omega_r = flip_vector(data.qvel[3:6])
-        data.ctrl[1:4] = fin_ctrl(v_r[0], u[1:4])
+        vx = float(v_r[0])
+        data.ctrl[1:4] = vx * abs(vx) * sin_fins  # fin_ctrl(v_r[0], u[1:4]), on a float
         f_r, tau_r = hull_wrench(v_r, omega_r, params, *hull_factors)
-        data.xfrc_applied[body, 0:3] = R_mj @ flip_vector(f_r)
-        data.xfrc_applied[body, 3:6] = R_mj @ flip_vector(tau_r)
+        xfrc[0:3] = R_T @ f_r
+        xfrc[3:6] = R_T @ tau_r
         mujoco.mj_step(model, data)
 
 
