@@ -27,9 +27,10 @@ def test_vectorized_stencil_matches_scalar_calls(name):
     vectorized = _targets()[name]
     assert vectorized.vectorized
     scalar = TrajectoryTarget(vectorized.position, vectorized.rotation, vectorized=False)
-    for t in (0.0, 0.37, 12.5):
+    for t in (0.0, 0.37, 3.0, 12.5):
         a, b = vectorized.at(t), scalar.at(t)
-        # the stencil divides by 12 h^2 = 1.2e-5: an ulp of difference in R or p becomes ~1e-11
+        # the second-derivative stencil's weights sum to 64 / (12 h^2) = 5.3e6 (h = 1e-3 s): one
+        # ulp (2.2e-16) of difference in R or p becomes 1.2e-9 in R'' or p''; allow 8 ulps
         for field, x, y in zip(a._fields, a, b, strict=True):
-            np.testing.assert_allclose(x, y, rtol=0, atol=1e-9, err_msg=f"{name}: {field}")
+            np.testing.assert_allclose(x, y, rtol=0, atol=1e-8, err_msg=f"{name}: {field}")
         assert vectorized.position(t).shape == (3,) and vectorized.rotation(t).shape == (3, 3)
