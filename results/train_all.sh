@@ -2,7 +2,7 @@
 # The training runs behind results/: plain PPO and residual PPO on every env, in two lanes of
 # sequential runs (this machine has 2 cores; one process per core, DummyVecEnv with 2 envs each,
 # which measured faster than SubprocVecEnv here), then the best models copied to results/policies.
-#     bash results/train_all.sh            # about 45 minutes on a 2-core machine
+#     bash results/train_all.sh            # about 55 minutes on a 2-core machine
 set -euo pipefail
 cd "$(dirname "$0")/.."
 mkdir -p runs/logs results/policies
@@ -32,3 +32,17 @@ train() {  # NAME ENV TIMESTEPS [--residual]
   train torpedo_ppo_residual inertial_gym/Torpedo-v0 150000 --residual
 ) &
 wait
+# Seed check of the quadrotor's residual policy (results/README.md, "Seeds"): two more seeds.
+mkdir -p results/seeds/seed1 results/seeds/seed2
+for seed in 1 2; do
+  python3 scripts/train.py --env inertial_gym/Quadrotor-v0 --timesteps 600000 --no-subprocess \
+    --no-progress --seed "$seed" --out "runs/quadrotor_ppo_residual_seed$seed" --residual \
+    > "runs/logs/quadrotor_ppo_residual_seed$seed.log" 2>&1 &
+done
+wait
+for seed in 1 2; do
+  for ext in zip vecnormalize.pkl yml; do
+    cp "runs/quadrotor_ppo_residual_seed$seed/best_model.$ext" \
+      "results/seeds/seed$seed/quadrotor_ppo_residual.$ext"
+  done
+done
