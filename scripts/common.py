@@ -148,6 +148,12 @@ class ZeroPolicy:
         return np.zeros(shape, dtype=self.action_space.dtype), state
 
 
+def policy_stem(env_id: str, algo: str, residual: bool) -> str:
+    """How train.py's run directories and results/policies name a trained policy:
+    ENV_ALGO[_residual], e.g. "quadrotor_ppo_residual"."""
+    return f"{env_name(env_id)}_{algo.lower()}{'_residual' if residual else ''}"
+
+
 def vecnormalize_path(policy: Path) -> Path:
     """Where the VecNormalize statistics of the SB3 zip `policy` are kept: NAME.vecnormalize.pkl."""
     return Path(policy).with_suffix(".vecnormalize.pkl")
@@ -168,25 +174,26 @@ class TrainedPolicy:
     def __init__(
         self,
         model: Any,
-        obs_rms: Any = None,
-        clip_obs: float = 10.0,
-        epsilon: float = 1e-8,
+        normalizer: Any = None,
         baseline: Policy | None = None,
         metadata: dict[str, Any] | None = None,
     ) -> None:
-        self.model, self.obs_rms, self.clip_obs, self.epsilon = model, obs_rms, clip_obs, epsilon
-        self.baseline = baseline
+        self.model, self.normalizer, self.baseline = model, normalizer, baseline
         self.metadata = metadata or {}
         self.residual_scale = self.metadata.get("residual_scale")
         if self.residual_scale is not None and baseline is None:
             raise ValueError("a residual policy needs the baseline it corrects")
 
+    @property
+    def obs_rms(self) -> Any:
+        """The saved observation statistics (SB3's RunningMeanStd), or None."""
+        return None if self.normalizer is None else self.normalizer.obs_rms
+
     def normalize(self, observation: np.ndarray) -> np.ndarray:
         """VecNormalize's observation transform with the saved statistics."""
-        if self.obs_rms is None:
+        if self.normalizer is None:
             return observation
-        scaled = (observation - self.obs_rms.mean) / np.sqrt(self.obs_rms.var + self.epsilon)
-        return np.clip(scaled, -self.clip_obs, self.clip_obs).astype(np.float32)
+        return self.normalizer.normalize_obs(observation)
 
     def predict(self, observation, state=None, episode_start=None, deterministic=True):
         observation = np.asarray(observation, dtype=np.float64)
@@ -243,9 +250,7 @@ def load_policy(env: gym.Env, spec: str) -> Policy:
             normalizer = pickle.load(file)  # SB3's VecNormalize, pickled without its envs
     return TrainedPolicy(
         model,
-        obs_rms=getattr(normalizer, "obs_rms", None) if normalizer is not None else None,
-        clip_obs=getattr(normalizer, "clip_obs", 10.0),
-        epsilon=getattr(normalizer, "epsilon", 1e-8),
+        normalizer=normalizer,
         baseline=make_baseline(env) if metadata.get("residual_scale") is not None else None,
         metadata=metadata,
     )

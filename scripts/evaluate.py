@@ -37,6 +37,8 @@ from common import (
     load_policy,
     make_env,
     markdown_table,
+    policy_metadata_path,
+    policy_stem,
     run_episode,
 )
 from tqdm import tqdm
@@ -74,10 +76,9 @@ def evaluate_episode(env: Any, policy: Any, seed: int) -> dict[str, Any]:
 
 def policy_specs(env_id: str, policies_dir: Path, algo: str) -> dict[str, str]:
     """{"baseline": "baseline", "rl": zip, "residual": zip} for the files that exist."""
-    name = env_name(env_id)
     specs = {"baseline": "baseline"}
-    for key, suffix in (("rl", ""), ("residual", "_residual")):
-        path = policies_dir / f"{name}_{algo.lower()}{suffix}.zip"
+    for key in ("rl", "residual"):
+        path = policies_dir / f"{policy_stem(env_id, algo, key == 'residual')}.zip"
         if path.is_file():
             specs[key] = str(path)
         else:
@@ -183,7 +184,7 @@ def training_notes(specs: dict[str, str]) -> list[str]:
 
     lines = []
     for key, spec in specs.items():
-        meta_path = Path(spec).with_suffix(".yml")
+        meta_path = policy_metadata_path(Path(spec))
         if key == "baseline" or not meta_path.is_file():
             continue
         meta = yaml.safe_load(meta_path.read_text())
@@ -199,13 +200,19 @@ def training_notes(specs: dict[str, str]) -> list[str]:
 
 
 # -- plots ----------------------------------------------------------------------------------------
-def plot_errors(env_id: str, traces: dict, plants: list[str], path: Path) -> None:
-    """Position and attitude error against time: median over episodes, interquartile band."""
+def _pyplot() -> Any:
+    """matplotlib.pyplot on the Agg backend (files only: no display is needed)."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    return plt
+
+
+def plot_errors(env_id: str, traces: dict, plants: list[str], path: Path) -> None:
+    """Position and attitude error against time: median over episodes, interquartile band."""
+    plt = _pyplot()
     shown = [p for p in ("nominal", "heavy") if p in plants] or plants[:1]
     fig, axes = plt.subplots(2, len(shown), figsize=(6 * len(shown), 6), squeeze=False)
     for col, plant in enumerate(shown):
@@ -241,11 +248,7 @@ def plot_errors(env_id: str, traces: dict, plants: list[str], path: Path) -> Non
 
 def plot_trajectory(env_id: str, traces: dict, path: Path) -> None:
     """North-east path and altitude of each policy on the first episode of the nominal plant."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+    plt = _pyplot()
     fig, (top, side) = plt.subplots(1, 2, figsize=(12, 5))
     first = None
     for policy in POLICY_LABELS:
@@ -280,11 +283,7 @@ def plot_trajectory(env_id: str, traces: dict, path: Path) -> None:
 def plot_bars(env_id: str, rows: list[dict[str, Any]], plants: list[str], path: Path) -> None:
     """Final position error (mean over the episodes, log scale) and success rate, grouped by
     plant, one bar per policy."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+    plt = _pyplot()
     policies = [p for p in POLICY_LABELS if any(r["policy"] == p for r in rows)]
     key, ylabel = "final_position_error_m", "final position error (m)"
     if all(r[key] == 0.0 for r in rows):  # a task of attitude only (the parallelepiped)

@@ -33,13 +33,13 @@ from typing import Any
 
 import yaml
 from common import (
-    env_name,
     policy_metadata_path,
+    policy_stem,
     vecnormalize_path,
 )
 
 from inertial_gym.envs import ENV_IDS
-from inertial_gym.envs.wrappers import ResidualAction
+from inertial_gym.envs.wrappers import DEFAULT_RESIDUAL_SCALE, ResidualAction
 
 HYPERPARAMS = Path(__file__).with_name("hyperparams.yml")
 ALGORITHMS = ("PPO", "SAC", "TD3")
@@ -118,7 +118,9 @@ def resolve_config(args: argparse.Namespace) -> dict[str, Any]:
         raise ValueError(f"unknown hyperparameters {sorted(unknown)}; known: {list(OWN_KEYS)}")
     own = {key: config[key] for key in OWN_KEYS if key in config}
     own["algo"] = algo
-    own["residual_scale"] = config.get("residual_scale", 0.2) if args.residual else None
+    own["residual_scale"] = (
+        config.get("residual_scale", DEFAULT_RESIDUAL_SCALE) if args.residual else None
+    )
     own["algo_kwargs"] = config.get(algo, {})
     for key in ("n_envs", "n_timesteps", "eval_freq", "eval_episodes", "checkpoint_freq"):
         if int(own.get(key, 1)) < 1:
@@ -208,8 +210,8 @@ def train(args: argparse.Namespace, config: dict[str, Any]) -> Path:
 
     torch.set_num_threads(args.torch_threads)
     algo = config["algo"]
-    suffix = "_residual" if config["residual_scale"] is not None else ""
-    run_dir = Path(args.out or f"runs/{env_name(args.env)}_{algo.lower()}{suffix}")
+    residual = config["residual_scale"] is not None
+    run_dir = Path(args.out or f"runs/{policy_stem(args.env, algo, residual)}")
     checkpoint = latest_checkpoint(run_dir) if args.resume else None
     if args.resume and checkpoint is None:
         raise ValueError(f"--resume: no checkpoint in {run_dir / 'checkpoints'}")
@@ -325,7 +327,8 @@ def _gamma(config: dict[str, Any]) -> float:
 
 
 def _has_rich() -> bool:
-    return importlib.util.find_spec("rich") is not None and importlib.util.find_spec("tqdm")
+    """SB3's progress bar needs rich and tqdm."""
+    return all(importlib.util.find_spec(name) is not None for name in ("rich", "tqdm"))
 
 
 # -- command line ---------------------------------------------------------------------------------
