@@ -41,7 +41,7 @@ def flip_vector(v: np.ndarray) -> np.ndarray:
 
 def flip_rotation(R: np.ndarray) -> np.ndarray:
     """T·R·T: a world <- body rotation from one convention to the other (its own inverse)."""
-    return np.asarray(R, dtype=float) * (_FLIP[:, None] * _FLIP[None, :])
+    return np.asarray(R, dtype=float) * _FLIP_ROTATION
 
 
 def quat_to_matrix(q: np.ndarray) -> np.ndarray:
@@ -113,8 +113,9 @@ def state_from_mujoco(qpos: np.ndarray, qvel: np.ndarray) -> RigidState:
     qpos = np.asarray(qpos, dtype=float)
     qvel = np.asarray(qvel, dtype=float)
     if qpos.ndim == 1:  # one body, as in an env step: the same maps with fewer array calls
-        R = quat_to_matrix(qpos[3:7]) * _FLIP_ROTATION
-        return RigidState(qpos[0:3] * _FLIP, R, R.T @ (qvel[0:3] * _FLIP), qvel[3:6] * _FLIP)
+        R = flip_rotation(quat_to_matrix(qpos[3:7]))
+        v_r = R.T @ flip_vector(qvel[0:3])  # (4.2 i), as the einsum below
+        return RigidState(flip_vector(qpos[0:3]), R, v_r, flip_vector(qvel[3:6]))
     R = flip_rotation(quat_to_matrix(qpos[..., 3:7]))
     p = flip_vector(qpos[..., 0:3])
     v_world = flip_vector(qvel[..., 0:3])

@@ -278,12 +278,8 @@ def hull_wrench(
     """
     v_r = np.asarray(v_r, dtype=float)
     drag, sway = drag_factor * params.drag_gain, drag_factor * params.sway_damping
-    if v_r.ndim == 1:  # one state, as in every MuJoCo substep: the same products on floats
-        vx, vy, vz = v_r.tolist()
-        f_r = np.array([-drag * vx * abs(vx), -sway * vy, -sway * vz])
-    else:
-        vx = v_r[..., :1]
-        f_r = np.concatenate([-drag * vx * np.abs(vx), -sway * v_r[..., 1:]], axis=-1)
+    vx = v_r[..., :1]
+    f_r = np.concatenate([-drag * vx * np.abs(vx), -sway * v_r[..., 1:]], axis=-1)
     return f_r, -damping_factor * params.rotational_damping * omega_r
 
 
@@ -337,7 +333,6 @@ def step_mujoco(
     """
     body = model.body("vehicle").id
     data.ctrl[0] = propeller_ctrl(float(u[0]))
-    sin_fins = np.sin(u[1:4])  # fin_ctrl's sin(u_i), held over the steps
     xfrc = data.xfrc_applied[body]
     for _ in range(nstep):
         # world (MuJoCo) <- book body: R_mj·T, so v_r = (R_mj T)^T v and the forces map back
@@ -345,8 +340,7 @@ def step_mujoco(
         R_T = quat_to_matrix(data.qpos[3:7]) @ T_FLIP
         v_r = R_T.T @ data.qvel[0:3]
         omega_r = flip_vector(data.qvel[3:6])
-        vx = float(v_r[0])
-        data.ctrl[1:4] = vx * abs(vx) * sin_fins  # fin_ctrl(v_r[0], u[1:4]), on a float
+        data.ctrl[1:4] = fin_ctrl(v_r[0], u[1:4])
         f_r, tau_r = hull_wrench(v_r, omega_r, params, *hull_factors)
         xfrc[0:3] = R_T @ f_r
         xfrc[3:6] = R_T @ tau_r
