@@ -25,15 +25,16 @@ BASELINES: dict[str, type[BaselinePolicy]] = {
 
 
 def make_baseline(env: gym.Env, **kwargs: Any) -> BaselinePolicy:
-    """The book's controller for `env` (a registered inertial_gym env, wrapped or not).
+    """The book's controller for `env` (a registered inertial_gym env, wrapped or not, single or
+    batched: its `act` takes observations with any leading axes).
 
     It reads only observations and writes only actions of `env`'s spaces, like an RL policy, and
     is designed with the vehicle's nominal parameters (pass `params=` to design with others).
     """
-    vehicle = getattr(env.unwrapped, "vehicle", None)
+    vehicle = getattr(getattr(env, "unwrapped", None), "vehicle", None)
     if vehicle not in BASELINES:
         raise ValueError(f"no baseline for {env!r}; known vehicles: {sorted(BASELINES)}")
-    return BASELINES[vehicle](env.action_space, **kwargs)
+    return BASELINES[vehicle](getattr(env, "single_action_space", env.action_space), **kwargs)
 
 
 __all__ = ["BASELINES", "BaselinePolicy", "make_baseline"]

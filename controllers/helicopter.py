@@ -116,16 +116,18 @@ def path_tracking_control(
     )
 
 
-def _ramp(tau: float, ramp_s: float) -> tuple[float, float, float]:
+def _ramp(tau: np.ndarray, ramp_s: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Integral, value and derivative of the smooth step s(x) = 35x^4 - 84x^5 + 70x^6 - 20x^7,
     x = tau/ramp_s clipped to [0, 1]: 0 before tau = 0, 1 after tau = ramp_s, its first three
     derivatives 0 at both ends (so a path built on its integral is C^4, and omega_d' continuous).
-    Scalars in plain floats: a `TrajectoryTarget` evaluates the path 10 times per env step."""
-    x = min(max(tau / ramp_s, 0.0), 1.0)
-    if tau >= ramp_s:
-        integral = tau - ramp_s / 2
-    else:
-        integral = ramp_s * x**5 * (7.0 - 14.0 * x + 10.0 * x**2 - 2.5 * x**3)
+    tau: s, scalar or any shape (an env tabulates many times at once)."""
+    tau = np.asarray(tau, dtype=float)
+    x = np.clip(tau / ramp_s, 0.0, 1.0)
+    integral = np.where(
+        tau >= ramp_s,
+        tau - ramp_s / 2,
+        ramp_s * x**5 * (7.0 - 14.0 * x + 10.0 * x**2 - 2.5 * x**3),
+    )
     value = x**4 * (35.0 - 84.0 * x + 70.0 * x**2 - 20.0 * x**3)
     slope = 140.0 * x**3 * (1.0 - x) ** 3 / ramp_s
     return integral, value, slope
@@ -180,42 +182,45 @@ class LoopPath:
         """The loop's lateral axis (world): the right of heading_rad, (-sin psi, cos psi, 0)."""
         return np.array([-math.sin(self.heading_rad), math.cos(self.heading_rad), 0.0])
 
-    def _phi(self, t: float) -> tuple[float, float, float]:
+    def _phi(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """phi, phi', phi'' at t: Omega (ramp(t - t0) - ramp(t - t1)), t1 = t0 + 2 pi n / Omega."""
         t1 = self.loop_start_s + 2 * math.pi * self.n_loops / self.loop_rate
         a = _ramp(t - self.loop_start_s, self.ramp_s)
         b = _ramp(t - t1, self.ramp_s)
         return tuple(self.loop_rate * (x - y) for x, y in zip(a, b, strict=True))
 
-    def _in_plane(self, t: float) -> tuple[float, float, float, float]:
+    def _in_plane(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """Along-heading and upward coordinates of p_d - start (m) and their second derivatives:
         X = v t - r phi + r sin(phi), Z = r (1 - cos(phi)), differentiated by hand."""
+        t = np.asarray(t, dtype=float)
         phi, dphi, ddphi = self._phi(t)
-        r, s, c = self.radius_m, math.sin(phi), math.cos(phi)
+        r, s, c = self.radius_m, np.sin(phi), np.cos(phi)
         x = self.speed_mps * t - r * phi + r * s
         ddx = r * ddphi * (c - 1.0) - r * dphi * dphi * s
         ddz = r * ddphi * s + r * dphi * dphi * c
         return x, r * (1.0 - c), ddx, ddz
 
-    def position(self, t: float) -> np.ndarray:
-        """p_d(t) (m, world): start + X h + Z up."""
+    def position(self, t: float | np.ndarray) -> np.ndarray:
+        """p_d(t) (m, world): start + X h + Z up; t scalar or (n,), result (..., 3)."""
         x, z, _, _ = self._in_plane(t)
         cp, sp = math.cos(self.heading_rad), math.sin(self.heading_rad)
-        return np.array([self.start[0] + x * cp, self.start[1] + x * sp, self.start[2] - z])
+        return np.stack([self.start[0] + x * cp, self.start[1] + x * sp, self.start[2] - z], -1)
 
-    def acceleration(self, t: float) -> np.ndarray:
-        """p_d''(t) (m/s^2, world): X'' h + Z'' up."""
+    def acceleration(self, t: float | np.ndarray) -> np.ndarray:
+        """p_d''(t) (m/s^2, world): X'' h + Z'' up; result (..., 3)."""
         _, _, ddx, ddz = self._in_plane(t)
-        return ddx * self.heading - ddz * np.array([0.0, 0.0, 1.0])
+        return ddx[..., None] * self.heading - ddz[..., None] * np.array([0.0, 0.0, 1.0])
 
-    def rotation(self, t: float) -> np.ndarray:
+    def rotation(self, t: float | np.ndarray) -> np.ndarray:
         """R_d(t) = R_psi R_theta, (2.1) with no bank: the body's -z axis, (-sin theta) h +
-        (cos theta) up, along the force per kg p_d'' - g = X'' h + (Z'' + g) up."""
+        (cos theta) up, along the force per kg p_d'' - g = X'' h + (Z'' + g) up; (..., 3, 3)."""
         _, _, ddx, ddz = self._in_plane(t)
-        theta = math.atan2(-ddx, ddz + self.gravity)
-        ct, st = math.cos(theta), math.sin(theta)
+        theta = np.arctan2(-ddx, ddz + self.gravity)
+        ct, st = np.cos(theta), np.sin(theta)
         cp, sp = math.cos(self.heading_rad), math.sin(self.heading_rad)
-        return np.array([[cp * ct, -sp, cp * st], [sp * ct, cp, sp * st], [-st, 0.0, ct]])
+        zero = np.zeros_like(ct)
+        rows = [[cp * ct, zero - sp, cp * st], [sp * ct, zero + cp, sp * st], [-st, zero, ct]]
+        return np.stack([np.stack(row, -1) for row in rows], -2)
 
 
 class HelicopterBaseline(BaselinePolicy):

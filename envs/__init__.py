@@ -3,6 +3,8 @@
 import gymnasium as gym
 import inertial_gym.envs
 env = gym.make("inertial_gym/Quadrotor-v0")
+envs = gym.make_vec("inertial_gym/Quadrotor-v0", num_envs=1024,
+                    vectorization_mode="vector_entry_point")  # native batched, see envs.vector
 """
 
 from __future__ import annotations
@@ -31,7 +33,10 @@ MAX_EPISODE_STEPS = {
 for _env_id, _entry_point in ENV_IDS.items():
     if _env_id not in gym.registry:
         gym.register(
-            id=_env_id, entry_point=_entry_point, max_episode_steps=MAX_EPISODE_STEPS[_env_id]
+            id=_env_id,
+            entry_point=_entry_point,
+            vector_entry_point=_entry_point.removesuffix("Env") + "VectorEnv",
+            max_episode_steps=MAX_EPISODE_STEPS[_env_id],
         )
 
 __all__ = ["ENV_IDS", "InertialEnv"]

@@ -22,7 +22,7 @@ from gymnasium import spaces, utils
 from gymnasium.envs.mujoco.mujoco_env import MujocoEnv
 
 from inertial_gym.controllers.base import OBSERVATION_DIM, TrackingObservation, pack_observation
-from inertial_gym.envs.targets import TargetSample
+from inertial_gym.envs.targets import TargetSample, TargetTrack
 from inertial_gym.models import so3
 from inertial_gym.models.frames import (
     RigidState,
@@ -32,6 +32,7 @@ from inertial_gym.models.frames import (
     state_from_mujoco,
     state_to_mujoco,
 )
+from inertial_gym.models.mjcf import CONTACT_SENSOR
 
 _DIVERGENCE_WARNINGS = (
     mujoco.mjtWarning.mjWARN_BADQPOS,
@@ -106,6 +107,50 @@ COMMON_ARGUMENTS: dict[str, Any] = {
 }
 """Constructor keywords every env takes, with their defaults (a vehicle may change a default in
 its `defaults`); each env's docstring lists them under Arguments."""
+
+
+def _mv(M: np.ndarray, v: np.ndarray) -> np.ndarray:
+    return np.einsum("nij,nj->ni", M, v)
+
+
+def tracking_batch(
+    s: RigidState,
+    sample: TargetSample,
+    action: np.ndarray,
+    weights: dict[str, float],
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """`InertialEnv._observe` for n worlds: states and target samples with a leading axis n,
+    actions (n, nu). Returns the observations (n, OBSERVATION_DIM), the rewards (n,) and the
+    position (m) and attitude (rad) errors (n, 2). The same formulas as the single env's
+    (which keeps scalar fast paths), so the two agree to rounding (~1e-15 relative)."""
+    Rt = np.swapaxes(s.R, -1, -2)
+    att_world = so3.log(sample.R @ Rt)  # ||Log(R_d R^T)||: the geodesic distance R -> R_d
+    pos_world = sample.p - s.p
+    target_Rt = np.swapaxes(sample.R, -1, -2)
+    obs = pack_observation(
+        TrackingObservation(
+            _mv(Rt, pos_world),
+            s.R,
+            s.v_r,
+            s.omega_r,
+            _mv(Rt, sample.dp),
+            _mv(Rt, sample.ddp),
+            _mv(Rt, att_world),
+            _mv(target_Rt, sample.omega),
+            _mv(target_Rt, sample.domega),
+        )
+    )
+    errors = np.stack(
+        [np.sqrt(np.sum(pos_world**2, -1)), np.sqrt(np.sum(att_world**2, -1))], axis=-1
+    )
+    reward = (
+        weights["alive"]
+        - weights["position"] * errors[:, 0]
+        - weights["attitude"] * errors[:, 1]
+        - weights["rate"] * np.sum(s.omega_r**2, -1)
+        - weights["action"] * np.sum(action**2, -1)
+    )
+    return obs, reward, errors
 
 
 class InertialEnv(MujocoEnv, utils.EzPickle):
@@ -191,6 +236,12 @@ class InertialEnv(MujocoEnv, utils.EzPickle):
         self.action_space = spaces.Box(-1.0, 1.0, (self.model.nu,), np.float32)
         self._target_mocap = int(self.model.body("target").mocapid[0])
         self._target: Any = None
+        self._track: TargetTrack | None = None
+        self._steps = 0  # env steps since the reset: the row of the target's track
+        try:
+            self._contact_sensor: int | None = int(self.model.sensor(CONTACT_SENSOR).adr[0])
+        except KeyError:  # nothing can touch the floor in this model
+            self._contact_sensor = None
         self._episode_scenario = scenario
         self._last_obs = np.zeros(OBSERVATION_DIM)
         self._errors = (0.0, 0.0)  # position (m) and attitude (rad) errors of the last observation
@@ -222,25 +273,53 @@ class InertialEnv(MujocoEnv, utils.EzPickle):
     def _sample_task(self, scenario: str) -> tuple[RigidState, Any]:
         raise NotImplementedError
 
+    _substep_controls: Any = None
+    """A vehicle whose forces depend on the state within an env step (the torpedo's hull and
+    fins) defines `_substep_controls(qpos, qvel, ctrl, plants) -> (control, control_spec)`:
+    the batched env's inputs of the next mj_step of n worlds (`plants` (n, len(mismatch_keys))
+    the worlds' factors); None: `ctrl` is held over the env step."""
+
     def _apply_plant(self, factors: dict[str, float]) -> None:
         """Write the vehicle-specific factors (beyond `MISMATCH_KEYS`) into the simulation."""
 
+    def _crashed_state(
+        self, qpos: np.ndarray, qvel: np.ndarray, sensordata: np.ndarray
+    ) -> np.ndarray:
+        """Crashed, for one world (qpos (nq,)) or a batch ((n, nq), ...): anything touches the
+        floor (the ``contacts`` sensor; only the vehicle's collision geoms and the floor can
+        touch). A vehicle whose normal state touches the floor overrides this."""
+        if self._contact_sensor is None:
+            return np.zeros(qpos.shape[:-1], dtype=bool)
+        return sensordata[..., self._contact_sensor] > 0
+
     def _crashed(self) -> bool:
-        """Any contact of the vehicle (only its collision geoms and the floor can touch)."""
-        return self.data.ncon > 0
+        return bool(self._crashed_state(self.data.qpos, self.data.qvel, self.data.sensordata))
+
+    def _target_for_state(
+        self, sample: TargetSample, qpos: np.ndarray, qvel: np.ndarray
+    ) -> TargetSample:
+        """The target the observation compares the state with (one world or a batch): the
+        sample itself, unless the vehicle has a symmetry that makes some of it moot."""
+        return sample
+
+    def _target_sample(self) -> TargetSample:
+        """The target at this step, from its track (the same rows the batched env reads)."""
+        return self._track.sample(self._steps, self.data.time)
 
     # -- Gymnasium API --------------------------------------------------------------------------
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
         options = dict(options or {})
+        self._check_reset_options(options)
+        self._episode_scenario = options.get("scenario", self.scenario)
+        return super().reset(seed=seed, options=options)
+
+    def _check_reset_options(self, options: dict[str, Any]) -> None:
         unknown = set(options) - self.reset_options
         if unknown:
             raise ValueError(
                 f"unknown reset options {sorted(unknown)}; supported: {sorted(self.reset_options)}"
             )
-        scenario = options.get("scenario", self.scenario)
-        self._check_scenario(scenario)
-        self._episode_scenario = scenario
-        return super().reset(seed=seed, options=options)
+        self._check_scenario(options.get("scenario", self.scenario))
 
     def reset_model(self) -> np.ndarray:
         start, self._target = self._sample_task(self._episode_scenario)
@@ -250,7 +329,9 @@ class InertialEnv(MujocoEnv, utils.EzPickle):
         full_qpos[:7], full_qvel[:6] = qpos, qvel
         self.set_state(full_qpos, full_qvel)
         self._warnings_at_reset = self._divergence_warning_count()
-        obs, _ = self._observe(self._target.at(0.0))
+        self._track = TargetTrack(self._target, self.model.opt.timestep, self.frame_skip)
+        self._steps = 0
+        obs, _ = self._observe(self._target_sample())
         return obs
 
     def _get_reset_info(self) -> dict[str, Any]:
@@ -261,12 +342,13 @@ class InertialEnv(MujocoEnv, utils.EzPickle):
         # MujocoEnv.do_simulation only re-checks the control's shape, which _check_action and
         # _action_to_ctrl already fix
         self._step_mujoco_simulation(self._action_to_ctrl(action), self.frame_skip)
+        self._steps += 1
         diverged = self._diverged()
         if diverged:  # keep the last sane observation and errors; the flag tells the story
             obs, reward = self._last_obs.copy(), 0.0
             crashed = far = False
         else:
-            obs, reward = self._observe(self._target.at(self.data.time), action)
+            obs, reward = self._observe(self._target_sample(), action)
             crashed = self._crashed()
             far = self._errors[0] > self.max_distance_m
         info = self._info(diverged=diverged, crashed=crashed, far=far)
@@ -317,7 +399,11 @@ class InertialEnv(MujocoEnv, utils.EzPickle):
         return state_from_mujoco(self.data.qpos[:7], self.data.qvel[:6])
 
     def _observe(self, sample: TargetSample, action: np.ndarray | None = None):
-        """Observation (book frames) and reward; records the errors and moves the target marker."""
+        """Observation (book frames) and reward; records the errors and moves the target marker.
+
+        `tracking_batch` is the same for a batch of worlds (the batched env)."""
+        data = self.data
+        sample = self._target_for_state(sample, data.qpos, data.qvel)
         s = self.rigid_state()
         Rt = s.R.T
         att_world = so3.log(sample.R @ Rt)  # ||Log(R_d R^T)|| is the geodesic distance R -> R_d

@@ -9,6 +9,7 @@ import numpy as np
 from inertial_gym.controllers.helicopter import LoopPath
 from inertial_gym.envs.base import InertialEnv
 from inertial_gym.envs.targets import TrajectoryTarget
+from inertial_gym.envs.vector import InertialVectorEnv
 from inertial_gym.models import so3
 from inertial_gym.models.frames import RigidState
 from inertial_gym.models.helicopter import XML_PATH, HelicopterParams, build_model
@@ -148,7 +149,7 @@ class HelicopterEnv(InertialEnv):
 
     def _sample_task(self, scenario: str) -> tuple[RigidState, TrajectoryTarget]:
         start, self.path = self._book_task() if scenario == "book" else self._random_task()
-        return start, TrajectoryTarget(self.path.position, self.path.rotation)
+        return start, TrajectoryTarget(self.path.position, self.path.rotation, vectorized=True)
 
     def _book_task(self) -> tuple[RigidState, LoopPath]:
         heading = float(so3.matrix_to_euler(BOOK_START.R)[2])
@@ -183,3 +184,10 @@ class HelicopterEnv(InertialEnv):
         R = path.rotation(0.0) @ so3.euler_to_matrix(noise)
         v_r = R.T @ (speed * path.rotation(0.0)[:, 0]) + rng.uniform(-1.0, 1.0, 3)
         return RigidState(p, R, v_r, rng.uniform(-0.3, 0.3, 3)), path
+
+
+class HelicopterVectorEnv(InertialVectorEnv):
+    """N `HelicopterEnv` worlds stepped as arrays (see `inertial_gym.envs.vector`), the
+    ``vector_entry_point`` of ``inertial_gym/Helicopter-v0``."""
+
+    env_class = HelicopterEnv

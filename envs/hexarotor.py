@@ -8,6 +8,7 @@ import numpy as np
 
 from inertial_gym.envs.base import InertialEnv
 from inertial_gym.envs.targets import TrajectoryTarget, docking_attitude, docking_platform
+from inertial_gym.envs.vector import InertialVectorEnv
 from inertial_gym.models import so3
 from inertial_gym.models.frames import RigidState, quat_to_matrix
 from inertial_gym.models.hexarotor import XML_PATH, HexarotorParams, build_model
@@ -159,3 +160,10 @@ class HexarotorEnv(InertialEnv):
             return so3.exp(b * np.sin(mu * t + chi)) @ heading
 
         return TrajectoryTarget(position, rotation, vectorized=True)
+
+
+class HexarotorVectorEnv(InertialVectorEnv):
+    """N `HexarotorEnv` worlds stepped as arrays (see `inertial_gym.envs.vector`), the
+    ``vector_entry_point`` of ``inertial_gym/Hexarotor-v0``."""
+
+    env_class = HexarotorEnv

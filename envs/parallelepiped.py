@@ -8,6 +8,7 @@ import numpy as np
 
 from inertial_gym.envs.base import InertialEnv
 from inertial_gym.envs.targets import StaticTarget
+from inertial_gym.envs.vector import InertialVectorEnv
 from inertial_gym.models import so3
 from inertial_gym.models.frames import RigidState
 from inertial_gym.models.parallelepiped import (
@@ -111,3 +112,10 @@ class ParallelepipedEnv(InertialEnv):
 
         start = RigidState(p, random_rotation(), np.zeros(3), rng.uniform(-1.5, 1.5, 3))
         return start, StaticTarget(p, random_rotation())
+
+
+class ParallelepipedVectorEnv(InertialVectorEnv):
+    """N `ParallelepipedEnv` worlds stepped as arrays (see `inertial_gym.envs.vector`), the
+    ``vector_entry_point`` of ``inertial_gym/Parallelepiped-v0``."""
+
+    env_class = ParallelepipedEnv

@@ -8,6 +8,7 @@ import numpy as np
 
 from inertial_gym.envs.base import InertialEnv
 from inertial_gym.envs.targets import StaticTarget, TrajectoryTarget, docking_platform, level
+from inertial_gym.envs.vector import InertialVectorEnv
 from inertial_gym.models import so3
 from inertial_gym.models.frames import RigidState
 from inertial_gym.models.quadrotor import XML_PATH, QuadrotorParams, build_model
@@ -139,3 +140,10 @@ class QuadrotorEnv(InertialEnv):
             p, so3.euler_to_matrix(angles), rng.uniform(-0.5, 0.5, 3), rng.uniform(-0.3, 0.3, 3)
         )
         return start, StaticTarget(target_p, target_R)
+
+
+class QuadrotorVectorEnv(InertialVectorEnv):
+    """N `QuadrotorEnv` worlds stepped as arrays (see `inertial_gym.envs.vector`), the
+    ``vector_entry_point`` of ``inertial_gym/Quadrotor-v0``."""
+
+    env_class = QuadrotorEnv

@@ -8,6 +8,7 @@ import numpy as np
 
 from inertial_gym.envs.base import InertialEnv
 from inertial_gym.envs.targets import TargetSample, TrajectoryTarget
+from inertial_gym.envs.vector import InertialVectorEnv
 from inertial_gym.models import so3
 from inertial_gym.models.frames import RigidState, flip_rotation, flip_vector
 from inertial_gym.models.rolling_disk import (
@@ -145,34 +146,37 @@ class RollingDiskEnv(InertialEnv):
     def _action_to_ctrl(self, action: np.ndarray) -> np.ndarray:
         return action * np.array([self.params.drive_torque_max, self.params.steer_torque_max])
 
-    def _crashed(self) -> bool:
+    def _crashed_state(
+        self, qpos: np.ndarray, qvel: np.ndarray, sensordata: np.ndarray
+    ) -> np.ndarray:
         """Fallen: leaning beyond max_lean_rad, or the rim more than 1 cm above the floor (the
         disk hops or lies on its side). Rolling contact with the floor is the normal state."""
-        theta = self.disk_state()[3]
-        lowest_rim_m = self.data.qpos[2] - self.params.radius * np.cos(theta)
-        return bool(abs(theta) > self.max_lean_rad or lowest_rim_m > 0.01)
+        theta = from_mujoco(qpos[..., :7], qvel[..., :6])[..., 3]
+        lowest_rim_m = qpos[..., 2] - self.params.radius * np.cos(theta)
+        return (np.abs(theta) > self.max_lean_rad) | (lowest_rim_m > 0.01)
 
-    def _observe(self, sample: TargetSample, action: np.ndarray | None = None):
-        """The base's observation with R_d taking the disk's own spin (a symmetry of the disk)."""
+    def _target_for_state(
+        self, sample: TargetSample, qpos: np.ndarray, qvel: np.ndarray
+    ) -> TargetSample:
+        """R_d takes the disk's own spin (a symmetry of the disk); one world or a batch."""
         target_mj = so3.matrix_to_euler(flip_rotation(sample.R))
-        spin = self.disk_state()[2]
-        angles = np.array([spin, target_mj[1], target_mj[2]])
-        aligned = sample._replace(R=flip_rotation(so3.euler_to_matrix(angles)))
-        return super()._observe(aligned, action)
+        spin = from_mujoco(qpos[..., :7], qvel[..., :6])[..., 2]
+        angles = np.stack([spin, target_mj[..., 1], target_mj[..., 2]], axis=-1)
+        return sample._replace(R=flip_rotation(so3.euler_to_matrix(angles)))
 
     def _target_for(self, circle: SteadyCircle) -> TrajectoryTarget:
         """The target riding `circle`, in the book's chapter frames; kept as `_target_circle`."""
         p = self.params
         self._target_circle = circle
 
-        def position(t: float) -> np.ndarray:
-            x = circle.state(t, p)
-            return flip_vector(np.array([x[0], x[1], p.radius * np.cos(x[3])]))
+        def position(t: float | np.ndarray) -> np.ndarray:
+            x = circle.state(t, p)  # scalar or (n,) times
+            return flip_vector(np.stack([x[..., 0], x[..., 1], p.radius * np.cos(x[..., 3])], -1))
 
-        def rotation(t: float) -> np.ndarray:
-            return flip_rotation(so3.euler_to_matrix(circle.state(t, p)[2:5]))
+        def rotation(t: float | np.ndarray) -> np.ndarray:
+            return flip_rotation(so3.euler_to_matrix(circle.state(t, p)[..., 2:5]))
 
-        return TrajectoryTarget(position, rotation)
+        return TrajectoryTarget(position, rotation, vectorized=True)
 
     def _sample_task(self, scenario: str) -> tuple[RigidState, Any]:
         p = self.params
@@ -208,3 +212,10 @@ class RollingDiskEnv(InertialEnv):
         x[5] *= rng.uniform(0.8, 1.2)
         x[6:8] += rng.uniform(-0.1, 0.1, 2)
         return rigid_state(x, p), self._target_for(circle)
+
+
+class RollingDiskVectorEnv(InertialVectorEnv):
+    """N `RollingDiskEnv` worlds stepped as arrays (see `inertial_gym.envs.vector`), the
+    ``vector_entry_point`` of ``inertial_gym/RollingDisk-v0``."""
+
+    env_class = RollingDiskEnv

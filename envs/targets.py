@@ -4,6 +4,11 @@ Book frames (z down). A target is any object with `at(t) -> TargetSample`. Deriv
 trajectories given in closed form are taken by 5-point central differences (h = 1e-3 s: error
 O(h^4) ~ 1e-12 for the smooth, slow trajectories used here), which keeps each trajectory a
 one-line formula.
+
+An env does not evaluate its target at every step: a `TargetTrack` tabulates it at the env's
+step times (MuJoCo's own time sums, so the same floats), `TABLE_STEPS` steps in one vectorised
+call, and a step reads a row. The single env and the batched env read the same rows, so their
+targets agree to the bit, and a batched step needs no call per world.
 """
 
 from __future__ import annotations
@@ -48,6 +53,75 @@ class StaticTarget:
         return self._sample
 
 
+TARGET_SIZE = 24
+"""Length of a tabulated sample: p, p', p'' (3 each), R (9, row-major), omega, omega' (3 each)."""
+_FIELD_SLICES = (slice(0, 3), slice(3, 6), slice(6, 9), slice(9, 18), slice(18, 21), slice(21, 24))
+TABLE_STEPS = 128
+"""Env steps a `TargetTrack` tabulates at once."""
+
+
+def pack_samples(sample: TargetSample) -> np.ndarray:
+    """A (n,)-batched sample as rows (n, TARGET_SIZE)."""
+    p, dp, ddp, R, omega, domega = sample
+    return np.concatenate([p, dp, ddp, R.reshape(-1, 9), omega, domega], axis=-1)
+
+
+def unpack_samples(rows: np.ndarray) -> TargetSample:
+    """Rows (..., TARGET_SIZE) as a sample of views (R as (..., 3, 3))."""
+    fields = [rows[..., part] for part in _FIELD_SLICES]
+    fields[3] = fields[3].reshape(rows.shape[:-1] + (3, 3))
+    return TargetSample(*fields)
+
+
+class TargetTrack:
+    """One episode's target at the env's step times, tabulated `TABLE_STEPS` steps at a time.
+
+    `timestep`: MuJoCo's (s); `frame_skip`: its steps per env step. Step k's time is the sum of
+    k·frame_skip timesteps added one at a time from 0, as MuJoCo adds them, so the float equals
+    MjData.time. `rows` (TABLE_STEPS, TARGET_SIZE) holds steps `start` to
+    `start + TABLE_STEPS - 1` at `times`; `advance` tabulates the next ones.
+    """
+
+    def __init__(
+        self, target: StaticTarget | TrajectoryTarget, timestep: float, frame_skip: int
+    ) -> None:
+        self.target, self.timestep, self.frame_skip = target, timestep, frame_skip
+        self.static = isinstance(target, StaticTarget)
+        self.start = 0
+        self.times = np.concatenate([[0.0], self._step_times(0.0, TABLE_STEPS - 1)])
+        self.rows = self._rows()
+
+    def _step_times(self, first: float, n: int) -> np.ndarray:
+        """The times of the n env steps after time `first` (np.cumsum adds in sequence)."""
+        substeps = np.full(n * self.frame_skip + 1, self.timestep)
+        substeps[0] = first
+        return np.cumsum(substeps)[self.frame_skip :: self.frame_skip]
+
+    def _rows(self) -> np.ndarray:
+        if self.static:
+            row = pack_samples(TargetSample(*(x[None] for x in self.target.at(0.0))))
+            return np.broadcast_to(row, (TABLE_STEPS, TARGET_SIZE))
+        return pack_samples(self.target.at_times(self.times))
+
+    def advance(self) -> None:
+        """Tabulate the next `TABLE_STEPS` steps."""
+        self.times = self._step_times(self.times[-1], TABLE_STEPS)
+        self.start += TABLE_STEPS
+        self.rows = self._rows()
+
+    def sample(self, step: int, time: float) -> TargetSample:
+        """The sample of env step `step` (0: the reset) at MjData.time `time`. A static target
+        needs no table; a time off the table (a state set by hand) is evaluated directly."""
+        if self.static:
+            return self.target.at(time)
+        while step >= self.start + TABLE_STEPS:
+            self.advance()
+        k = step - self.start
+        if k < 0 or self.times[k] != time:
+            return self.target.at(time)
+        return unpack_samples(self.rows[k])
+
+
 @dataclass(frozen=True)
 class TrajectoryTarget:
     """A pose given by closed-form functions of time: position(t) -> (3,), rotation(t) -> (3, 3).
@@ -61,16 +135,22 @@ class TrajectoryTarget:
     vectorized: bool = False
 
     def at(self, t: float) -> TargetSample:
-        ts = t + _OFFSETS
+        sample = self.at_times(np.array([t]))
+        return TargetSample(*(x[0] for x in sample))
+
+    def at_times(self, times: np.ndarray) -> TargetSample:
+        """The samples at times (n,) s, each field with a leading axis n."""
+        ts = times[:, None] + _OFFSETS  # (n, 5): the stencil around each time
         if self.vectorized:
-            ps, Rs = self.position(ts), self.rotation(ts)
+            ps = self.position(ts.ravel()).reshape(*ts.shape, 3)
+            Rs = self.rotation(ts.ravel()).reshape(*ts.shape, 3, 3)
         else:
-            ps = np.stack([self.position(s) for s in ts])
-            Rs = np.stack([self.rotation(s) for s in ts])
-        flat = Rs.reshape(5, 9)  # the stencils as one (5,) @ (5, 9) product each, as tensordot
-        R_dot, R_ddot = (_D1 @ flat).reshape(3, 3), (_D2 @ flat).reshape(3, 3)
-        omega, domega = target_rates(Rs[2], R_dot, R_ddot)
-        return TargetSample(ps[2], _D1 @ ps, _D2 @ ps, Rs[2], omega, domega)
+            ps = np.array([[self.position(s) for s in row] for row in ts])
+            Rs = np.array([[self.rotation(s) for s in row] for row in ts])
+        d1 = np.einsum("k,nk...->n...", _D1, ps), np.einsum("k,nk...->n...", _D1, Rs)
+        d2 = np.einsum("k,nk...->n...", _D2, ps), np.einsum("k,nk...->n...", _D2, Rs)
+        omega, domega = target_rates(Rs[:, 2], d1[1], d2[1])
+        return TargetSample(ps[:, 2], d1[0], d2[0], Rs[:, 2], omega, domega)
 
 
 def docking_platform(t: float | np.ndarray, depth_offset: float = -10.0) -> np.ndarray:

@@ -7,10 +7,18 @@ from typing import Any, ClassVar
 import numpy as np
 
 from inertial_gym.envs.base import MISMATCH_KEYS, InertialEnv
+from inertial_gym.envs.physics import CTRL, XFRC_APPLIED
 from inertial_gym.envs.targets import TrajectoryTarget
+from inertial_gym.envs.vector import InertialVectorEnv
 from inertial_gym.models import so3
 from inertial_gym.models.frames import RigidState
-from inertial_gym.models.torpedo import XML_PATH, TorpedoParams, build_model, step_mujoco
+from inertial_gym.models.torpedo import (
+    XML_PATH,
+    TorpedoParams,
+    build_model,
+    step_mujoco,
+    substep_inputs,
+)
 
 
 def arc_leader(
@@ -171,6 +179,18 @@ class TorpedoEnv(InertialEnv):
         # The fin controls and the hull's xfrc_applied are refreshed before every mj_step.
         step_mujoco(self.model, self.data, ctrl, self.params, n_frames, self._hull_factors)
 
+    def _substep_controls(
+        self, qpos: np.ndarray, qvel: np.ndarray, u: np.ndarray, plants: np.ndarray
+    ) -> tuple[np.ndarray, int]:
+        """The batched env's inputs of the next mj_step: ctrl then xfrc_applied (the hull's, as
+        `step_mujoco` writes them) for n worlds; `plants` columns follow `mismatch_keys`."""
+        ctrl, xfrc = substep_inputs(qpos[:, :7], qvel[:, :6], u, self.params, plants[:, 3:5])
+        control = np.zeros((len(qpos), self.model.nu + 6 * self.model.nbody))
+        control[:, : self.model.nu] = ctrl
+        start = self.model.nu + 6 * int(self.model.body("vehicle").id)
+        control[:, start : start + 6] = xfrc
+        return control, CTRL | XFRC_APPLIED
+
     def _apply_plant(self, factors: dict[str, float]) -> None:
         """Hull drag and rotational damping factors; buoyancy as a fraction of the weight."""
         self._hull_factors = (factors["drag"], factors["damping"])
@@ -193,3 +213,10 @@ class TorpedoEnv(InertialEnv):
         )
         v_r = np.array([rng.uniform(0.3, 1.2), 0.0, 0.0])
         return RigidState(p, so3.euler_to_matrix(angles), v_r, np.zeros(3)), target
+
+
+class TorpedoVectorEnv(InertialVectorEnv):
+    """N `TorpedoEnv` worlds stepped as arrays (see `inertial_gym.envs.vector`), the
+    ``vector_entry_point`` of ``inertial_gym/Torpedo-v0``."""
+
+    env_class = TorpedoEnv

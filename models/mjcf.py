@@ -6,6 +6,9 @@ from pathlib import Path
 
 import mujoco
 
+CONTACT_SENSOR = "contacts"
+"""The sensor that counts contacts with the floor (see `vehicle_spec`)."""
+
 
 def vehicle_spec(
     xml_path: Path,
@@ -15,9 +18,30 @@ def vehicle_spec(
 ) -> mujoco.MjSpec:
     """The MjSpec of `xml_path` with gravity (m/s^2, MuJoCo's -z) and the free body "vehicle"'s
     mass (kg) and principal inertia (kg m^2, body axes, centre of mass at the body origin) set;
-    the vehicle module then writes its actuators and compiles it."""
+    the vehicle module then writes its actuators and compiles it.
+
+    Two things every vehicle gets here, both for batched and reproducible stepping:
+
+    - The constraint solver's warm start is off: a step is then a function of the state and the
+      controls alone (MuJoCo's rollout, the batched envs and a reset all start from a state
+      vector, which does not hold the warm start). The solver still converges to its tolerance;
+      only rolling contact (the rolling disk) uses it, at ~1e-15 m per step of difference.
+    - A contact sensor ``contacts`` (`CONTACT_SENSOR`) counting the contacts with the geom
+      ``floor``, when there is one: an env's crash test reads it, so a batched env, which sees
+      sensor data but not MjData.ncon, makes the same test.
+    """
     spec = mujoco.MjSpec.from_file(str(xml_path))
     spec.option.gravity = [0.0, 0.0, -gravity]
+    spec.option.disableflags |= mujoco.mjtDisableBit.mjDSBL_WARMSTART
+    if any(geom.name == "floor" for geom in spec.geoms):
+        sensor = spec.add_sensor(
+            name=CONTACT_SENSOR,
+            type=mujoco.mjtSensor.mjSENS_CONTACT,
+            objtype=mujoco.mjtObj.mjOBJ_GEOM,
+            objname="floor",
+        )
+        sensor.intprm[0] = 1 << int(mujoco.mjtConDataField.mjCONDATA_FOUND)  # data="found"
+        sensor.intprm[2] = 1  # num="1": one reading, > 0 when anything touches the floor
     body = spec.body("vehicle")
     body.mass = mass
     body.inertia = list(inertia_diag)

@@ -194,13 +194,25 @@ class SteadyCircle:
         """phi' - sin(theta) psi' (rad/s): r times it is the centre's speed (20.3, theta' = 0)."""
         return self.phi_dot - np.sin(self.theta) * self.psi_dot
 
-    def state(self, t: float, params: RollingDiskParams) -> np.ndarray:
-        """x(t): c = centre - rho (cos psi, sin psi), rho = r rolling_rate / psi', solves (20.3)."""
+    def state(self, t: float | np.ndarray, params: RollingDiskParams) -> np.ndarray:
+        """x(t) (..., 8) at times t (scalar or (n,)): c = centre - rho (cos psi, sin psi),
+        rho = r rolling_rate / psi', solves (20.3)."""
+        t = np.asarray(t, dtype=float)
         psi = self.psi0 + self.psi_dot * t
         rho = params.radius * self.rolling_rate / self.psi_dot  # signed radius, centre's circle
-        c = np.asarray(self.centre) - rho * np.array([np.cos(psi), np.sin(psi)])
-        return np.array(
-            [c[0], c[1], self.phi_dot * t, self.theta, psi, self.phi_dot, 0.0, self.psi_dot]
+        one = np.ones_like(t)
+        return np.stack(
+            [
+                self.centre[0] - rho * np.cos(psi),
+                self.centre[1] - rho * np.sin(psi),
+                self.phi_dot * t,
+                self.theta * one,
+                psi,
+                self.phi_dot * one,
+                0.0 * one,
+                self.psi_dot * one,
+            ],
+            axis=-1,
         )
 
 

@@ -315,6 +315,38 @@ def rigid_wrench(u: np.ndarray, params: TorpedoParams) -> Wrench:
     return wrench
 
 
+_T_DIAG = np.diag(T_FLIP)
+
+
+def substep_inputs(
+    qpos: np.ndarray,
+    qvel: np.ndarray,
+    u: np.ndarray,
+    params: TorpedoParams,
+    hull_factors: np.ndarray | tuple[float, float] = (1.0, 1.0),
+) -> tuple[np.ndarray, np.ndarray]:
+    """MuJoCo's controls (n, 4) and the hull's xfrc_applied (n, 6) for the next mj_step of n
+    worlds: qpos (n, 7), qvel (n, 6) (the free joint's), inputs u (n, 4) = (u0, u1, u2, u3),
+    `hull_factors` (drag, damping) as a pair or (n, 2).
+
+    The fins' controls are v|v|·sin(u_i) with the current forward speed; the hull forces
+    (`hull_wrench`) go to xfrc_applied in the world frame, at the centre of mass (the body
+    origin). World (MuJoCo) <- book body is R_mj·T, so v_r = (R_mj T)^T v and the forces map
+    back with R_mj T (flip_vector folded into the matrix). Always batched, so that one world
+    stepped alone (`step_mujoco`) and a batch (the batched env) run the same float operations.
+    """
+    factors = np.asarray(hull_factors, dtype=float).reshape(-1, 2)
+    R_T = quat_to_matrix(qpos[:, 3:7]) * _T_DIAG  # R_mj @ T: T flips columns 1 and 2
+    v_r = np.einsum("nji,nj->ni", R_T, qvel[:, 0:3])
+    omega_r = qvel[:, 3:6] * _T_DIAG  # flip_vector
+    ctrl = np.concatenate([propeller_ctrl(u[:, :1]), fin_ctrl(v_r[:, 0], u[:, 1:4])], axis=-1)
+    f_r, tau_r = hull_wrench(v_r, omega_r, params, factors[:, :1], factors[:, 1:])
+    xfrc = np.concatenate(
+        [np.einsum("nij,nj->ni", R_T, f_r), np.einsum("nij,nj->ni", R_T, tau_r)], axis=-1
+    )
+    return ctrl, xfrc
+
+
 def step_mujoco(
     model: mujoco.MjModel,
     data: mujoco.MjData,
@@ -325,25 +357,19 @@ def step_mujoco(
 ) -> None:
     """nstep mj_steps with inputs u = (u0, u1, u2, u3) (rad) held, forces updated every step.
 
-    Before each step the fins' controls v|v|·sin(u_i) are refreshed with the current forward
-    speed, and the hull forces (`hull_wrench`) are written to xfrc_applied (world frame, at the
-    centre of mass = body origin). MuJoCo holds both over the step (its RK4 stages included), so
-    these state-dependent forces are integrated at first order in the timestep.
-    `hull_factors` (drag, damping) go to `hull_wrench`.
+    Before each step the fins' controls and the hull forces are refreshed (`substep_inputs`).
+    MuJoCo holds both over the step (its RK4 stages included), so these state-dependent forces
+    are integrated at first order in the timestep. `hull_factors` (drag, damping) go to
+    `hull_wrench`.
     """
     body = model.body("vehicle").id
-    data.ctrl[0] = propeller_ctrl(float(u[0]))
-    xfrc = data.xfrc_applied[body]
+    u = np.asarray(u, dtype=float)[None]
     for _ in range(nstep):
-        # world (MuJoCo) <- book body: R_mj·T, so v_r = (R_mj T)^T v and the forces map back
-        # with R_mj T (flip_vector folded into the matrix); xmat is one step old after mj_step
-        R_T = quat_to_matrix(data.qpos[3:7]) @ T_FLIP
-        v_r = R_T.T @ data.qvel[0:3]
-        omega_r = flip_vector(data.qvel[3:6])
-        data.ctrl[1:4] = fin_ctrl(v_r[0], u[1:4])
-        f_r, tau_r = hull_wrench(v_r, omega_r, params, *hull_factors)
-        xfrc[0:3] = R_T @ f_r
-        xfrc[3:6] = R_T @ tau_r
+        ctrl, xfrc = substep_inputs(
+            data.qpos[None, :7], data.qvel[None, :6], u, params, hull_factors
+        )
+        data.ctrl[:4] = ctrl[0]
+        data.xfrc_applied[body] = xfrc[0]
         mujoco.mj_step(model, data)
 
 

@@ -1,0 +1,117 @@
+"""stable-baselines3's `VecEnv` face for the native batched envs (needs the "rl" extra).
+
+    from inertial_gym.envs.sb3 import make_sb3_vec_env
+    venv = make_sb3_vec_env("inertial_gym/Quadrotor-v0", num_envs=256)
+    model = stable_baselines3.PPO("MlpPolicy", venv)
+
+SB3 resets a finished env in the same step and hands its last observation over in
+``infos[i]["terminal_observation"]``, so the batched env runs with Gymnasium's SAME_STEP
+auto-reset. SB3 wants one info dict per env and step: they are empty except at an episode's
+end, where they hold the single env's final info, ``terminal_observation`` and
+``TimeLimit.truncated`` (what SB3's own callbacks and VecMonitor read), so that building them
+stays cheap for thousands of worlds.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from gymnasium.vector import AutoresetMode
+from stable_baselines3.common.vec_env.base_vec_env import VecEnv, VecEnvIndices, VecEnvStepReturn
+
+from inertial_gym.envs.vector import INFO_KEYS, InertialVectorEnv
+
+
+def make_sb3_vec_env(env_id: str, num_envs: int, **kwargs: Any) -> SB3VecEnv:
+    """`gymnasium.make_vec` of the native batched env (SAME_STEP auto-reset), as an SB3 VecEnv.
+    `kwargs` go to the batched env (backend, nthread, ...) and the single env (scenario, ...)."""
+    envs = gym.make_vec(
+        env_id,
+        num_envs=num_envs,
+        vectorization_mode="vector_entry_point",
+        autoreset_mode=AutoresetMode.SAME_STEP,
+        **kwargs,
+    )
+    return SB3VecEnv(envs)
+
+
+class SB3VecEnv(VecEnv):
+    """An `InertialVectorEnv` (with ``autoreset_mode=SAME_STEP``) as an SB3 `VecEnv`.
+
+    The worlds share one single env (the batched env's sampler): `get_attr`, `set_attr` and
+    `env_method` reach it, and every index answers alike. Rendering shows world 0.
+    """
+
+    def __init__(self, envs: gym.vector.VectorEnv) -> None:
+        unwrapped = envs.unwrapped
+        if not isinstance(unwrapped, InertialVectorEnv):
+            raise TypeError(f"expected an InertialVectorEnv, got {type(unwrapped).__name__}")
+        if unwrapped.autoreset_mode != AutoresetMode.SAME_STEP:
+            raise ValueError("SB3 needs autoreset_mode=AutoresetMode.SAME_STEP")
+        self.envs = unwrapped
+        self.render_mode = unwrapped.render_mode
+        super().__init__(
+            unwrapped.num_envs, unwrapped.single_observation_space, unwrapped.single_action_space
+        )
+        self._actions: np.ndarray | None = None
+
+    def reset(self) -> np.ndarray:
+        seeds = None if all(s is None for s in self._seeds) else list(self._seeds)
+        options = self._options[0] if self._options and self._options[0] else None
+        obs, info = self.envs.reset(seed=seeds, options=options)
+        self.reset_infos = _split(info, np.ones(self.num_envs, dtype=bool), self.num_envs)
+        self._reset_seeds()
+        self._reset_options()
+        return obs.astype(np.float32)
+
+    def step_async(self, actions: np.ndarray) -> None:
+        self._actions = actions
+
+    def step_wait(self) -> VecEnvStepReturn:
+        obs, rewards, terminated, truncated, info = self.envs.step(self._actions)
+        dones = terminated | truncated
+        infos: list[dict[str, Any]] = [{} for _ in range(self.num_envs)]
+        if dones.any():
+            final = _split(info["final_info"], dones, self.num_envs)
+            for i in np.flatnonzero(dones):
+                infos[i] = final[i]
+                infos[i]["terminal_observation"] = info["final_obs"][i].astype(np.float32)
+                infos[i]["TimeLimit.truncated"] = bool(truncated[i] and not terminated[i])
+        return obs.astype(np.float32), rewards.astype(np.float32), dones, infos
+
+    def close(self) -> None:
+        self.envs.close()
+
+    def get_images(self) -> Sequence[np.ndarray | None]:
+        return [self.envs.render()] + [None] * (self.num_envs - 1)
+
+    def render(self, mode: str | None = None) -> np.ndarray | None:
+        return self.envs.render()
+
+    def get_attr(self, attr_name: str, indices: VecEnvIndices = None) -> list[Any]:
+        return [getattr(self.envs.sampler, attr_name)] * len(self._get_indices(indices))
+
+    def set_attr(self, attr_name: str, value: Any, indices: VecEnvIndices = None) -> None:
+        setattr(self.envs.sampler, attr_name, value)
+
+    def env_method(
+        self, method_name: str, *method_args: Any, indices: VecEnvIndices = None, **kwargs: Any
+    ) -> list[Any]:
+        result = getattr(self.envs.sampler, method_name)(*method_args, **kwargs)
+        return [result] * len(self._get_indices(indices))
+
+    def env_is_wrapped(
+        self, wrapper_class: type[gym.Wrapper], indices: VecEnvIndices = None
+    ) -> list[bool]:
+        return [False] * len(self._get_indices(indices))
+
+
+def _split(info: dict[str, Any], worlds: np.ndarray, n: int) -> list[dict[str, Any]]:
+    """Per-world dicts of the `INFO_KEYS` of a batched info, for the worlds marked."""
+    out: list[dict[str, Any]] = [{} for _ in range(n)]
+    for i in np.flatnonzero(worlds):
+        out[i] = {key: info[key][i].item() for key in INFO_KEYS if key in info}
+    return out

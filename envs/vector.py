@@ -1,0 +1,378 @@
+"""Native batched envs: N worlds of one vehicle in one process, stepped as arrays.
+
+`InertialVectorEnv` is a `gymnasium.vector.VectorEnv` with the observation, action, reward,
+termination, truncation and auto-reset semantics of N copies of the vehicle's single env in a
+`gymnasium.vector.SyncVectorEnv` (tested: the physics states are bit-identical, observations
+and rewards agree to ~1e-12). Each vehicle module defines its own (``QuadrotorVectorEnv`` ...),
+registered as the env id's ``vector_entry_point``::
+
+    envs = gymnasium.make_vec("inertial_gym/Quadrotor-v0", num_envs=1024,
+                              vectorization_mode="vector_entry_point")
+
+How a step runs, with no Python loop over worlds:
+
+- **Physics**: a backend (`inertial_gym.envs.physics`) steps every world from the state vectors
+  the env keeps: `mujoco.rollout` on a thread pool ("cpu", float64) or MuJoCo Warp ("warp").
+- **Targets**: each world's target is tabulated at its step times (`TargetTrack`, the rows the
+  single env reads too) and a step gathers one row per world.
+- **Observation, reward, termination**: `tracking_batch` and the vehicle's hooks on arrays with
+  a leading world axis; the baselines take the (N, 33) observations as they are.
+
+Resets (at the start and as worlds end) go through one single env of the vehicle, the
+*sampler*, whose random generator is swapped for the world's own: the task, the plant and the
+first observation are the single env's, draw for draw. Only the worlds being reset are looped
+over, about one world-step in a thousand.
+"""
+
+from __future__ import annotations
+
+import copy
+from typing import Any, ClassVar
+
+import gymnasium as gym
+import mujoco
+import numpy as np
+from gymnasium.vector import AutoresetMode, VectorEnv
+from gymnasium.vector.utils import batch_space
+
+from inertial_gym.envs.base import InertialEnv, tracking_batch
+from inertial_gym.envs.physics import CTRL, RolloutBackend, get_state, state_slices
+from inertial_gym.envs.targets import TABLE_STEPS, TARGET_SIZE, unpack_samples
+from inertial_gym.models.frames import state_from_mujoco
+
+BACKENDS = ("cpu", "warp")
+INFO_KEYS = (
+    "time",
+    "position_error",
+    "attitude_error",
+    "is_success",
+    "crashed",
+    "out_of_arena",
+    "diverged",
+)
+"""The keys of every step's info (as the single env's), each an (N,) array."""
+
+
+def _make_backend(
+    name: str, models: Any, num_worlds: int, nthread: int | None, device: str | None
+) -> Any:
+    if name == "cpu":
+        return RolloutBackend(models, num_worlds, nthread=nthread)
+    if name == "warp":
+        from inertial_gym.envs.physics_warp import WarpBackend  # needs the "warp" extra
+
+        return WarpBackend(models, num_worlds, device=device)
+    raise ValueError(f"unknown backend {name!r}; choose one of {BACKENDS}")
+
+
+class InertialVectorEnv(VectorEnv):
+    """N worlds of `env_class`, batched; see the module docstring.
+
+    Arguments: `num_envs`; `max_episode_steps` (the registration's time limit when made with
+    `gymnasium.make_vec`; None: never truncated); `backend` ("cpu" or "warp"); `nthread`
+    (the CPU backend's threads, default every core); `device` (Warp's, e.g. "cuda:0" or
+    "cpu"); `autoreset_mode` (Gymnasium's `AutoresetMode`, default NEXT_STEP as
+    SyncVectorEnv; SAME_STEP puts the final observation and info in ``info["final_obs"]``
+    and ``info["final_info"]``); every other keyword goes to the single env (scenario,
+    mismatch, reward_weights, ...). `render_mode="rgb_array"` renders world 0.
+    """
+
+    env_class: ClassVar[type[InertialEnv]]
+
+    def __init__(
+        self,
+        num_envs: int = 1,
+        *,
+        max_episode_steps: int | None = None,
+        backend: str = "cpu",
+        nthread: int | None = None,
+        device: str | None = None,
+        autoreset_mode: AutoresetMode | str = AutoresetMode.NEXT_STEP,
+        **kwargs: Any,
+    ) -> None:
+        if not isinstance(num_envs, int | np.integer) or num_envs < 1:
+            raise ValueError(f"num_envs must be a positive integer, got {num_envs!r}")
+        if backend not in BACKENDS:
+            raise ValueError(f"unknown backend {backend!r}; choose one of {BACKENDS}")
+        self.autoreset_mode = AutoresetMode(autoreset_mode)
+        self.num_envs = int(num_envs)
+        self.max_episode_steps = max_episode_steps
+        self._sampler = sampler = self.env_class(**kwargs)
+        self.render_mode = sampler.render_mode
+        self.metadata = {
+            **sampler.metadata,
+            "render_modes": ["rgb_array"],
+            "autoreset_mode": self.autoreset_mode,
+        }
+        self.single_observation_space = sampler.observation_space
+        self.single_action_space = sampler.action_space
+        self.observation_space = batch_space(self.single_observation_space, self.num_envs)
+        self.action_space = batch_space(self.single_action_space, self.num_envs)
+
+        n, model = self.num_envs, sampler.model
+        self._slices = state_slices(model)
+        self._frame_skip = sampler.frame_skip
+        self._timestep = model.opt.timestep
+        self._shared_model = not sampler.mismatch  # a mismatched plant needs a model per world
+        self.backend = _make_backend(backend, model, n, nthread, device)
+        self._state = np.zeros((n, self.backend.nstate))
+        self._sensordata = np.zeros((n, model.nsensordata))
+        self._obs = np.zeros((n, self.single_observation_space.shape[0]))
+        self._errors = np.zeros((n, 2))  # position (m) and attitude (rad) errors of the last obs
+        self._steps = np.zeros(n, dtype=np.int64)  # env steps since each world's reset
+        self._rows = np.zeros((n, TABLE_STEPS, TARGET_SIZE))  # each world's target table
+        self._times = np.zeros((n, TABLE_STEPS))  # and its step times
+        self._row_start = np.zeros(n, dtype=np.int64)  # the step of the table's first row
+        self._static = np.zeros(n, dtype=bool)  # static targets read row 0 forever
+        self._tracks: list[Any] = [None] * n
+        self._rngs: list[np.random.Generator | None] = [None] * n
+        self._plant_arrays = np.ones((n, len(sampler.mismatch_keys)))
+        self._needs_reset = np.zeros(n, dtype=bool)
+        self._world_index = np.arange(n)
+        self._weights = sampler.reward_weights
+        self._all_true = np.ones(n, dtype=bool)
+
+    # -- the single env's face --------------------------------------------------------------
+    @property
+    def vehicle(self) -> str:
+        """The vehicle's key (as the single env's; `make_baseline` reads it)."""
+        return self.env_class.vehicle
+
+    @property
+    def sampler(self) -> InertialEnv:
+        """The single env that draws the tasks and plants (and renders world 0)."""
+        return self._sampler
+
+    @property
+    def plants(self) -> list[dict[str, float]]:
+        """The plant factors of every world (see the single env's `mismatch`)."""
+        keys = self._sampler.mismatch_keys
+        return [dict(zip(keys, row.tolist(), strict=True)) for row in self._plant_arrays]
+
+    # -- Gymnasium VectorEnv API ------------------------------------------------------------
+    def reset(
+        self,
+        *,
+        seed: int | list[int | None] | None = None,
+        options: dict[str, Any] | None = None,
+    ) -> tuple[np.ndarray, dict[str, Any]]:
+        """Reset every world, or those of ``options["reset_mask"]`` (an (N,) bool array).
+
+        `seed`: an int seeds world i with seed + i (as SyncVectorEnv), a list one per world.
+        Other options (e.g. ``scenario``) go to every world's reset.
+        """
+        options = dict(options or {})
+        mask = options.pop("reset_mask", None)
+        worlds = self._world_index if mask is None else np.flatnonzero(self._check_mask(mask))
+        if seed is None:
+            seeds: list[int | None] = [None] * self.num_envs
+        elif isinstance(seed, int | np.integer):
+            seeds = [int(seed) + i for i in range(self.num_envs)]
+        else:
+            seeds = list(seed)
+            if len(seeds) != self.num_envs:
+                raise ValueError(f"expected {self.num_envs} seeds, got {len(seeds)}")
+        self._sampler._check_reset_options(options)  # fail before any world changes
+        infos: dict[str, Any] = {}
+        for i in worlds:
+            infos = self._add_info(infos, self._reset_world(int(i), seeds[i], options), int(i))
+        self._needs_reset[worlds] = False
+        return self._obs.copy(), infos
+
+    def step(
+        self, actions: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
+        actions = self._check_actions(actions)
+        n = self.num_envs
+        resetting = self._needs_reset if self.autoreset_mode == AutoresetMode.NEXT_STEP else None
+        if resetting is not None and resetting.any():
+            stepped = np.flatnonzero(~resetting)
+        else:
+            stepped, resetting = None, None
+        rewards = np.zeros(n)
+        terminated = np.zeros(n, dtype=bool)
+        truncated = np.zeros(n, dtype=bool)
+        info_arrays = {key: np.zeros(n, dtype=bool) for key in INFO_KEYS[3:]}
+        if stepped is None or stepped.size:
+            self._step_worlds(actions, stepped, rewards, terminated, truncated, info_arrays)
+        infos: dict[str, Any] = {
+            "time": self._state[:, self._slices["time"]][:, 0].copy(),
+            "position_error": self._errors[:, 0].copy(),
+            "attitude_error": self._errors[:, 1].copy(),
+            "is_success": (self._errors[:, 0] < self._sampler.success_position_m)
+            & (self._errors[:, 1] < self._sampler.success_attitude_rad),
+            **info_arrays,
+        }
+        for key in INFO_KEYS:
+            infos[f"_{key}"] = self._all_true
+        done = terminated | truncated
+        if resetting is not None:  # NEXT_STEP: these worlds were reset instead of stepped
+            for i in np.flatnonzero(resetting):
+                info = self._reset_world(int(i), None, {})
+                infos = self._add_info(infos, info, int(i))
+            self._needs_reset[resetting] = False
+        if self.autoreset_mode == AutoresetMode.NEXT_STEP:
+            self._needs_reset |= done
+        elif self.autoreset_mode == AutoresetMode.SAME_STEP and done.any():
+            infos = self._reset_same_step(done, infos)
+        return self._obs.copy(), rewards, terminated, truncated, infos
+
+    def render(self) -> np.ndarray | None:
+        """World 0 through the sampler's renderer (``render_mode="rgb_array"``)."""
+        if self.render_mode is None:
+            gym.logger.warn("render() called without a render_mode; make the env with one")
+            return None
+        if self.render_mode != "rgb_array":
+            raise ValueError("a batched env renders only render_mode='rgb_array' (world 0)")
+        sampler = self._sampler
+        mujoco.mj_setState(
+            sampler.model, sampler.data, self._state[0], mujoco.mjtState.mjSTATE_FULLPHYSICS
+        )
+        mujoco.mj_forward(sampler.model, sampler.data)
+        return sampler.render()
+
+    def close_extras(self, **kwargs: Any) -> None:
+        self.backend.close()
+        self._sampler.close()
+
+    # -- the hot path -----------------------------------------------------------------------
+    def _step_worlds(
+        self,
+        actions: np.ndarray,
+        stepped: np.ndarray | None,
+        rewards: np.ndarray,
+        terminated: np.ndarray,
+        truncated: np.ndarray,
+        info_arrays: dict[str, np.ndarray],
+    ) -> None:
+        """Step the worlds `stepped` (None: all) and write their results into the arrays."""
+        sel = slice(None) if stepped is None else stepped
+        action = actions[sel]
+        before = self._state[sel]
+        expected_time = before[:, self._slices["time"]][:, 0].copy()
+        for _ in range(self._frame_skip):  # MuJoCo adds the timestep once per mj_step
+            expected_time += self._timestep
+        state, sensordata = self._physics(before, self._sampler._action_to_ctrl(action), stepped)
+        self._state[sel] = state
+        self._sensordata[sel] = sensordata
+        self._steps[sel] += 1
+        t, qpos, qvel = (state[:, self._slices[key]] for key in ("time", "qpos", "qvel"))
+        diverged = self._diverged(t[:, 0] == expected_time, qpos, qvel)
+        sampler = self._sampler
+        rows = self._target_rows(sel, t[:, 0])
+        sample = sampler._target_for_state(unpack_samples(rows), qpos, qvel)
+        obs, reward, errors = tracking_batch(
+            state_from_mujoco(qpos[:, :7], qvel[:, :6]), sample, action, self._weights
+        )
+        crashed = sampler._crashed_state(qpos, qvel, sensordata)
+        far = errors[:, 0] > sampler.max_distance_m
+        if diverged.any():  # keep the last sane observation and errors, as the single env
+            obs[diverged] = self._obs[sel][diverged]
+            errors[diverged] = self._errors[sel][diverged]
+            reward[diverged] = 0.0
+            crashed &= ~diverged
+            far &= ~diverged
+        self._obs[sel] = obs
+        self._errors[sel] = errors
+        rewards[sel] = reward
+        terminated[sel] = diverged | crashed | far
+        if self.max_episode_steps is not None:
+            truncated[sel] = self._steps[sel] >= self.max_episode_steps
+        info_arrays["crashed"][sel] = crashed
+        info_arrays["out_of_arena"][sel] = far
+        info_arrays["diverged"][sel] = diverged
+
+    def _physics(
+        self, state: np.ndarray, ctrl: np.ndarray, worlds: np.ndarray | None
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """frame_skip steps of the worlds with `ctrl` held (a vehicle with state-dependent
+        forces refreshes them every step instead: `InertialEnv._substep_controls`)."""
+        hook = self._sampler._substep_controls
+        if hook is None:
+            control = np.repeat(ctrl[:, None, :], self._frame_skip, axis=1)
+            return self.backend.step(state, control, CTRL, worlds)
+        for _ in range(self._frame_skip):
+            qpos, qvel = state[:, self._slices["qpos"]], state[:, self._slices["qvel"]]
+            plants = self._plant_arrays if worlds is None else self._plant_arrays[worlds]
+            control, spec = hook(qpos, qvel, ctrl, plants)
+            state, sensordata = self.backend.step(state, control[:, None, :], spec, worlds)
+            state = state.copy()  # the backend reuses its output arrays
+        return state, sensordata
+
+    def _target_rows(self, sel: slice | np.ndarray, time: np.ndarray) -> np.ndarray:
+        """Each stepped world's target row at its step (static targets: row 0)."""
+        steps = self._steps[sel]
+        col = steps - self._row_start[sel]
+        late = (col >= TABLE_STEPS) & ~self._static[sel]
+        if late.any():
+            worlds = self._world_index[sel][late]
+            for i in worlds:
+                self._advance_track(int(i))
+            col = steps - self._row_start[sel]
+        col = np.where(self._static[sel], 0, col)
+        return self._rows[self._world_index[sel], col]
+
+    def _advance_track(self, world: int) -> None:
+        track = self._tracks[world]
+        track.advance()
+        self._rows[world], self._times[world] = track.rows, track.times
+        self._row_start[world] = track.start
+
+    def _diverged(self, on_time: np.ndarray, qpos: np.ndarray, qvel: np.ndarray) -> np.ndarray:
+        """MuJoCo reset a world after a bad qpos/qvel/qacc (its time then went back: the
+        backends do not report MuJoCo's warnings), or the state left sane bounds."""
+        sane = np.isfinite(qpos).all(axis=1) & (np.abs(qvel) < self._sampler.max_speed).all(axis=1)
+        return ~(sane & on_time)
+
+    # -- resets -----------------------------------------------------------------------------
+    def _reset_world(self, i: int, seed: int | None, options: dict[str, Any]) -> dict[str, Any]:
+        """Reset world i through the sampler with the world's own generator; returns its info."""
+        sampler = self._sampler
+        sampler._np_random = self._rngs[i]
+        obs, info = sampler.reset(seed=seed, options=options or None)
+        self._rngs[i] = sampler._np_random
+        self._state[i] = get_state(sampler.model, sampler.data)
+        self._sensordata[i] = sampler.data.sensordata
+        self._obs[i] = obs
+        self._errors[i] = sampler._errors
+        self._steps[i] = 0
+        track = sampler._track
+        self._tracks[i] = track
+        self._rows[i], self._times[i] = track.rows, track.times
+        self._row_start[i] = 0
+        self._static[i] = track.static
+        self._plant_arrays[i] = [sampler.plant[key] for key in sampler.mismatch_keys]
+        if not self._shared_model:
+            self.backend.set_model(i, copy.copy(sampler.model))
+        return info
+
+    def _reset_same_step(self, done: np.ndarray, infos: dict[str, Any]) -> dict[str, Any]:
+        """SAME_STEP: the ended worlds' final observation and info, then their reset."""
+        final_obs = np.full(self.num_envs, None, dtype=object)
+        final_info: dict[str, Any] = {}
+        for key in INFO_KEYS:
+            final_info[key] = np.where(done, infos[key], np.zeros_like(infos[key]))
+            final_info[f"_{key}"] = done.copy()
+        for i in np.flatnonzero(done):
+            final_obs[i] = self._obs[i].copy()
+            infos = self._add_info(infos, self._reset_world(int(i), None, {}), int(i))
+        infos["final_obs"], infos["_final_obs"] = final_obs, done.copy()
+        infos["final_info"], infos["_final_info"] = final_info, done.copy()
+        return infos
+
+    # -- checks -----------------------------------------------------------------------------
+    def _check_actions(self, actions: np.ndarray) -> np.ndarray:
+        """Reject wrong shapes and non-finite values before any world moves; clip to [-1, 1]."""
+        a = np.asarray(actions, dtype=np.float64)
+        if a.shape != self.action_space.shape:
+            raise ValueError(f"actions must have shape {self.action_space.shape}, got {a.shape}")
+        if not np.isfinite(a).all():
+            bad = sorted(set(np.flatnonzero(~np.isfinite(a).all(axis=1)).tolist()))
+            raise ValueError(f"actions must be finite; not finite for worlds {bad[:10]}")
+        return a.clip(-1.0, 1.0)
+
+    def _check_mask(self, mask: Any) -> np.ndarray:
+        mask = np.asarray(mask)
+        if mask.shape != (self.num_envs,) or mask.dtype != np.bool_:
+            raise ValueError(f"reset_mask must be a bool array of shape ({self.num_envs},)")
+        return mask

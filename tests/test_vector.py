@@ -1,0 +1,233 @@
+"""The native batched envs behave as N single envs in Gymnasium's SyncVectorEnv.
+
+Same seeds and actions: the physics states are bit-identical (the CPU backend runs mj_step
+itself on states the env keeps; warm start off, see `models.mjcf.vehicle_spec`), terminations,
+truncations and auto-resets are equal, and observations and rewards agree to 1e-10. They
+differ at all only because the single env keeps scalar fast paths (MuJoCo's quaternion routine,
+math.sqrt) where the batch runs numpy: a few ulps of values below ~1e3, i.e. < 1e-12; 1e-10
+leaves room and still catches any real difference (a stale target, a wrong frame: >= 1e-3).
+"""
+
+from __future__ import annotations
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from gymnasium.vector import AutoresetMode
+
+import inertial_gym.envs  # noqa: F401  (registers the envs)
+from inertial_gym.controllers import make_baseline
+from inertial_gym.envs import ENV_IDS
+from inertial_gym.envs.physics import get_state, state_slices
+from inertial_gym.envs.vector import INFO_KEYS, InertialVectorEnv
+
+ATOL = 1e-10
+
+
+def _pair(env_id: str, n: int, mode=AutoresetMode.NEXT_STEP, **kwargs):
+    batched = gym.make_vec(
+        env_id,
+        num_envs=n,
+        vectorization_mode="vector_entry_point",
+        autoreset_mode=mode,
+        **kwargs,
+    )
+    sync = gym.make_vec(
+        env_id,
+        num_envs=n,
+        vectorization_mode="sync",
+        vector_kwargs={"autoreset_mode": mode},
+        **kwargs,
+    )
+    return batched, sync
+
+
+def _assert_same_states(batched, sync, step: int) -> None:
+    for i, env in enumerate(sync.envs):
+        e = env.unwrapped
+        np.testing.assert_array_equal(
+            batched.unwrapped._state[i], get_state(e.model, e.data), err_msg=f"world {i}, {step}"
+        )
+
+
+def _assert_same_infos(a: dict, b: dict, where: str) -> None:
+    assert set(a) == set(b), where
+    for key in b:
+        if isinstance(b[key], dict):
+            _assert_same_infos(a[key], b[key], f"{where}/{key}")
+        elif b[key].dtype == object:  # final_obs
+            for x, y in zip(a[key], b[key], strict=True):
+                assert (x is None) == (y is None), where
+                if y is not None:
+                    np.testing.assert_allclose(x, y, rtol=0, atol=ATOL, err_msg=where)
+        else:
+            np.testing.assert_allclose(a[key], b[key], rtol=0, atol=ATOL, err_msg=f"{where} {key}")
+
+
+def _run_side_by_side(batched, sync, steps: int, seed: int, scale: float) -> int:
+    """Step both with the same random actions; return how many episodes ended."""
+    obs_b, info_b = batched.reset(seed=seed)
+    obs_s, info_s = sync.reset(seed=seed)
+    np.testing.assert_allclose(obs_b, obs_s, rtol=0, atol=ATOL)
+    _assert_same_infos(info_b, info_s, "reset")
+    rng = np.random.default_rng(seed)
+    ended = 0
+    for k in range(steps):
+        actions = np.clip(scale * rng.standard_normal(batched.action_space.shape), -1, 1)
+        out_b, out_s = batched.step(actions), sync.step(actions)
+        _assert_same_states(batched, sync, k)
+        np.testing.assert_allclose(out_b[0], out_s[0], rtol=0, atol=ATOL, err_msg=f"obs {k}")
+        np.testing.assert_allclose(out_b[1], out_s[1], rtol=0, atol=ATOL, err_msg=f"reward {k}")
+        np.testing.assert_array_equal(out_b[2], out_s[2], err_msg=f"terminated {k}")
+        np.testing.assert_array_equal(out_b[3], out_s[3], err_msg=f"truncated {k}")
+        _assert_same_infos(out_b[4], out_s[4], f"step {k}")
+        ended += int(np.sum(out_b[2] | out_b[3]))
+    return ended
+
+
+@pytest.mark.parametrize("env_id", list(ENV_IDS))
+def test_batched_env_is_n_single_envs(env_id):
+    """Random actions, short time limit: episodes end by crash, arena and truncation, and the
+    worlds auto-reset (NEXT_STEP, SyncVectorEnv's default) with their own generators."""
+    batched, sync = _pair(env_id, 3, max_episode_steps=40)
+    assert isinstance(batched.unwrapped, InertialVectorEnv)
+    assert batched.single_observation_space == sync.single_observation_space
+    assert batched.single_action_space == sync.single_action_space
+    assert batched.observation_space == sync.observation_space
+    assert batched.metadata["autoreset_mode"] == AutoresetMode.NEXT_STEP
+    ended = _run_side_by_side(batched, sync, steps=130, seed=7, scale=0.5)
+    assert ended >= 6  # at least two episodes per world ended and were reset
+
+
+def test_same_step_autoreset_and_mismatch_per_world():
+    """SAME_STEP (what SB3 needs): final_obs/final_info as SyncVectorEnv's; each world draws
+    its own plant (a model per world in the backend) and still matches bit for bit."""
+    mismatch = {"mass": (0.7, 1.3), "actuator_gain": (0.8, 1.2), "drag": (0.5, 1.5)}
+    batched, sync = _pair(
+        "inertial_gym/Torpedo-v0",
+        3,
+        AutoresetMode.SAME_STEP,
+        max_episode_steps=25,
+        mismatch=mismatch,
+    )
+    ended = _run_side_by_side(batched, sync, steps=60, seed=2, scale=1.0)
+    assert ended >= 6
+    plants = batched.unwrapped.plants
+    assert len({p["mass"] for p in plants}) == 3  # three different plants
+    for plant, env in zip(plants, sync.envs, strict=True):
+        assert plant == pytest.approx(env.unwrapped.plant, rel=0, abs=0)
+
+
+def test_bad_input_is_refused_and_changes_nothing():
+    envs = gym.make_vec(
+        "inertial_gym/Quadrotor-v0", num_envs=4, vectorization_mode="vector_entry_point"
+    )
+    envs.reset(seed=0)
+    state = envs.unwrapped._state.copy()
+    actions = np.zeros((4, 4))
+    actions[2, 1] = np.nan
+    with pytest.raises(ValueError, match=r"finite.*worlds \[2\]"):
+        envs.step(actions)
+    with pytest.raises(ValueError, match="shape"):
+        envs.step(np.zeros((3, 4)))
+    with pytest.raises(ValueError, match="unknown reset options"):
+        envs.reset(options={"difficulty": 3})
+    with pytest.raises(ValueError, match="reset_mask"):
+        envs.reset(options={"reset_mask": np.ones(3, dtype=bool)})
+    np.testing.assert_array_equal(envs.unwrapped._state, state)
+    with pytest.raises(ValueError, match="unknown backend"):
+        gym.make_vec(
+            "inertial_gym/Quadrotor-v0",
+            num_envs=2,
+            vectorization_mode="vector_entry_point",
+            backend="tpu",
+        )
+    with pytest.raises(ValueError, match="num_envs"):
+        gym.make_vec(
+            "inertial_gym/Quadrotor-v0", num_envs=0, vectorization_mode="vector_entry_point"
+        )
+
+
+def test_diverged_world_ends_with_a_flag_and_resets_clean():
+    envs = gym.make_vec(
+        "inertial_gym/Hexarotor-v0", num_envs=3, vectorization_mode="vector_entry_point"
+    )
+    obs0, _ = envs.reset(seed=1)
+    u = envs.unwrapped
+    qvel = state_slices(u.sampler.model)["qvel"]
+    u._state[1, qvel] = 1e6  # a blown-up world
+    last_obs = u._obs[1].copy()
+    obs, reward, terminated, truncated, info = envs.step(np.zeros((3, 6)))
+    assert terminated.tolist() == [False, True, False] and info["diverged"].tolist() == [
+        False,
+        True,
+        False,
+    ]
+    np.testing.assert_array_equal(obs[1], last_obs)  # the last sane observation
+    assert reward[1] == 0.0
+    obs, reward, terminated, truncated, info = envs.step(np.zeros((3, 6)))
+    assert not terminated.any() and info["time"][1] == 0.0  # world 1 was reset, cleanly
+    assert np.isfinite(u._state).all()
+    assert "plant" in info and info["_plant"].tolist() == [False, True, False]
+
+
+def test_reset_mask_resets_only_the_marked_worlds():
+    envs = gym.make_vec(
+        "inertial_gym/Quadrotor-v0", num_envs=3, vectorization_mode="vector_entry_point"
+    )
+    envs.reset(seed=5)
+    for _ in range(3):
+        envs.step(np.zeros((3, 4)))
+    before = envs.unwrapped._state.copy()
+    _, info = envs.reset(options={"reset_mask": np.array([False, True, False])})
+    after = envs.unwrapped._state
+    np.testing.assert_array_equal(after[[0, 2]], before[[0, 2]])
+    assert after[1, 0] == 0.0 and before[1, 0] > 0  # time back to 0
+    assert info["_time"].tolist() == [False, True, False]
+
+
+def test_baseline_on_1000_worlds_at_once():
+    """The quadrotor's baseline flies 1000 worlds at once from their (N, 33) observations: in
+    7 s the random start offsets (up to 2 m per axis, median error ~2 m) shrink below the
+    0.1 m success radius in 99 % of the worlds (its (s + 1)^2 position loop settles in ~6 s)."""
+    n = 1000
+    envs = gym.make_vec(
+        "inertial_gym/Quadrotor-v0", num_envs=n, vectorization_mode="vector_entry_point"
+    )
+    baseline = make_baseline(envs)
+    obs, info = envs.reset(seed=0)
+    start_error = info["position_error"].copy()
+    start_attitude = info["attitude_error"].copy()
+    ended = np.zeros(n, dtype=bool)
+    for _ in range(350):  # 7 s
+        actions, _ = baseline.predict(obs)
+        obs, _, terminated, truncated, info = envs.step(actions)
+        ended |= terminated | truncated
+    assert not ended.any()  # no crash, no divergence in 1000 worlds
+    assert np.median(start_error) > 1.0
+    assert np.percentile(info["position_error"], 99) < 0.1  # within the success radius
+    assert np.median(info["attitude_error"]) < 0.5 * np.median(start_attitude)
+
+
+def test_sb3_adapter_trains_and_reports_episode_ends():
+    sb3 = pytest.importorskip("stable_baselines3")
+    from stable_baselines3.common.vec_env import VecMonitor
+
+    from inertial_gym.envs.sb3 import SB3VecEnv, make_sb3_vec_env
+
+    venv = make_sb3_vec_env("inertial_gym/Quadrotor-v0", 8, max_episode_steps=20)
+    assert isinstance(venv, SB3VecEnv)
+    venv.seed(3)
+    obs = venv.reset()
+    assert obs.shape == (8, 33) and obs.dtype == np.float32
+    for _ in range(20):
+        obs, rewards, dones, infos = venv.step(np.zeros((8, 4), dtype=np.float32))
+    assert dones.all()  # the time limit, same step for all
+    for info in infos:
+        assert info["TimeLimit.truncated"] or info["crashed"]
+        assert info["terminal_observation"].shape == (33,)
+        assert set(INFO_KEYS) <= set(info)
+    assert np.abs(obs - np.stack([i["terminal_observation"] for i in infos])).max() > 0  # reset
+    model = sb3.PPO("MlpPolicy", VecMonitor(venv), n_steps=32, batch_size=64, n_epochs=1)
+    model.learn(512)
+    assert len(model.ep_info_buffer) >= 8  # VecMonitor saw the episodes end
