@@ -20,8 +20,15 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 from gymnasium.vector import AutoresetMode
-from stable_baselines3.common.vec_env.base_vec_env import VecEnv, VecEnvIndices, VecEnvStepReturn
+from stable_baselines3.common.vec_env.base_vec_env import (
+    VecEnv,
+    VecEnvIndices,
+    VecEnvStepReturn,
+    VecEnvWrapper,
+)
 
+from inertial_gym.controllers import make_baseline
+from inertial_gym.controllers.base import residual_action
 from inertial_gym.envs.vector import INFO_KEYS, InertialVectorEnv
 
 
@@ -107,6 +114,34 @@ class SB3VecEnv(VecEnv):
         self, wrapper_class: type[gym.Wrapper], indices: VecEnvIndices = None
     ) -> list[bool]:
         return [False] * len(self._get_indices(indices))
+
+
+class VecResidualAction(VecEnvWrapper):
+    """Residual RL on a batched env: the batched `ResidualAction` (the baseline's action plus
+    `scale` times the policy's correction, see `controllers.base.residual_action`), the
+    baseline evaluated on all worlds' observations at once."""
+
+    def __init__(self, venv: VecEnv, scale: float) -> None:
+        super().__init__(venv)
+        inner = venv
+        while isinstance(inner, VecEnvWrapper):
+            inner = inner.venv
+        self.baseline = make_baseline(inner.envs)
+        self.scale = scale
+        self._obs: np.ndarray | None = None
+
+    def reset(self) -> np.ndarray:
+        self._obs = self.venv.reset()
+        return self._obs
+
+    def step_async(self, actions: np.ndarray) -> None:
+        base, _ = self.baseline.predict(self._obs)
+        self.venv.step_async(residual_action(base, actions, self.scale))
+
+    def step_wait(self) -> VecEnvStepReturn:
+        obs, rewards, dones, infos = self.venv.step_wait()
+        self._obs = obs
+        return obs, rewards, dones, infos
 
 
 def _split(info: dict[str, Any], worlds: np.ndarray, n: int) -> list[dict[str, Any]]:

@@ -510,3 +510,13 @@ def summary_table(results: Sequence[dict[str, Any]]) -> str:
 
 def _mean_std(values: Sequence[float], fmt: Callable[[float], str] = _number) -> str:
     return f"{fmt(float(np.mean(values)))} ± {fmt(float(np.std(values)))}"
+
+
+def pyplot() -> Any:
+    """matplotlib.pyplot on the Agg backend (files only: no display is needed)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt

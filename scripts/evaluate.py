@@ -39,6 +39,7 @@ from common import (
     markdown_table,
     policy_metadata_path,
     policy_stem,
+    pyplot,
     run_episode,
 )
 from tqdm import tqdm
@@ -200,19 +201,9 @@ def training_notes(specs: dict[str, str]) -> list[str]:
 
 
 # -- plots ----------------------------------------------------------------------------------------
-def _pyplot() -> Any:
-    """matplotlib.pyplot on the Agg backend (files only: no display is needed)."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    return plt
-
-
 def plot_errors(env_id: str, traces: dict, plants: list[str], path: Path) -> None:
     """Position and attitude error against time: median over episodes, interquartile band."""
-    plt = _pyplot()
+    plt = pyplot()
     shown = [p for p in ("nominal", "heavy") if p in plants] or plants[:1]
     fig, axes = plt.subplots(2, len(shown), figsize=(6 * len(shown), 6), squeeze=False)
     for col, plant in enumerate(shown):
@@ -248,7 +239,7 @@ def plot_errors(env_id: str, traces: dict, plants: list[str], path: Path) -> Non
 
 def plot_trajectory(env_id: str, traces: dict, path: Path) -> None:
     """North-east path and altitude of each policy on the first episode of the nominal plant."""
-    plt = _pyplot()
+    plt = pyplot()
     fig, (top, side) = plt.subplots(1, 2, figsize=(12, 5))
     first = None
     for policy in POLICY_LABELS:
@@ -283,7 +274,7 @@ def plot_trajectory(env_id: str, traces: dict, path: Path) -> None:
 def plot_bars(env_id: str, rows: list[dict[str, Any]], plants: list[str], path: Path) -> None:
     """Final position error (mean over the episodes, log scale) and success rate, grouped by
     plant, one bar per policy."""
-    plt = _pyplot()
+    plt = pyplot()
     policies = [p for p in POLICY_LABELS if any(r["policy"] == p for r in rows)]
     key, ylabel = "final_position_error_m", "final position error (m)"
     if all(r[key] == 0.0 for r in rows):  # a task of attitude only (the parallelepiped)

@@ -7,7 +7,8 @@
     python scripts/train.py --env inertial_gym/Quadrotor-v0 --resume      # go on from a checkpoint
 
 Hyperparameters come from scripts/hyperparams.yml (per env, overridden by --residual, then by
-the command line). Parallel envs run in SB3's SubprocVecEnv, VecNormalize normalises
+the command line). Parallel envs run in SB3's SubprocVecEnv (or `--vec-env dummy`, or
+`--vec-env batched`: the native batched env, all worlds in one process), VecNormalize normalises
 observations and rewards, EvalCallback keeps the best model, CheckpointCallback saves every
 `checkpoint_freq` steps. The run directory (default runs/{env}_{algo}[_residual]) receives
 
@@ -148,25 +149,38 @@ def env_kwargs(config: dict[str, Any]) -> dict[str, Any]:
 
 
 # -- training -------------------------------------------------------------------------------------
+VEC_ENVS = ("subprocess", "dummy", "batched")
+
+
 def make_envs(
     env_id: str,
     config: dict[str, Any],
     seed: int,
     n_envs: int,
-    subprocess: bool,
+    vec_env: str,
     monitor_dir: Path | None = None,
 ):
-    """SB3 VecEnv of `n_envs` Monitor-wrapped envs (ResidualAction for a residual run)."""
+    """SB3 VecEnv of `n_envs` Monitor-wrapped envs (ResidualAction for a residual run):
+    SB3's SubprocVecEnv or DummyVecEnv of single envs, or the native batched env."""
     from stable_baselines3.common.env_util import make_vec_env
-    from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
+    from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecMonitor
 
     scale = config["residual_scale"]
+    if vec_env == "batched":
+        from inertial_gym.envs.sb3 import VecResidualAction, make_sb3_vec_env
+
+        venv = make_sb3_vec_env(env_id, n_envs, **env_kwargs(config))
+        venv.seed(seed)
+        if monitor_dir is not None:
+            monitor_dir.mkdir(parents=True, exist_ok=True)
+        venv = VecMonitor(venv, str(monitor_dir / "batched") if monitor_dir else None)
+        return VecResidualAction(venv, scale) if scale is not None else venv
     return make_vec_env(
         # "module:id" makes gym.make import (and so register) the envs in each subprocess
         f"inertial_gym.envs:{env_id}",
         n_envs=n_envs,
         seed=seed,
-        vec_env_cls=SubprocVecEnv if subprocess and n_envs > 1 else DummyVecEnv,
+        vec_env_cls=SubprocVecEnv if vec_env == "subprocess" and n_envs > 1 else DummyVecEnv,
         env_kwargs=env_kwargs(config),
         wrapper_class=ResidualAction if scale is not None else None,
         wrapper_kwargs={"scale": scale} if scale is not None else None,
@@ -217,10 +231,10 @@ def train(args: argparse.Namespace, config: dict[str, Any]) -> Path:
         raise ValueError(f"--resume: no checkpoint in {run_dir / 'checkpoints'}")
     run_dir.mkdir(parents=True, exist_ok=True)
     n_envs = int(config["n_envs"])
-    venv = make_envs(
-        args.env, config, args.seed, n_envs, not args.no_subprocess, run_dir / "monitor"
-    )
-    eval_env = make_envs(args.env, config, args.seed + 10_000, 1, subprocess=False)
+    venv = make_envs(args.env, config, args.seed, n_envs, args.vec_env, run_dir / "monitor")
+    # SB3 syncs the normalisation through matching wrapper stacks: evaluate on the same kind
+    eval_kind = "batched" if args.vec_env == "batched" else "dummy"
+    eval_env = make_envs(args.env, config, args.seed + 10_000, 1, eval_kind)
     if config.get("normalize", True):
         if checkpoint is not None:
             stats = run_dir / "checkpoints" / f"rl_model_vecnormalize_{checkpoint[1]}_steps.pkl"
@@ -238,6 +252,7 @@ def train(args: argparse.Namespace, config: dict[str, Any]) -> Path:
         "mismatch": config.get("mismatch"),
         "n_timesteps": int(config["n_timesteps"]),
         "n_envs": n_envs,
+        "vec_env": args.vec_env,
         "seed": args.seed,
         "algo_kwargs": config["algo_kwargs"],
         "command": " ".join(["python", "scripts/train.py", *sys.argv[1:]]),
@@ -360,13 +375,21 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     )
     parser.add_argument("--resume", action="store_true", help="go on from the newest checkpoint")
     parser.add_argument(
-        "--no-subprocess", action="store_true", help="DummyVecEnv instead of SubprocVecEnv"
+        "--vec-env",
+        choices=VEC_ENVS,
+        default="subprocess",
+        help="SB3's SubprocVecEnv (default) or DummyVecEnv of single envs, or the native "
+        "batched env (inertial_gym.envs.vector; best with many envs)",
     )
+    parser.add_argument("--no-subprocess", action="store_true", help="the same as --vec-env dummy")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
     parser.add_argument(
         "--torch-threads", type=int, default=1, help="torch threads in the learner (default: 1)"
     )
-    return parser.parse_args(argv)
+    args = parser.parse_args(argv)
+    if args.no_subprocess:
+        args.vec_env = "dummy"
+    return args
 
 
 def main(argv: list[str] | None = None) -> Path:

@@ -122,6 +122,27 @@ def test_short_training_residual_and_resume(scripts, tmp_path):
     assert np.all(np.abs(action - base) <= 0.2 + 1e-6)  # a correction of the baseline
 
 
+def test_short_training_on_the_batched_env_residual(scripts, tmp_path):
+    """--vec-env batched: the native batched env behind SB3 (VecResidualAction adds the
+    baseline evaluated on all worlds at once); the policy loads and corrects the baseline."""
+    train, _, common = scripts
+    out = tmp_path / "batched"
+    train.main(
+        ["--timesteps", "2048", "--n-envs", "16", "--vec-env", "batched", "--residual"]
+        + ["--out", str(out), "--no-progress", "--set", "PPO.n_steps=64", "eval_freq=1024"]
+        + ["eval_episodes=1"]
+    )
+    meta = yaml.safe_load((out / "model.yml").read_text())
+    assert meta["trained_timesteps"] == 2048 and meta["vec_env"] == "batched"
+    monitor = (out / "monitor" / "batched.monitor.csv").read_text().splitlines()
+    assert len(monitor) >= 2  # the header lines; episodes are 1000 steps, longer than the run
+    env = gym.make(QUAD)
+    policy = common.load_policy(env, str(out / "model.zip"))
+    obs, _ = env.reset(seed=0)
+    action, _ = policy.predict(obs)
+    assert np.all(np.abs(action - make_baseline(env).act(obs)) <= 0.2 + 1e-6)
+
+
 @pytest.mark.parametrize("algo", ["SAC", "TD3"])
 def test_short_training_off_policy(scripts, tmp_path, algo):
     train, _, common = scripts
