@@ -192,7 +192,9 @@ class InertialVectorEnv(VectorEnv):
         rewards = np.zeros(n)
         terminated = np.zeros(n, dtype=bool)
         truncated = np.zeros(n, dtype=bool)
-        info_arrays = {key: np.zeros(n, dtype=bool) for key in INFO_KEYS[3:]}
+        info_arrays = {
+            key: np.zeros(n, dtype=bool) for key in ("crashed", "out_of_arena", "diverged")
+        }
         if stepped is None or stepped.size:
             self._step_worlds(actions, stepped, rewards, terminated, truncated, info_arrays)
         infos: dict[str, Any] = {

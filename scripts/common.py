@@ -427,6 +427,73 @@ def run_episode(
     }
 
 
+def run_episodes_batched(
+    env_id: str,
+    policy: Policy,
+    seeds: Sequence[int],
+    *,
+    scenario: str | None = None,
+    backend: str = "cpu",
+) -> list[dict[str, Any]]:
+    """`run_episode` of every seed at once: one world per seed in the env's native batched env
+    (world i is reset with seed i, so each world is the single env's episode of that seed) and
+    one batched `predict` per step. The same metrics as `run_episode`, episode by episode."""
+    kwargs = {} if scenario is None else {"scenario": scenario}
+    envs = gym.make_vec(
+        env_id,
+        num_envs=len(seeds),
+        vectorization_mode="vector_entry_point",
+        autoreset_mode=gym.vector.AutoresetMode.DISABLED,
+        backend=backend,
+        **kwargs,
+    )
+    n = len(seeds)
+    obs, info = envs.reset(seed=list(seeds))
+    plants = envs.unwrapped.plants
+    running = np.ones(n, dtype=bool)
+    steps = np.zeros(n, dtype=int)
+    total_reward, effort = np.zeros(n), np.zeros(n)
+    pos_sum, att_sum = np.zeros(n), np.zeros(n)
+    ends = [""] * n
+    final: dict[str, np.ndarray] = {}
+    while running.any():
+        action, _ = policy.predict(obs, deterministic=True)
+        obs, reward, terminated, truncated, info = envs.step(action)
+        applied = np.clip(np.asarray(action, dtype=float), -1.0, 1.0)
+        steps += running
+        total_reward += np.where(running, reward, 0.0)
+        effort += np.where(running, np.sum(applied**2, axis=-1), 0.0)
+        pos_sum += np.where(running, info["position_error"], 0.0)
+        att_sum += np.where(running, info["attitude_error"], 0.0)
+        for key in ("position_error", "attitude_error", "is_success"):
+            final[key] = np.where(running, info[key], final.get(key, info[key]))
+        for i in np.flatnonzero(running & (terminated | truncated)):
+            world_info = {key: info[key][i] for key in ("crashed", "out_of_arena", "diverged")}
+            ends[i] = episode_end(world_info, bool(terminated[i]), bool(truncated[i]))
+        running &= ~(terminated | truncated)
+    dt = envs.unwrapped.sampler.dt
+    envs.close()
+    return [
+        {
+            "env": env_id,
+            "seed": int(seed),
+            "plant": plants[i],
+            "return": float(total_reward[i]),
+            "final_position_error_m": float(final["position_error"][i]),
+            "mean_position_error_m": float(pos_sum[i] / steps[i]),
+            "final_attitude_error_rad": float(final["attitude_error"][i]),
+            "mean_attitude_error_rad": float(att_sum[i] / steps[i]),
+            "effort": float(effort[i] / steps[i]),
+            "success": bool(final["is_success"][i]),
+            "failed": ends[i] in ("crashed", "out of arena", "diverged"),
+            "end": ends[i],
+            "steps": int(steps[i]),
+            "seconds": float(steps[i] * dt),
+        }
+        for i, seed in enumerate(seeds)
+    ]
+
+
 def episode_end(info: dict[str, Any], terminated: bool, truncated: bool) -> str:
     """Why an inertial_gym episode stopped at this step ("" while it goes on)."""
     if info["crashed"]:

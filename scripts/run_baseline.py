@@ -3,14 +3,18 @@
     python scripts/run_baseline.py                      # quadrotor baseline, 5 episodes, video
     python scripts/run_baseline.py --env all --episodes 10 --no-video
     python scripts/run_baseline.py --scenario book --policy runs/ppo.zip --video out/{env}_ppo.mp4
+    python scripts/run_baseline.py --env all --episodes 1000 --batched --summary-only
 
 The first episode of each env is also rendered to an mp4 (the first `--video-seconds` of it).
+`--batched` runs all the episodes of an env at once, one world each in its native batched env
+(the same seeds give the same episodes as one by one), and renders no video.
 """
 
 from __future__ import annotations
 
 import argparse
 import sys
+import time
 
 import gymnasium as gym
 from common import (
@@ -23,6 +27,7 @@ from common import (
     make_env,
     policy_label,
     run_episode,
+    run_episodes_batched,
     summary_table,
 )
 from tqdm import tqdm
@@ -68,6 +73,14 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     )
     video.add_argument("--no-video", action="store_true", help="render nothing")
     parser.add_argument(
+        "--batched",
+        action="store_true",
+        help="every episode at once in the native batched env (no video)",
+    )
+    parser.add_argument(
+        "--summary-only", action="store_true", help="print the summary, not every episode"
+    )
+    parser.add_argument(
         "--video-seconds",
         type=float,
         default=5.0,
@@ -81,6 +94,8 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     args = parser.parse_args(argv)
     if args.episodes < 1:
         parser.error("--episodes must be at least 1")
+    if args.batched:
+        args.no_video = True
     if args.env == "all" and len(ENV_IDS) > 1 and not args.no_video and "{env}" not in args.video:
         parser.error("--video needs {env} in its path when several envs run")
     return args
@@ -97,6 +112,19 @@ def run(args: argparse.Namespace) -> list[dict]:
                 policy = load_policy(env, args.policy)
             except (ValueError, ImportError) as error:
                 sys.exit(f"error: {error}")
+            if args.batched:
+                seeds = range(args.seed, args.seed + args.episodes)
+                start = time.perf_counter()
+                results += run_episodes_batched(env_id, policy, seeds, scenario=args.scenario)
+                elapsed = time.perf_counter() - start
+                steps = sum(r["steps"] for r in results[-args.episodes :])
+                tqdm.write(
+                    f"{env_id}: {args.episodes} episodes at once, {steps:,d} steps in "
+                    f"{elapsed:.1f} s ({steps / elapsed:,.0f} steps/s, policy included)"
+                )
+                bar.update(args.episodes)
+                env.close()
+                continue
             for i in range(args.episodes):
                 seed = args.seed + i
                 if i == 0 and not args.no_video:
@@ -122,8 +150,9 @@ def main(argv: list[str] | None = None) -> None:
     args = parse_args(argv)
     results = run(args)
     scenario = args.scenario or "default"
-    print(f"\n## Episodes (policy {args.policy}, scenario {scenario})\n")
-    print(episodes_table(results))
+    if not args.summary_only:
+        print(f"\n## Episodes (policy {args.policy}, scenario {scenario})\n")
+        print(episodes_table(results))
     print(f"\n## Summary (mean ± std over {args.episodes} episodes per env)\n")
     print(summary_table(results))
 

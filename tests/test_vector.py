@@ -231,3 +231,26 @@ def test_sb3_adapter_trains_and_reports_episode_ends():
     model = sb3.PPO("MlpPolicy", VecMonitor(venv), n_steps=32, batch_size=64, n_epochs=1)
     model.learn(512)
     assert len(model.ep_info_buffer) >= 8  # VecMonitor saw the episodes end
+
+
+def test_batched_episodes_are_the_single_env_episodes(monkeypatch):
+    """scripts/common.run_episodes_batched (run_baseline.py --batched) gives each seed's
+    episode as run_episode does one by one: the same metrics, successes and ends."""
+    from pathlib import Path
+
+    monkeypatch.syspath_prepend(str(Path(__file__).resolve().parents[1] / "scripts"))
+    import common
+
+    env = gym.make("inertial_gym/Quadrotor-v0")
+    baseline = make_baseline(env)
+    seeds = [3, 4, 5]
+    one_by_one = [common.run_episode(env, baseline, seed) for seed in seeds]
+    at_once = common.run_episodes_batched("inertial_gym/Quadrotor-v0", baseline, seeds)
+    assert [r["success"] for r in at_once] == [True, True, True]
+    for a, b in zip(at_once, one_by_one, strict=True):
+        assert a.keys() == b.keys()
+        for key, value in b.items():
+            if isinstance(value, float):
+                assert a[key] == pytest.approx(value, rel=1e-9, abs=1e-12), key
+            else:
+                assert a[key] == value, key
