@@ -16,8 +16,9 @@ from inertial_gym.models.torpedo import (
     XML_PATH,
     TorpedoParams,
     build_model,
+    hull_gains,
     step_mujoco,
-    substep_inputs,
+    substep_components,
 )
 
 
@@ -162,6 +163,7 @@ class TorpedoEnv(InertialEnv):
         self.params = params or TorpedoParams()
         self.start_offset_m = start_offset_m
         self._hull_factors = (1.0, 1.0)
+        self._hull_gains = hull_gains(self.params)
         super().__init__(
             build_model(self.params),
             XML_PATH,
@@ -184,11 +186,21 @@ class TorpedoEnv(InertialEnv):
     ) -> tuple[np.ndarray, int]:
         """The batched env's inputs of the next mj_step: ctrl then xfrc_applied (the hull's, as
         `step_mujoco` writes them) for n worlds; `plants` columns follow `mismatch_keys`."""
-        ctrl, xfrc = substep_inputs(qpos[:, :7], qvel[:, :6], u, self.params, plants[:, 3:5])
+        ctrl, xfrc = substep_components(
+            qpos[:, 3:7].T,
+            qvel[:, 0:3].T,
+            qvel[:, 3:6].T,
+            u[:, 0],
+            np.sin(u[:, 1:4]).T,
+            self._hull_gains,
+            plants[:, 3],
+            plants[:, 4],
+            np.sqrt,
+        )
         control = np.zeros((len(qpos), self.model.nu + 6 * self.model.nbody))
-        control[:, : self.model.nu] = ctrl
+        control[:, :4] = np.stack(ctrl, axis=-1)
         start = self.model.nu + 6 * int(self.model.body("vehicle").id)
-        control[:, start : start + 6] = xfrc
+        control[:, start : start + 6] = np.stack(xfrc, axis=-1)
         return control, CTRL | XFRC_APPLIED
 
     def _apply_plant(self, factors: dict[str, float]) -> None:

@@ -37,8 +37,11 @@ rolls left (ω_x < 0). With D chosen below, B = D⁻¹·K has columns −(p3·x 
 
 from __future__ import annotations
 
+import math
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import mujoco
 import numpy as np
@@ -52,10 +55,8 @@ from inertial_gym.models.agreement import (
     trajectory_errors,
 )
 from inertial_gym.models.frames import (
-    T_FLIP,
     RigidState,
     flip_vector,
-    quat_to_matrix,
     state_from_mujoco,
     state_to_mujoco,
 )
@@ -263,6 +264,34 @@ def fin_ctrl(v: np.ndarray, u_fins: np.ndarray) -> np.ndarray:
     return (v * np.abs(v))[..., None] * np.sin(u_fins)
 
 
+def hull_gains(params: TorpedoParams) -> tuple[float, float, float, float, float]:
+    """(m·p2, c, D_x, D_y, D_z): the hull's gains of `hull_wrench`, as plain floats."""
+    D = params.rotational_damping
+    return params.drag_gain, params.sway_damping, float(D[0]), float(D[1]), float(D[2])
+
+
+def hull_components(
+    v_r: Sequence[Any],
+    omega_r: Sequence[Any],
+    gains: tuple[float, float, float, float, float],
+    drag_factor: Any = 1.0,
+    damping_factor: Any = 1.0,
+) -> tuple[tuple[Any, Any, Any], tuple[Any, Any, Any]]:
+    """`hull_wrench` component by component: v_r, omega_r three floats (one world) or three
+    arrays (a batch), gains from `hull_gains`; returns (f_r, τ_r) as component triples. Plain
+    arithmetic only, so floats and arrays get the same bits."""
+    drag, sway, dx, dy, dz = gains
+    vx, vy, vz = v_r
+    d, c = drag_factor * drag, drag_factor * sway
+    f_r = (-d * vx * abs(vx), -c * vy, -c * vz)
+    tau_r = (
+        -damping_factor * dx * omega_r[0],
+        -damping_factor * dy * omega_r[1],
+        -damping_factor * dz * omega_r[2],
+    )
+    return f_r, tau_r
+
+
 def hull_wrench(
     v_r: np.ndarray,
     omega_r: np.ndarray,
@@ -275,12 +304,17 @@ def hull_wrench(
     f_r = (−m·p2·v_x|v_x|, −c·v_y, −c·v_z): axial drag of (23.2) and the stiff lateral reaction
     that keeps the side slip small; τ_r = −D·ω_r (§4.2, damping torque). `drag_factor` scales
     the drag and the lateral reaction, `damping_factor` scales D (a mismatched plant).
+    Shapes (..., 3); the formula is `hull_components`'.
     """
-    v_r = np.asarray(v_r, dtype=float)
-    drag, sway = drag_factor * params.drag_gain, drag_factor * params.sway_damping
-    vx = v_r[..., :1]
-    f_r = np.concatenate([-drag * vx * np.abs(vx), -sway * v_r[..., 1:]], axis=-1)
-    return f_r, -damping_factor * params.rotational_damping * omega_r
+    v_r, omega_r = np.asarray(v_r, dtype=float), np.asarray(omega_r, dtype=float)
+    f_r, tau_r = hull_components(
+        np.moveaxis(v_r, -1, 0),
+        np.moveaxis(omega_r, -1, 0),
+        hull_gains(params),
+        drag_factor,
+        damping_factor,
+    )
+    return np.stack(f_r, axis=-1), np.stack(tau_r, axis=-1)
 
 
 def actuator_wrench(
@@ -315,36 +349,66 @@ def rigid_wrench(u: np.ndarray, params: TorpedoParams) -> Wrench:
     return wrench
 
 
-_T_DIAG = np.diag(T_FLIP)
+def substep_components(
+    quat: Sequence[Any],
+    v: Sequence[Any],
+    omega: Sequence[Any],
+    u0: Any,
+    sin_fins: Sequence[Any],
+    gains: tuple[float, float, float, float, float],
+    drag_factor: Any,
+    damping_factor: Any,
+    sqrt: Callable[[Any], Any],
+) -> tuple[tuple[Any, ...], tuple[Any, ...]]:
+    """MuJoCo's controls (4) and the hull's xfrc_applied (6) for the next mj_step, from the free
+    joint's quaternion (w, x, y, z), world velocity v and body angular velocity omega (MuJoCo's
+    frames), the inputs u0 and sin(u1:3), `hull_gains` and the plant's hull factors.
 
-
-def substep_inputs(
-    qpos: np.ndarray,
-    qvel: np.ndarray,
-    u: np.ndarray,
-    params: TorpedoParams,
-    hull_factors: np.ndarray | tuple[float, float] = (1.0, 1.0),
-) -> tuple[np.ndarray, np.ndarray]:
-    """MuJoCo's controls (n, 4) and the hull's xfrc_applied (n, 6) for the next mj_step of n
-    worlds: qpos (n, 7), qvel (n, 6) (the free joint's), inputs u (n, 4) = (u0, u1, u2, u3),
-    `hull_factors` (drag, damping) as a pair or (n, 2).
-
-    The fins' controls are v|v|·sin(u_i) with the current forward speed; the hull forces
-    (`hull_wrench`) go to xfrc_applied in the world frame, at the centre of mass (the body
-    origin). World (MuJoCo) <- book body is R_mj·T, so v_r = (R_mj T)^T v and the forces map
-    back with R_mj T (flip_vector folded into the matrix). Always batched, so that one world
-    stepped alone (`step_mujoco`) and a batch (the batched env) run the same float operations.
+    Components are floats (one world: `step_mujoco`, with math.sqrt) or (n,) arrays (the batched
+    env, np.sqrt): plain arithmetic in one order, so both give the same bits. The fins' controls
+    are `fin_ctrl`'s v|v|·sin(u_i) with the current forward speed; the hull forces
+    (`hull_components`) go to xfrc_applied in the world frame at the centre of mass (the body
+    origin). World (MuJoCo) <- book body is R_mj·T (T = diag(1, -1, -1), `frames`), so
+    v_r = (R_mj T)^T v and a body vector x maps back as R_mj (x0, -x1, -x2).
     """
-    factors = np.asarray(hull_factors, dtype=float).reshape(-1, 2)
-    R_T = quat_to_matrix(qpos[:, 3:7]) * _T_DIAG  # R_mj @ T: T flips columns 1 and 2
-    v_r = np.einsum("nji,nj->ni", R_T, qvel[:, 0:3])
-    omega_r = qvel[:, 3:6] * _T_DIAG  # flip_vector
-    ctrl = np.concatenate([propeller_ctrl(u[:, :1]), fin_ctrl(v_r[:, 0], u[:, 1:4])], axis=-1)
-    f_r, tau_r = hull_wrench(v_r, omega_r, params, factors[:, :1], factors[:, 1:])
-    xfrc = np.concatenate(
-        [np.einsum("nij,nj->ni", R_T, f_r), np.einsum("nij,nj->ni", R_T, tau_r)], axis=-1
+    qw, qx, qy, qz = quat
+    norm = sqrt(qw * qw + qx * qx + qy * qy + qz * qz)
+    qw, qx, qy, qz = qw / norm, qx / norm, qy / norm, qz / norm
+    r00, r01, r02 = (
+        1.0 - 2.0 * (qy * qy + qz * qz),
+        2.0 * (qx * qy - qw * qz),
+        2.0 * (qx * qz + qw * qy),
     )
-    return ctrl, xfrc
+    r10, r11, r12 = (
+        2.0 * (qx * qy + qw * qz),
+        1.0 - 2.0 * (qx * qx + qz * qz),
+        2.0 * (qy * qz - qw * qx),
+    )
+    r20, r21, r22 = (
+        2.0 * (qx * qz - qw * qy),
+        2.0 * (qy * qz + qw * qx),
+        1.0 - 2.0 * (qx * qx + qy * qy),
+    )
+    v0, v1, v2 = v
+    v_r = (
+        r00 * v0 + r10 * v1 + r20 * v2,
+        -(r01 * v0 + r11 * v1 + r21 * v2),
+        -(r02 * v0 + r12 * v1 + r22 * v2),
+    )
+    omega_r = (omega[0], -omega[1], -omega[2])
+    speed2 = v_r[0] * abs(v_r[0])
+    ctrl = (u0 * abs(u0), speed2 * sin_fins[0], speed2 * sin_fins[1], speed2 * sin_fins[2])
+    f_r, tau_r = hull_components(v_r, omega_r, gains, drag_factor, damping_factor)
+
+    def to_world(x: tuple[Any, Any, Any]) -> tuple[Any, Any, Any]:
+        a, b, c = x[0], -x[1], -x[2]
+        return (
+            r00 * a + r01 * b + r02 * c,
+            r10 * a + r11 * b + r12 * c,
+            r20 * a + r21 * b + r22 * c,
+        )
+
+    return ctrl, to_world(f_r) + to_world(tau_r)
 
 
 def step_mujoco(
@@ -357,19 +421,28 @@ def step_mujoco(
 ) -> None:
     """nstep mj_steps with inputs u = (u0, u1, u2, u3) (rad) held, forces updated every step.
 
-    Before each step the fins' controls and the hull forces are refreshed (`substep_inputs`).
-    MuJoCo holds both over the step (its RK4 stages included), so these state-dependent forces
-    are integrated at first order in the timestep. `hull_factors` (drag, damping) go to
-    `hull_wrench`.
+    Before each step the fins' controls and the hull forces are refreshed
+    (`substep_components`). MuJoCo holds both over the step (its RK4 stages included), so these
+    state-dependent forces are integrated at first order in the timestep. `hull_factors` (drag,
+    damping) scale the hull's gains (a mismatched plant).
     """
     body = model.body("vehicle").id
-    u = np.asarray(u, dtype=float)[None]
+    u = np.asarray(u, dtype=float)
+    sin_fins = np.sin(u[None, 1:4])[0].tolist()  # as the batched env's np.sin(u[:, 1:4])
+    gains, u0 = hull_gains(params), float(u[0])
     for _ in range(nstep):
-        ctrl, xfrc = substep_inputs(
-            data.qpos[None, :7], data.qvel[None, :6], u, params, hull_factors
+        ctrl, xfrc = substep_components(
+            data.qpos[3:7].tolist(),
+            data.qvel[0:3].tolist(),
+            data.qvel[3:6].tolist(),
+            u0,
+            sin_fins,
+            gains,
+            *hull_factors,
+            math.sqrt,
         )
-        data.ctrl[:4] = ctrl[0]
-        data.xfrc_applied[body] = xfrc[0]
+        data.ctrl[:4] = ctrl
+        data.xfrc_applied[body] = xfrc
         mujoco.mj_step(model, data)
 
 
