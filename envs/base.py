@@ -48,6 +48,17 @@ DEFAULT_REWARD_WEIGHTS = {
 }
 
 
+INFO_KEYS = (
+    "time",
+    "position_error",
+    "attitude_error",
+    "is_success",
+    "crashed",
+    "out_of_arena",
+    "diverged",
+)
+"""The keys of every step's info (`InertialEnv._info`; the batched env's are (N,) arrays)."""
+
 MISMATCH_KEYS = ("mass", "inertia", "actuator_gain")
 """Plant factors every env takes in `mismatch`: the vehicle's mass, its inertia (all three
 principal moments), and the gain of every actuator (thrusts, torques, fin lifts)."""

@@ -35,22 +35,12 @@ import numpy as np
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
-from inertial_gym.envs.base import InertialEnv, tracking_batch
+from inertial_gym.envs.base import INFO_KEYS, InertialEnv, tracking_batch
 from inertial_gym.envs.physics import CTRL, RolloutBackend, get_state, state_slices
 from inertial_gym.envs.targets import TABLE_STEPS, TARGET_SIZE, unpack_samples
 from inertial_gym.models.frames import state_from_mujoco
 
 BACKENDS = ("cpu", "warp")
-INFO_KEYS = (
-    "time",
-    "position_error",
-    "attitude_error",
-    "is_success",
-    "crashed",
-    "out_of_arena",
-    "diverged",
-)
-"""The keys of every step's info (as the single env's), each an (N,) array."""
 
 
 def _make_backend(

@@ -9,10 +9,13 @@ Per env and N: env steps per second (all worlds together) of
 - the batched env (`gym.make_vec(..., vectorization_mode="vector_entry_point")`) with the
   baseline flying every world (the policy's time is not counted: only `step`), so episodes run
   to the time limit as a trained policy's do;
-- the physics alone: the same backend stepping the same N worlds for 50 env steps per call
-  (`mujoco.rollout` on the same thread pool for "cpu"), which no env can beat: the limit.
-The ratio batched / physics says how much of the machine the env's Python leaves to MuJoCo
-(goal: >= 0.8 for large N). Every figure is the best of `--repeats` interleaved runs.
+- the physics alone, two ways, on the same backend and worlds (`mujoco.rollout` on the same
+  thread pool for "cpu"): with the env's own calls (one call of `frame_skip` steps per env step;
+  the torpedo: one call per MuJoCo step, its forces depend on the state), which is the limit of
+  an env that takes new actions every step; and with 50 env steps per call, the machine's limit
+  (a rollout call costs about one extra MuJoCo step per world: state in, state out).
+The ratios batched / physics say how much of that the env's Python leaves to MuJoCo (goal:
+>= 0.8 for large N). Every figure is the best of `--repeats` interleaved runs.
 """
 
 from __future__ import annotations
@@ -78,14 +81,22 @@ class Batched:
             steps += 1
         return steps * self.n / spent
 
-    def physics_rate(self, seconds: float) -> float:
-        """The backend alone: RAW_STEPS env steps of every world per call, the controls held
-        (the baseline's of the current observations; the torpedo's state-dependent forces are
-        left out, so its limit is a little high)."""
+    def physics_rate(self, seconds: float, env_steps_per_call: int | None) -> float:
+        """The backend alone, the controls held (the baseline's for the current observations;
+        the torpedo's state-dependent forces are left out). `env_steps_per_call` None: the
+        env's own calls (`frame_skip` MuJoCo steps per call, or one per call for a vehicle
+        with per-step forces, `frame_skip` calls per env step)."""
         u = self.envs.unwrapped
         actions, _ = self.policy.predict(self.obs)
         ctrl = u.sampler._action_to_ctrl(np.asarray(actions, dtype=float))
-        control = np.repeat(ctrl[:, None, :], RAW_STEPS * u._frame_skip, axis=1)
+        fs = u._frame_skip
+        if env_steps_per_call is not None:
+            nstep, calls_per_env_step = env_steps_per_call * fs, 1 / env_steps_per_call
+        elif u.sampler._substep_controls is None:
+            nstep, calls_per_env_step = fs, 1
+        else:
+            nstep, calls_per_env_step = 1, fs
+        control = np.repeat(ctrl[:, None, :], nstep, axis=1)
         state = u._state.copy()
         calls, spent = 0, 0.0
         while spent < seconds or calls < 1:
@@ -93,7 +104,7 @@ class Batched:
             u.backend.step(state, control, CTRL)
             spent += time.perf_counter() - start
             calls += 1
-        return calls * RAW_STEPS * self.n / spent
+        return calls / calls_per_env_step * self.n / spent
 
     def close(self) -> None:
         self.envs.close()
@@ -106,10 +117,11 @@ def benchmark(
     single = max(single_rate(env_id, seconds / repeats) for _ in range(repeats))
     for n in sizes:
         batched = Batched(env_id, n, backend, nthread)
-        env_best = physics_best = 0.0
-        for _ in range(repeats):  # interleaved: a slow spell of the machine hits both
+        env_best = same_calls = machine = 0.0
+        for _ in range(repeats):  # interleaved: a slow spell of the machine hits all three
             env_best = max(env_best, batched.env_rate(seconds / repeats))
-            physics_best = max(physics_best, batched.physics_rate(seconds / repeats))
+            same_calls = max(same_calls, batched.physics_rate(seconds / repeats, None))
+            machine = max(machine, batched.physics_rate(seconds / repeats, RAW_STEPS))
         batched.close()
         rows.append(
             [
@@ -117,25 +129,29 @@ def benchmark(
                 str(n),
                 f"{single:,.0f}",
                 f"{env_best:,.0f}",
-                f"{physics_best:,.0f}",
-                f"{env_best / physics_best:.2f}",
+                f"{same_calls:,.0f}",
+                f"{machine:,.0f}",
+                f"{env_best / same_calls:.2f}",
+                f"{env_best / machine:.2f}",
                 f"{env_best / single:.1f}",
-                f"{1e6 / env_best - 1e6 / physics_best:.2f}",
+                f"{1e6 / env_best - 1e6 / same_calls:.2f}",
             ]
         )
-        print(markdown_table(HEADERS, rows[-1:]).splitlines()[-1], flush=True)
+        print(f"{rows[-1][0]} N={n}: {env_best:,.0f} steps/s", flush=True)
     return rows
 
 
 HEADERS = [
     "env",
     "N",
-    "single env (steps/s)",
-    "batched env (steps/s)",
-    "physics alone (steps/s)",
-    "batched / physics",
+    "single env",
+    "batched env",
+    "physics, env's calls",
+    "physics, 50 steps/call",
+    "batched / env's calls",
+    "batched / 50 steps/call",
     "batched / single",
-    "env overhead (µs per world-step)",
+    "env's Python (µs per world-step)",
 ]
 
 
@@ -164,12 +180,17 @@ def main(argv: list[str] | None = None) -> None:
     versions = f"mujoco {mujoco.__version__}, gymnasium {gym.__version__}, numpy {np.__version__}"
     print(f"backend {args.backend}; {os.cpu_count()} CPUs; {versions}")
     print(f"best of {args.repeats} interleaved runs of {args.seconds / args.repeats:.2g} s\n")
-    print(markdown_table(HEADERS, []))
+    rows = []
     for env_id in env_ids(args.env):
-        benchmark(env_id, args.num_envs, args.backend, args.nthread, args.seconds, args.repeats)
+        rows += benchmark(
+            env_id, args.num_envs, args.backend, args.nthread, args.seconds, args.repeats
+        )
+    print()
+    print(markdown_table(HEADERS, rows))
     print(
-        "\nsteps/s count env steps of all worlds together. physics alone = the backend stepping"
-        "\nthe same worlds 50 env steps per call: the limit. overhead = 1/batched - 1/physics."
+        "\nsteps/s: env steps of all worlds together. physics: the backend alone on the same"
+        "\nworlds, with the env's calls or 50 env steps per call. env's Python = 1/batched -"
+        "\n1/(physics, env's calls)."
     )
 
 

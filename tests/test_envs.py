@@ -12,15 +12,7 @@ import inertial_gym.envs
 from inertial_gym.controllers import make_baseline
 
 ENV_IDS = list(inertial_gym.envs.ENV_IDS)
-INFO_KEYS = {
-    "time",
-    "position_error",
-    "attitude_error",
-    "is_success",
-    "crashed",
-    "out_of_arena",
-    "diverged",
-}
+INFO_KEYS = set(inertial_gym.envs.base.INFO_KEYS)
 
 
 @pytest.fixture(params=ENV_IDS)

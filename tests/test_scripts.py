@@ -8,6 +8,7 @@ installed: creating the context fails).
 
 from __future__ import annotations
 
+import json
 import os
 import subprocess
 import sys
@@ -105,6 +106,54 @@ def test_benchmark_prints_every_column() -> None:
         assert column in header
     row = next(line for line in result.stdout.splitlines() if line.startswith(f"| {ENV_ID}"))
     assert "n/a" not in row and row.count("|") == header.count("|")
+
+
+def test_benchmark_batched_prints_its_table() -> None:
+    result = run_script(
+        "benchmark_batched.py",
+        "--env",
+        "inertial_gym/Torpedo-v0",
+        "--num-envs",
+        "1",
+        "4",
+        "--seconds",
+        "0.1",
+        "--repeats",
+        "1",
+    )
+    lines = result.stdout.splitlines()
+    header = next(line for line in lines if line.startswith("| env "))
+    rows = [line for line in lines if line.startswith("| Torpedo-v0 ")]
+    assert [row.split("|")[2].strip() for row in rows] == ["1", "4"]
+    for row in rows:
+        rates = [float(cell.strip().replace(",", "")) for cell in row.split("|")[3:7]]
+        assert min(rates) > 0 and row.count("|") == header.count("|")
+
+
+def test_benchmark_ppo_runs_and_writes_its_figures(tmp_path: Path) -> None:
+    """A tiny run (two PPO updates per env kind): the table, the JSON and the plot."""
+    out = tmp_path / "ppo"
+    result = run_script(
+        "benchmark_ppo.py",
+        "--max-steps",
+        "4096",
+        "--eval-every",
+        "2048",
+        "--eval-worlds",
+        "4",
+        "--batched-envs",
+        "16",
+        "--out",
+        str(out),
+    )
+    assert "| batched    | 16 " in result.stdout and "| subprocess | 2 " in result.stdout
+    figures = json.loads((out / "ppo_wallclock.json").read_text())
+    assert figures["target_m"] > 0 and [r["vec_env"] for r in figures["runs"]] == [
+        "batched",
+        "subprocess",
+    ]
+    assert all(len(r["history"]) >= 1 for r in figures["runs"])
+    assert (out / "ppo_wallclock.png").stat().st_size > 10_000
 
 
 @pytest.fixture(params=["libEGL missing", "no EGL driver"])
