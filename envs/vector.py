@@ -38,7 +38,12 @@ from gymnasium.vector.utils import batch_space
 from inertial_gym.envs.base import INFO_KEYS, InertialEnv, tracking_batch
 from inertial_gym.envs.physics import CTRL, RolloutBackend, get_state, state_slices
 from inertial_gym.envs.targets import TABLE_STEPS, TARGET_SIZE, unpack_samples
-from inertial_gym.models.frames import state_from_mujoco
+from inertial_gym.models.frames import (
+    flip_rotation,
+    flip_vector,
+    matrix_to_quat,
+    state_from_mujoco,
+)
 
 BACKENDS = ("cpu", "warp")
 
@@ -111,7 +116,6 @@ class InertialVectorEnv(VectorEnv):
         self._errors = np.zeros((n, 2))  # position (m) and attitude (rad) errors of the last obs
         self._steps = np.zeros(n, dtype=np.int64)  # env steps since each world's reset
         self._rows = np.zeros((n, TABLE_STEPS, TARGET_SIZE))  # each world's target table
-        self._times = np.zeros((n, TABLE_STEPS))  # and its step times
         self._row_start = np.zeros(n, dtype=np.int64)  # the step of the table's first row
         self._static = np.zeros(n, dtype=bool)  # static targets read row 0 forever
         self._tracks: list[Any] = [None] * n
@@ -196,7 +200,7 @@ class InertialVectorEnv(VectorEnv):
             **info_arrays,
         }
         for key in INFO_KEYS:
-            infos[f"_{key}"] = self._all_true
+            infos[f"_{key}"] = self._all_true.copy()
         done = terminated | truncated
         if resetting is not None:  # NEXT_STEP: these worlds were reset instead of stepped
             for i in np.flatnonzero(resetting):
@@ -216,11 +220,12 @@ class InertialVectorEnv(VectorEnv):
             return None
         if self.render_mode != "rgb_array":
             raise ValueError("a batched env renders only render_mode='rgb_array' (world 0)")
-        sampler = self._sampler
-        mujoco.mj_setState(
-            sampler.model, sampler.data, self._state[0], mujoco.mjtState.mjSTATE_FULLPHYSICS
-        )
-        mujoco.mj_forward(sampler.model, sampler.data)
+        sampler, data = self._sampler, self._sampler.data
+        mujoco.mj_setState(sampler.model, data, self._state[0], mujoco.mjtState.mjSTATE_FULLPHYSICS)
+        target = unpack_samples(self._target_rows(slice(0, 1))[0])
+        data.mocap_pos[sampler._target_mocap] = flip_vector(target.p)
+        data.mocap_quat[sampler._target_mocap] = matrix_to_quat(flip_rotation(target.R))
+        mujoco.mj_forward(sampler.model, data)
         return sampler.render()
 
     def close_extras(self, **kwargs: Any) -> None:
@@ -251,7 +256,7 @@ class InertialVectorEnv(VectorEnv):
         t, qpos, qvel = (state[:, self._slices[key]] for key in ("time", "qpos", "qvel"))
         diverged = self._diverged(t[:, 0] == expected_time, qpos, qvel)
         sampler = self._sampler
-        rows = self._target_rows(sel, t[:, 0])
+        rows = self._target_rows(sel)
         sample = sampler._target_for_state(unpack_samples(rows), qpos, qvel)
         obs, reward, errors = tracking_batch(
             state_from_mujoco(qpos[:, :7], qvel[:, :6]), sample, action, self._weights
@@ -291,7 +296,7 @@ class InertialVectorEnv(VectorEnv):
             state = state.copy()  # the backend reuses its output arrays
         return state, sensordata
 
-    def _target_rows(self, sel: slice | np.ndarray, time: np.ndarray) -> np.ndarray:
+    def _target_rows(self, sel: slice | np.ndarray) -> np.ndarray:
         """Each stepped world's target row at its step (static targets: row 0)."""
         steps = self._steps[sel]
         col = steps - self._row_start[sel]
@@ -307,7 +312,7 @@ class InertialVectorEnv(VectorEnv):
     def _advance_track(self, world: int) -> None:
         track = self._tracks[world]
         track.advance()
-        self._rows[world], self._times[world] = track.rows, track.times
+        self._rows[world] = track.rows
         self._row_start[world] = track.start
 
     def _diverged(self, on_time: np.ndarray, qpos: np.ndarray, qvel: np.ndarray) -> np.ndarray:
@@ -330,7 +335,7 @@ class InertialVectorEnv(VectorEnv):
         self._steps[i] = 0
         track = sampler._track
         self._tracks[i] = track
-        self._rows[i], self._times[i] = track.rows, track.times
+        self._rows[i] = track.rows
         self._row_start[i] = 0
         self._static[i] = track.static
         self._plant_arrays[i] = [sampler.plant[key] for key in sampler.mismatch_keys]

@@ -254,3 +254,23 @@ def test_batched_episodes_are_the_single_env_episodes(monkeypatch):
                 assert a[key] == pytest.approx(value, rel=1e-9, abs=1e-12), key
             else:
                 assert a[key] == value, key
+
+
+def test_render_shows_world_zero_with_its_target():
+    envs = gym.make_vec(
+        "inertial_gym/Quadrotor-v0",
+        num_envs=2,
+        vectorization_mode="vector_entry_point",
+        render_mode="rgb_array",
+        width=64,
+        height=48,
+    )
+    envs.reset(seed=0)
+    envs.step(np.zeros((2, 4)))
+    frame = envs.render()
+    assert frame.shape == (48, 64, 3) and frame.std() > 0
+    sampler = envs.unwrapped.sampler
+    target = sampler.model.body("target").mocapid[0]
+    world0 = envs.unwrapped._rows[0, 0, :3] * np.array([1.0, -1.0, -1.0])  # T p, world 0's
+    np.testing.assert_allclose(sampler.data.mocap_pos[target], world0)
+    envs.close()
