@@ -26,6 +26,10 @@ CTRL = int(mujoco.mjtState.mjSTATE_CTRL)
 XFRC_APPLIED = int(mujoco.mjtState.mjSTATE_XFRC_APPLIED)
 
 
+SERIAL_WORLDS = 16
+"""Below this many worlds a call runs on the calling thread (see `RolloutBackend.step`)."""
+
+
 def state_slices(model: mujoco.MjModel) -> dict[str, slice]:
     """Where time, qpos and qvel lie in a FULLPHYSICS state vector (mj_getState's order: by
     mjtState bit, lowest first)."""
@@ -80,6 +84,7 @@ class RolloutBackend:
         self.nsensordata = model.nsensordata
         self.nthread = default_threads() if nthread is None else nthread
         self._pool = rollout.Rollout(nthread=self.nthread)
+        self._serial = rollout.Rollout(nthread=0)  # small batches: waking threads costs more
         self._data = [mujoco.MjData(model) for _ in range(max(self.nthread, 1))]
         self._outputs: dict[tuple[int, int], tuple[np.ndarray, np.ndarray]] = {}
         self._subset_models: dict[bytes, list[mujoco.MjModel]] = {}
@@ -117,9 +122,12 @@ class RolloutBackend:
             self._outputs[(n, nstep)] = out
         states, sensordata = out
         chunk = max(1, n // max(self.nthread, 1))  # one chunk per thread: the least dispatch
-        self._pool.rollout(
+        # Waking the pool costs about 85 µs (2 cores): below SERIAL_WORLDS the calling thread
+        # alone is faster; same mj_step, same bits.
+        serial = n < SERIAL_WORLDS or self.nthread < 2
+        (self._serial if serial else self._pool).rollout(
             models,
-            self._data,
+            self._data[:1] if serial else self._data,
             np.ascontiguousarray(state),
             np.ascontiguousarray(control),
             control_spec=control_spec,
@@ -134,4 +142,5 @@ class RolloutBackend:
     def close(self) -> None:
         if self._pool is not None:
             self._pool.close()
+            self._serial.close()
             self._pool = None
