@@ -123,13 +123,16 @@ def _ramp(tau: np.ndarray, ramp_s: float) -> tuple[np.ndarray, np.ndarray, np.nd
     tau: s, scalar or any shape (an env tabulates many times at once)."""
     tau = np.asarray(tau, dtype=float)
     x = np.clip(tau / ramp_s, 0.0, 1.0)
+    x3 = x * x * x  # powers as products (Horner): numpy's ** with 3, 4, 5 calls pow()
+    x4 = x3 * x
     integral = np.where(
         tau >= ramp_s,
         tau - ramp_s / 2,
-        ramp_s * x**5 * (7.0 - 14.0 * x + 10.0 * x**2 - 2.5 * x**3),
+        ramp_s * x4 * x * (7.0 + x * (-14.0 + x * (10.0 - 2.5 * x))),
     )
-    value = x**4 * (35.0 - 84.0 * x + 70.0 * x**2 - 20.0 * x**3)
-    slope = 140.0 * x**3 * (1.0 - x) ** 3 / ramp_s
+    value = x4 * (35.0 + x * (-84.0 + x * (70.0 - 20.0 * x)))
+    one_minus = 1.0 - x
+    slope = 140.0 * x3 * (one_minus * one_minus * one_minus) / ramp_s
     return integral, value, slope
 
 
