@@ -205,9 +205,7 @@ class LoopPath:
 
     def position(self, t: float | np.ndarray) -> np.ndarray:
         """p_d(t) (m, world): start + X h + Z up; t scalar or (n,), result (..., 3)."""
-        x, z, _, _ = self._in_plane(t)
-        cp, sp = math.cos(self.heading_rad), math.sin(self.heading_rad)
-        return np.stack([self.start[0] + x * cp, self.start[1] + x * sp, self.start[2] - z], -1)
+        return self.pose(t)[0]
 
     def acceleration(self, t: float | np.ndarray) -> np.ndarray:
         """p_d''(t) (m/s^2, world): X'' h + Z'' up; result (..., 3)."""
@@ -217,13 +215,18 @@ class LoopPath:
     def rotation(self, t: float | np.ndarray) -> np.ndarray:
         """R_d(t) = R_psi R_theta, (2.1) with no bank: the body's -z axis, (-sin theta) h +
         (cos theta) up, along the force per kg p_d'' - g = X'' h + (Z'' + g) up; (..., 3, 3)."""
-        _, _, ddx, ddz = self._in_plane(t)
+        return self.pose(t)[1]
+
+    def pose(self, t: float | np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """`position` and `rotation` at once, from one evaluation of the in-plane motion."""
+        x, z, ddx, ddz = self._in_plane(t)
+        cp, sp = math.cos(self.heading_rad), math.sin(self.heading_rad)
+        p = np.stack([self.start[0] + x * cp, self.start[1] + x * sp, self.start[2] - z], -1)
         theta = np.arctan2(-ddx, ddz + self.gravity)
         ct, st = np.cos(theta), np.sin(theta)
-        cp, sp = math.cos(self.heading_rad), math.sin(self.heading_rad)
         zero = np.zeros_like(ct)
         rows = [[cp * ct, zero - sp, cp * st], [sp * ct, zero + cp, sp * st], [-st, zero, ct]]
-        return np.stack([np.stack(row, -1) for row in rows], -2)
+        return p, np.stack([np.stack(row, -1) for row in rows], -2)
 
 
 class HelicopterBaseline(BaselinePolicy):

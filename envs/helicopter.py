@@ -149,7 +149,9 @@ class HelicopterEnv(InertialEnv):
 
     def _sample_task(self, scenario: str) -> tuple[RigidState, TrajectoryTarget]:
         start, self.path = self._book_task() if scenario == "book" else self._random_task()
-        return start, TrajectoryTarget(self.path.position, self.path.rotation, vectorized=True)
+        path = self.path
+        target = TrajectoryTarget(path.position, path.rotation, vectorized=True, pose=path.pose)
+        return start, target
 
     def _book_task(self) -> tuple[RigidState, LoopPath]:
         heading = float(so3.matrix_to_euler(BOOK_START.R)[2])

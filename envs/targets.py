@@ -127,12 +127,14 @@ class TrajectoryTarget:
     """A pose given by closed-form functions of time: position(t) -> (3,), rotation(t) -> (3, 3).
 
     `vectorized`: the functions also take an array of times (n,) and return (n, 3) and
-    (n, 3, 3); the five stencil points are then one call each instead of five.
+    (n, 3, 3); the five stencil points are then one call each instead of five. `pose`, if
+    given, returns both at once (vectorised), for a path whose two share their work.
     """
 
     position: Callable[[float], np.ndarray]
     rotation: Callable[[float], np.ndarray]
     vectorized: bool = False
+    pose: Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]] | None = None
 
     def at(self, t: float) -> TargetSample:
         sample = self.at_times(np.array([t]))
@@ -141,7 +143,10 @@ class TrajectoryTarget:
     def at_times(self, times: np.ndarray) -> TargetSample:
         """The samples at times (n,) s, each field with a leading axis n."""
         ts = times[:, None] + _OFFSETS  # (n, 5): the stencil around each time
-        if self.vectorized:
+        if self.pose is not None:
+            ps, Rs = self.pose(ts.ravel())
+            ps, Rs = ps.reshape(*ts.shape, 3), Rs.reshape(*ts.shape, 3, 3)
+        elif self.vectorized:
             ps = self.position(ts.ravel()).reshape(*ts.shape, 3)
             Rs = self.rotation(ts.ravel()).reshape(*ts.shape, 3, 3)
         else:
