@@ -40,10 +40,6 @@ def _wrap(a: np.ndarray) -> np.ndarray:
     return np.angle(np.exp(1j * a))
 
 
-def _mv(R: np.ndarray, v: np.ndarray) -> np.ndarray:
-    return np.einsum("...ij,...j->...i", R, v)
-
-
 def forward_direction(psi: np.ndarray) -> np.ndarray:
     """Horizontal unit vector the disk rolls along for phi' > 0: (sin psi, -cos psi), (20.3)."""
     return np.stack([np.sin(psi), -np.cos(psi)], axis=-1)
@@ -85,11 +81,11 @@ class RollingDiskBaseline(BaselinePolicy):
         o = unpack_observation(obs)
         R = flip_rotation(o.R)
         omega_body = flip_vector(o.omega_body)
-        R_target = flip_rotation(so3.exp(_mv(o.R, o.att_error_body)) @ o.R)
+        R_target = flip_rotation(so3.exp(so3.rotate(o.R, o.att_error_body)) @ o.R)
         target_omega_body = flip_vector(o.target_omega)
         attitude = attitude_state(R, omega_body)
         x = np.concatenate([np.zeros(attitude.shape[:-1] + (2,)), attitude], axis=-1)
-        error_world = flip_vector(_mv(o.R, o.pos_error_body))
+        error_world = flip_vector(so3.rotate(o.R, o.pos_error_body))
         return x, attitude_state(R_target, target_omega_body), error_world
 
     def _guidance(self, x, target, error_world, target_vel_world):
@@ -110,7 +106,7 @@ class RollingDiskBaseline(BaselinePolicy):
         p = self.params
         o = unpack_observation(obs)
         x, target, error_world = self._disk_states(obs)
-        target_vel_world = flip_vector(_mv(o.R, o.target_vel_body))
+        target_vel_world = flip_vector(so3.rotate(o.R, o.target_vel_body))
         theta, phi_dot, theta_dot, psi_dot = x[..., 3], x[..., 5], x[..., 6], x[..., 7]
         v_c, w_c = self._guidance(x, target, error_world, target_vel_world)
         theta_c = np.clip(steady_lean(w_c, phi_dot, p), -self.max_lean_rad, self.max_lean_rad)

@@ -120,10 +120,6 @@ COMMON_ARGUMENTS: dict[str, Any] = {
 its `defaults`); each env's docstring lists them under Arguments."""
 
 
-def _mv(M: np.ndarray, v: np.ndarray) -> np.ndarray:
-    return np.einsum("nij,nj->ni", M, v)
-
-
 def tracking_batch(
     s: RigidState,
     sample: TargetSample,
@@ -140,15 +136,15 @@ def tracking_batch(
     target_Rt = np.swapaxes(sample.R, -1, -2)
     obs = pack_observation(
         TrackingObservation(
-            _mv(Rt, pos_world),
+            so3.rotate(Rt, pos_world),
             s.R,
             s.v_r,
             s.omega_r,
-            _mv(Rt, sample.dp),
-            _mv(Rt, sample.ddp),
-            _mv(Rt, att_world),
-            _mv(target_Rt, sample.omega),
-            _mv(target_Rt, sample.domega),
+            so3.rotate(Rt, sample.dp),
+            so3.rotate(Rt, sample.ddp),
+            so3.rotate(Rt, att_world),
+            so3.rotate(target_Rt, sample.omega),
+            so3.rotate(target_Rt, sample.domega),
         )
     )
     errors = np.stack(

@@ -170,6 +170,8 @@ class TorpedoEnv(InertialEnv):
             {"params": params, "start_offset_m": start_offset_m},
             **kwargs,
         )
+        # where the vehicle's xfrc_applied starts in a CTRL | XFRC_APPLIED control vector
+        self._xfrc_column = self.model.nu + 6 * int(self.model.body("vehicle").id)
 
     def _action_to_ctrl(self, action: np.ndarray) -> np.ndarray:
         """The physical inputs u = (u0, u1, u2, u3) of (23.2); `_step_mujoco_simulation` turns
@@ -199,7 +201,7 @@ class TorpedoEnv(InertialEnv):
         )
         control = np.zeros((len(qpos), self.model.nu + 6 * self.model.nbody))
         control[:, :4] = np.stack(ctrl, axis=-1)
-        start = self.model.nu + 6 * int(self.model.body("vehicle").id)
+        start = self._xfrc_column
         control[:, start : start + 6] = np.stack(xfrc, axis=-1)
         return control, CTRL | XFRC_APPLIED
 

@@ -51,13 +51,12 @@ BACKENDS = ("cpu", "warp")
 def _make_backend(
     name: str, models: Any, num_worlds: int, nthread: int | None, device: str | None
 ) -> Any:
+    """The backend `name` (one of BACKENDS, checked by the env before anything is built)."""
     if name == "cpu":
         return RolloutBackend(models, num_worlds, nthread=nthread)
-    if name == "warp":
-        from inertial_gym.envs.physics_warp import WarpBackend  # needs the "warp" extra
+    from inertial_gym.envs.physics_warp import WarpBackend  # needs the "warp" extra
 
-        return WarpBackend(models, num_worlds, device=device)
-    raise ValueError(f"unknown backend {name!r}; choose one of {BACKENDS}")
+    return WarpBackend(models, num_worlds, device=device)
 
 
 class InertialVectorEnv(VectorEnv):

@@ -22,6 +22,7 @@ __all__ = [
     "log",
     "matrix_to_euler",
     "project",
+    "rotate",
     "vee",
 ]
 
@@ -72,6 +73,11 @@ def cross(a: ArrayLike, b: ArrayLike) -> Array:
         (a0, a1, a2), (b0, b1, b2) = a.tolist(), b.tolist()
         return np.array([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0])
     return a[..., _NEXT] * b[..., _PREV] - a[..., _PREV] * b[..., _NEXT]
+
+
+def rotate(R: ArrayLike, v: ArrayLike) -> Array:
+    """R v for batches of matrices and vectors, (...,3,3) x (...,3) -> (...,3)."""
+    return np.einsum("...ij,...j->...i", R, v)
 
 
 def vee(A: ArrayLike) -> Array:
