@@ -409,17 +409,46 @@ def run_episode(
             recorder.capture(steps * dt)
     if trace is not None:
         trace.update({key: np.asarray(values) for key, values in series.items()})
+    return episode_record(
+        env.spec.id,
+        seed,
+        plant,
+        total_reward,
+        (series["pos_err"][-1], float(np.mean(series["pos_err"]))),
+        (series["att_err"][-1], float(np.mean(series["att_err"]))),
+        effort / steps,
+        bool(info["is_success"]),
+        end,
+        steps,
+        dt,
+    )
+
+
+def episode_record(
+    env_id: str,
+    seed: int,
+    plant: dict[str, float],
+    total_reward: float,
+    position_error: tuple[float, float],
+    attitude_error: tuple[float, float],
+    effort: float,
+    success: bool,
+    end: str,
+    steps: int,
+    dt: float,
+) -> dict[str, Any]:
+    """One episode's metrics as `run_episode` returns them; errors as (final, mean)."""
     return {
-        "env": env.spec.id,
+        "env": env_id,
         "seed": seed,
         "plant": plant,
         "return": total_reward,
-        "final_position_error_m": series["pos_err"][-1],
-        "mean_position_error_m": float(np.mean(series["pos_err"])),
-        "final_attitude_error_rad": series["att_err"][-1],
-        "mean_attitude_error_rad": float(np.mean(series["att_err"])),
-        "effort": effort / steps,
-        "success": bool(info["is_success"]),
+        "final_position_error_m": position_error[0],
+        "mean_position_error_m": position_error[1],
+        "final_attitude_error_rad": attitude_error[0],
+        "mean_attitude_error_rad": attitude_error[1],
+        "effort": effort,
+        "success": success,
         "failed": end in ("crashed", "out of arena", "diverged"),
         "end": end,
         "steps": steps,
@@ -474,22 +503,19 @@ def run_episodes_batched(
     dt = envs.unwrapped.sampler.dt
     envs.close()
     return [
-        {
-            "env": env_id,
-            "seed": int(seed),
-            "plant": plants[i],
-            "return": float(total_reward[i]),
-            "final_position_error_m": float(final["position_error"][i]),
-            "mean_position_error_m": float(pos_sum[i] / steps[i]),
-            "final_attitude_error_rad": float(final["attitude_error"][i]),
-            "mean_attitude_error_rad": float(att_sum[i] / steps[i]),
-            "effort": float(effort[i] / steps[i]),
-            "success": bool(final["is_success"][i]),
-            "failed": ends[i] in ("crashed", "out of arena", "diverged"),
-            "end": ends[i],
-            "steps": int(steps[i]),
-            "seconds": float(steps[i] * dt),
-        }
+        episode_record(
+            env_id,
+            int(seed),
+            plants[i],
+            float(total_reward[i]),
+            (float(final["position_error"][i]), float(pos_sum[i] / steps[i])),
+            (float(final["attitude_error"][i]), float(att_sum[i] / steps[i])),
+            float(effort[i] / steps[i]),
+            bool(final["is_success"][i]),
+            ends[i],
+            int(steps[i]),
+            dt,
+        )
         for i, seed in enumerate(seeds)
     ]
 
