@@ -22,6 +22,7 @@ from gymnasium import spaces, utils
 from gymnasium.envs.mujoco.mujoco_env import MujocoEnv
 
 from inertial_gym.controllers.base import OBSERVATION_DIM, TrackingObservation, pack_observation
+from inertial_gym.envs.physics import DIVERGENCE_WARNINGS
 from inertial_gym.envs.targets import TargetSample, TargetTrack
 from inertial_gym.models import so3
 from inertial_gym.models.frames import (
@@ -34,11 +35,6 @@ from inertial_gym.models.frames import (
 )
 from inertial_gym.models.mjcf import CONTACT_SENSOR
 
-_DIVERGENCE_WARNINGS = (
-    mujoco.mjtWarning.mjWARN_BADQPOS,
-    mujoco.mjtWarning.mjWARN_BADQVEL,
-    mujoco.mjtWarning.mjWARN_BADQACC,
-)
 DEFAULT_REWARD_WEIGHTS = {
     "alive": 1.0,
     "position": 0.2,
@@ -179,6 +175,9 @@ class InertialEnv(MujocoEnv, utils.EzPickle):
     """Largest |qvel| component (m/s, rad/s) before the physics counts as diverged."""
     mismatch_keys: ClassVar[tuple[str, ...]] = MISMATCH_KEYS
     """The plant factors `mismatch` may set (a vehicle may add its own, e.g. hydrodynamics)."""
+    plant_fields: ClassVar[tuple[str, ...]] = ("body_mass", "body_inertia", "actuator_gainprm")
+    """The MjModel fields `_set_plant` writes (and a batched world takes per world; MuJoCo's
+    mj_setConst derives the rest)."""
 
     def __init__(
         self,
@@ -459,7 +458,7 @@ class InertialEnv(MujocoEnv, utils.EzPickle):
 
     def _divergence_warning_count(self) -> int:
         warning = self.data.warning
-        return sum(warning[w].number for w in _DIVERGENCE_WARNINGS)
+        return sum(warning[w].number for w in DIVERGENCE_WARNINGS)
 
     def _diverged(self) -> bool:
         """MuJoCo reset the state after a bad qpos/qvel/qacc, or the state left sane bounds."""

@@ -2,32 +2,53 @@
 
 A backend holds nothing of the task: it takes the worlds' full physics states (MuJoCo's
 ``mjSTATE_FULLPHYSICS`` vectors: time, qpos, qvel, act, history, plugin state) and their
-controls for `nstep` steps, and returns the states and sensor readings after them. The batched
-env (`inertial_gym.envs.vector`) keeps the states, so a world reset is a row written, and the
-backends can be swapped without changing a result beyond their arithmetic.
+controls for `nstep` steps, and returns the states, the sensor readings after them and which
+worlds diverged. The batched env (`inertial_gym.envs.vector`) keeps the states, so a world
+reset is a row written, and the backends can be swapped without changing a result beyond their
+arithmetic. A world's plant (its masses, inertias, gains: `set_plant`) costs only the values
+that differ, not a model per world.
 
-- `RolloutBackend` (CPU, float64): MuJoCo's `mujoco.rollout` on a persistent thread pool, one
-  MjData per thread; the loop over worlds and steps is MuJoCo's C++. Each step is `mj_step`
-  itself, so a world here is bit-identical to the same world stepped by a single env.
+- `BatchBackend` (CPU, float64): MuJoCo's `mujoco.batch.Batch` on a persistent thread pool; the
+  loop over worlds and steps is MuJoCo's C++, each step is `mj_step` itself, so a world here is
+  bit-identical to the same world stepped by a single env. Per-world plant values are Batch's
+  expanded model fields; MuJoCo's warning counters per world tell a divergence.
 - `inertial_gym.envs.physics_warp.WarpBackend` (GPU, float32): MuJoCo Warp.
 """
 
 from __future__ import annotations
 
+import copy
+import ctypes
 import os
-from collections.abc import Sequence
+from collections.abc import Mapping
 
 import mujoco
 import numpy as np
-from mujoco import rollout
+from mujoco import batch
 
 FULLPHYSICS = int(mujoco.mjtState.mjSTATE_FULLPHYSICS)
+INTEGRATION = int(mujoco.mjtState.mjSTATE_INTEGRATION)
 CTRL = int(mujoco.mjtState.mjSTATE_CTRL)
 XFRC_APPLIED = int(mujoco.mjtState.mjSTATE_XFRC_APPLIED)
 
+DIVERGENCE_WARNINGS = (
+    int(mujoco.mjtWarning.mjWARN_BADQPOS),
+    int(mujoco.mjtWarning.mjWARN_BADQVEL),
+    int(mujoco.mjtWarning.mjWARN_BADQACC),
+)
+"""The warnings MuJoCo raises when it resets a world's state inside mj_step (bad qpos, qvel or
+qacc): the single env and the CPU backend both read them as a divergence."""
 
-SERIAL_WORLDS = 16
-"""Below this many worlds a call runs on the calling thread (see `RolloutBackend.step`)."""
+_NUMBER = 1
+"""The column of a warning's count in `mujoco.batch.Batch.warning` (mjWarningStat: lastinfo,
+number)."""
+
+
+def _abandon(inherited: object) -> None:
+    """Never use or free a thread pool inherited through fork: its threads do not exist in this
+    process, and freeing it (even at interpreter exit) would join them and abort. One extra
+    reference that nothing releases keeps it (a few MB, once per fork)."""
+    ctypes.pythonapi.Py_IncRef(ctypes.py_object(inherited))
 
 
 def state_slices(model: mujoco.MjModel) -> dict[str, slice]:
@@ -42,6 +63,23 @@ def state_slices(model: mujoco.MjModel) -> dict[str, slice]:
         slices[name] = slice(start, start + size)
         start += size
     return slices
+
+
+def _component_columns(model: mujoco.MjModel, part: int, whole: int) -> slice | np.ndarray:
+    """The columns of a state vector of spec `part` within one of spec `whole` (both in
+    mj_getState's order, by mjtState bit): a slice when they are contiguous."""
+    columns, start, bit = [], 0, 1
+    while bit <= whole:
+        if whole & bit:
+            size = mujoco.mj_stateSize(model, bit)
+            if part & bit:
+                columns.extend(range(start, start + size))
+            start += size
+        bit <<= 1
+    columns = np.asarray(columns, dtype=np.intp)
+    if columns.size and np.array_equal(columns, np.arange(columns[0], columns[0] + columns.size)):
+        return slice(int(columns[0]), int(columns[0]) + columns.size)
+    return columns
 
 
 def get_state(model: mujoco.MjModel, data: mujoco.MjData) -> np.ndarray:
@@ -59,40 +97,64 @@ def default_threads() -> int:
         return os.cpu_count() or 1
 
 
-class RolloutBackend:
-    """N worlds on `mujoco.rollout`'s persistent thread pool (float64, bit-identical to mj_step).
+class BatchBackend:
+    """N worlds on `mujoco.batch.Batch`'s persistent thread pool (float64, bit-identical to
+    mj_step).
 
-    `models`: one MjModel shared by every world, or one per world (a mismatched plant each).
-    `nthread`: threads of the pool (default: every core; 0 runs on the calling thread).
+    `model`: the worlds' model (copied: later changes to it do not reach the worlds; use
+    `set_plant`). `nthread`: threads of the pool, the caller's included (default: every core;
+    0 or 1: the calling thread alone).
+
+    Fork: a process forked from one whose pool ran inherits a pool without threads. The backend
+    sees the new process id at its next call and rebuilds its pool there (same states, same
+    plants), so a forked child steps as its parent would.
     """
 
     name = "cpu"
 
-    def __init__(
-        self,
-        models: mujoco.MjModel | Sequence[mujoco.MjModel],
-        num_worlds: int,
-        nthread: int | None = None,
-    ) -> None:
-        shared = isinstance(models, mujoco.MjModel)
+    def __init__(self, model: mujoco.MjModel, num_worlds: int, nthread: int | None = None):
         self.num_worlds = num_worlds
-        self.models = [models] * num_worlds if shared else list(models)
-        if len(self.models) != num_worlds:
-            raise ValueError(f"got {len(self.models)} models for {num_worlds} worlds")
-        model = self.models[0]
+        self.nthread = default_threads() if nthread is None else max(1, nthread)
         self.nstate = mujoco.mj_stateSize(model, FULLPHYSICS)
         self.nsensordata = model.nsensordata
-        self.nthread = default_threads() if nthread is None else nthread
-        self._pool = rollout.Rollout(nthread=self.nthread)
-        self._serial = rollout.Rollout(nthread=0)  # small batches: waking threads costs more
-        self._data = [mujoco.MjData(model) for _ in range(max(self.nthread, 1))]
-        self._outputs: dict[tuple[int, int], tuple[np.ndarray, np.ndarray]] = {}
-        self._subset_models: dict[bytes, list[mujoco.MjModel]] = {}
+        self._model = copy.copy(model)  # the nominal values, for a rebuild after fork
+        self._columns = _component_columns(model, FULLPHYSICS, INTEGRATION)
+        self._plant_fields: dict[str, None] = {}  # the expanded fields, in order of use
+        self._stale: set[int] = set()  # worlds whose derived constants need mj_setConst
+        self._outputs: dict[tuple[int, int], dict] = {}
+        self._batch: batch.Batch | None = None
+        self._pid = os.getpid()
+        self._batch = self._new_batch()
 
-    def set_model(self, world: int, model: mujoco.MjModel) -> None:
-        """World `world` simulates `model` from now on (same structure, other values)."""
-        self.models[world] = model
-        self._subset_models.clear()
+    def _new_batch(self) -> batch.Batch:
+        b = batch.Batch(self._model, self.num_worlds, nthread=self.nthread)
+        b.reset(stage=mujoco.mjtStage.mjSTAGE_NONE)
+        return b
+
+    def _live_batch(self) -> batch.Batch:
+        """The batch, rebuilt (plants carried over) in a process forked since the last call."""
+        if self._batch is None:
+            raise RuntimeError("BatchBackend is closed")
+        if os.getpid() != self._pid:
+            inherited = self._batch
+            _abandon(inherited)
+            fresh = self._new_batch()
+            for name in self._plant_fields:
+                fresh.expand(name)[...] = inherited.expanded(name)
+            if self._plant_fields:
+                self._stale = set(range(self.num_worlds))
+            self._batch, self._pid, self._outputs = fresh, os.getpid(), {}
+        return self._batch
+
+    def set_plant(self, world: int, fields: Mapping[str, np.ndarray]) -> None:
+        """World `world` simulates these values of MjModel fields (e.g. ``body_mass``) from its
+        next step on; the constants MuJoCo derives from them (mj_setConst: subtree masses,
+        inverse weights, ...) follow. Only these values are stored per world."""
+        b = self._live_batch()
+        for name, values in fields.items():
+            b.expand(name)[world] = values
+            self._plant_fields[name] = None
+        self._stale.add(world)
 
     def step(
         self,
@@ -100,47 +162,52 @@ class RolloutBackend:
         control: np.ndarray,
         control_spec: int = CTRL,
         worlds: np.ndarray | None = None,
-    ) -> tuple[np.ndarray, np.ndarray]:
-        """Step the worlds from `state` (n, nstate) with `control` (n, nstep, ncontrol) held per
-        step; returns the states (n, nstate) and sensor data (n, nsensordata) after the last step.
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Step the worlds from `state` (n, nstate) with `control` (n, nstep, ncontrol) set
+        before each step; returns the states (n, nstate), sensor data (n, nsensordata) after the
+        last step, and (n,) bools: MuJoCo reset the world in a step (a bad qpos, qvel or qacc)
+        and stopped stepping it.
 
-        `worlds`: the indices of the n worlds stepped (their models), default all N. The output
-        arrays are reused by the next call of the same shape: copy what must outlive it.
+        `worlds`: the indices of the n worlds stepped, default all N. Inputs outside
+        `control_spec` keep the value of the world's previous call (zero if never set). The
+        output arrays are reused by the next call of the same shape: copy what must outlive it.
         """
+        b = self._live_batch()
+        if self._stale:
+            b.set_const(np.fromiter(sorted(self._stale), dtype=np.int32))
+            self._stale.clear()
         n, nstep = control.shape[:2]
-        if worlds is None:
-            models = self.models
+        ids = None if worlds is None else np.asarray(worlds, dtype=np.int32)
+        rows, warning = b.state, b.warning
+        if ids is None:
+            rows[:, self._columns] = state
+            warning[:, DIVERGENCE_WARNINGS, _NUMBER] = 0
         else:
-            key = worlds.tobytes()
-            models = self._subset_models.get(key)
-            if models is None:
-                models = [self.models[i] for i in worlds]
-                self._subset_models = {key: models}  # the last subset only
+            if isinstance(self._columns, slice):
+                rows[ids, self._columns] = state
+            else:
+                rows[np.ix_(ids, self._columns)] = state
+            warning[np.ix_(ids, DIVERGENCE_WARNINGS, [_NUMBER])] = 0
         out = self._outputs.get((n, nstep))
         if out is None:
-            out = (np.empty((n, nstep, self.nstate)), np.empty((n, nstep, self.nsensordata)))
-            self._outputs[(n, nstep)] = out
-        states, sensordata = out
-        chunk = max(1, n // max(self.nthread, 1))  # one chunk per thread: the least dispatch
-        # Waking the pool costs about 85 µs (2 cores): below SERIAL_WORLDS the calling thread
-        # alone is faster; same mj_step, same bits.
-        serial = n < SERIAL_WORLDS or self.nthread < 2
-        (self._serial if serial else self._pool).rollout(
-            models,
-            self._data[:1] if serial else self._data,
-            np.ascontiguousarray(state),
-            np.ascontiguousarray(control),
-            control_spec=control_spec,
-            skip_checks=True,
-            nstep=nstep,
-            state=states,
-            sensordata=sensordata,
-            chunk_size=chunk,
+            out = {
+                FULLPHYSICS: np.empty((n, nstep, self.nstate)),
+                "sensordata": np.empty((n, nstep, self.nsensordata)),
+            }
+            self._outputs = {(n, nstep): out}  # the last shape only, as the contract says
+        b.rollout(
+            nstep,
+            control,
+            control_spec,
+            record=(FULLPHYSICS, "sensordata"),
+            ids=ids,
+            out=out,
         )
-        return states[:, -1], sensordata[:, -1]
+        stepped = warning if ids is None else warning[ids]
+        diverged = stepped[:, DIVERGENCE_WARNINGS, _NUMBER].any(axis=1)
+        return out[FULLPHYSICS][:, -1], out["sensordata"][:, -1], diverged
 
     def close(self) -> None:
-        if self._pool is not None:
-            self._pool.close()
-            self._serial.close()
-            self._pool = None
+        if self._batch is not None and os.getpid() != self._pid:
+            _abandon(self._batch)
+        self._batch = None

@@ -1,11 +1,12 @@
 """MuJoCo Warp physics backend: N worlds of one model structure stepped by MuJoCo Warp (float32).
 
-`WarpBackend` has the interface and the semantics of `inertial_gym.envs.physics.RolloutBackend`:
+`WarpBackend` has the interface and the semantics of `inertial_gym.envs.physics.BatchBackend`:
 `step` takes the worlds' ``mjSTATE_FULLPHYSICS`` vectors (float64: time, qpos, qvel, act, history;
 MuJoCo's mj_getState order) and their controls for `nstep` steps, and returns the states and
-the sensor readings after the last step, as float64 numpy arrays. The arithmetic is Warp's
-float32, so a world agrees with `mj_step` to float32 rounding, not bit for bit (docs/warp.md
-derives the tolerance).
+the sensor readings after the last step, as float64 numpy arrays (and an all-False divergence
+mask: MuJoCo Warp does not reset a bad world, its NaNs stay in the state for the env to see).
+The arithmetic is Warp's float32, so a world agrees with `mj_step` to float32 rounding, not bit
+for bit (docs/warp.md derives the tolerance).
 
 What stays on the device between calls: the `mujoco_warp.Model` (with its per-world fields), the
 `mujoco_warp.Data` of all N worlds, the staging buffers and, on CUDA, one captured graph per
@@ -19,10 +20,11 @@ CUDA graph serves every subset), but only the n given rows are uploaded and retu
 worlds are put back to the state they had before the call, so a world outside the subset never
 drifts (a free-falling or runaway world would otherwise grow without bound between its calls).
 
-Per-world models: every `mujoco_warp.Model` field with a leading ``*`` axis (masses, inertias,
-actuator gains, gravcomp, subtree masses, invweight0, ...) can differ per world: a field that
-differs between the worlds' models gets an (N, ...) array on the device, filled from each world's
-MjModel. Any other difference (a structural field, an option, or a batched field turning
+Per-world plants (`set_plant`): every `mujoco_warp.Model` field with a leading ``*`` axis
+(masses, inertias, actuator gains, gravcomp, subtree masses, invweight0, ...) can differ per
+world: the given values are written into one scratch MjModel, mj_setConst derives the rest, and a
+field that then differs from the nominal model gets an (N, ...) array on the device, one row per
+world. Any other difference (a structural field, an option, or a batched field turning
 zero <-> nonzero, which changes flags MuJoCo Warp derives once from the first model) raises
 NotImplementedError.
 
@@ -32,9 +34,11 @@ ImportError with the install command when they are missing.
 
 from __future__ import annotations
 
+import copy
 import dataclasses
+import os
 import warnings
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from typing import Any
 
 import mujoco
@@ -341,9 +345,8 @@ class _Plan:
 class WarpBackend:
     """N worlds on MuJoCo Warp (float32; on a CUDA GPU, or on Warp's CPU device).
 
-    `models`: one MjModel shared by every world, or one per world (same structure; the values of
-    MuJoCo Warp's batched fields may differ, see the module docstring).
-    `nthread`: accepted for `RolloutBackend`'s signature and ignored (Warp picks its own threads).
+    `model`: the worlds' nominal model (per-world values: `set_plant`, see the module docstring).
+    `nthread`: accepted for `BatchBackend`'s signature and ignored (Warp picks its own threads).
     `device`: a Warp device ("cuda:0", "cpu", ...); None: Warp's default ("cuda:0" when there is
     a GPU, else "cpu").
     `nconmax`, `njmax`: MuJoCo Warp's contact and constraint-row capacities per world (None: a
@@ -356,7 +359,7 @@ class WarpBackend:
 
     def __init__(
         self,
-        models: mujoco.MjModel | Sequence[mujoco.MjModel],
+        model: mujoco.MjModel,
         num_worlds: int,
         nthread: int | None = None,
         device: str | None = None,
@@ -366,15 +369,14 @@ class WarpBackend:
     ) -> None:
         if quiet:
             wp.config.log_level = max(wp.config.log_level, wp.LOG_WARNING)
-        shared = isinstance(models, mujoco.MjModel)
         self.num_worlds = num_worlds
-        self.models = [models] * num_worlds if shared else list(models)
-        if len(self.models) != num_worlds:
-            raise ValueError(f"got {len(self.models)} models for {num_worlds} worlds")
         self.nthread = nthread
         self.device = wp.get_device(device) if device is not None else wp.get_preferred_device()
-        model = self.models[0]
-        self._reference = model
+        self._reference = copy.copy(model)  # the nominal values
+        self._scratch = copy.copy(model)  # where set_plant derives a world's constants
+        self._scratch_data = mujoco.MjData(self._scratch)
+        self._scratch_fields: set[str] = set()
+        self._pid = os.getpid()
         self.nstate = mujoco.mj_stateSize(model, FULLPHYSICS)
         self.nsensordata = model.nsensordata
         self.timestep = float(model.opt.timestep)
@@ -389,12 +391,8 @@ class WarpBackend:
         self._sizes = sizes
         self._nbody = model.nbody
 
-        differing: dict[str, None] = {}
-        for other in self.models[1:]:
-            differing.update(dict.fromkeys(_check_same_structure(model, other)))
-
         with wp.ScopedDevice(self.device):
-            self.model = mjw.put_model(model, batch_sizes=dict.fromkeys(differing, num_worlds))
+            self.model = mjw.put_model(model)
             data = mujoco.MjData(model)
             mujoco.mj_forward(model, data)  # every world starts valid: qpos0, unit quaternions
             nconmax, njmax = self._capacities(model, nconmax, njmax)
@@ -403,11 +401,6 @@ class WarpBackend:
 
         self._per_world: dict[str, np.ndarray] = {}  # host copies of the (N, ...) fields
         self._dirty: set[str] = set()
-        for name in differing:
-            self._batch_field(name)
-        for world, other in enumerate(self.models):
-            if other is not model:
-                self._write_row(world, other)
 
         self._saved = None  # the pre-call states of all worlds (subset calls only)
         self._stepped = None
@@ -442,7 +435,8 @@ class WarpBackend:
         host copy of it; the rows start as the reference model's."""
         array = getattr(self.model, name)
         if array.shape[0] != self.num_worlds:
-            values = np.broadcast_to(array.numpy(), (self.num_worlds, *array.shape[1:])).copy()
+            host = array.numpy()  # typed arrays (vec2, ...) have more numpy axes than Warp shape
+            values = np.broadcast_to(host, (self.num_worlds, *host.shape[1:])).copy()
             with wp.ScopedDevice(self.device):
                 array = wp.array(values, dtype=array.dtype, device=self.device)
             array._is_batched = True  # as mujoco_warp.put_model marks its batched fields
@@ -475,14 +469,21 @@ class WarpBackend:
         self._dirty.clear()
 
     # -- interface ----------------------------------------------------------------------------
-    def set_model(self, world: int, model: mujoco.MjModel) -> None:
-        """World `world` simulates `model` from now on (same structure, other values of MuJoCo
-        Warp's batched fields; NotImplementedError otherwise)."""
-        for name in _check_same_structure(self._reference, model):
+    def set_plant(self, world: int, fields: Mapping[str, np.ndarray]) -> None:
+        """World `world` simulates these values of MjModel fields (e.g. ``body_mass``) from its
+        next step on, with the constants mj_setConst derives from them (MuJoCo Warp's batched
+        fields only; NotImplementedError otherwise)."""
+        scratch, reference = self._scratch, self._reference
+        for name in self._scratch_fields:  # back to nominal, then this world's values
+            getattr(scratch, name)[...] = getattr(reference, name)
+        self._scratch_fields.update(fields)
+        for name, values in fields.items():
+            getattr(scratch, name)[...] = values
+        mujoco.mj_setConst(scratch, self._scratch_data)
+        for name in _check_same_structure(reference, scratch):
             if name not in self._per_world:
                 self._batch_field(name)
-        self.models[world] = model
-        self._write_row(world, model)
+        self._write_row(world, scratch)
 
     def step(
         self,
@@ -490,9 +491,10 @@ class WarpBackend:
         control: np.ndarray,
         control_spec: int = CTRL,
         worlds: np.ndarray | None = None,
-    ) -> tuple[np.ndarray, np.ndarray]:
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Step the worlds from `state` (n, nstate) with `control` (n, nstep, ncontrol) held per
-        step; returns the states (n, nstate) and sensor data (n, nsensordata) after the last step.
+        step; returns the states (n, nstate) and sensor data (n, nsensordata) after the last step
+        and (n,) False (MuJoCo Warp does not reset a diverged world: see the module docstring).
 
         States are FULLPHYSICS vectors (time s, qpos, qvel, act, history: MuJoCo's units and
         frames); `control` is ctrl (nu) and, with XFRC_APPLIED in `control_spec`, xfrc_applied
@@ -505,6 +507,12 @@ class WarpBackend:
         """
         if self._closed:
             raise RuntimeError("WarpBackend is closed")
+        if os.getpid() != self._pid:
+            raise RuntimeError(
+                "WarpBackend: this process was forked from the one that made the backend; "
+                "Warp's device state does not survive fork: make the env in the child, or use "
+                "the 'spawn' or 'forkserver' start method"
+            )
         if control_spec & ~(CTRL | XFRC_APPLIED):
             raise ValueError(
                 "WarpBackend: control_spec may hold only mjSTATE_CTRL and mjSTATE_XFRC_APPLIED"
@@ -567,7 +575,7 @@ class WarpBackend:
             time += self.timestep  # the same float64 additions as mj_step's
         states[:, 0] = time
         sensordata[:] = host["sensor_out"][:n, : self.nsensordata]
-        return states, sensordata
+        return states, sensordata, np.zeros(n, dtype=bool)
 
     def close(self) -> None:
         """Free the graphs and device buffers (the backend cannot step afterwards)."""

@@ -153,6 +153,7 @@ class TorpedoEnv(InertialEnv):
         "max_distance_m": 40.0,
     }
     mismatch_keys = (*MISMATCH_KEYS, "drag", "damping", "buoyancy")
+    plant_fields = (*InertialEnv.plant_fields, "body_gravcomp")
 
     def __init__(
         self,

@@ -12,7 +12,8 @@ registered as the env id's ``vector_entry_point``::
 How a step runs, with no Python loop over worlds:
 
 - **Physics**: a backend (`inertial_gym.envs.physics`) steps every world from the state vectors
-  the env keeps: `mujoco.rollout` on a thread pool ("cpu", float64) or MuJoCo Warp ("warp").
+  the env keeps: `mujoco.batch` on a thread pool ("cpu", float64) or MuJoCo Warp ("warp"). A
+  mismatched world's plant is the few values `InertialEnv.plant_fields` names, per world.
 - **Targets**: each world's target is tabulated at its step times (`TargetTrack`, the rows the
   single env reads too) and a step gathers one row per world.
 - **Observation, reward, termination**: `tracking_batch` and the vehicle's hooks on arrays with
@@ -26,7 +27,6 @@ over, about one world-step in a thousand.
 
 from __future__ import annotations
 
-import copy
 from typing import Any, ClassVar
 
 import gymnasium as gym
@@ -36,7 +36,7 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from inertial_gym.envs.base import INFO_KEYS, InertialEnv, tracking_batch
-from inertial_gym.envs.physics import CTRL, RolloutBackend, get_state, state_slices
+from inertial_gym.envs.physics import CTRL, BatchBackend, get_state, state_slices
 from inertial_gym.envs.targets import TABLE_STEPS, TARGET_SIZE, unpack_samples
 from inertial_gym.models.frames import (
     flip_rotation,
@@ -49,14 +49,14 @@ BACKENDS = ("cpu", "warp")
 
 
 def _make_backend(
-    name: str, models: Any, num_worlds: int, nthread: int | None, device: str | None
+    name: str, model: mujoco.MjModel, num_worlds: int, nthread: int | None, device: str | None
 ) -> Any:
     """The backend `name` (one of BACKENDS, checked by the env before anything is built)."""
     if name == "cpu":
-        return RolloutBackend(models, num_worlds, nthread=nthread)
+        return BatchBackend(model, num_worlds, nthread=nthread)
     from inertial_gym.envs.physics_warp import WarpBackend  # needs the "warp" extra
 
-    return WarpBackend(models, num_worlds, device=device)
+    return WarpBackend(model, num_worlds, device=device)
 
 
 class InertialVectorEnv(VectorEnv):
@@ -107,7 +107,7 @@ class InertialVectorEnv(VectorEnv):
         self._slices = state_slices(model)
         self._frame_skip = sampler.frame_skip
         self._timestep = model.opt.timestep
-        self._shared_model = not sampler.mismatch  # a mismatched plant needs a model per world
+        self._per_world_plant = bool(sampler.mismatch)
         self.backend = _make_backend(backend, model, n, nthread, device)
         self._state = np.zeros((n, self.backend.nstate))
         self._sensordata = np.zeros((n, model.nsensordata))
@@ -248,12 +248,14 @@ class InertialVectorEnv(VectorEnv):
         expected_time = before[:, self._slices["time"]][:, 0].copy()
         for _ in range(self._frame_skip):  # MuJoCo adds the timestep once per mj_step
             expected_time += self._timestep
-        state, sensordata = self._physics(before, self._sampler._action_to_ctrl(action), stepped)
+        state, sensordata, reset = self._physics(
+            before, self._sampler._action_to_ctrl(action), stepped
+        )
         self._state[sel] = state
         self._sensordata[sel] = sensordata
         self._steps[sel] += 1
         t, qpos, qvel = (state[:, self._slices[key]] for key in ("time", "qpos", "qvel"))
-        diverged = self._diverged(t[:, 0] == expected_time, qpos, qvel)
+        diverged = self._diverged(reset | (t[:, 0] != expected_time), qpos, qvel)
         sampler = self._sampler
         rows = self._target_rows(sel)
         sample = sampler._target_for_state(unpack_samples(rows), qpos, qvel)
@@ -280,20 +282,25 @@ class InertialVectorEnv(VectorEnv):
 
     def _physics(
         self, state: np.ndarray, ctrl: np.ndarray, worlds: np.ndarray | None
-    ) -> tuple[np.ndarray, np.ndarray]:
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """frame_skip steps of the worlds with `ctrl` held (a vehicle with state-dependent
-        forces refreshes them every step instead: `InertialEnv._substep_controls`)."""
+        forces refreshes them every step instead: `InertialEnv._substep_controls`); returns
+        the states, the sensor data and whether MuJoCo reset a world in a step."""
         hook = self._sampler._substep_controls
         if hook is None:
             control = np.repeat(ctrl[:, None, :], self._frame_skip, axis=1)
             return self.backend.step(state, control, CTRL, worlds)
+        reset = np.zeros(len(state), dtype=bool)
         for _ in range(self._frame_skip):
             qpos, qvel = state[:, self._slices["qpos"]], state[:, self._slices["qvel"]]
             plants = self._plant_arrays if worlds is None else self._plant_arrays[worlds]
             control, spec = hook(qpos, qvel, ctrl, plants)
-            state, sensordata = self.backend.step(state, control[:, None, :], spec, worlds)
+            state, sensordata, reset_now = self.backend.step(
+                state, control[:, None, :], spec, worlds
+            )
             state = state.copy()  # the backend reuses its output arrays
-        return state, sensordata
+            reset |= reset_now
+        return state, sensordata, reset
 
     def _target_rows(self, sel: slice | np.ndarray) -> np.ndarray:
         """Each stepped world's target row at its step (static targets: row 0)."""
@@ -314,11 +321,11 @@ class InertialVectorEnv(VectorEnv):
         self._rows[world] = track.rows
         self._row_start[world] = track.start
 
-    def _diverged(self, on_time: np.ndarray, qpos: np.ndarray, qvel: np.ndarray) -> np.ndarray:
-        """MuJoCo reset a world after a bad qpos/qvel/qacc (its time then went back: the
-        backends do not report MuJoCo's warnings), or the state left sane bounds."""
+    def _diverged(self, reset: np.ndarray, qpos: np.ndarray, qvel: np.ndarray) -> np.ndarray:
+        """MuJoCo reset a world after a bad qpos/qvel/qacc (the backend's warning counters, or
+        its clock went back), or the state left sane bounds: the single env's test."""
         sane = np.isfinite(qpos).all(axis=1) & (np.abs(qvel) < self._sampler.max_speed).all(axis=1)
-        return ~(sane & on_time)
+        return reset | ~sane
 
     # -- resets -----------------------------------------------------------------------------
     def _reset_world(self, i: int, seed: int | None, options: dict[str, Any]) -> dict[str, Any]:
@@ -338,8 +345,9 @@ class InertialVectorEnv(VectorEnv):
         self._row_start[i] = 0
         self._static[i] = track.static
         self._plant_arrays[i] = [sampler.plant[key] for key in sampler.mismatch_keys]
-        if not self._shared_model:
-            self.backend.set_model(i, copy.copy(sampler.model))
+        if self._per_world_plant:
+            model = sampler.model
+            self.backend.set_plant(i, {name: getattr(model, name) for name in sampler.plant_fields})
         return info
 
     def _reset_same_step(self, done: np.ndarray, infos: dict[str, Any]) -> dict[str, Any]:

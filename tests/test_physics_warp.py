@@ -1,4 +1,4 @@
-"""WarpBackend (MuJoCo Warp, float32, here on Warp's CPU device) against RolloutBackend (mj_step,
+"""WarpBackend (MuJoCo Warp, float32, here on Warp's CPU device) against BatchBackend (mj_step,
 float64): the same worlds, states and controls give the same states to float32 rounding.
 
 Tolerances (derived in docs/warp.md), with eps = 2**-23 ~ 1.2e-7 (float32), K = 40 steps (20 calls
@@ -23,7 +23,6 @@ file takes about 10 s.
 
 from __future__ import annotations
 
-import copy
 import importlib.util
 import sys
 from pathlib import Path
@@ -39,7 +38,7 @@ import inertial_gym.envs  # noqa: F401  (registers the env ids)
 from inertial_gym.envs.physics import (
     CTRL,
     XFRC_APPLIED,
-    RolloutBackend,
+    BatchBackend,
     get_state,
     state_slices,
 )
@@ -75,7 +74,7 @@ def _run(
     """(state, sensordata) after each call, copied (the backends reuse their output arrays)."""
     out = []
     for _ in range(calls):
-        state, sensordata = (a.copy() for a in backend.step(state, control, **kwargs))
+        state, sensordata, _ = (a.copy() for a in backend.step(state, control, **kwargs))
         out.append((state, sensordata))
     return out
 
@@ -136,7 +135,7 @@ def _assert_agree(model: mujoco.MjModel, reference: list[tuple], warp: list[tupl
 def test_agrees_with_rollout(name):
     model, state = _worlds(name)
     control = _controls(model, NUM_WORLDS)
-    reference = _run(RolloutBackend(model, NUM_WORLDS, nthread=0), state, control)
+    reference = _run(BatchBackend(model, NUM_WORLDS, nthread=1), state, control)
     backend = WarpBackend(model, NUM_WORLDS, device="cpu")
     _assert_agree(model, reference, _run(backend, state, control))
     backend.close()
@@ -157,7 +156,7 @@ def test_subset_and_external_forces():
     control = np.concatenate([ctrl, xfrc.reshape(2, NSTEP, -1)], axis=2)
     spec = CTRL | XFRC_APPLIED
     reference = _run(
-        RolloutBackend(model, NUM_WORLDS, nthread=0), state[worlds], control, 5, control_spec=spec
+        BatchBackend(model, len(worlds), nthread=1), state[worlds], control, 5, control_spec=spec
     )
     got = _run(backend, state[worlds], control, 5, control_spec=spec, worlds=worlds)
     _assert_agree(model, reference, got)
@@ -165,45 +164,67 @@ def test_subset_and_external_forces():
     backend.close()
 
 
-def _mismatched(model: mujoco.MjModel, mass: float, inertia: float, gain: float) -> mujoco.MjModel:
-    """A copy with the vehicle's mass and inertia and the motors' gains scaled (as envs do)."""
-    other = copy.deepcopy(model)
-    body = other.body("vehicle").id
-    other.body_mass[body] *= mass
-    other.body_inertia[body] *= inertia
-    other.actuator_gainprm[:, 0] *= gain
-    mujoco.mj_setConst(other, mujoco.MjData(other))
-    return other
+def _plant(model: mujoco.MjModel, mass: float, inertia: float, gain: float) -> dict:
+    """The plant fields of a world with the vehicle's mass and inertia and the motors' gains
+    scaled (as the envs' `mismatch` does)."""
+    body = model.body("vehicle").id
+    fields = {name: getattr(model, name).copy() for name in ("body_mass", "body_inertia")}
+    fields["body_mass"][body] *= mass
+    fields["body_inertia"][body] *= inertia
+    fields["actuator_gainprm"] = model.actuator_gainprm.copy()
+    fields["actuator_gainprm"][:, 0] *= gain
+    return fields
 
 
-def test_per_world_models():
-    """Per-world masses, inertias and gains (list of models, then set_model) match mj_step's."""
+def test_per_world_plants():
+    """Per-world masses, inertias and gains (set_plant, then set again) match mj_step's."""
     model, state = _worlds("Quadrotor")
-    models = [model, _mismatched(model, 1.3, 1.0, 1.0), _mismatched(model, 1.0, 1.5, 0.8), model]
     control = _controls(model, NUM_WORLDS)
-    backend = WarpBackend(models, NUM_WORLDS, device="cpu")
-    _assert_agree(
-        model,
-        _run(RolloutBackend(models, NUM_WORLDS, nthread=0), state, control, 5),
-        _run(backend, state, control, 5),
-    )
+    plants = {1: _plant(model, 1.3, 1.0, 1.0), 2: _plant(model, 1.0, 1.5, 0.8)}
+    backend = WarpBackend(model, NUM_WORLDS, device="cpu")
 
-    models[3] = _mismatched(model, 0.8, 1.2, 1.1)
-    backend.set_model(3, models[3])
-    _assert_agree(
-        model,
-        _run(RolloutBackend(models, NUM_WORLDS, nthread=0), state, control, 5),
-        _run(backend, state, control, 5),
-    )
+    def both_agree():
+        reference = BatchBackend(model, NUM_WORLDS, nthread=1)
+        for world, fields in plants.items():
+            reference.set_plant(world, fields)
+            backend.set_plant(world, fields)
+        _assert_agree(model, _run(reference, state, control, 5), _run(backend, state, control, 5))
 
-    flipped = copy.deepcopy(model)
-    flipped.body_gravcomp[flipped.body("vehicle").id] = 0.5  # zero -> nonzero: a derived flag
+    both_agree()
+    plants[3] = _plant(model, 0.8, 1.2, 1.1)
+    plants[1] = _plant(model, 1.0, 1.0, 1.0)  # back to nominal
+    both_agree()
+
+    gravcomp = model.body_gravcomp.copy()
+    gravcomp[model.body("vehicle").id] = 0.5  # zero -> nonzero: a flag MuJoCo Warp derives
     with pytest.raises(NotImplementedError, match="zero <-> nonzero"):
-        backend.set_model(0, flipped)
-    other_step = copy.deepcopy(model)
-    other_step.opt.timestep *= 2
-    with pytest.raises(NotImplementedError, match=r"opt\.timestep"):
-        WarpBackend([model, other_step], 2, device="cpu")
+        backend.set_plant(0, {"body_gravcomp": gravcomp})
+    with pytest.raises(NotImplementedError, match="geom_type"):
+        backend.set_plant(0, {"geom_type": np.zeros_like(model.geom_type)})  # structure
+    backend.close()
+
+
+def test_forked_child_gets_a_clear_error():
+    """Warp's device state does not survive fork: the child's step says so at once."""
+    import multiprocessing
+
+    model, state = _worlds("Quadrotor")
+    backend = WarpBackend(model, NUM_WORLDS, device="cpu")
+    backend.step(state, _controls(model, NUM_WORLDS))
+
+    def child(queue):
+        try:
+            backend.step(state, _controls(model, NUM_WORLDS))
+            queue.put("stepped")
+        except RuntimeError as error:
+            queue.put(str(error))
+
+    queue = multiprocessing.get_context("fork").Queue()
+    process = multiprocessing.get_context("fork").Process(target=child, args=(queue,))
+    process.start()
+    process.join(60)
+    assert not process.is_alive()
+    assert "forked" in queue.get(timeout=5)
     backend.close()
 
 
