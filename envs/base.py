@@ -20,9 +20,10 @@ import mujoco
 import numpy as np
 from gymnasium import spaces, utils
 from gymnasium.envs.mujoco.mujoco_env import MujocoEnv
+from gymnasium.error import ResetNeeded
 
 from inertial_gym.controllers.base import OBSERVATION_DIM, TrackingObservation, pack_observation
-from inertial_gym.envs.physics import DIVERGENCE_WARNINGS
+from inertial_gym.envs.physics import DIVERGENCE_WARNINGS, FULLPHYSICS, get_state
 from inertial_gym.envs.targets import TargetSample, TargetTrack
 from inertial_gym.models import so3
 from inertial_gym.models.frames import (
@@ -77,7 +78,10 @@ def check_mismatch(
         raise ValueError(f"unknown mismatch keys {sorted(unknown)}; known: {list(keys)}")
     checked: dict[str, float | tuple[float, float]] = {}
     for key, value in mismatch.items():
-        values = np.atleast_1d(np.asarray(value, dtype=float))
+        try:
+            values = np.atleast_1d(np.asarray(value, dtype=float))
+        except (TypeError, ValueError):
+            values = np.array([np.nan])  # not numbers: the error below names the key
         if values.shape not in ((1,), (2,)) or not np.all(np.isfinite(values) & (values > 0)):
             raise ValueError(
                 f"mismatch[{key!r}] must be a positive factor or a (low, high) range, got {value!r}"
@@ -86,6 +90,68 @@ def check_mismatch(
             raise ValueError(f"mismatch[{key!r}] range must have low <= high, got {value!r}")
         checked[key] = float(values[0]) if values.shape == (1,) else (values[0], values[1])
     return checked
+
+
+def check_number(name: str, value: Any, *, low: float = 0.0, inclusive: bool = False) -> float:
+    """`value` as a float if it is a finite real number above `low` (or equal, `inclusive`);
+    otherwise TypeError (not a real number) or ValueError naming the argument `name`."""
+    if isinstance(value, bool) or not isinstance(value, int | float | np.integer | np.floating):
+        raise TypeError(f"{name} must be a real number, got {type(value).__name__} {value!r}")
+    value = float(value)
+    if not (math.isfinite(value) and (value >= low if inclusive else value > low)):
+        bound = "" if low == -math.inf else f" >= {low}" if inclusive else f" > {low}"
+        raise ValueError(f"{name} must be a finite number{bound}, got {value!r}")
+    return value
+
+
+def check_integer(name: str, value: Any, *, low: int = 1) -> int:
+    """`value` as an int if it is an integer (not a bool) >= `low`; TypeError or ValueError
+    naming the argument `name` otherwise."""
+    if isinstance(value, bool) or not isinstance(value, int | np.integer):
+        raise TypeError(f"{name} must be an integer, got {type(value).__name__} {value!r}")
+    if value < low:
+        raise ValueError(f"{name} must be an integer >= {low}, got {value!r}")
+    return int(value)
+
+
+def check_params(params: Any, params_class: type) -> Any:
+    """The vehicle's `params`: an instance of `params_class`, or None for the nominal ones."""
+    if params is None:
+        return params_class()
+    if not isinstance(params, params_class):
+        raise TypeError(
+            f"params must be a {params_class.__name__} or None, got {type(params).__name__}"
+        )
+    return params
+
+
+def check_reward_weights(weights: Any) -> dict[str, float]:
+    """`reward_weights` (None or {name: finite number}, names from DEFAULT_REWARD_WEIGHTS)
+    merged over the defaults."""
+    if weights is None:
+        return dict(DEFAULT_REWARD_WEIGHTS)
+    if not isinstance(weights, dict):
+        raise TypeError(f"reward_weights must be a dict or None, got {type(weights).__name__}")
+    unknown = set(weights) - set(DEFAULT_REWARD_WEIGHTS)
+    if unknown:
+        raise ValueError(
+            f"unknown reward weights {sorted(unknown, key=str)}; "
+            f"known: {sorted(DEFAULT_REWARD_WEIGHTS)}"
+        )
+    checked = {
+        key: check_number(f"reward_weights[{key!r}]", value, low=-math.inf)
+        for key, value in weights.items()
+    }
+    return {**DEFAULT_REWARD_WEIGHTS, **checked}
+
+
+def as_real_array(values: Any, name: str) -> np.ndarray:
+    """`values` as a float64 array if they are real numbers (bools, ints, floats); TypeError
+    for complex, strings or objects (no silent cast)."""
+    a = np.asarray(values)
+    if a.dtype.kind not in "biuf":
+        raise TypeError(f"{name} must hold real numbers, got dtype {a.dtype}")
+    return a.astype(np.float64, copy=False)
 
 
 def _check_display(render_mode: str | None) -> None:
@@ -210,22 +276,28 @@ class InertialEnv(MujocoEnv, utils.EzPickle):
     ) -> None:
         self._check_scenario(scenario)
         self.mismatch = check_mismatch(mismatch, self.mismatch_keys)
-        _check_display(render_mode)
-        unknown = set(reward_weights or {}) - set(DEFAULT_REWARD_WEIGHTS)
-        if unknown:
+        frame_skip = check_integer("frame_skip", frame_skip)
+        width, height = check_integer("width", width), check_integer("height", height)
+        if render_mode is not None and render_mode not in type(self).metadata["render_modes"]:
             raise ValueError(
-                f"unknown reward weights {sorted(unknown)}; known: {sorted(DEFAULT_REWARD_WEIGHTS)}"
+                f"unknown render_mode {render_mode!r}; choose one of "
+                f"{type(self).metadata['render_modes']} or None"
             )
+        _check_display(render_mode)
         self.scenario = scenario
-        self.reward_weights = {**DEFAULT_REWARD_WEIGHTS, **(reward_weights or {})}
-        self.success_position_m = success_position_m
-        self.success_attitude_rad = success_attitude_rad
-        self.max_distance_m = max_distance_m
+        self.reward_weights = check_reward_weights(reward_weights)
+        self.success_position_m = check_number("success_position_m", success_position_m)
+        self.success_attitude_rad = check_number("success_attitude_rad", success_attitude_rad)
+        self.max_distance_m = check_number("max_distance_m", max_distance_m)
         self._prebuilt_model = model
         fps = int(np.round(1.0 / (model.opt.timestep * frame_skip)))
         self.metadata = {**type(self).metadata, "render_fps": fps}
         observation_space = spaces.Box(-np.inf, np.inf, (OBSERVATION_DIM,), np.float64)
         if camera_name is not None:
+            if not isinstance(camera_name, str):
+                raise TypeError(
+                    f"camera_name must be a camera's name or None, got {type(camera_name).__name__}"
+                )
             try:
                 model.camera(camera_name)
             except KeyError as error:  # MuJoCo's message lists the valid names
@@ -243,6 +315,7 @@ class InertialEnv(MujocoEnv, utils.EzPickle):
         self._target_mocap = int(self.model.body("target").mocapid[0])
         self._target: Any = None
         self._track: TargetTrack | None = None
+        self._task_rng_state: dict[str, Any] | None = None  # the generator before the task draw
         self._steps = 0  # env steps since the reset: the row of the target's track
         try:
             self._contact_sensor: int | None = int(self.model.sensor(CONTACT_SENSOR).adr[0])
@@ -328,6 +401,7 @@ class InertialEnv(MujocoEnv, utils.EzPickle):
         self._check_scenario(options.get("scenario", self.scenario))
 
     def reset_model(self) -> np.ndarray:
+        self._task_rng_state = self.np_random.bit_generator.state  # a copy: see __getstate__
         start, self._target = self._sample_task(self._episode_scenario)
         self._set_plant(self._sample_plant())  # after the task: the same seed, the same task
         qpos, qvel = state_to_mujoco(start)
@@ -344,6 +418,8 @@ class InertialEnv(MujocoEnv, utils.EzPickle):
         return {**self._info(diverged=False, crashed=False, far=False), "plant": dict(self.plant)}
 
     def step(self, action: np.ndarray):
+        if self._track is None:
+            raise ResetNeeded("Cannot call env.step() before calling env.reset()")
         action = self._check_action(action)
         # MujocoEnv.do_simulation only re-checks the control's shape, which _check_action and
         # _action_to_ctrl already fix
@@ -361,6 +437,48 @@ class InertialEnv(MujocoEnv, utils.EzPickle):
         if self.render_mode == "human":
             self.render()
         return obs, reward, diverged or crashed or far, False, info
+
+    # -- copies (copy.deepcopy, pickle) ----------------------------------------------------------
+    def __getstate__(self) -> dict[str, Any]:
+        """The constructor's arguments (EzPickle) and, in mid-episode, the episode: the physics
+        state, the plant, the step count, the random generator before and after the task was
+        drawn (the target is drawn again from it: a target holds functions, which pickle cannot
+        carry). A copy's next step is then the original's, bit for bit."""
+        state = utils.EzPickle.__getstate__(self)
+        if self._track is not None:
+            state["_episode"] = {
+                "physics": get_state(self.model, self.data),
+                "scenario": self._episode_scenario,
+                "task_rng": self._task_rng_state,
+                "rng": self.np_random.bit_generator.state,
+                "plant": dict(self.plant),
+                "steps": self._steps,
+                "errors": self._errors,
+                "last_obs": self._last_obs.copy(),
+            }
+        return state
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        state = dict(state)
+        episode = state.pop("_episode", None)
+        utils.EzPickle.__setstate__(self, state)
+        if episode is None:
+            return
+        bit_generator = getattr(np.random, episode["rng"]["bit_generator"])()
+        self._np_random = np.random.Generator(bit_generator)
+        bit_generator.state = episode["task_rng"]
+        self._task_rng_state = episode["task_rng"]
+        self._episode_scenario = episode["scenario"]
+        _, self._target = self._sample_task(self._episode_scenario)
+        bit_generator.state = episode["rng"]
+        self._set_plant(episode["plant"])
+        mujoco.mj_setState(self.model, self.data, episode["physics"], FULLPHYSICS)
+        mujoco.mj_forward(self.model, self.data)
+        self._warnings_at_reset = self._divergence_warning_count()
+        self._track = TargetTrack(self._target, self.model.opt.timestep, self.frame_skip)
+        self._steps = episode["steps"]
+        self._observe(self._target_sample())  # the target marker
+        self._errors, self._last_obs = episode["errors"], episode["last_obs"]
 
     # -- model mismatch -------------------------------------------------------------------------
     def _sample_plant(self) -> dict[str, float]:
@@ -388,12 +506,12 @@ class InertialEnv(MujocoEnv, utils.EzPickle):
 
     # -- helpers --------------------------------------------------------------------------------
     def _check_scenario(self, scenario: str) -> None:
-        if scenario not in self.scenarios:
+        if not isinstance(scenario, str) or scenario not in self.scenarios:
             raise ValueError(f"unknown scenario {scenario!r}; choose one of {self.scenarios}")
 
     def _check_action(self, action: np.ndarray) -> np.ndarray:
         """Reject wrong shapes and non-finite values before touching the state; clip to [-1, 1]."""
-        a = np.asarray(action, dtype=np.float64)
+        a = as_real_array(action, "action")
         if a.shape != self.action_space.shape:
             raise ValueError(f"action must have shape {self.action_space.shape}, got {a.shape}")
         if not np.isfinite(a).all():

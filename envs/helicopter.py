@@ -7,7 +7,7 @@ from typing import Any, ClassVar
 import numpy as np
 
 from inertial_gym.controllers.helicopter import LoopPath
-from inertial_gym.envs.base import InertialEnv
+from inertial_gym.envs.base import InertialEnv, check_integer, check_number, check_params
 from inertial_gym.envs.targets import TrajectoryTarget
 from inertial_gym.envs.vector import InertialVectorEnv
 from inertial_gym.models import so3
@@ -131,9 +131,9 @@ class HelicopterEnv(InertialEnv):
         start_offset_m: float = 2.0,
         **kwargs: Any,
     ) -> None:
-        self.params = params or HelicopterParams()
-        self.n_loops = n_loops
-        self.start_offset_m = start_offset_m
+        self.params = check_params(params, HelicopterParams)
+        self.n_loops = check_integer("n_loops", n_loops)
+        self.start_offset_m = check_number("start_offset_m", start_offset_m, inclusive=True)
         self._u_low = np.asarray(self.params.u_low)
         self._u_span = np.asarray(self.params.u_high) - self._u_low
         self.path: LoopPath | None = None

@@ -6,7 +6,7 @@ from typing import Any
 
 import numpy as np
 
-from inertial_gym.envs.base import InertialEnv
+from inertial_gym.envs.base import InertialEnv, check_number, check_params
 from inertial_gym.envs.targets import TrajectoryTarget, docking_attitude, docking_platform
 from inertial_gym.envs.vector import InertialVectorEnv
 from inertial_gym.models import so3
@@ -113,8 +113,8 @@ class HexarotorEnv(InertialEnv):
         start_offset_m: float = 2.0,
         **kwargs: Any,
     ) -> None:
-        self.params = params or HexarotorParams()
-        self.start_offset_m = start_offset_m
+        self.params = check_params(params, HexarotorParams)
+        self.start_offset_m = check_number("start_offset_m", start_offset_m, inclusive=True)
         super().__init__(
             build_model(self.params),
             XML_PATH,

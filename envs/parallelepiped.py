@@ -6,7 +6,7 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-from inertial_gym.envs.base import InertialEnv
+from inertial_gym.envs.base import InertialEnv, check_params
 from inertial_gym.envs.targets import StaticTarget
 from inertial_gym.envs.vector import InertialVectorEnv
 from inertial_gym.models import so3
@@ -93,7 +93,7 @@ class ParallelepipedEnv(InertialEnv):
         params: ParallelepipedParams | None = None,
         **kwargs: Any,
     ) -> None:
-        self.params = params or ParallelepipedParams()
+        self.params = check_params(params, ParallelepipedParams)
         super().__init__(build_model(self.params), XML_PATH, {"params": params}, **kwargs)
 
     def _action_to_ctrl(self, action: np.ndarray) -> np.ndarray:

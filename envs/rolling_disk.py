@@ -6,7 +6,7 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-from inertial_gym.envs.base import InertialEnv
+from inertial_gym.envs.base import InertialEnv, check_number, check_params
 from inertial_gym.envs.targets import TargetSample, TrajectoryTarget
 from inertial_gym.envs.vector import InertialVectorEnv
 from inertial_gym.models import so3
@@ -123,10 +123,10 @@ class RollingDiskEnv(InertialEnv):
         max_lean_rad: float = 1.0,
         **kwargs: Any,
     ) -> None:
-        self.params = params or RollingDiskParams()
-        self.start_offset_m = start_offset_m
-        self.book_offset_m = book_offset_m
-        self.max_lean_rad = max_lean_rad
+        self.params = check_params(params, RollingDiskParams)
+        self.start_offset_m = check_number("start_offset_m", start_offset_m, inclusive=True)
+        self.book_offset_m = check_number("book_offset_m", book_offset_m, inclusive=True)
+        self.max_lean_rad = check_number("max_lean_rad", max_lean_rad)
         super().__init__(
             build_model(self.params),
             XML_PATH,

@@ -48,8 +48,13 @@ def make_sb3_vec_env(env_id: str, num_envs: int, **kwargs: Any) -> SB3VecEnv:
 class SB3VecEnv(VecEnv):
     """An `InertialVectorEnv` (with ``autoreset_mode=SAME_STEP``) as an SB3 `VecEnv`.
 
-    The worlds share one single env (the batched env's sampler): `get_attr`, `set_attr` and
-    `env_method` reach it, and every index answers alike. Rendering shows world 0.
+    Per env and per index, as SB3's `DummyVecEnv` of single envs answers (tested against it):
+    `get_attr` and `set_attr` reach each world's ``plant``, ``reward_weights`` and task limits
+    (`InertialVectorEnv.PER_WORLD_ATTRIBUTES`); other attributes are shared by all worlds, so
+    every index answers alike and a set must name every index. `env_method` runs the single
+    env's method on each world's episode (`InertialVectorEnv.call_world`). `set_options` gives
+    each world its own reset options. Observations keep the observation space's float64.
+    Rendering shows world 0.
     """
 
     def __init__(self, envs: gym.vector.VectorEnv) -> None:
@@ -67,12 +72,20 @@ class SB3VecEnv(VecEnv):
 
     def reset(self) -> np.ndarray:
         seeds = None if all(s is None for s in self._seeds) else list(self._seeds)
-        options = self._options[0] if self._options and self._options[0] else None
-        obs, info = self.envs.reset(seed=seeds, options=options)
-        self.reset_infos = _split(info, np.ones(self.num_envs, dtype=bool), self.num_envs)
+        options = [dict(o) if o else {} for o in self._options] or [{}] * self.num_envs
+        self.reset_infos = [{} for _ in range(self.num_envs)]
+        obs = None
+        for group in _same_options(options):  # one batched reset per distinct options
+            mask = np.zeros(self.num_envs, dtype=bool)
+            mask[group] = True
+            opts = {**options[group[0]], "reset_mask": mask}
+            obs, info = self.envs.reset(seed=seeds, options=opts)
+            for i, world_info in enumerate(_split(info, mask, self.num_envs)):
+                if mask[i]:
+                    self.reset_infos[i] = world_info
         self._reset_seeds()
         self._reset_options()
-        return obs.astype(np.float32)
+        return obs
 
     def step_async(self, actions: np.ndarray) -> None:
         self._actions = actions
@@ -85,9 +98,9 @@ class SB3VecEnv(VecEnv):
             final = _split(info["final_info"], dones, self.num_envs)
             for i in np.flatnonzero(dones):
                 infos[i] = final[i]
-                infos[i]["terminal_observation"] = info["final_obs"][i].astype(np.float32)
+                infos[i]["terminal_observation"] = info["final_obs"][i]
                 infos[i]["TimeLimit.truncated"] = bool(truncated[i] and not terminated[i])
-        return obs.astype(np.float32), rewards.astype(np.float32), dones, infos
+        return obs, rewards.astype(np.float32), dones, infos
 
     def close(self) -> None:
         self.envs.close()
@@ -99,16 +112,16 @@ class SB3VecEnv(VecEnv):
         return self.envs.render()
 
     def get_attr(self, attr_name: str, indices: VecEnvIndices = None) -> list[Any]:
-        return [getattr(self.envs.sampler, attr_name)] * len(self._get_indices(indices))
+        return self.envs.get_world_attr(attr_name, list(self._get_indices(indices)))
 
     def set_attr(self, attr_name: str, value: Any, indices: VecEnvIndices = None) -> None:
-        setattr(self.envs.sampler, attr_name, value)
+        self.envs.set_world_attr(attr_name, value, list(self._get_indices(indices)))
 
     def env_method(
         self, method_name: str, *method_args: Any, indices: VecEnvIndices = None, **kwargs: Any
     ) -> list[Any]:
-        result = getattr(self.envs.sampler, method_name)(*method_args, **kwargs)
-        return [result] * len(self._get_indices(indices))
+        worlds = list(self._get_indices(indices))
+        return self.envs.call_world(method_name, worlds, *method_args, **kwargs)
 
     def env_is_wrapped(
         self, wrapper_class: type[gym.Wrapper], indices: VecEnvIndices = None
@@ -142,6 +155,19 @@ class VecResidualAction(VecEnvWrapper):
         obs, rewards, dones, infos = self.venv.step_wait()
         self._obs = obs
         return obs, rewards, dones, infos
+
+
+def _same_options(options: list[dict[str, Any]]) -> list[list[int]]:
+    """The worlds grouped by equal reset options, in order of first appearance."""
+    groups: list[tuple[dict[str, Any], list[int]]] = []
+    for i, opts in enumerate(options):
+        for value, worlds in groups:
+            if value == opts:
+                worlds.append(i)
+                break
+        else:
+            groups.append((opts, [i]))
+    return [worlds for _, worlds in groups]
 
 
 def _split(info: dict[str, Any], worlds: np.ndarray, n: int) -> list[dict[str, Any]]:

@@ -6,7 +6,7 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-from inertial_gym.envs.base import MISMATCH_KEYS, InertialEnv
+from inertial_gym.envs.base import MISMATCH_KEYS, InertialEnv, check_number, check_params
 from inertial_gym.envs.physics import CTRL, XFRC_APPLIED
 from inertial_gym.envs.targets import TrajectoryTarget
 from inertial_gym.envs.vector import InertialVectorEnv
@@ -161,8 +161,8 @@ class TorpedoEnv(InertialEnv):
         start_offset_m: float = 4.0,
         **kwargs: Any,
     ) -> None:
-        self.params = params or TorpedoParams()
-        self.start_offset_m = start_offset_m
+        self.params = check_params(params, TorpedoParams)
+        self.start_offset_m = check_number("start_offset_m", start_offset_m, inclusive=True)
         self._hull_factors = (1.0, 1.0)
         self._hull_gains = hull_gains(self.params)
         super().__init__(

@@ -27,6 +27,7 @@ over, about one world-step in a thousand.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from typing import Any, ClassVar
 
 import gymnasium as gym
@@ -35,7 +36,14 @@ import numpy as np
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
-from inertial_gym.envs.base import INFO_KEYS, InertialEnv, tracking_batch
+from inertial_gym.envs.base import (
+    INFO_KEYS,
+    InertialEnv,
+    as_real_array,
+    check_number,
+    check_reward_weights,
+    tracking_batch,
+)
 from inertial_gym.envs.physics import CTRL, BatchBackend, get_state, state_slices
 from inertial_gym.envs.targets import TABLE_STEPS, TARGET_SIZE, unpack_samples
 from inertial_gym.models.frames import (
@@ -46,6 +54,12 @@ from inertial_gym.models.frames import (
 )
 
 BACKENDS = ("cpu", "warp")
+TASK_LIMITS = ("success_position_m", "success_attitude_rad", "max_distance_m")
+PER_WORLD_ATTRIBUTES = frozenset({"plant", "reward_weights", *TASK_LIMITS})
+"""The single-env attributes a batched env keeps per world (`get_world_attr`); ``plant`` is
+drawn at each reset (`mismatch`) and read-only."""
+READ_ONLY_ATTRIBUTES = frozenset({"plant", "frame_skip", "mismatch", "model", "data", "params"})
+"""Attributes a batched env fixed at construction (its backend and arrays depend on them)."""
 
 
 def _make_backend(
@@ -122,7 +136,8 @@ class InertialVectorEnv(VectorEnv):
         self._plant_arrays = np.ones((n, len(sampler.mismatch_keys)))
         self._needs_reset = np.zeros(n, dtype=bool)
         self._world_index = np.arange(n)
-        self._weights = sampler.reward_weights
+        self._weights = {key: np.full(n, w) for key, w in sampler.reward_weights.items()}
+        self._limits = {name: np.full(n, getattr(sampler, name)) for name in TASK_LIMITS}
         self._all_true = np.ones(n, dtype=bool)
 
     # -- the single env's face --------------------------------------------------------------
@@ -142,6 +157,55 @@ class InertialVectorEnv(VectorEnv):
         keys = self._sampler.mismatch_keys
         return [dict(zip(keys, row.tolist(), strict=True)) for row in self._plant_arrays]
 
+    # -- per-world attributes and methods (what SB3's VecEnv asks of each env) -----------------
+    def get_world_attr(self, name: str, worlds: Sequence[int]) -> list[Any]:
+        """Attribute `name` of each world as its single env would answer: ``plant`` and the
+        `PER_WORLD_ATTRIBUTES` per world; any other attribute is one all worlds share (the
+        sampler's: ``scenario``, ``params``, ``frame_skip``, ``mismatch``, ...)."""
+        if name == "plant":
+            plants = self.plants
+            return [plants[i] for i in worlds]
+        if name == "reward_weights":
+            return [{k: float(w[i]) for k, w in self._weights.items()} for i in worlds]
+        if name in TASK_LIMITS:
+            return [float(self._limits[name][i]) for i in worlds]
+        value = getattr(self._sampler, name)
+        return [value] * len(worlds)
+
+    def set_world_attr(self, name: str, value: Any, worlds: Sequence[int]) -> None:
+        """Set attribute `name` of the worlds `worlds`, checked as the single env's constructor
+        checks it: the `PER_WORLD_ATTRIBUTES` per world; a shared attribute only for all worlds
+        at once (it is the sampler's: the worlds' next resets read it)."""
+        worlds = list(worlds)
+        if name == "reward_weights":
+            checked = check_reward_weights(value)
+            for key, w in checked.items():
+                self._weights[key][worlds] = w
+        elif name in TASK_LIMITS:
+            self._limits[name][worlds] = check_number(name, value)
+        elif name in READ_ONLY_ATTRIBUTES:
+            raise AttributeError(
+                f"{name} of a batched env is fixed at construction; make a new env to change it"
+            )
+        elif sorted(set(worlds)) != list(range(self.num_envs)):
+            raise ValueError(
+                f"{name} is shared by all worlds of a batched env: set it for every index, or "
+                f"set one of the per-world attributes {sorted(PER_WORLD_ATTRIBUTES)}"
+            )
+        else:
+            setattr(self._sampler, name, value)
+
+    def call_world(self, name: str, worlds: Sequence[int], *args: Any, **kwargs: Any) -> list:
+        """Call the single env's method `name` on each world in turn: the sampler takes the
+        world's episode (state, plant, target, step count, generator, task limits), runs the
+        method, and the world takes back whatever it changed."""
+        results = []
+        for i in worlds:
+            self._load_world(int(i))
+            results.append(getattr(self._sampler, name)(*args, **kwargs))
+            self._store_world(int(i))
+        return results
+
     # -- Gymnasium VectorEnv API ------------------------------------------------------------
     def reset(
         self,
@@ -157,15 +221,8 @@ class InertialVectorEnv(VectorEnv):
         options = dict(options or {})
         mask = options.pop("reset_mask", None)
         worlds = self._world_index if mask is None else np.flatnonzero(self._check_mask(mask))
-        if seed is None:
-            seeds: list[int | None] = [None] * self.num_envs
-        elif isinstance(seed, int | np.integer):
-            seeds = [int(seed) + i for i in range(self.num_envs)]
-        else:
-            seeds = list(seed)
-            if len(seeds) != self.num_envs:
-                raise ValueError(f"expected {self.num_envs} seeds, got {len(seeds)}")
-        self._sampler._check_reset_options(options)  # fail before any world changes
+        seeds = self._check_seeds(seed)  # every check before any world changes
+        self._sampler._check_reset_options(options)
         infos: dict[str, Any] = {}
         for i in worlds:
             infos = self._add_info(infos, self._reset_world(int(i), seeds[i], options), int(i))
@@ -194,8 +251,8 @@ class InertialVectorEnv(VectorEnv):
             "time": self._state[:, self._slices["time"]][:, 0].copy(),
             "position_error": self._errors[:, 0].copy(),
             "attitude_error": self._errors[:, 1].copy(),
-            "is_success": (self._errors[:, 0] < self._sampler.success_position_m)
-            & (self._errors[:, 1] < self._sampler.success_attitude_rad),
+            "is_success": (self._errors[:, 0] < self._limits["success_position_m"])
+            & (self._errors[:, 1] < self._limits["success_attitude_rad"]),
             **info_arrays,
         }
         for key in INFO_KEYS:
@@ -260,10 +317,13 @@ class InertialVectorEnv(VectorEnv):
         rows = self._target_rows(sel)
         sample = sampler._target_for_state(unpack_samples(rows), qpos, qvel)
         obs, reward, errors = tracking_batch(
-            state_from_mujoco(qpos[:, :7], qvel[:, :6]), sample, action, self._weights
+            state_from_mujoco(qpos[:, :7], qvel[:, :6]),
+            sample,
+            action,
+            {key: w[sel] for key, w in self._weights.items()},
         )
         crashed = sampler._crashed_state(qpos, qvel, sensordata)
-        far = errors[:, 0] > sampler.max_distance_m
+        far = errors[:, 0] > self._limits["max_distance_m"][sel]
         if diverged.any():  # keep the last sane observation and errors, as the single env
             obs[diverged] = self._obs[sel][diverged]
             errors[diverged] = self._errors[sel][diverged]
@@ -332,23 +392,45 @@ class InertialVectorEnv(VectorEnv):
         """Reset world i through the sampler with the world's own generator; returns its info."""
         sampler = self._sampler
         sampler._np_random = self._rngs[i]
-        obs, info = sampler.reset(seed=seed, options=options or None)
+        _, info = sampler.reset(seed=seed, options=options or None)
+        self._store_world(i)
+        return info
+
+    def _store_world(self, i: int) -> None:
+        """World i takes the sampler's episode (after a reset or a call on the sampler)."""
+        sampler = self._sampler
         self._rngs[i] = sampler._np_random
         self._state[i] = get_state(sampler.model, sampler.data)
         self._sensordata[i] = sampler.data.sensordata
-        self._obs[i] = obs
+        self._obs[i] = sampler._last_obs
         self._errors[i] = sampler._errors
-        self._steps[i] = 0
+        self._steps[i] = sampler._steps
         track = sampler._track
         self._tracks[i] = track
         self._rows[i] = track.rows
-        self._row_start[i] = 0
+        self._row_start[i] = track.start
         self._static[i] = track.static
         self._plant_arrays[i] = [sampler.plant[key] for key in sampler.mismatch_keys]
         if self._per_world_plant:
             model = sampler.model
             self.backend.set_plant(i, {name: getattr(model, name) for name in sampler.plant_fields})
-        return info
+
+    def _load_world(self, i: int) -> None:
+        """The sampler takes world i's episode, as if it had run it (see `call_world`)."""
+        sampler, model, data = self._sampler, self._sampler.model, self._sampler.data
+        sampler._np_random = self._rngs[i]
+        sampler._set_plant(self.plants[i])
+        mujoco.mj_setState(model, data, self._state[i], mujoco.mjtState.mjSTATE_FULLPHYSICS)
+        mujoco.mj_forward(model, data)
+        sampler._warnings_at_reset = sampler._divergence_warning_count()
+        sampler._track = self._tracks[i]
+        sampler._target = None if sampler._track is None else sampler._track.target
+        sampler._steps = int(self._steps[i])
+        sampler._errors = tuple(self._errors[i].tolist())
+        sampler._last_obs = self._obs[i].copy()
+        sampler.reward_weights = self.get_world_attr("reward_weights", [i])[0]
+        for name in TASK_LIMITS:
+            setattr(sampler, name, float(self._limits[name][i]))
 
     def _reset_same_step(self, done: np.ndarray, infos: dict[str, Any]) -> dict[str, Any]:
         """SAME_STEP: the ended worlds' final observation and info, then their reset."""
@@ -367,13 +449,35 @@ class InertialVectorEnv(VectorEnv):
     # -- checks -----------------------------------------------------------------------------
     def _check_actions(self, actions: np.ndarray) -> np.ndarray:
         """Reject wrong shapes and non-finite values before any world moves; clip to [-1, 1]."""
-        a = np.asarray(actions, dtype=np.float64)
+        a = as_real_array(actions, "actions")
         if a.shape != self.action_space.shape:
             raise ValueError(f"actions must have shape {self.action_space.shape}, got {a.shape}")
         if not np.isfinite(a).all():
             bad = sorted(set(np.flatnonzero(~np.isfinite(a).all(axis=1)).tolist()))
             raise ValueError(f"actions must be finite; not finite for worlds {bad[:10]}")
         return a.clip(-1.0, 1.0)
+
+    def _check_seeds(self, seed: Any) -> list[int | None]:
+        """One seed per world: None, an int (world i: seed + i) or a list of N ints or Nones;
+        every seed a non-negative int (not a bool), as numpy's generators take."""
+        if seed is None:
+            return [None] * self.num_envs
+        if isinstance(seed, int | np.integer) and not isinstance(seed, bool):
+            seeds: list[Any] = [int(seed) + i for i in range(self.num_envs)]
+        elif isinstance(seed, list | tuple | np.ndarray):
+            seeds = list(seed)
+            if len(seeds) != self.num_envs:
+                raise ValueError(f"expected {self.num_envs} seeds, got {len(seeds)}")
+        else:
+            raise TypeError(f"seed must be None, an int or a list of ints, got {seed!r}")
+        for i, s in enumerate(seeds):
+            if s is None:
+                continue
+            if isinstance(s, bool) or not isinstance(s, int | np.integer):
+                raise TypeError(f"seed of world {i} must be an int or None, got {s!r}")
+            if s < 0:
+                raise ValueError(f"seed of world {i} must be >= 0, got {s}")
+        return [None if s is None else int(s) for s in seeds]
 
     def _check_mask(self, mask: Any) -> np.ndarray:
         mask = np.asarray(mask)

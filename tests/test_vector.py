@@ -219,7 +219,7 @@ def test_sb3_adapter_trains_and_reports_episode_ends():
     assert isinstance(venv, SB3VecEnv)
     venv.seed(3)
     obs = venv.reset()
-    assert obs.shape == (8, 33) and obs.dtype == np.float32
+    assert obs.shape == (8, 33) and obs.dtype == venv.observation_space.dtype == np.float64
     for _ in range(20):
         obs, rewards, dones, infos = venv.step(np.zeros((8, 4), dtype=np.float32))
     assert dones.all()  # the time limit, same step for all
