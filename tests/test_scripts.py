@@ -130,6 +130,14 @@ def test_benchmark_batched_prints_its_table() -> None:
         assert min(rates) > 0 and row.count("|") == header.count("|")
 
 
+def test_benchmark_resets_prints_nominal_and_drawn_plants() -> None:
+    result = run_script("benchmark_resets.py", "--num-envs", "4")
+    rows = [line.split("|") for line in result.stdout.splitlines() if "| Quadrotor-v0 |" in line]
+    assert [row[3].strip() for row in rows] == ["nominal", "drawn"]
+    for row in rows:
+        assert float(row[6].strip().replace(",", "")) > 0  # µs per world reset
+
+
 def test_benchmark_ppo_runs_and_writes_its_figures(tmp_path: Path) -> None:
     """A tiny run (two PPO updates per env kind): the table, the JSON and the plot."""
     out = tmp_path / "ppo"

@@ -1,0 +1,270 @@
+"""Property-based fuzzing of every env: constructor arguments, actions, determinism, batched seeds.
+
+Two Hypothesis profiles, chosen with the environment variable ``INERTIAL_GYM_FUZZ``: "ci" (the
+default: a few examples per test, derandomized so CI is reproducible, a few seconds in all) and
+"dev" (hundreds of examples per test, random, for a developer hunting defects)::
+
+    INERTIAL_GYM_FUZZ=dev python3 -m pytest tests/test_fuzz.py
+
+The profile is applied per test (``@FUZZ``), not loaded globally, so other test modules keep
+their own Hypothesis settings.
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+import os
+import warnings
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+pytest.importorskip("hypothesis")
+
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+from hypothesis.extra import numpy as hnp
+
+import inertial_gym.envs
+from inertial_gym.envs.base import COMMON_ARGUMENTS, DEFAULT_REWARD_WEIGHTS, MISMATCH_KEYS
+
+settings.register_profile(
+    "ci",
+    max_examples=12,
+    deadline=None,
+    derandomize=True,
+    database=None,
+    suppress_health_check=[HealthCheck.too_slow],
+)
+settings.register_profile(
+    "dev", max_examples=300, deadline=None, suppress_health_check=[HealthCheck.too_slow]
+)
+FUZZ = settings.get_profile(os.environ.get("INERTIAL_GYM_FUZZ", "ci"))
+
+ENV_IDS = sorted(inertial_gym.envs.ENV_IDS)
+BAD = [math.nan, math.inf, -math.inf, "1.0"]  # wrong for every number below
+
+# -- strategies --------------------------------------------------------------------------------
+lengths = st.one_of(st.floats(0.01, 100.0), st.sampled_from([0.0, -1.0, *BAD]))
+weights = st.one_of(st.floats(-10.0, 10.0), st.sampled_from(BAD))
+factors = st.one_of(
+    st.floats(0.5, 2.0),
+    st.tuples(st.floats(0.5, 1.0), st.floats(1.0, 2.0)),
+    st.sampled_from([0.0, -1.0, *BAD, (1.2, 0.8), (1.0,), (0.5, 1.0, 2.0), (0.5, math.nan)]),
+)
+ARGUMENT_VALUES = {
+    "scenario": st.sampled_from(["default", "book", "bogus", ""]),
+    "frame_skip": st.one_of(st.integers(-2, 4), st.sampled_from([1.5, 2.0, True, False, "2"])),
+    "width": st.integers(-8, 800),
+    "height": st.integers(-8, 800),
+    "camera_name": st.sampled_from([None, "track", "bogus", "", 0, 1, 99, -1]),
+    "reward_weights": st.one_of(
+        st.none(),
+        st.dictionaries(st.sampled_from([*DEFAULT_REWARD_WEIGHTS, "bogus"]), weights, max_size=3),
+    ),
+    "success_position_m": lengths,
+    "success_attitude_rad": lengths,
+    "max_distance_m": lengths,
+    "mismatch": st.one_of(
+        st.none(),
+        st.dictionaries(st.sampled_from([*MISMATCH_KEYS, "bogus"]), factors, max_size=2),
+        st.sampled_from([1.2, "mass", [1.2]]),
+    ),
+}
+# a KeyError here: a new common argument needs its strategy (render_mode="human" needs a display)
+CONSTRUCTOR_ARGUMENTS = {
+    **{name: ARGUMENT_VALUES[name] for name in COMMON_ARGUMENTS if name != "render_mode"},
+    "params": st.sampled_from([None, 0, 3, "params"]),
+}
+
+ELEMENTS = {
+    "float64": st.one_of(st.floats(-1.0, 1.0), st.floats(width=64)),
+    "float32": st.one_of(st.floats(-1.0, 1.0, width=32), st.floats(width=32)),
+    "int64": st.integers(-3, 3),
+    "bool": st.booleans(),
+    "complex128": st.complex_numbers(max_magnitude=2.0),
+    "str": st.floats(-2.0, 2.0).map(str),
+    "object": st.floats(-2.0, 2.0).map(str),
+}
+
+
+@st.composite
+def actions(draw, shape: tuple[int, ...]):
+    """An action array (or a list) of the right or a wrong shape, of any dtype and value."""
+    (n,) = shape
+    shape = draw(st.sampled_from([shape, (), (n - 1,), (n + 1,), (1, n), (n, 1), (0,)]))
+    dtype = draw(st.sampled_from([*ELEMENTS, "list"]))
+    elements = ELEMENTS["float64" if dtype == "list" else dtype]
+    values = draw(st.lists(elements, min_size=math.prod(shape), max_size=math.prod(shape)))
+    array = np.array(values, dtype=float if dtype == "list" else dtype).reshape(shape)
+    return array.tolist() if dtype == "list" else array
+
+
+def is_valid_action(action, shape: tuple[int, ...]) -> bool:
+    """A finite real action of the right shape; lists are read as float64 arrays."""
+    a = np.asarray(action)
+    return a.shape == shape and a.dtype.kind in "biuf" and bool(np.isfinite(a).all())
+
+
+@st.composite
+def batched_seeds(draw, n: int):
+    """(seed, good): None, an int or a list of n ints/None are good; a negative int, a list with
+    a negative, string or float entry, or a list of the wrong length are not."""
+    seed = st.integers(0, 2**31 - 1)
+    kind = draw(st.sampled_from(["none", "int", "list", "negative", "bad entry", "length"]))
+    if kind == "none":
+        return None, True
+    if kind == "int":
+        return draw(seed), True
+    if kind == "negative":
+        return draw(st.integers(-(2**31), -1)), False
+    length = draw(st.sampled_from([0, n + 1, 2 * n + 1])) if kind == "length" else n
+    seeds = draw(st.lists(st.one_of(st.none(), seed), min_size=length, max_size=length))
+    if kind == "bad entry":
+        seeds[draw(st.integers(0, n - 1))] = draw(st.sampled_from([-1, "0", 1.5]))
+    return seeds, kind == "list"
+
+
+# -- helpers -----------------------------------------------------------------------------------
+@pytest.fixture(scope="module")
+def cached():
+    """get(key, make): one env per key for the whole module, closed at its end."""
+    envs = {}
+
+    def get(key, make):
+        if key not in envs:
+            envs[key] = make()
+        return envs[key]
+
+    yield get
+    for env in envs.values():
+        env.close()
+
+
+def snapshot(env) -> list[np.ndarray]:
+    u = env.unwrapped
+    data = u.data
+    fields = (data.qpos, data.qvel, data.time, data.ctrl, data.mocap_pos, u._steps)
+    return [np.array(field, copy=True) for field in fields]
+
+
+def assert_unchanged(before: list[np.ndarray], after: list[np.ndarray]) -> None:
+    names = ("qpos", "qvel", "time", "ctrl", "mocap_pos", "_steps")
+    changed = [n for n, b, a in zip(names, before, after, strict=True) if not np.array_equal(b, a)]
+    assert not changed, f"a rejected action changed {changed}"
+
+
+def assert_sane(obs, reward=0.0) -> None:
+    assert np.isfinite(obs).all(), f"observation not finite: {obs}"
+    assert isinstance(reward, float) and math.isfinite(reward), f"reward {reward!r}"
+
+
+def zero_action(env) -> np.ndarray:
+    return np.zeros(env.action_space.shape, env.action_space.dtype)
+
+
+# -- properties --------------------------------------------------------------------------------
+@pytest.mark.parametrize("env_id", ENV_IDS)
+@FUZZ
+@given(kwargs=st.fixed_dictionaries({}, optional=CONSTRUCTOR_ARGUMENTS))
+def test_constructor_rejects_or_works(env_id, kwargs):
+    """Bad arguments raise ValueError/TypeError at construction; any env that is built runs."""
+    try:
+        env = gym.make(env_id, **kwargs)
+    except (ValueError, TypeError):
+        return
+    try:
+        obs, _ = env.reset(seed=0)
+        assert_sane(obs)
+        for _ in range(3):
+            obs, reward, terminated, truncated, _ = env.step(zero_action(env))
+            assert_sane(obs, reward)
+            if terminated or truncated:
+                break
+    finally:
+        env.close()
+
+
+@pytest.mark.parametrize("env_id", ENV_IDS)
+@FUZZ
+@given(data=st.data())
+def test_actions_are_clipped_or_rejected_untouched(env_id, cached, data):
+    """A finite real action of the right shape steps; anything else raises and changes nothing."""
+    env = cached(env_id, lambda: gym.make(env_id))
+    env.reset(seed=0)
+    shape = env.action_space.shape
+    for action in data.draw(st.lists(actions(shape), min_size=1, max_size=4), label="actions"):
+        if is_valid_action(action, shape):
+            obs, reward, terminated, truncated, _ = env.step(action)
+            assert_sane(obs, reward)
+            if terminated or truncated:
+                env.reset(seed=0)
+            continue
+        before = snapshot(env)
+        with warnings.catch_warnings():  # a complex action must raise, not warn and cast
+            warnings.simplefilter("error", np.exceptions.ComplexWarning)
+            with pytest.raises((ValueError, TypeError)):
+                env.step(action)
+        assert_unchanged(before, snapshot(env))
+
+
+@FUZZ
+@given(env_id=st.sampled_from(ENV_IDS), seed=st.integers(0, 2**32 - 1), data=st.data())
+def test_same_seed_same_actions_bit_identical(env_id, seed, data):
+    """Two fresh envs, one seed, one action sequence: bit-identical observations and rewards."""
+    envs = [gym.make(env_id), gym.make(env_id)]
+    try:
+        shape = (20, *envs[0].action_space.shape)
+        elements = st.floats(-1.5, 1.5, width=32)
+        sequence = data.draw(hnp.arrays(np.float32, shape, elements=elements), label="actions")
+        scenario = data.draw(st.sampled_from(envs[0].unwrapped.scenarios), label="scenario")
+        traces = []
+        for env in envs:
+            obs, _ = env.reset(seed=seed, options={"scenario": scenario})
+            trace = [obs.tobytes()]
+            for action in sequence:
+                obs, reward, terminated, truncated, _ = env.step(action)
+                trace.append((obs.tobytes(), np.float64(reward).tobytes(), terminated, truncated))
+                if terminated or truncated:
+                    break
+            traces.append(trace)
+        assert traces[0] == traces[1]
+    finally:
+        for env in envs:
+            env.close()
+
+
+@FUZZ
+@given(env_id=st.sampled_from(ENV_IDS), n=st.integers(1, 4), data=st.data())
+def test_batched_seeds_and_actions_rejected_before_any_world_changes(env_id, n, cached, data):
+    """Bad seeds and bad actions raise ValueError/TypeError and leave every world as it was."""
+    make = functools.partial(
+        gym.make_vec, env_id, num_envs=n, vectorization_mode="vector_entry_point"
+    )
+    envs = cached((env_id, n), make)
+    envs.reset(seed=0)
+    seed, good = data.draw(batched_seeds(n), label="seed")
+    before = envs.unwrapped._state.copy()
+    if good:
+        obs, _ = envs.reset(seed=seed)
+        assert obs.shape == (n, *envs.single_observation_space.shape) and np.isfinite(obs).all()
+    else:
+        with pytest.raises((ValueError, TypeError)):
+            envs.reset(seed=seed)
+        assert np.array_equal(envs.unwrapped._state, before), "a bad seed changed a world"
+    nu = envs.single_action_space.shape[0]
+    shape = data.draw(
+        st.sampled_from([(n, nu), (nu,), (n + 1, nu), (n, nu + 1), ()]), label="shape"
+    )
+    elements = st.one_of(st.floats(-2.0, 2.0), st.sampled_from([math.nan, math.inf]))
+    action = data.draw(hnp.arrays(np.float64, shape, elements=elements), label="actions")
+    before = envs.unwrapped._state.copy()
+    if shape == (n, nu) and np.isfinite(action).all():
+        obs, rewards, *_ = envs.step(action)
+        assert np.isfinite(obs).all() and np.isfinite(rewards).all()
+    else:
+        with pytest.raises(ValueError):
+            envs.step(action)
+        assert np.array_equal(envs.unwrapped._state, before), "a bad action changed a world"
