@@ -5,38 +5,39 @@ import inertial_gym.envs
 env = gym.make("inertial_gym/Quadrotor-v0")
 envs = gym.make_vec("inertial_gym/Quadrotor-v0", num_envs=1024,
                     vectorization_mode="vector_entry_point")  # native batched, see envs.vector
+
+`VEHICLES` holds each vehicle's declaration (`inertial_gym.envs.spec.VehicleSpec`), by env id:
+the registration below, `make_baseline`, the agreement checks, the scripts and the tests read it.
 """
 
 from __future__ import annotations
 
 import gymnasium as gym
 
+from inertial_gym.envs import (
+    helicopter,
+    hexarotor,
+    parallelepiped,
+    quadrotor,
+    rolling_disk,
+    torpedo,
+)
 from inertial_gym.envs.base import InertialEnv
+from inertial_gym.envs.spec import VehicleSpec
 
-ENV_IDS: dict[str, str] = {
-    "inertial_gym/Quadrotor-v0": "inertial_gym.envs.quadrotor:QuadrotorEnv",
-    "inertial_gym/Helicopter-v0": "inertial_gym.envs.helicopter:HelicopterEnv",
-    "inertial_gym/Hexarotor-v0": "inertial_gym.envs.hexarotor:HexarotorEnv",
-    "inertial_gym/Parallelepiped-v0": "inertial_gym.envs.parallelepiped:ParallelepipedEnv",
-    "inertial_gym/RollingDisk-v0": "inertial_gym.envs.rolling_disk:RollingDiskEnv",
-    "inertial_gym/Torpedo-v0": "inertial_gym.envs.torpedo:TorpedoEnv",
+VEHICLES: dict[str, VehicleSpec] = {
+    module.VEHICLE.env_id: module.VEHICLE
+    for module in (quadrotor, helicopter, hexarotor, parallelepiped, rolling_disk, torpedo)
 }
-MAX_EPISODE_STEPS = {
-    "inertial_gym/Quadrotor-v0": 1000,
-    "inertial_gym/Helicopter-v0": 1000,
-    "inertial_gym/Hexarotor-v0": 1000,
-    "inertial_gym/Parallelepiped-v0": 1000,
-    "inertial_gym/RollingDisk-v0": 1000,
-    "inertial_gym/Torpedo-v0": 1200,
-}
+ENV_IDS: tuple[str, ...] = tuple(VEHICLES)
 
-for _env_id, _entry_point in ENV_IDS.items():
-    if _env_id not in gym.registry:
+for _spec in VEHICLES.values():
+    if _spec.env_id not in gym.registry:
         gym.register(
-            id=_env_id,
-            entry_point=_entry_point,
-            vector_entry_point=_entry_point.removesuffix("Env") + "VectorEnv",
-            max_episode_steps=MAX_EPISODE_STEPS[_env_id],
+            id=_spec.env_id,
+            entry_point=f"{_spec.env.__module__}:{_spec.env.__name__}",
+            vector_entry_point=f"{_spec.vector_env.__module__}:{_spec.vector_env.__name__}",
+            max_episode_steps=_spec.max_episode_steps,
         )
 
-__all__ = ["ENV_IDS", "InertialEnv"]
+__all__ = ["ENV_IDS", "VEHICLES", "InertialEnv", "VehicleSpec"]

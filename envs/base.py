@@ -14,6 +14,7 @@ import math
 import os
 import sys
 from pathlib import Path
+from types import ModuleType
 from typing import Any, ClassVar
 
 import mujoco
@@ -23,6 +24,7 @@ from gymnasium.envs.mujoco.mujoco_env import MujocoEnv
 from gymnasium.error import ResetNeeded
 
 from inertial_gym.controllers.base import OBSERVATION_DIM, TrackingObservation, pack_observation
+from inertial_gym.envs.docs import expand
 from inertial_gym.envs.physics import DIVERGENCE_WARNINGS, FULLPHYSICS, get_state
 from inertial_gym.envs.targets import TargetSample, TargetTrack
 from inertial_gym.models import so3
@@ -225,14 +227,46 @@ def tracking_batch(
 class InertialEnv(MujocoEnv, utils.EzPickle):
     """Base class: one free body named ``vehicle`` (freejoint first in qpos) and a mocap ``target``.
 
-    Subclasses set `vehicle` (the key of its baseline), `scenarios`, `defaults` and `max_speed`,
-    call ``super().__init__(model, xml_path, vehicle_arguments, **kwargs)`` with their compiled
-    model and their own keyword arguments (for pickling), and implement
-    `_action_to_ctrl(action) -> ctrl` and `_sample_task(scenario) -> (RigidState, target)`.
+    A vehicle's subclass declares its class attributes (`vehicle`, `env_id`, `baseline_class`,
+    `params_class`, `xml_path`, `build_model`, ...: see docs/new_vehicle.md), checks its own
+    keyword arguments and passes them on (``super().__init__(params, {...}, **kwargs)``, for
+    pickling), and implements `_action_to_ctrl(action) -> ctrl` and
+    `_sample_task(scenario) -> (RigidState, target)`.
     """
 
     metadata: ClassVar[dict[str, Any]] = {"render_modes": ["human", "rgb_array", "depth_array"]}
     vehicle: ClassVar[str] = ""
+    """The vehicle's name (``quadrotor``, ...)."""
+    env_id: ClassVar[str] = ""
+    """The registered id (``inertial_gym/Quadrotor-v0``); the declaration's key (`VehicleSpec`)."""
+    model_module: ClassVar[ModuleType]
+    """The vehicle's model module (`inertial_gym.models.NAME`): its `XML_PATH` and
+    `build_model(params) -> MjModel`."""
+    params_class: ClassVar[type] = object
+    """The vehicle's parameters (`params`: the simulated plant; the baseline keeps the nominal)."""
+    default_start_offset_m: ClassVar[float | None] = 2.0
+    """The default of `start_offset_m`; None: the task has no start offset (the keyword is
+    refused)."""
+    baseline_class: ClassVar[type] = object
+    """The book's controller for this env (`make_baseline` builds it)."""
+    max_episode_steps: ClassVar[int] = 1000
+    """The registration's time limit (env steps)."""
+    crash_doc: ClassVar[str | None] = 'the vehicle touches the floor (`info["crashed"]`)'
+    """What a crash is, for the docstring's Episode End (`inertial_gym.envs.docs`; None:
+    nothing can crash)."""
+    episode_end_doc: ClassVar[str] = ""
+    """More of the docstring's Episode End, after the shared text."""
+    arguments_doc: ClassVar[str] = ""
+    """The vehicle's own arguments, for the docstring's Arguments after the shared text."""
+    versions: ClassVar[tuple[str, ...]] = ("v0: initial release.",)
+    """The docstring's Version History."""
+    actuator_gain_doc: ClassVar[str] = "every actuator's force or torque"
+    """What `mismatch["actuator_gain"]` scales, for the docstring."""
+    mismatch_doc: ClassVar[dict[str, str]] = {
+        "mass": "the vehicle's mass",
+        "inertia": "its three principal moments",
+    }
+    """What each other `mismatch` key scales, for the docstring."""
     scenarios: ClassVar[tuple[str, ...]] = ("default", "book")
     reset_options: ClassVar[frozenset[str]] = frozenset({"scenario"})
     defaults: ClassVar[dict[str, Any]] = {}
@@ -245,18 +279,39 @@ class InertialEnv(MujocoEnv, utils.EzPickle):
     """The MjModel fields `_set_plant` writes (and a batched world takes per world; MuJoCo's
     mj_setConst derives the rest)."""
 
+    def __init_subclass__(cls, **kwargs: Any) -> None:
+        """Fill the shared parts of the subclass's docstring (`inertial_gym.envs.docs`)."""
+        super().__init_subclass__(**kwargs)
+        if cls.__doc__:
+            cls.__doc__ = expand(cls.__doc__, cls, {**COMMON_ARGUMENTS, **cls.defaults})
+
     def __init__(
         self,
-        model: mujoco.MjModel,
-        xml_path: Path,
-        vehicle_arguments: dict[str, Any],
+        params: Any = None,
+        _vehicle_arguments: dict[str, Any] | None = None,
+        *,
+        start_offset_m: float | None = None,
         **kwargs: Any,
     ) -> None:
+        """`params` (an instance of `params_class`, None: nominal), the vehicle's
+        own checked arguments (`_vehicle_arguments`, kept for pickling), `start_offset_m` (how
+        far the start may be from the target, m; default `default_start_offset_m`) and the
+        `COMMON_ARGUMENTS`."""
         unknown = set(kwargs) - set(COMMON_ARGUMENTS)
+        if start_offset_m is not None and self.default_start_offset_m is None:
+            unknown.add("start_offset_m")
         if unknown:
             raise TypeError(f"unknown arguments {sorted(unknown)} for {type(self).__name__}")
-        utils.EzPickle.__init__(self, **vehicle_arguments, **kwargs)
-        self._setup(model, xml_path, **{**COMMON_ARGUMENTS, **self.defaults, **kwargs})
+        own = dict(_vehicle_arguments or {})
+        if self.default_start_offset_m is not None:
+            offset = self.default_start_offset_m if start_offset_m is None else start_offset_m
+            self.start_offset_m = check_number("start_offset_m", offset, inclusive=True)
+            own["start_offset_m"] = start_offset_m
+        module = self.model_module
+        self.params = check_params(params, self.params_class)
+        utils.EzPickle.__init__(self, params=params, **own, **kwargs)
+        model = module.build_model(self.params)
+        self._setup(model, module.XML_PATH, **{**COMMON_ARGUMENTS, **self.defaults, **kwargs})
 
     def _setup(
         self,

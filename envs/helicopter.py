@@ -6,13 +6,16 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-from inertial_gym.controllers.helicopter import LoopPath
-from inertial_gym.envs.base import InertialEnv, check_integer, check_number, check_params
+from inertial_gym.controllers.helicopter import HelicopterBaseline, LoopPath
+from inertial_gym.envs.base import InertialEnv, check_integer
+from inertial_gym.envs.spec import VehicleSpec
 from inertial_gym.envs.targets import TrajectoryTarget
 from inertial_gym.envs.vector import InertialVectorEnv
+from inertial_gym.models import helicopter as helicopter_model
 from inertial_gym.models import so3
+from inertial_gym.models.agreement import helicopter_case
 from inertial_gym.models.frames import RigidState
-from inertial_gym.models.helicopter import XML_PATH, HelicopterParams, build_model
+from inertial_gym.models.helicopter import HelicopterParams
 
 BOOK_START = RigidState(
     np.array([0.0, 0.0, -10.0]),
@@ -40,14 +43,13 @@ class HelicopterEnv(InertialEnv):
     axis), so the body pitches through 360° per loop. MuJoCo integrates the model with RK4 at
     0.01 s (the book's dt); the env acts every `frame_skip` = 2 steps (50 Hz).
 
-    All observations are in the book's frames: world x north, y east, z **down**; body x forward,
-    y right, z down (MuJoCo's world is z up; `inertial_gym.models.frames` is the map).
+    {{frames}}
 
     ## Action Space
     `Box(-1, 1, (4,), float32)`; aᵢ maps linearly onto uᵢ's range, uᵢ = lowᵢ + (aᵢ + 1)/2·(highᵢ −
     lowᵢ) (`HelicopterParams.u_low`, `u_high`). Hover is u = (0.4905, 0, 0, −0.4905), i.e.
-    a = (−0.5095, 0, 0, 0.2548). Values outside [-1, 1] are clipped; NaN/inf or a wrong shape
-    raise `ValueError` and leave the state as it was.
+    a = (−0.5095, 0, 0, 0.2548).
+    {{bad_actions}}
 
     | Num | Action             | Min | Max | u range | Effect (book body frame)   | XML actuator |
     |-----|--------------------|-----|-----|---------|----------------------------|--------------|
@@ -57,26 +59,11 @@ class HelicopterEnv(InertialEnv):
     | 3   | tail collective u4 | -1  | 1   | [−3, 1] | τ3 = −40·u4 N m            | tail_rotor   |
 
     ## Observation Space
-    `Box(-inf, inf, (33,), float64)`, the pose-tracking layout shared by every inertial_gym env
-    (`inertial_gym.controllers.base.TrackingObservation`); R is the world ← body rotation.
-
-    | Num   | Observation                                        | Unit   |
-    |-------|----------------------------------------------------|--------|
-    | 0-2   | position error in the body frame Rᵀ(p_d − p)       | m      |
-    | 3-11  | attitude R, row-major                              | -      |
-    | 12-14 | velocity in the body frame v_r                     | m/s    |
-    | 15-17 | angular velocity in the body frame ω_r             | rad/s  |
-    | 18-20 | target velocity in the body frame Rᵀṗ_d            | m/s    |
-    | 21-23 | target acceleration in the body frame Rᵀp̈_d        | m/s²   |
-    | 24-26 | attitude error Rᵀ·Log(R_d Rᵀ) (§5.3, step 3)       | rad    |
-    | 27-29 | target angular velocity R_dᵀω_d                    | rad/s  |
-    | 30-32 | target angular acceleration R_dᵀω̇_d               | rad/s² |
+    {{observation_space}}
 
     ## Rewards
-    Per step, with the `reward_weights` (defaults in brackets):
-    `alive [1.0] − position [0.2]·‖p_d − p‖ − attitude [0.1]·‖Log(R_d Rᵀ)‖ − rate [0.01]·‖ω_r‖²
-    − action [0.01]·‖a‖²`. The alive bonus makes crashing early a bad bargain; a loop pitches at
-    0.8-3.3 rad/s, so the rate term costs up to ~0.1 a step even on the path.
+    {{reward}}
+    A loop pitches at 0.8-3.3 rad/s, so the rate term costs up to ~0.1 a step even on the path.
 
     ## Starting State
     `scenario="default"`: a random loop: heading uniform in [−π, π], speed v uniform in
@@ -92,35 +79,20 @@ class HelicopterEnv(InertialEnv):
     vehicle (so that the episode starts with a position error to take out, not on the path),
     10 m up, and loops with radius 10 m from t = 3 s (loop top 30 m up).
 
-    ## Episode End
-    Terminates when the vehicle touches the floor (`info["crashed"]`), gets farther than
-    `max_distance_m` (30 m) from the target (`info["out_of_arena"]`) or the physics diverges
-    (`info["diverged"]`, or a speed above 100 m/s; the next reset is clean). Truncated after 1000
-    steps (20 s) by the registration's time limit: with the default single loop, the last
-    11-13.5 s are level flight. `info` also reports `position_error` (m), `attitude_error` (rad,
-    geodesic) and `is_success` (errors below 0.3 m and 0.1 rad).
-
-    ## Arguments
-    `gym.make("inertial_gym/Helicopter-v0", scenario="default", params=None, frame_skip=2,
-    render_mode=None, width=640, height=480, camera_name="track", reward_weights=None, n_loops=1,
-    start_offset_m=2.0, success_position_m=0.3, success_attitude_rad=0.1, max_distance_m=30.0,
-    mismatch=None)`. `params` (`HelicopterParams`) changes the simulated plant only; the baseline
-    keeps the nominal parameters. `n_loops` loops follow each other (pass a larger
-    `max_episode_steps` to `gym.make` for more than 2). `camera_name="track"` follows the vehicle
-    from the right of the book's loop; None gives MuJoCo's free camera.
-
-    ## Model mismatch
-    `mismatch` perturbs the simulated plant while `params` and the baseline stay nominal: a dict of
-    factors on the nominal values, each fixed (`{"mass": 1.2}`) or drawn uniformly at every reset
-    (`{"mass": (0.8, 1.2)}`). Keys: `mass` (the vehicle's mass), `inertia` (its three principal
-    moments), `actuator_gain` (the collective thrust and the cyclic and tail-rotor torques). The
-    factors of the episode are in the reset info's `plant` and in `env.unwrapped.plant`.
-
-    ## Version History
-    * v0: initial release.
+    {{tail}}
     """
 
     vehicle = "helicopter"
+    env_id = "inertial_gym/Helicopter-v0"
+    params_class = HelicopterParams
+    model_module = helicopter_model
+    baseline_class = HelicopterBaseline
+    episode_end_doc = "With the default single loop, the last 11-13.5 s are level flight."
+    arguments_doc = (
+        "`n_loops` loops follow each other (pass a larger `max_episode_steps` to `gym.make` for "
+        "more than 2). The tracking camera looks from the right of the book's loop."
+    )
+    actuator_gain_doc = "the collective thrust and the cyclic and tail-rotor torques"
     defaults: ClassVar[dict[str, Any]] = {"success_position_m": 0.3}
     max_speed = 100.0
 
@@ -128,21 +100,13 @@ class HelicopterEnv(InertialEnv):
         self,
         params: HelicopterParams | None = None,
         n_loops: int = 1,
-        start_offset_m: float = 2.0,
         **kwargs: Any,
     ) -> None:
-        self.params = check_params(params, HelicopterParams)
         self.n_loops = check_integer("n_loops", n_loops)
-        self.start_offset_m = check_number("start_offset_m", start_offset_m, inclusive=True)
+        self.path: LoopPath | None = None
+        super().__init__(params, {"n_loops": n_loops}, **kwargs)
         self._u_low = np.asarray(self.params.u_low)
         self._u_span = np.asarray(self.params.u_high) - self._u_low
-        self.path: LoopPath | None = None
-        super().__init__(
-            build_model(self.params),
-            XML_PATH,
-            {"params": params, "n_loops": n_loops, "start_offset_m": start_offset_m},
-            **kwargs,
-        )
 
     def _action_to_ctrl(self, action: np.ndarray) -> np.ndarray:
         return self._u_low + (action + 1.0) / 2.0 * self._u_span  # the actuators take u
@@ -193,3 +157,6 @@ class HelicopterVectorEnv(InertialVectorEnv):
     ``vector_entry_point`` of ``inertial_gym/Helicopter-v0``."""
 
     env_class = HelicopterEnv
+
+
+VEHICLE = VehicleSpec(HelicopterEnv, HelicopterVectorEnv, agreement=helicopter_case)

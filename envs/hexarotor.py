@@ -6,12 +6,21 @@ from typing import Any
 
 import numpy as np
 
-from inertial_gym.envs.base import InertialEnv, check_number, check_params
-from inertial_gym.envs.targets import TrajectoryTarget, docking_attitude, docking_platform
+from inertial_gym.controllers.hexarotor import HexarotorBaseline
+from inertial_gym.envs.base import InertialEnv
+from inertial_gym.envs.spec import VehicleSpec
+from inertial_gym.envs.targets import (
+    TrajectoryTarget,
+    course_start,
+    docking_attitude,
+    docking_platform,
+)
 from inertial_gym.envs.vector import InertialVectorEnv
+from inertial_gym.models import hexarotor as hexarotor_model
 from inertial_gym.models import so3
+from inertial_gym.models.agreement import hexarotor_case
 from inertial_gym.models.frames import RigidState, quat_to_matrix
-from inertial_gym.models.hexarotor import XML_PATH, HexarotorParams, build_model
+from inertial_gym.models.hexarotor import HexarotorParams
 
 
 class HexarotorEnv(InertialEnv):
@@ -25,14 +34,13 @@ class HexarotorEnv(InertialEnv):
     moving, turning platform: to track a target pose p_d(t), R_d(t). MuJoCo integrates the model
     with RK4 at 0.01 s (the book's dt); the env acts every `frame_skip` = 2 steps (50 Hz).
 
-    All observations are in the book's frames: world x north, y east, z **down**; body x forward,
-    y right, z down (MuJoCo's world is z up; `inertial_gym.models.frames` is the map).
+    {{frames}}
 
     ## Action Space
     `Box(-1, 1, (6,), float32)`; aᵢ maps linearly to the rotor force fᵢ = f_max·aᵢ (N) with
     f_max = 200 N (about 2 m g). Hover (level) is a = (0, −0.24525, 0, −0.24525, 0, 0): rotors 2
-    and 4, whose d(i) points down, push up with m g / 2 each. Values outside [-1, 1] are clipped;
-    NaN/inf or a wrong shape raise `ValueError` and leave the state as it was.
+    and 4, whose d(i) points down, push up with m g / 2 each.
+    {{bad_actions}}
 
     | Num | Action     | Min | Max | q(i), book body frame  | d(i)      | colour  | XML actuator |
     |-----|------------|-----|-----|------------------------|-----------|---------|--------------|
@@ -47,26 +55,11 @@ class HexarotorEnv(InertialEnv):
     positive fᵢ; the orange plate is the platform (its long arm is its x axis).
 
     ## Observation Space
-    `Box(-inf, inf, (33,), float64)`, the pose-tracking layout shared by every inertial_gym env
-    (`inertial_gym.controllers.base.TrackingObservation`); R is the world ← body rotation.
-
-    | Num   | Observation                                        | Unit   |
-    |-------|----------------------------------------------------|--------|
-    | 0-2   | position error in the body frame Rᵀ(p_d − p)       | m      |
-    | 3-11  | attitude R, row-major                              | -      |
-    | 12-14 | velocity in the body frame v_r                     | m/s    |
-    | 15-17 | angular velocity in the body frame ω_r             | rad/s  |
-    | 18-20 | target velocity in the body frame Rᵀṗ_d            | m/s    |
-    | 21-23 | target acceleration in the body frame Rᵀp̈_d        | m/s²   |
-    | 24-26 | attitude error Rᵀ·Log(R_d Rᵀ) (§5.3, step 3)       | rad    |
-    | 27-29 | target angular velocity R_dᵀω_d                    | rad/s  |
-    | 30-32 | target angular acceleration R_dᵀω̇_d               | rad/s² |
+    {{observation_space}}
 
     ## Rewards
-    Per step, with the `reward_weights` (defaults in brackets):
-    `alive [1.0] − position [0.2]·‖p_d − p‖ − attitude [0.1]·‖Log(R_d Rᵀ)‖ − rate [0.01]·‖ω_r‖²
-    − action [0.01]·‖a‖²`. The alive bonus makes crashing early a bad bargain. The platform
-    turns, so the rate term cannot reach 0 while tracking.
+    {{reward}}
+    The platform turns, so the rate term cannot reach 0 while tracking.
 
     ## Starting State
     `scenario="default"`: a platform centred uniformly in x, y ∈ [−2, 2] m at 4-6 m altitude
@@ -79,61 +72,24 @@ class HexarotorEnv(InertialEnv):
     (book frame, 10 m up: the course's offset) with R_d(t) = Exp(sin t, cos 2t, t), from the
     course's initial state p = (10, 0, −20), R = R_euler(0.2, 0.3, 0.4), at rest.
 
-    ## Episode End
-    Terminates when the vehicle touches the floor (`info["crashed"]`), gets farther than
-    `max_distance_m` (30 m) from the target (`info["out_of_arena"]`) or the physics diverges
-    (`info["diverged"]`; the next reset is clean). Truncated after 1000 steps (20 s) by the
-    registration's time limit. `info` also reports `position_error` (m), `attitude_error` (rad,
-    geodesic) and `is_success` (errors below 0.1 m and 0.1 rad).
-
-    ## Arguments
-    `gym.make("inertial_gym/Hexarotor-v0", scenario="default", params=None, frame_skip=2,
-    render_mode=None, width=640, height=480, camera_name="track", reward_weights=None,
-    start_offset_m=2.0, success_position_m=0.1, success_attitude_rad=0.1, max_distance_m=30.0,
-    mismatch=None)`. `params` (`HexarotorParams`) changes the simulated plant only; the baseline
-    keeps the nominal parameters. `camera_name="track"` follows the vehicle; None gives MuJoCo's
-    free camera.
-
-    ## Model mismatch
-    `mismatch` perturbs the simulated plant while `params` and the baseline stay nominal: a dict of
-    factors on the nominal values, each fixed (`{"mass": 1.2}`) or drawn uniformly at every reset
-    (`{"mass": (0.8, 1.2)}`). Keys: `mass` (the vehicle's mass), `inertia` (its three principal
-    moments), `actuator_gain` (the six rotor forces fᵢ and their limit). The factors of the episode
-    are in the reset info's `plant` and in `env.unwrapped.plant`.
-
-    ## Version History
-    * v0: initial release.
+    {{tail}}
     """
 
     vehicle = "hexarotor"
-
-    def __init__(
-        self,
-        params: HexarotorParams | None = None,
-        start_offset_m: float = 2.0,
-        **kwargs: Any,
-    ) -> None:
-        self.params = check_params(params, HexarotorParams)
-        self.start_offset_m = check_number("start_offset_m", start_offset_m, inclusive=True)
-        super().__init__(
-            build_model(self.params),
-            XML_PATH,
-            {"params": params, "start_offset_m": start_offset_m},
-            **kwargs,
-        )
+    env_id = "inertial_gym/Hexarotor-v0"
+    params_class = HexarotorParams
+    model_module = hexarotor_model
+    baseline_class = HexarotorBaseline
+    actuator_gain_doc = "the six rotor forces fᵢ and their limit"
 
     def _action_to_ctrl(self, action: np.ndarray) -> np.ndarray:
         return self.params.f_max * action  # the actuators take f_i in N (see hexarotor.xml)
 
     def _sample_task(self, scenario: str) -> tuple[RigidState, Any]:
         if scenario == "book":
-            start = RigidState(
-                np.array([10.0, 0.0, -20.0]),
-                so3.euler_to_matrix(np.array([0.2, 0.3, 0.4])),
-                np.zeros(3),
-                np.zeros(3),
+            return course_start(), TrajectoryTarget(
+                docking_platform, docking_attitude, vectorized=True
             )
-            return start, TrajectoryTarget(docking_platform, docking_attitude, vectorized=True)
         rng = self.np_random
         target = self._random_platform()
         p = target.position(0.0) + rng.uniform(-self.start_offset_m, self.start_offset_m, 3)
@@ -167,3 +123,6 @@ class HexarotorVectorEnv(InertialVectorEnv):
     ``vector_entry_point`` of ``inertial_gym/Hexarotor-v0``."""
 
     env_class = HexarotorEnv
+
+
+VEHICLE = VehicleSpec(HexarotorEnv, HexarotorVectorEnv, agreement=hexarotor_case)

@@ -6,16 +6,17 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-from inertial_gym.envs.base import InertialEnv, check_number, check_params
+from inertial_gym.controllers.rolling_disk import RollingDiskBaseline
+from inertial_gym.envs.base import InertialEnv, check_number
+from inertial_gym.envs.spec import VehicleSpec
 from inertial_gym.envs.targets import TargetSample, TrajectoryTarget
 from inertial_gym.envs.vector import InertialVectorEnv
+from inertial_gym.models import rolling_disk as rolling_disk_model
 from inertial_gym.models import so3
 from inertial_gym.models.frames import RigidState, flip_rotation, flip_vector
 from inertial_gym.models.rolling_disk import (
-    XML_PATH,
     RollingDiskParams,
     SteadyCircle,
-    build_model,
     from_mujoco,
     rigid_state,
     steady_heading_rate,
@@ -42,8 +43,8 @@ class RollingDiskEnv(InertialEnv):
     own frames, see `inertial_gym.models.rolling_disk`).
 
     ## Action Space
-    `Box(-1, 1, (2,), float32)`, linear in the torques; values outside [-1, 1] are clipped;
-    NaN/inf or a wrong shape raise `ValueError` and leave the state as it was.
+    `Box(-1, 1, (2,), float32)`, linear in the torques.
+    {{bad_actions}}
 
     | Num | Action                                  | Min | Max | Full scale | XML actuator |
     |-----|-----------------------------------------|-----|-----|------------|--------------|
@@ -54,28 +55,14 @@ class RollingDiskEnv(InertialEnv):
     positive steer torque turns the heading ψ counter-clockwise seen from above.
 
     ## Observation Space
-    `Box(-inf, inf, (33,), float64)`, the pose-tracking layout shared by every inertial_gym env
-    (`inertial_gym.controllers.base.TrackingObservation`); R is the world ← body rotation.
-
-    | Num   | Observation                                        | Unit   |
-    |-------|----------------------------------------------------|--------|
-    | 0-2   | position error in the body frame Rᵀ(p_d − p)       | m      |
-    | 3-11  | attitude R, row-major                              | -      |
-    | 12-14 | velocity in the body frame v_r                     | m/s    |
-    | 15-17 | angular velocity in the body frame ω_r             | rad/s  |
-    | 18-20 | target velocity in the body frame Rᵀṗ_d            | m/s    |
-    | 21-23 | target acceleration in the body frame Rᵀp̈_d        | m/s²   |
-    | 24-26 | attitude error Rᵀ·Log(R_d Rᵀ) (§5.3, step 3)       | rad    |
-    | 27-29 | target angular velocity R_dᵀω_d                    | rad/s  |
-    | 30-32 | target angular acceleration R_dᵀω̇_d               | rad/s² |
+    {{observation_space}}
 
     p is the disk's centre. The spin angle is a symmetry of the disk, so R_d takes the disk's own
     spin φ with the target's lean and heading: the attitude error is the lean and heading error.
 
     ## Rewards
-    Per step, with the `reward_weights` (defaults in brackets):
-    `alive [1.0] − position [0.2]·‖p_d − p‖ − attitude [0.1]·‖Log(R_d Rᵀ)‖ − rate [0.01]·‖ω_r‖²
-    − action [0.01]·‖a‖²`. The spin makes the rate term a constant ~0.06 on the task's circles.
+    {{reward}}
+    The spin makes the rate term a constant ~0.06 on the task's circles.
 
     ## Starting State
     `scenario="default"`: a circle of radius 5-12 m (centre uniform in [−3, 3]² m), either way
@@ -87,57 +74,33 @@ class RollingDiskEnv(InertialEnv):
     0.264 rad/s (radius 9.35 m), placed `book_offset_m` = 2 m to the disk's left: the target
     starts 2 m from the disk with the disk's heading.
 
-    ## Episode End
-    Terminates when the disk falls (`info["crashed"]`: lean beyond `max_lean_rad` = 1 rad, or
-    the rim leaves the floor by more than 1 cm), gets farther than `max_distance_m` (30 m) from
-    the target (`info["out_of_arena"]`) or the physics diverges (`info["diverged"]`). Truncated
-    after 1000 steps (20 s) by the registration's time limit. `info` also reports
-    `position_error` (m), `attitude_error` (rad) and `is_success` (below 0.25 m and 0.1 rad).
-
-    ## Arguments
-    `gym.make("inertial_gym/RollingDisk-v0", scenario="default", params=None, frame_skip=20,
-    render_mode=None, width=640, height=480, camera_name="track", reward_weights=None,
-    start_offset_m=1.0, book_offset_m=2.0, success_position_m=0.25, success_attitude_rad=0.1,
-    max_distance_m=30.0, max_lean_rad=1.0, mismatch=None)`. `params` (`RollingDiskParams`) changes
-    the simulated plant only; the baseline keeps the nominal parameters.
-
-    ## Model mismatch
-    `mismatch` perturbs the simulated plant while `params` and the baseline stay nominal: a dict of
-    factors on the nominal values, each fixed (`{"mass": 1.2}`) or drawn uniformly at every reset
-    (`{"mass": (0.8, 1.2)}`). Keys: `mass` (the vehicle's mass), `inertia` (its three principal
-    moments), `actuator_gain` (the drive and steering torques and their limits). The factors of the
-    episode are in the reset info's `plant` and in `env.unwrapped.plant`.
-
-    ## Version History
-    * v0: initial release.
+    {{tail}}
     """
 
     vehicle = "rolling_disk"
+    env_id = "inertial_gym/RollingDisk-v0"
+    params_class = RollingDiskParams
+    model_module = rolling_disk_model
+    baseline_class = RollingDiskBaseline
+    actuator_gain_doc = "the drive and steering torques and their limits"
+    default_start_offset_m = 1.0
+    crash_doc = (
+        'the disk falls (`info["crashed"]`: lean beyond `max_lean_rad` = 1 rad, or the rim '
+        "leaves the floor by more than 1 cm)"
+    )
     defaults: ClassVar[dict[str, Any]] = {"frame_skip": 20, "success_position_m": 0.25}
 
     def __init__(
         self,
         params: RollingDiskParams | None = None,
-        start_offset_m: float = 1.0,
         book_offset_m: float = 2.0,
         max_lean_rad: float = 1.0,
         **kwargs: Any,
     ) -> None:
-        self.params = check_params(params, RollingDiskParams)
-        self.start_offset_m = check_number("start_offset_m", start_offset_m, inclusive=True)
         self.book_offset_m = check_number("book_offset_m", book_offset_m, inclusive=True)
         self.max_lean_rad = check_number("max_lean_rad", max_lean_rad)
-        super().__init__(
-            build_model(self.params),
-            XML_PATH,
-            {
-                "params": params,
-                "start_offset_m": start_offset_m,
-                "book_offset_m": book_offset_m,
-                "max_lean_rad": max_lean_rad,
-            },
-            **kwargs,
-        )
+        own = {"book_offset_m": book_offset_m, "max_lean_rad": max_lean_rad}
+        super().__init__(params, own, **kwargs)
 
     def disk_state(self) -> np.ndarray:
         """The state x of ex. 20 (c1, c2, phi, theta, psi, rates), ex. 20's frames (z up)."""
@@ -219,3 +182,6 @@ class RollingDiskVectorEnv(InertialVectorEnv):
     ``vector_entry_point`` of ``inertial_gym/RollingDisk-v0``."""
 
     env_class = RollingDiskEnv
+
+
+VEHICLE = VehicleSpec(RollingDiskEnv, RollingDiskVectorEnv)

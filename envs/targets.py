@@ -21,6 +21,7 @@ import numpy as np
 
 from inertial_gym.controllers.inertial import target_rates
 from inertial_gym.models import so3
+from inertial_gym.models.frames import RigidState
 
 
 class TargetSample(NamedTuple):
@@ -156,6 +157,17 @@ class TrajectoryTarget:
         d2 = np.einsum("k,nk...->n...", _D2, ps), np.einsum("k,nk...->n...", _D2, Rs)
         omega, domega = target_rates(Rs[:, 2], d1[1], d2[1])
         return TargetSample(ps[:, 2], d1[0], d2[0], Rs[:, 2], omega, domega)
+
+
+def course_start() -> RigidState:
+    """The course's initial state of the docking exercises (§5, ex. 26.3): p = (10, 0, −20)
+    (book frame: 20 m up), R = R_euler(0.2, 0.3, 0.4), at rest."""
+    return RigidState(
+        np.array([10.0, 0.0, -20.0]),
+        so3.euler_to_matrix(np.array([0.2, 0.3, 0.4])),
+        np.zeros(3),
+        np.zeros(3),
+    )
 
 
 def docking_platform(t: float | np.ndarray, depth_offset: float = -10.0) -> np.ndarray:

@@ -6,20 +6,16 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-from inertial_gym.envs.base import MISMATCH_KEYS, InertialEnv, check_number, check_params
+from inertial_gym.controllers.torpedo import TorpedoBaseline
+from inertial_gym.envs.base import MISMATCH_KEYS, InertialEnv
 from inertial_gym.envs.physics import CTRL, XFRC_APPLIED
+from inertial_gym.envs.spec import VehicleSpec
 from inertial_gym.envs.targets import TrajectoryTarget
 from inertial_gym.envs.vector import InertialVectorEnv
 from inertial_gym.models import so3
+from inertial_gym.models import torpedo as torpedo_model
 from inertial_gym.models.frames import RigidState
-from inertial_gym.models.torpedo import (
-    XML_PATH,
-    TorpedoParams,
-    build_model,
-    hull_gains,
-    step_mujoco,
-    substep_components,
-)
+from inertial_gym.models.torpedo import TorpedoParams, hull_gains, step_mujoco, substep_components
 
 
 def arc_leader(
@@ -70,9 +66,8 @@ class TorpedoEnv(InertialEnv):
     the surface is z = 0, the seabed z = 16 m); body x forward, y right, z down.
 
     ## Action Space
-    `Box(-1, 1, (4,), float32)`, scaled linearly to the inputs of (23.2). Values outside
-    [-1, 1] are clipped; NaN/inf or a wrong shape raise `ValueError` and leave the state as it
-    was.
+    `Box(-1, 1, (4,), float32)`, scaled linearly to the inputs of (23.2).
+    {{bad_actions}}
 
     | Num | Action                      | Min | Max | Input (23.2)               | XML actuator |
     |-----|-----------------------------|-----|-----|----------------------------|--------------|
@@ -86,27 +81,12 @@ class TorpedoEnv(InertialEnv):
     and rolls the vehicle left (models/torpedo.py derives B).
 
     ## Observation Space
-    `Box(-inf, inf, (33,), float64)`, the pose-tracking layout shared by every inertial_gym env
-    (`inertial_gym.controllers.base.TrackingObservation`); R is the world ← body rotation.
-
-    | Num   | Observation                                        | Unit   |
-    |-------|----------------------------------------------------|--------|
-    | 0-2   | position error in the body frame Rᵀ(p_d − p)       | m      |
-    | 3-11  | attitude R, row-major                              | -      |
-    | 12-14 | velocity in the body frame v_r                     | m/s    |
-    | 15-17 | angular velocity in the body frame ω_r             | rad/s  |
-    | 18-20 | target velocity in the body frame Rᵀṗ_d            | m/s    |
-    | 21-23 | target acceleration in the body frame Rᵀp̈_d        | m/s²   |
-    | 24-26 | attitude error Rᵀ·Log(R_d Rᵀ) (§5.3, step 3)       | rad    |
-    | 27-29 | target angular velocity R_dᵀω_d                    | rad/s  |
-    | 30-32 | target angular acceleration R_dᵀω̇_d               | rad/s² |
+    {{observation_space}}
 
     The target attitude R_d is the path's level tangent frame.
 
     ## Rewards
-    Per step, with the `reward_weights` (defaults in brackets):
-    `alive [1.0] − position [0.2]·‖p_d − p‖ − attitude [0.1]·‖Log(R_d Rᵀ)‖ − rate [0.01]·‖ω_r‖²
-    − action [0.01]·‖a‖²`.
+    {{reward}}
 
     ## Starting State
     `scenario="default"`: the leader starts 8 m deep ± 3 m at a random heading, speed uniform in
@@ -117,36 +97,24 @@ class TorpedoEnv(InertialEnv):
     circle of radius 10 m, 5 m deep, from (0, 0, 5) heading north; the vehicle starts at rest,
     level, heading north, at (−6, 4, 7), i.e. 7.5 m from it, and must join the turn.
 
-    ## Episode End
-    Terminates when the vehicle touches the seabed (`info["crashed"]`), gets farther than
-    `max_distance_m` (40 m) from the target (`info["out_of_arena"]`) or the physics diverges
-    (`info["diverged"]`). Truncated after 1200 steps (60 s) by the registration's time limit.
-    `info` also reports `position_error` (m), `attitude_error` (rad, geodesic) and `is_success`
-    (errors below `success_position_m` (0.3 m) and `success_attitude_rad` (0.1 rad)).
-
-    ## Arguments
-    `gym.make("inertial_gym/Torpedo-v0", scenario="default", params=None, frame_skip=5,
-    render_mode=None, width=640, height=480, camera_name="track", reward_weights=None,
-    start_offset_m=4.0, success_position_m=0.3, success_attitude_rad=0.1, max_distance_m=40.0,
-    mismatch=None)`. `params` (`TorpedoParams`) changes the simulated plant only; the baseline keeps
-    the nominal parameters. `camera_name="track"` follows the vehicle; None gives MuJoCo's free
-    camera.
-
-    ## Model mismatch
-    `mismatch` perturbs the simulated plant while `params` and the baseline stay nominal: a dict of
-    factors on the nominal values, each fixed (`{"mass": 1.2}`) or drawn uniformly at every reset
-    (`{"mass": (0.8, 1.2)}`). Keys: `mass` (the vehicle's mass), `inertia` (its three principal
-    moments), `actuator_gain` (the propeller thrust (p1) and the fins' lift (p4)); and the torpedo's
-    hydrodynamics: `drag` (axial hull drag p2 and the lateral reaction), `damping` (the rotational
-    damping D) and `buoyancy` (the buoyancy as a fraction of the weight: 1.02 is 2 % positively
-    buoyant, the vehicle rises). The factors of the episode are in the reset info's `plant` and in
-    `env.unwrapped.plant`.
-
-    ## Version History
-    * v0: initial release.
+    {{tail}}
     """
 
     vehicle = "torpedo"
+    env_id = "inertial_gym/Torpedo-v0"
+    params_class = TorpedoParams
+    model_module = torpedo_model
+    max_episode_steps = 1200
+    baseline_class = TorpedoBaseline
+    actuator_gain_doc = "the propeller thrust (p1) and the fins' lift (p4)"
+    mismatch_doc: ClassVar[dict[str, str]] = {
+        **InertialEnv.mismatch_doc,
+        "drag": "the axial hull drag p2 and the lateral reaction",
+        "damping": "the rotational damping D",
+        "buoyancy": "the buoyancy as a fraction of the weight: 1.02 is 2 % positively "
+        "buoyant, the vehicle rises",
+    }
+    crash_doc = 'the vehicle touches the seabed (`info["crashed"]`)'
     defaults: ClassVar[dict[str, Any]] = {
         "frame_skip": 5,
         "success_position_m": 0.3,
@@ -154,23 +122,12 @@ class TorpedoEnv(InertialEnv):
     }
     mismatch_keys = (*MISMATCH_KEYS, "drag", "damping", "buoyancy")
     plant_fields = (*InertialEnv.plant_fields, "body_gravcomp")
+    default_start_offset_m = 4.0
 
-    def __init__(
-        self,
-        params: TorpedoParams | None = None,
-        start_offset_m: float = 4.0,
-        **kwargs: Any,
-    ) -> None:
-        self.params = check_params(params, TorpedoParams)
-        self.start_offset_m = check_number("start_offset_m", start_offset_m, inclusive=True)
+    def __init__(self, params: TorpedoParams | None = None, **kwargs: Any) -> None:
+        super().__init__(params, **kwargs)
         self._hull_factors = (1.0, 1.0)
         self._hull_gains = hull_gains(self.params)
-        super().__init__(
-            build_model(self.params),
-            XML_PATH,
-            {"params": params, "start_offset_m": start_offset_m},
-            **kwargs,
-        )
         # where the vehicle's xfrc_applied starts in a CTRL | XFRC_APPLIED control vector
         self._xfrc_column = self.model.nu + 6 * int(self.model.body("vehicle").id)
 
@@ -235,3 +192,6 @@ class TorpedoVectorEnv(InertialVectorEnv):
     ``vector_entry_point`` of ``inertial_gym/Torpedo-v0``."""
 
     env_class = TorpedoEnv
+
+
+VEHICLE = VehicleSpec(TorpedoEnv, TorpedoVectorEnv)

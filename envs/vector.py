@@ -143,8 +143,13 @@ class InertialVectorEnv(VectorEnv):
     # -- the single env's face --------------------------------------------------------------
     @property
     def vehicle(self) -> str:
-        """The vehicle's key (as the single env's; `make_baseline` reads it)."""
+        """The vehicle's name (as the single env's)."""
         return self.env_class.vehicle
+
+    @property
+    def baseline_class(self) -> type:
+        """The single env's baseline (`make_baseline` reads it)."""
+        return self.env_class.baseline_class
 
     @property
     def sampler(self) -> InertialEnv:

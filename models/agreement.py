@@ -254,15 +254,6 @@ def helicopter_case(
     )
 
 
-CASES: dict[str, Callable[[], AgreementCase]] = {
-    "quadrotor": quadrotor_case,
-    "hexarotor": hexarotor_case,
-    "parallelepiped": parallelepiped_case,
-    "helicopter": helicopter_case,
-}
-"""Vehicles known to the agreement script, by name."""
-
-
 def random_controls(
     rng: np.random.Generator,
     n_steps: int,

@@ -3,11 +3,12 @@
 
     python scripts/agreement.py [--vehicle quadrotor] [--seconds 10] [--seed 0] [--hold 0.02]
 
---vehicle: a vehicle of `CASES` (quadrotor, hexarotor, helicopter, parallelepiped), torpedo,
-rolling_disk, or all (every vehicle in turn). --seconds and --hold default to each vehicle's own
-(10 s and 0.02 s for the CASES vehicles, 12 s and 0.5 s for the torpedo, 10 s for the disk).
+--vehicle: a vehicle with an agreement case (`VehicleSpec.agreement`: quadrotor, hexarotor,
+helicopter, parallelepiped), torpedo, rolling_disk, or all (every vehicle in turn). --seconds and
+--hold default to each vehicle's own (10 s and 0.02 s for the case vehicles, 12 s and 0.5 s for
+the torpedo, 10 s for the disk).
 
-Tables for the CASES vehicles (markdown, aligned):
+Tables for the case vehicles (markdown, aligned):
   (a) MuJoCo at the model's own timestep and integrator vs an accurate solution of (4.2), with
       random controls held for --hold seconds;
   (b) convergence: errors vs MuJoCo timestep for RK4, Euler, implicitfast, implicit, with the
@@ -25,7 +26,7 @@ Rolling disk (ex. 20, models/rolling_disk.py; rolling contact vs the Lagrangian 
 (a) ex. 20.6 MuJoCo vs (20.5); (b) contact-point speed; (c) the steady circle of 20.7 kept by both
 models; (d) actuators vs (20.5)'s generalised forces.
 
-Progress goes to stderr; about 3 s per CASES vehicle, 7 s (torpedo) and 4 s (disk) for the
+Progress goes to stderr; about 3 s per case vehicle, 7 s (torpedo) and 4 s (disk) for the
 defaults, 25 s for all.
 """
 
@@ -38,6 +39,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from inertial_gym.envs import VEHICLES
 from inertial_gym.models import agreement as ag
 from inertial_gym.models import rolling_disk as rd
 from inertial_gym.models import so3
@@ -47,7 +49,8 @@ CONVERGENCE_DT = (0.02, 0.01, 0.005, 0.0025)
 DEAD_RECKONING_DT = (0.01, 0.005, 0.0025)
 N_WRENCH_SAMPLES = 200
 TORPEDO, DISK = "torpedo", "rolling_disk"
-VEHICLES = (*ag.CASES, TORPEDO, DISK)
+CASES = {spec.name: spec.agreement for spec in VEHICLES.values() if spec.agreement is not None}
+NAMES = (*CASES, TORPEDO, DISK)
 TURN_SECONDS, TURN_SETTLE_S = 30.0, 5.0
 DISK_EVERY = 10  # disk samples every 10 MuJoCo steps (10 ms)
 
@@ -101,9 +104,9 @@ def pct(x: float) -> str:
 
 
 def print_case(name: str, seconds: float, seed: int, hold: float) -> None:
-    """The tables (a)-(e) of a vehicle of `ag.CASES`."""
+    """The tables (a)-(e) of a vehicle with an agreement case (`VehicleSpec.agreement`)."""
     progress = Progress(6)
-    case = ag.CASES[name]()
+    case = CASES[name]()
     rng = np.random.default_rng(seed)
     n_holds = round(seconds / hold)
     ctrls = case.sample_controls(rng, n_holds)
@@ -437,7 +440,7 @@ def print_rolling_disk(seconds: float) -> None:
 def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument(
-        "--vehicle", default="quadrotor", choices=sorted(ag.CASES) + [DISK, TORPEDO, "all"]
+        "--vehicle", default="quadrotor", choices=sorted(CASES) + [DISK, TORPEDO, "all"]
     )
     parser.add_argument(
         "--seconds", type=float, default=None, help="length of the runs (s; default per vehicle)"
@@ -448,7 +451,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     )
     args = parser.parse_args(argv)
 
-    names = VEHICLES if args.vehicle == "all" else (args.vehicle,)
+    names = NAMES if args.vehicle == "all" else (args.vehicle,)
     for i, name in enumerate(names):
         if i:
             print("\n")

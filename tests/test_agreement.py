@@ -362,6 +362,6 @@ def test_script_all_prints_every_vehicle(capsys):
     assert module.main(["--vehicle", "all", "--seconds", "0.5"]) == 0
     out = capsys.readouterr().out
     headers = [line for line in out.splitlines() if line.startswith("# MuJoCo vs the book: ")]
-    assert len(headers) == len(module.VEHICLES) == 6
-    for name, header in zip(module.VEHICLES, headers, strict=True):
+    assert len(headers) == len(module.NAMES) == 6
+    for name, header in zip(module.NAMES, headers, strict=True):
         assert header.split(": ")[1].startswith(name.replace("_", " "))

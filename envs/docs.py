@@ -1,0 +1,165 @@
+"""The parts of the envs' class docstrings that every env shares, written once.
+
+An env's docstring names a shared part with a marker line, ``{{observation_space}}`` say, and
+`expand` (run by `InertialEnv.__init_subclass__`) replaces it with the text below, filled with
+the env's own values (its defaults, time limit, mismatch keys) and wrapped at the marker's
+indentation. So `help(QuadrotorEnv)` reads as one document, and a change to the reward or the
+observation is written in one place.
+"""
+
+from __future__ import annotations
+
+import inspect
+import re
+import textwrap
+from typing import Any
+
+WIDTH = 100
+"""The line length the expanded text is wrapped to, indentation included."""
+
+OBSERVATION_TABLE = """\
+| Num   | Observation                                        | Unit   |
+|-------|----------------------------------------------------|--------|
+| 0-2   | position error in the body frame Rᵀ(p_d − p)       | m      |
+| 3-11  | attitude R, row-major                              | -      |
+| 12-14 | velocity in the body frame v_r                     | m/s    |
+| 15-17 | angular velocity in the body frame ω_r             | rad/s  |
+| 18-20 | target velocity in the body frame Rᵀṗ_d            | m/s    |
+| 21-23 | target acceleration in the body frame Rᵀp̈_d        | m/s²   |
+| 24-26 | attitude error Rᵀ·Log(R_d Rᵀ) (§5.3, step 3)       | rad    |
+| 27-29 | target angular velocity R_dᵀω_d                    | rad/s  |
+| 30-32 | target angular acceleration R_dᵀω̇_d               | rad/s² |"""
+
+REWARD_TERMS = {
+    "alive": "alive [{}]",
+    "position": "position [{}]·‖p_d − p‖",
+    "attitude": "attitude [{}]·‖Log(R_d Rᵀ)‖",
+    "rate": "rate [{}]·‖ω_r‖²",
+    "action": "action [{}]·‖a‖²",
+}
+
+
+def _literal(value: Any) -> str:
+    """A default as Python code, strings in double quotes (as the docstrings write them)."""
+    return f'"{value}"' if isinstance(value, str) else repr(value)
+
+
+def _arguments(env: type, settings: dict[str, Any]) -> str:
+    """The `gym.make` call with every keyword at its default: the vehicle's own first."""
+    own = [
+        f"{name}={_literal(parameter.default)}"
+        for name, parameter in inspect.signature(env.__init__).parameters.items()
+        if parameter.default is not inspect.Parameter.empty and not name.startswith("_")
+    ]
+    if env.default_start_offset_m is not None:
+        own.append(f"start_offset_m={env.default_start_offset_m!r}")
+    common = [f"{name}={_literal(v)}" for name, v in settings.items() if name != "scenario"]
+    call = ", ".join([f'"{env.env_id}"', f'scenario="{settings["scenario"]}"', *own, *common])
+    return (
+        f"`gym.make({call})`. `params` (`{env.params_class.__name__}`) changes the "
+        "simulated "
+        'plant only; the baseline keeps the nominal parameters. `camera_name="track"` follows '
+        "the vehicle; None gives MuJoCo's free camera."
+    )
+
+
+def _tail(env: type, settings: dict[str, Any]) -> str:
+    """The sections after Starting State: Episode End, Arguments, Model mismatch, Version
+    History (with the vehicle's `episode_end_doc` and `arguments_doc` after the shared text)."""
+    steps = env.max_episode_steps
+    limit = f"the registration's time limit, {steps} steps of `frame_skip` MuJoCo steps"
+    diverged = (
+        '(`info["diverged"]`: MuJoCo reset a bad state, or a speed above '
+        f"{env.max_speed:g}; the next reset is clean)"
+    )
+    if env.crash_doc is None:
+        end = (
+            "Nothing can crash and nothing moves the vehicle away, so episodes end by "
+            f"{limit}, or on diverging physics {diverged}."
+        )
+    else:
+        end = (
+            f"Terminates when {env.crash_doc}, gets farther than `max_distance_m` "
+            f'({settings["max_distance_m"]:g} m) from the target (`info["out_of_arena"]`) or '
+            f"the physics diverges {diverged}. Truncated by {limit}."
+        )
+    info = (
+        "`info` also reports `position_error` (m), `attitude_error` (rad, geodesic) and "
+        "`is_success` (errors below `success_position_m` "
+        f"({settings['success_position_m']:g} m) and `success_attitude_rad` "
+        f"({settings['success_attitude_rad']:g} rad))."
+    )
+    meaning = {**env.mismatch_doc, "actuator_gain": env.actuator_gain_doc}
+    keys = ", ".join(f"`{key}` ({meaning[key]})" for key in env.mismatch_keys)
+    mismatch = (
+        "`mismatch` perturbs the simulated plant while `params` and the baseline stay nominal: "
+        'a dict of factors on the nominal values, each fixed (`{"mass": 1.2}`) or drawn '
+        f'uniformly at every reset (`{{"mass": (0.8, 1.2)}}`). Keys: {keys}. The factors of '
+        "the episode are in the reset info's `plant` and in `env.unwrapped.plant`."
+    )
+    versions = "\n".join(f"* {line}" for line in env.versions)
+    return "\n\n".join(
+        [
+            "## Episode End\n" + " ".join(filter(None, [end, info, env.episode_end_doc])),
+            "## Arguments\n"
+            + " ".join(filter(None, [_arguments(env, settings), env.arguments_doc])),
+            "## Model mismatch\n" + mismatch,
+            "## Version History\n" + versions,
+        ]
+    )
+
+
+def _sections(env: type, settings: dict[str, Any]) -> dict[str, str]:
+    """The shared texts for `env`, with `settings` its constructor defaults."""
+    from inertial_gym.envs.base import DEFAULT_REWARD_WEIGHTS
+
+    terms = [REWARD_TERMS[key].format(w) for key, w in DEFAULT_REWARD_WEIGHTS.items()]
+    return {
+        "arguments": _arguments(env, settings),
+        "frames": "All observations are in the book's frames: world x north, y east, z **down**; "
+        "body x forward, y right, z down (MuJoCo's world is z up; `inertial_gym.models.frames` "
+        "is the map).",
+        "bad_actions": "Values outside [-1, 1] are clipped; NaN/inf, complex values or a wrong "
+        "shape raise `ValueError`/`TypeError` and leave the state as it was.",
+        "observation_space": "`Box(-inf, inf, (33,), float64)`, the pose-tracking layout shared "
+        "by every inertial_gym env (`inertial_gym.controllers.base.TrackingObservation`); R is "
+        "the world ← body rotation.\n\n" + OBSERVATION_TABLE,
+        "reward": "Per step, with the `reward_weights` (defaults in brackets): `"
+        + " − ".join(terms)
+        + "`. The alive bonus makes crashing early a bad bargain.",
+        "tail": _tail(env, settings),
+    }
+
+
+_MARKER = re.compile(r"^([ \t]*)\{\{(\w+)\}\}[ \t]*$", re.MULTILINE)
+
+
+def expand(doc: str, env: type, settings: dict[str, Any]) -> str:
+    """`doc` with each marker line ``{{name}}`` replaced by the shared text `name`."""
+    sections = _sections(env, settings)
+
+    def fill(match: re.Match) -> str:
+        indent, name = match.groups()
+        paragraphs = sections[name].split("\n\n")
+        out = []
+        for paragraph in paragraphs:
+            heading = ""
+            if paragraph.startswith("## "):  # a heading, then its paragraph
+                heading, _, paragraph = paragraph.partition("\n")
+                heading = indent + heading + "\n"
+            if paragraph.startswith(("|", "* ")):  # tables and lists: as they are
+                out.append(heading + textwrap.indent(paragraph, indent))
+            else:
+                out.append(
+                    heading
+                    + textwrap.fill(
+                        paragraph,
+                        WIDTH,
+                        initial_indent=indent,
+                        subsequent_indent=indent,
+                        break_on_hyphens=False,
+                    )
+                )
+        return "\n\n".join(out)
+
+    return _MARKER.sub(fill, doc)
