@@ -184,44 +184,81 @@ COMMON_ARGUMENTS: dict[str, Any] = {
 its `defaults`); each env's docstring lists them under Arguments."""
 
 
-def tracking_batch(
+def _squared_norm(x: np.ndarray) -> np.ndarray | float:
+    """|x|² over the last axis (a float for one vector: numpy's reductions cost more there)."""
+    return float(x @ x) if x.ndim == 1 else np.einsum("...i,...i->...", x, x)
+
+
+def _norm(x: np.ndarray) -> np.ndarray | float:
+    """|x| over the last axis (a float for one vector)."""
+    return math.sqrt(x @ x) if x.ndim == 1 else np.sqrt(np.einsum("...i,...i->...", x, x))
+
+
+def _transpose(R: np.ndarray) -> np.ndarray:
+    """Rᵀ of one matrix or of a batch (the last two axes)."""
+    return R.T if R.ndim == 2 else np.swapaxes(R, -1, -2)
+
+
+def _rotate(R: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """R v for one matrix and vector, or batches of them."""
+    return R @ v if v.ndim == 1 else so3.rotate(R, v)
+
+
+def tracking(
     s: RigidState,
     sample: TargetSample,
     action: np.ndarray,
-    weights: dict[str, float],
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """`InertialEnv._observe` for n worlds: states and target samples with a leading axis n,
-    actions (n, nu). Returns the observations (n, OBSERVATION_DIM), the rewards (n,) and the
-    position (m) and attitude (rad) errors (n, 2). The same formulas as the single env's
-    (which keeps scalar fast paths), so the two agree to rounding (~1e-15 relative)."""
-    Rt = np.swapaxes(s.R, -1, -2)
+    weights: dict[str, Any],
+) -> tuple[np.ndarray, Any, Any, Any]:
+    """The observation, reward and errors of one world (arrays without a world axis: the single
+    env) or of n worlds (a leading axis n: the batched env); one definition for both.
+
+    Returns the observation ((OBSERVATION_DIM,) or (n, OBSERVATION_DIM)), the reward, and the
+    position (m) and attitude (rad, geodesic) errors (floats, or (n,) arrays). `weights`: the
+    reward weights, floats or (n,) arrays.
+    """
+    Rt = _transpose(s.R)
     att_world = so3.log(sample.R @ Rt)  # ||Log(R_d R^T)||: the geodesic distance R -> R_d
     pos_world = sample.p - s.p
-    target_Rt = np.swapaxes(sample.R, -1, -2)
+    target_Rt = _transpose(sample.R)
     obs = pack_observation(
         TrackingObservation(
-            so3.rotate(Rt, pos_world),
+            _rotate(Rt, pos_world),
             s.R,
             s.v_r,
             s.omega_r,
-            so3.rotate(Rt, sample.dp),
-            so3.rotate(Rt, sample.ddp),
-            so3.rotate(Rt, att_world),
-            so3.rotate(target_Rt, sample.omega),
-            so3.rotate(target_Rt, sample.domega),
+            _rotate(Rt, sample.dp),
+            _rotate(Rt, sample.ddp),
+            _rotate(Rt, att_world),
+            _rotate(target_Rt, sample.omega),
+            _rotate(target_Rt, sample.domega),
         )
     )
-    errors = np.stack(
-        [np.sqrt(np.sum(pos_world**2, -1)), np.sqrt(np.sum(att_world**2, -1))], axis=-1
-    )
+    position_error, attitude_error = _norm(pos_world), _norm(att_world)
     reward = (
         weights["alive"]
-        - weights["position"] * errors[:, 0]
-        - weights["attitude"] * errors[:, 1]
-        - weights["rate"] * np.sum(s.omega_r**2, -1)
-        - weights["action"] * np.sum(action**2, -1)
+        - weights["position"] * position_error
+        - weights["attitude"] * attitude_error
+        - weights["rate"] * _squared_norm(s.omega_r)
+        - weights["action"] * _squared_norm(action)
     )
-    return obs, reward, errors
+    return obs, reward, position_error, attitude_error
+
+
+def sane_state(qpos: np.ndarray, qvel: np.ndarray, max_speed: float) -> Any:
+    """Finite positions and every velocity component below `max_speed`, for one world
+    ((nq,), (nv,): a bool) or a batch ((n, nq), (n, nv): (n,) bools)."""
+    if qpos.ndim == 1:  # one world: two reductions instead of four
+        return math.isfinite(qpos.sum()) and float(np.abs(qvel).max()) < max_speed
+    return np.isfinite(qpos).all(axis=-1) & (np.abs(qvel) < max_speed).all(axis=-1)
+
+
+def is_success(position_error: Any, attitude_error: Any, limits: Any) -> Any:
+    """Both errors below the success thresholds (`limits`: an env with `success_position_m` and
+    `success_attitude_rad`, floats or per-world arrays)."""
+    return (position_error < limits["success_position_m"]) & (
+        attitude_error < limits["success_attitude_rad"]
+    )
 
 
 class InertialEnv(MujocoEnv, utils.EzPickle):
@@ -368,6 +405,7 @@ class InertialEnv(MujocoEnv, utils.EzPickle):
         )
         self.action_space = spaces.Box(-1.0, 1.0, (self.model.nu,), np.float32)
         self._target_mocap = int(self.model.body("target").mocapid[0])
+        self._no_action = np.zeros(self.model.nu)  # the reset's observation: no effort yet
         self._target: Any = None
         self._track: TargetTrack | None = None
         self._task_rng_state: dict[str, Any] | None = None  # the generator before the task draw
@@ -578,64 +616,46 @@ class InertialEnv(MujocoEnv, utils.EzPickle):
         return state_from_mujoco(self.data.qpos[:7], self.data.qvel[:6])
 
     def _observe(self, sample: TargetSample, action: np.ndarray | None = None):
-        """Observation (book frames) and reward; records the errors and moves the target marker.
-
-        `tracking_batch` is the same for a batch of worlds (the batched env)."""
+        """Observation (book frames) and reward (`tracking`, as the batched env's); records the
+        errors and moves the target marker."""
         data = self.data
         sample = self._target_for_state(sample, data.qpos, data.qvel)
-        s = self.rigid_state()
-        Rt = s.R.T
-        att_world = so3.log(sample.R @ Rt)  # ||Log(R_d R^T)|| is the geodesic distance R -> R_d
-        pos_world = sample.p - s.p
-        target_Rt = sample.R.T
-        obs = pack_observation(
-            TrackingObservation(
-                Rt @ pos_world,
-                s.R,
-                s.v_r,
-                s.omega_r,
-                Rt @ sample.dp,
-                Rt @ sample.ddp,
-                Rt @ att_world,
-                target_Rt @ sample.omega,
-                target_Rt @ sample.domega,
-            )
+        action = self._no_action if action is None else action
+        obs, reward, position_error, attitude_error = tracking(
+            self.rigid_state(), sample, action, self.reward_weights
         )
-        self._errors = (math.sqrt(pos_world @ pos_world), math.sqrt(att_world @ att_world))
-        w = self.reward_weights
-        effort = 0.0 if action is None else float(action @ action)
-        reward = (
-            w["alive"]
-            - w["position"] * self._errors[0]
-            - w["attitude"] * self._errors[1]
-            - w["rate"] * float(s.omega_r @ s.omega_r)
-            - w["action"] * effort
-        )
-        self.data.mocap_pos[self._target_mocap] = flip_vector(sample.p)
-        self.data.mocap_quat[self._target_mocap] = matrix_to_quat(flip_rotation(sample.R))
+        self._errors = (position_error, attitude_error)
+        self._show_target(sample)
         self._last_obs = obs
         return obs, float(reward)
 
+    def _show_target(self, sample: TargetSample) -> None:
+        """Move the target marker (the mocap body ``target``) to the sample's pose."""
+        self.data.mocap_pos[self._target_mocap] = flip_vector(sample.p)
+        self.data.mocap_quat[self._target_mocap] = matrix_to_quat(flip_rotation(sample.R))
+
     def _info(self, *, diverged: bool, crashed: bool, far: bool) -> dict[str, Any]:
         position_error, attitude_error = self._errors
+        limits = {
+            name: getattr(self, name) for name in ("success_position_m", "success_attitude_rad")
+        }
         return {
             "time": float(self.data.time),
             "position_error": position_error,
             "attitude_error": attitude_error,
-            "is_success": position_error < self.success_position_m
-            and attitude_error < self.success_attitude_rad,
+            "is_success": bool(is_success(position_error, attitude_error, limits)),
             "crashed": crashed,
             "out_of_arena": far,
             "diverged": diverged,
         }
 
     def _divergence_warning_count(self) -> int:
-        warning = self.data.warning
-        return sum(warning[w].number for w in DIVERGENCE_WARNINGS)
+        count = self.data.warning.number  # a view of MjData's counters
+        bad_qpos, bad_qvel, bad_qacc = DIVERGENCE_WARNINGS
+        return int(count[bad_qpos] + count[bad_qvel] + count[bad_qacc])
 
     def _diverged(self) -> bool:
         """MuJoCo reset the state after a bad qpos/qvel/qacc, or the state left sane bounds."""
         if self._divergence_warning_count() != self._warnings_at_reset:
             return True
-        data = self.data
-        return not (np.isfinite(data.qpos).all() and (np.abs(data.qvel) < self.max_speed).all())
+        return not sane_state(self.data.qpos, self.data.qvel, self.max_speed)

@@ -16,8 +16,9 @@ How a step runs, with no Python loop over worlds:
   mismatched world's plant is the few values `InertialEnv.plant_fields` names, per world.
 - **Targets**: each world's target is tabulated at its step times (`TargetTrack`, the rows the
   single env reads too) and a step gathers one row per world.
-- **Observation, reward, termination**: `tracking_batch` and the vehicle's hooks on arrays with
-  a leading world axis; the baselines take the (N, 33) observations as they are.
+- **Observation, reward, termination**: `tracking`, `sane_state` and `is_success` (the single
+  env's too) and the vehicle's hooks on arrays with a leading world axis; the baselines take the
+  (N, 33) observations as they are.
 
 Resets (at the start and as worlds end) go through one single env of the vehicle, the
 *sampler*, whose random generator is swapped for the world's own: the task, the plant and the
@@ -42,14 +43,13 @@ from inertial_gym.envs.base import (
     as_real_array,
     check_number,
     check_reward_weights,
-    tracking_batch,
+    is_success,
+    sane_state,
+    tracking,
 )
 from inertial_gym.envs.physics import CTRL, BatchBackend, get_state, state_slices
 from inertial_gym.envs.targets import TABLE_STEPS, TARGET_SIZE, unpack_samples
 from inertial_gym.models.frames import (
-    flip_rotation,
-    flip_vector,
-    matrix_to_quat,
     state_from_mujoco,
 )
 
@@ -256,8 +256,7 @@ class InertialVectorEnv(VectorEnv):
             "time": self._state[:, self._slices["time"]][:, 0].copy(),
             "position_error": self._errors[:, 0].copy(),
             "attitude_error": self._errors[:, 1].copy(),
-            "is_success": (self._errors[:, 0] < self._limits["success_position_m"])
-            & (self._errors[:, 1] < self._limits["success_attitude_rad"]),
+            "is_success": is_success(self._errors[:, 0], self._errors[:, 1], self._limits),
             **info_arrays,
         }
         for key in INFO_KEYS:
@@ -283,9 +282,7 @@ class InertialVectorEnv(VectorEnv):
             raise ValueError("a batched env renders only render_mode='rgb_array' (world 0)")
         sampler, data = self._sampler, self._sampler.data
         mujoco.mj_setState(sampler.model, data, self._state[0], mujoco.mjtState.mjSTATE_FULLPHYSICS)
-        target = unpack_samples(self._target_rows(slice(0, 1))[0])
-        data.mocap_pos[sampler._target_mocap] = flip_vector(target.p)
-        data.mocap_quat[sampler._target_mocap] = matrix_to_quat(flip_rotation(target.R))
+        sampler._show_target(unpack_samples(self._target_rows(slice(0, 1))[0]))
         mujoco.mj_forward(sampler.model, data)
         return sampler.render()
 
@@ -321,12 +318,13 @@ class InertialVectorEnv(VectorEnv):
         sampler = self._sampler
         rows = self._target_rows(sel)
         sample = sampler._target_for_state(unpack_samples(rows), qpos, qvel)
-        obs, reward, errors = tracking_batch(
+        obs, reward, *errors = tracking(
             state_from_mujoco(qpos[:, :7], qvel[:, :6]),
             sample,
             action,
             {key: w[sel] for key, w in self._weights.items()},
         )
+        errors = np.stack(errors, axis=-1)
         crashed = sampler._crashed_state(qpos, qvel, sensordata)
         far = errors[:, 0] > self._limits["max_distance_m"][sel]
         if diverged.any():  # keep the last sane observation and errors, as the single env
@@ -389,8 +387,7 @@ class InertialVectorEnv(VectorEnv):
     def _diverged(self, reset: np.ndarray, qpos: np.ndarray, qvel: np.ndarray) -> np.ndarray:
         """MuJoCo reset a world after a bad qpos/qvel/qacc (the backend's warning counters, or
         its clock went back), or the state left sane bounds: the single env's test."""
-        sane = np.isfinite(qpos).all(axis=1) & (np.abs(qvel) < self._sampler.max_speed).all(axis=1)
-        return reset | ~sane
+        return reset | ~sane_state(qpos, qvel, self._sampler.max_speed)
 
     # -- resets -----------------------------------------------------------------------------
     def _reset_world(self, i: int, seed: int | None, options: dict[str, Any]) -> dict[str, Any]:
