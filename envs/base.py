@@ -147,13 +147,22 @@ def check_reward_weights(weights: Any) -> dict[str, float]:
     return {**DEFAULT_REWARD_WEIGHTS, **checked}
 
 
-def as_real_array(values: Any, name: str) -> np.ndarray:
-    """`values` as a float64 array if they are real numbers (bools, ints, floats); TypeError
-    for complex, strings or objects (no silent cast)."""
-    a = np.asarray(values)
+def check_actions(actions: Any, shape: tuple[int, ...]) -> np.ndarray:
+    """Actions as float64 clipped to [-1, 1], for one world (`shape` (nu,)) or n ((n, nu)).
+    A wrong shape or a non-finite value is a ValueError, complex numbers, strings or objects a
+    TypeError (no silent cast), naming the worlds at fault in a batch."""
+    a = np.asarray(actions)
     if a.dtype.kind not in "biuf":
-        raise TypeError(f"{name} must hold real numbers, got dtype {a.dtype}")
-    return a.astype(np.float64, copy=False)
+        raise TypeError(f"actions must hold real numbers, got dtype {a.dtype}")
+    a = a.astype(np.float64, copy=False)
+    if a.shape != shape:
+        raise ValueError(f"actions must have shape {shape}, got {a.shape}")
+    if not np.isfinite(a).all():
+        if a.ndim == 1:
+            raise ValueError(f"actions must be finite, got {a}")
+        bad = np.flatnonzero(~np.isfinite(a).all(axis=-1)).tolist()
+        raise ValueError(f"actions must be finite; not finite for worlds {bad[:10]}")
+    return a.clip(-1.0, 1.0)
 
 
 def _check_display(render_mode: str | None) -> None:
@@ -513,8 +522,8 @@ class InertialEnv(MujocoEnv, utils.EzPickle):
     def step(self, action: np.ndarray):
         if self._track is None:
             raise ResetNeeded("Cannot call env.step() before calling env.reset()")
-        action = self._check_action(action)
-        # MujocoEnv.do_simulation only re-checks the control's shape, which _check_action and
+        action = check_actions(action, self.action_space.shape)
+        # MujocoEnv.do_simulation only re-checks the control's shape, which check_actions and
         # _action_to_ctrl already fix
         self._step_mujoco_simulation(self._action_to_ctrl(action), self.frame_skip)
         self._steps += 1
@@ -601,15 +610,6 @@ class InertialEnv(MujocoEnv, utils.EzPickle):
     def _check_scenario(self, scenario: str) -> None:
         if not isinstance(scenario, str) or scenario not in self.scenarios:
             raise ValueError(f"unknown scenario {scenario!r}; choose one of {self.scenarios}")
-
-    def _check_action(self, action: np.ndarray) -> np.ndarray:
-        """Reject wrong shapes and non-finite values before touching the state; clip to [-1, 1]."""
-        a = as_real_array(action, "action")
-        if a.shape != self.action_space.shape:
-            raise ValueError(f"action must have shape {self.action_space.shape}, got {a.shape}")
-        if not np.isfinite(a).all():
-            raise ValueError(f"action must be finite, got {a}")
-        return a.clip(-1.0, 1.0)
 
     def rigid_state(self) -> RigidState:
         """The vehicle's state in the book's frames (see `inertial_gym.models.frames`)."""

@@ -40,7 +40,7 @@ from gymnasium.vector.utils import batch_space
 from inertial_gym.envs.base import (
     INFO_KEYS,
     InertialEnv,
-    as_real_array,
+    check_actions,
     check_number,
     check_reward_weights,
     is_success,
@@ -237,7 +237,7 @@ class InertialVectorEnv(VectorEnv):
     def step(
         self, actions: np.ndarray
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
-        actions = self._check_actions(actions)
+        actions = check_actions(actions, self.action_space.shape)
         n = self.num_envs
         resetting = self._needs_reset if self.autoreset_mode == AutoresetMode.NEXT_STEP else None
         if resetting is not None and resetting.any():
@@ -449,16 +449,6 @@ class InertialVectorEnv(VectorEnv):
         return infos
 
     # -- checks -----------------------------------------------------------------------------
-    def _check_actions(self, actions: np.ndarray) -> np.ndarray:
-        """Reject wrong shapes and non-finite values before any world moves; clip to [-1, 1]."""
-        a = as_real_array(actions, "actions")
-        if a.shape != self.action_space.shape:
-            raise ValueError(f"actions must have shape {self.action_space.shape}, got {a.shape}")
-        if not np.isfinite(a).all():
-            bad = sorted(set(np.flatnonzero(~np.isfinite(a).all(axis=1)).tolist()))
-            raise ValueError(f"actions must be finite; not finite for worlds {bad[:10]}")
-        return a.clip(-1.0, 1.0)
-
     def _check_seeds(self, seed: Any) -> list[int | None]:
         """One seed per world: None, an int (world i: seed + i) or a list of N ints or Nones;
         every seed a non-negative int (not a bool), as numpy's generators take."""

@@ -88,7 +88,7 @@ def test_bad_actions_raise_and_leave_state(env_id, bad):
         "matrix": np.zeros((1, n)),
     }[bad]
     before = (inner.data.qpos.copy(), inner.data.qvel.copy(), inner.data.time)
-    with pytest.raises(ValueError, match="action must"):
+    with pytest.raises(ValueError, match="actions must"):
         env.step(action)
     assert np.array_equal(inner.data.qpos, before[0]) and np.array_equal(inner.data.qvel, before[1])
     assert inner.data.time == before[2]
