@@ -18,12 +18,14 @@ import os
 import time
 from collections.abc import Callable
 
+import common  # noqa: F401 (first: it picks MUJOCO_GL and checks EGL)
 import gymnasium as gym
 import mujoco
 import numpy as np
-from common import Policy, env_ids, load_policy, make_env, markdown_table
 
 from inertial_gym.envs import ENV_IDS
+from inertial_gym.evaluation import env_ids, make_env, markdown_table
+from inertial_gym.policies import Policy, load_policy
 
 Block = Callable[[], int]
 """Runs a short block of work and returns how many items (steps, observations) it did."""

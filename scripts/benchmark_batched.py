@@ -24,15 +24,16 @@ import argparse
 import os
 import time
 
+import common  # noqa: F401 (first: it picks MUJOCO_GL and checks EGL)
 import gymnasium as gym
 import mujoco
 import numpy as np
-from common import env_ids, make_env, markdown_table
 
 from inertial_gym.controllers import make_baseline
 from inertial_gym.envs import ENV_IDS
 from inertial_gym.envs.physics import CTRL
 from inertial_gym.envs.vector import BACKENDS
+from inertial_gym.evaluation import env_ids, make_env, markdown_table
 
 RAW_STEPS = 50
 """Env steps per call of the physics-alone figure."""

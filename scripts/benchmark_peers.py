@@ -336,7 +336,8 @@ HEADERS = [
 def report(args: argparse.Namespace) -> None:
     """Time our envs (and the peer's, if its Python runs) interleaved and print the table."""
     import mujoco
-    from common import markdown_table  # the parent's helpers (mujoco, inertial_gym)
+
+    from inertial_gym.evaluation import markdown_table
 
     env = gym.make(OUR_ENV_ID)
     dt, timestep = env.unwrapped.dt, env.unwrapped.model.opt.timestep

@@ -27,14 +27,16 @@ import time
 from pathlib import Path
 from typing import Any
 
+import common  # noqa: F401 (first: it picks MUJOCO_GL and checks EGL)
 import gymnasium as gym
 import numpy as np
-from common import markdown_table, pyplot
 from train import make_envs, resolve_config
 from train import parse_args as train_args
 
 from inertial_gym.controllers import make_baseline
 from inertial_gym.envs import ENV_IDS
+from inertial_gym.evaluation import markdown_table
+from inertial_gym.rendering import pyplot
 
 ROLLOUT = 2048
 """Env steps per PPO update in both runs (n_steps × n_envs)."""

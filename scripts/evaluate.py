@@ -29,22 +29,14 @@ import sys
 from pathlib import Path
 from typing import Any
 
+import common  # noqa: F401 (first: it picks MUJOCO_GL and checks EGL)
 import numpy as np
-from common import (
-    check_rendering,
-    env_ids,
-    env_name,
-    load_policy,
-    make_env,
-    markdown_table,
-    policy_metadata_path,
-    policy_stem,
-    pyplot,
-    run_episode,
-)
 from tqdm import tqdm
 
 from inertial_gym.envs import ENV_IDS
+from inertial_gym.evaluation import env_ids, make_env, markdown_table, run_episode
+from inertial_gym.policies import env_name, load_policy, policy_metadata_path, policy_stem
+from inertial_gym.rendering import check_rendering, pyplot
 
 PLANTS: dict[str, dict[str, float]] = {
     "nominal": {},

@@ -13,17 +13,12 @@ import argparse
 import sys
 from pathlib import Path
 
-from common import (
-    VideoRecorder,
-    check_video_size,
-    env_name,
-    load_policy,
-    make_env,
-    policy_label,
-    run_episode,
-)
+import common  # noqa: F401 (first: it picks MUJOCO_GL and checks EGL)
 
 from inertial_gym.envs import ENV_IDS
+from inertial_gym.evaluation import make_env, run_episode
+from inertial_gym.policies import env_name, load_policy, policy_label
+from inertial_gym.rendering import VideoRecorder, check_video_size
 
 DEFAULT_ENV = "inertial_gym/Quadrotor-v0"
 

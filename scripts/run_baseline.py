@@ -16,23 +16,21 @@ import argparse
 import sys
 import time
 
+import common  # noqa: F401 (first: it picks MUJOCO_GL and checks EGL)
 import gymnasium as gym
-from common import (
-    Policy,
-    VideoRecorder,
+from tqdm import tqdm
+
+from inertial_gym.envs import ENV_IDS
+from inertial_gym.evaluation import (
     env_ids,
-    env_name,
     episodes_table,
-    load_policy,
     make_env,
-    policy_label,
     run_episode,
     run_episodes_batched,
     summary_table,
 )
-from tqdm import tqdm
-
-from inertial_gym.envs import ENV_IDS
+from inertial_gym.policies import Policy, env_name, load_policy, policy_label
+from inertial_gym.rendering import VideoRecorder
 
 DEFAULT_ENV = "inertial_gym/Quadrotor-v0"
 DEFAULT_VIDEO = "out/{env}_{policy}.mp4"

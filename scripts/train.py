@@ -32,15 +32,12 @@ import time
 from pathlib import Path
 from typing import Any
 
+import common  # noqa: F401 (first: it picks MUJOCO_GL and checks EGL)
 import yaml
-from common import (
-    policy_metadata_path,
-    policy_stem,
-    vecnormalize_path,
-)
 
 from inertial_gym.envs import ENV_IDS
 from inertial_gym.envs.wrappers import DEFAULT_RESIDUAL_SCALE, ResidualAction
+from inertial_gym.policies import policy_metadata_path, policy_stem, vecnormalize_path
 
 HYPERPARAMS = Path(__file__).with_name("hyperparams.yml")
 ALGORITHMS = ("PPO", "SAC", "TD3")

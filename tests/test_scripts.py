@@ -20,6 +20,7 @@ import numpy as np
 import pytest
 
 import inertial_gym.envs  # noqa: F401 (registers the envs)
+from inertial_gym import evaluation, policies
 
 ROOT = Path(__file__).resolve().parents[1]
 SCRIPTS = ROOT / "scripts"
@@ -192,36 +193,27 @@ def test_missing_egl_exits_with_one_line(tmp_path: Path, missing_egl: dict[str, 
     assert not out.exists()
 
 
-@pytest.fixture
-def common(monkeypatch: pytest.MonkeyPatch):
-    """The scripts' helper module, imported as the scripts import it."""
-    monkeypatch.syspath_prepend(str(SCRIPTS))
-    import common
-
-    return common
-
-
-def test_sb3_algorithm_is_read_from_the_zip(tmp_path: Path, common) -> None:
+def test_sb3_algorithm_is_read_from_the_zip(tmp_path: Path) -> None:
     sb3 = pytest.importorskip("stable_baselines3")
     env = gym.make(ENV_ID)
-    for name in common.SB3_ALGORITHMS:
+    for name in policies.SB3_ALGORITHMS:
         kwargs = {"policy_kwargs": {"net_arch": [8]}, "device": "cpu"}
         if name in ("SAC", "TD3", "DDPG"):
             kwargs["buffer_size"] = 10
         path = tmp_path / f"{name}.zip"
         getattr(sb3, name)("MlpPolicy", env, **kwargs).save(path)
-        assert common.sb3_algorithm(path) == name
-        policy = common.load_policy(env, str(path))
+        assert policies.sb3_algorithm(path) == name
+        policy = policies.load_policy(env, str(path))
         assert type(policy.model).__name__ == name
         action, _ = policy.predict(env.reset(seed=0)[0], deterministic=True)
         assert env.action_space.contains(action)
     (tmp_path / "bad.zip").write_text("not a zip")
     with pytest.raises(ValueError, match="not a stable-baselines3 model"):
-        common.load_policy(env, str(tmp_path / "bad.zip"))
+        policies.load_policy(env, str(tmp_path / "bad.zip"))
 
 
-def test_markdown_table_pads_columns(common) -> None:
-    table = common.markdown_table(["a", "long header"], [["xyz", "1"]])
+def test_markdown_table_pads_columns() -> None:
+    table = evaluation.markdown_table(["a", "long header"], [["xyz", "1"]])
     assert table.splitlines() == [
         "| a   | long header |",
         "| --- | ----------- |",

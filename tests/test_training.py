@@ -14,6 +14,7 @@ import numpy as np
 import pytest
 import yaml
 
+from inertial_gym import evaluation, policies
 from inertial_gym.controllers import make_baseline
 from inertial_gym.envs.wrappers import ResidualAction
 
@@ -26,13 +27,12 @@ QUAD = "inertial_gym/Quadrotor-v0"
 
 @pytest.fixture
 def scripts(monkeypatch):
-    """train, evaluate and common, imported as the scripts import each other."""
+    """train and evaluate, imported as a user runs them (their folder on sys.path)."""
     monkeypatch.syspath_prepend(str(ROOT / "scripts"))
-    import common
     import evaluate
     import train
 
-    return train, evaluate, common
+    return train, evaluate
 
 
 def test_residual_wrapper_with_zero_correction_is_the_baseline():
@@ -66,7 +66,7 @@ def test_residual_correction_is_bounded_by_its_scale():
 
 
 def test_config_layers_and_overrides(scripts):
-    train, _, _ = scripts
+    train, _ = scripts
     args = train.parse_args(
         ["--env", "inertial_gym/Torpedo-v0", "--residual", "--n-envs", "3"]
         + ["--set", "PPO.learning_rate=1e-4", "eval_episodes=2", "--mismatch", "drag=0.5:2"]
@@ -82,7 +82,7 @@ def test_config_layers_and_overrides(scripts):
 
 
 def test_short_training_plain_with_subprocesses(scripts, tmp_path):
-    train, evaluate, common = scripts
+    train, evaluate = scripts
     out = tmp_path / "run"
     train.main(
         ["--timesteps", "2048", "--n-envs", "2", "--out", str(out), "--no-progress"]
@@ -95,7 +95,7 @@ def test_short_training_plain_with_subprocesses(scripts, tmp_path):
     assert meta["trained_timesteps"] == 2048 and meta["residual_scale"] is None
     assert meta["mismatch"] == {"mass": [0.8, 1.2], "inertia": [0.8, 1.2]}  # the YAML default
     env = gym.make(QUAD)
-    policy = common.load_policy(env, str(out / "best_model.zip"))
+    policy = policies.load_policy(env, str(out / "best_model.zip"))
     assert policy.obs_rms is not None and policy.residual_scale is None
     obs, _ = env.reset(seed=0)
     normalized = policy.normalize(obs)
@@ -105,7 +105,7 @@ def test_short_training_plain_with_subprocesses(scripts, tmp_path):
 
 
 def test_short_training_residual_and_resume(scripts, tmp_path):
-    train, _, common = scripts
+    train, _ = scripts
     out = tmp_path / "residual"
     common_args = ["--residual", "--out", str(out), "--no-progress", "--no-subprocess"]
     overrides = ["--set", "PPO.n_steps=512", "checkpoint_freq=1024", "eval_freq=100000"]
@@ -115,7 +115,7 @@ def test_short_training_residual_and_resume(scripts, tmp_path):
     assert meta["trained_timesteps"] == 2048 and meta["residual_scale"] == 0.2
     assert (out / "checkpoints" / "rl_model_2048_steps.zip").is_file()
     env = gym.make(QUAD)
-    policy = common.load_policy(env, str(out / "model.zip"))
+    policy = policies.load_policy(env, str(out / "model.zip"))
     obs, _ = env.reset(seed=0)
     action, _ = policy.predict(obs)
     base = make_baseline(env).act(obs)
@@ -125,7 +125,7 @@ def test_short_training_residual_and_resume(scripts, tmp_path):
 def test_short_training_on_the_batched_env_residual(scripts, tmp_path):
     """--vec-env batched: the native batched env behind SB3 (VecResidualAction adds the
     baseline evaluated on all worlds at once); the policy loads and corrects the baseline."""
-    train, _, common = scripts
+    train, _ = scripts
     out = tmp_path / "batched"
     train.main(
         ["--timesteps", "2048", "--n-envs", "16", "--vec-env", "batched", "--residual"]
@@ -137,7 +137,7 @@ def test_short_training_on_the_batched_env_residual(scripts, tmp_path):
     monitor = (out / "monitor" / "batched.monitor.csv").read_text().splitlines()
     assert len(monitor) >= 2  # the header lines; episodes are 1000 steps, longer than the run
     env = gym.make(QUAD)
-    policy = common.load_policy(env, str(out / "model.zip"))
+    policy = policies.load_policy(env, str(out / "model.zip"))
     obs, _ = env.reset(seed=0)
     action, _ = policy.predict(obs)
     assert np.all(np.abs(action - make_baseline(env).act(obs)) <= 0.2 + 1e-6)
@@ -145,13 +145,13 @@ def test_short_training_on_the_batched_env_residual(scripts, tmp_path):
 
 @pytest.mark.parametrize("algo", ["SAC", "TD3"])
 def test_short_training_off_policy(scripts, tmp_path, algo):
-    train, _, common = scripts
+    train, _ = scripts
     out = tmp_path / algo
     train.main(
         ["--algo", algo, "--timesteps", "300", "--out", str(out), "--no-progress"]
         + ["--no-subprocess", "--set", f"{algo}.learning_starts=100", "eval_freq=100000"]
     )
-    policy = common.load_policy(gym.make(QUAD), str(out / "model.zip"))
+    policy = policies.load_policy(gym.make(QUAD), str(out / "model.zip"))
     assert type(policy.model).__name__ == algo
     assert yaml.safe_load((out / "model.yml").read_text())["algo"] == algo
 
@@ -169,13 +169,13 @@ def _committed(policy: str, plant: str) -> list[dict]:
 def test_committed_policies_reproduce_the_committed_metrics(scripts, policy, plant):
     """The quadrotor's committed zips, on the committed seeds: the same episodes. MuJoCo and the
     MLP are deterministic on one machine; 1e-6 relative absorbs a BLAS that sums differently."""
-    _, evaluate, common = scripts
+    _, evaluate = scripts
     committed = _committed(policy, plant)[:2]
     assert committed, "results/metrics.json has no such records"
-    env = common.make_env(QUAD, mismatch=evaluate.PLANTS[plant] or None)
+    env = evaluation.make_env(QUAD, mismatch=evaluate.PLANTS[plant] or None)
     suffix = "_residual" if policy == "residual" else ""
     spec = str(RESULTS / "policies" / f"quadrotor_ppo{suffix}.zip")
-    loaded = common.load_policy(env, spec)
+    loaded = policies.load_policy(env, spec)
     for record in committed:
         again = evaluate.evaluate_episode(env, loaded, record["seed"])["record"]
         assert again["steps"] == record["steps"] and again["end"] == record["end"]
@@ -195,7 +195,7 @@ def test_results_cover_every_env_and_policy():
 
 
 def test_evaluate_writes_tables_plots_and_a_side_by_side_video(scripts, tmp_path):
-    _, evaluate, _ = scripts
+    _, evaluate = scripts
     import imageio.v2 as imageio
 
     env_id = "inertial_gym/Parallelepiped-v0"

@@ -16,6 +16,7 @@ import pytest
 from gymnasium.vector import AutoresetMode
 
 import inertial_gym.envs  # noqa: F401  (registers the envs)
+from inertial_gym import evaluation
 from inertial_gym.controllers import make_baseline
 from inertial_gym.envs import ENV_IDS
 from inertial_gym.envs.physics import get_state, state_slices
@@ -233,19 +234,14 @@ def test_sb3_adapter_trains_and_reports_episode_ends():
     assert len(model.ep_info_buffer) >= 8  # VecMonitor saw the episodes end
 
 
-def test_batched_episodes_are_the_single_env_episodes(monkeypatch):
-    """scripts/common.run_episodes_batched (run_baseline.py --batched) gives each seed's
+def test_batched_episodes_are_the_single_env_episodes():
+    """inertial_gym.evaluation.run_episodes_batched (run_baseline.py --batched) gives each seed's
     episode as run_episode does one by one: the same metrics, successes and ends."""
-    from pathlib import Path
-
-    monkeypatch.syspath_prepend(str(Path(__file__).resolve().parents[1] / "scripts"))
-    import common
-
     env = gym.make("inertial_gym/Quadrotor-v0")
     baseline = make_baseline(env)
     seeds = [3, 4, 5]
-    one_by_one = [common.run_episode(env, baseline, seed) for seed in seeds]
-    at_once = common.run_episodes_batched("inertial_gym/Quadrotor-v0", baseline, seeds)
+    one_by_one = [evaluation.run_episode(env, baseline, seed) for seed in seeds]
+    at_once = evaluation.run_episodes_batched("inertial_gym/Quadrotor-v0", baseline, seeds)
     assert [r["success"] for r in at_once] == [True, True, True]
     for a, b in zip(at_once, one_by_one, strict=True):
         assert a.keys() == b.keys()

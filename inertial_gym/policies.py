@@ -1,0 +1,186 @@
+"""Policies for any inertial_gym env, with stable-baselines3's `predict` face.
+
+`load_policy(env, spec)` gives the book's baseline ("baseline"), zero actions ("zero", the
+passive dynamics) or a trained SB3 model from its zip, with the VecNormalize statistics and
+the metadata that `scripts/train.py` saved beside it (a residual policy adds its correction to
+the env's baseline). Loading a zip needs the "rl" extra (stable-baselines3).
+"""
+
+from __future__ import annotations
+
+import json
+import pickle
+import zipfile
+from pathlib import Path
+from typing import Any, Protocol
+
+import gymnasium as gym
+import numpy as np
+
+from inertial_gym.controllers import make_baseline
+from inertial_gym.controllers.base import residual_action
+
+SB3_ALGORITHMS = ("PPO", "SAC", "TD3", "A2C", "DDPG")
+
+
+class Policy(Protocol):
+    """What the scripts need of a policy: stable-baselines3's `predict`."""
+
+    def predict(
+        self,
+        observation: np.ndarray,
+        state: Any = None,
+        episode_start: np.ndarray | None = None,
+        deterministic: bool = True,
+    ) -> tuple[np.ndarray, Any]: ...
+
+
+def env_name(env_id: str) -> str:
+    """Short lower-case name for file names: "inertial_gym/Quadrotor-v0" -> "quadrotor"."""
+    return env_id.split("/")[-1].rsplit("-v", 1)[0].lower()
+
+
+def sb3_algorithm(path: Path) -> str:
+    """Which stable-baselines3 algorithm saved the model zip at `path`.
+
+    The zip names only the policy class (shared by PPO and A2C, and by TD3 and DDPG), so this
+    reads the hyperparameters saved next to it in the zip's `data` entry.
+    """
+    try:
+        with zipfile.ZipFile(path) as archive:
+            data = json.loads(archive.read("data"))
+    except (zipfile.BadZipFile, KeyError, json.JSONDecodeError) as error:
+        raise ValueError(f"{path} is not a stable-baselines3 model zip ({error})") from None
+    if "clip_range" in data:
+        return "PPO"
+    if "gae_lambda" in data:
+        return "A2C"
+    if "target_entropy" in data:
+        return "SAC"
+    if "policy_delay" in data:  # DDPG is TD3 without its delay and target-smoothing tricks
+        return "DDPG" if data["policy_delay"] == 1 and data["target_noise_clip"] == 0 else "TD3"
+    raise ValueError(f"cannot tell which of {', '.join(SB3_ALGORITHMS)} saved {path}")
+
+
+class ZeroPolicy:
+    """Zero actions (SB3's predict face): what the vehicle does with its actuators at 0."""
+
+    def __init__(self, action_space: gym.spaces.Box) -> None:
+        self.action_space = action_space
+
+    def predict(self, observation, state=None, episode_start=None, deterministic=True):
+        shape = np.shape(observation)[:-1] + self.action_space.shape
+        return np.zeros(shape, dtype=self.action_space.dtype), state
+
+
+def policy_stem(env_id: str, algo: str, residual: bool) -> str:
+    """How train.py's run directories and results/policies name a trained policy:
+    ENV_ALGO[_residual], e.g. "quadrotor_ppo_residual"."""
+    return f"{env_name(env_id)}_{algo.lower()}{'_residual' if residual else ''}"
+
+
+def vecnormalize_path(policy: Path) -> Path:
+    """Where the VecNormalize statistics of the SB3 zip `policy` are kept: NAME.vecnormalize.pkl."""
+    return Path(policy).with_suffix(".vecnormalize.pkl")
+
+
+def policy_metadata_path(policy: Path) -> Path:
+    """Where train.py writes how the SB3 zip `policy` was trained: NAME.yml."""
+    return Path(policy).with_suffix(".yml")
+
+
+class TrainedPolicy:
+    """A stable-baselines3 model with the observation normalisation it was trained with and, for
+    a residual policy, the baseline its action corrects (SB3's predict face, raw observations).
+
+    metadata: what train.py saved next to the zip (algo, residual_scale, ...; may be empty).
+    """
+
+    def __init__(
+        self,
+        model: Any,
+        normalizer: Any = None,
+        baseline: Policy | None = None,
+        metadata: dict[str, Any] | None = None,
+    ) -> None:
+        self.model, self.normalizer, self.baseline = model, normalizer, baseline
+        self.metadata = metadata or {}
+        self.residual_scale = self.metadata.get("residual_scale")
+        if self.residual_scale is not None and baseline is None:
+            raise ValueError("a residual policy needs the baseline it corrects")
+
+    @property
+    def obs_rms(self) -> Any:
+        """The saved observation statistics (SB3's RunningMeanStd), or None."""
+        return None if self.normalizer is None else self.normalizer.obs_rms
+
+    def normalize(self, observation: np.ndarray) -> np.ndarray:
+        """VecNormalize's observation transform with the saved statistics."""
+        if self.normalizer is None:
+            return observation
+        return self.normalizer.normalize_obs(observation)
+
+    def predict(self, observation, state=None, episode_start=None, deterministic=True):
+        observation = np.asarray(observation, dtype=np.float64)
+        action, state = self.model.predict(
+            self.normalize(observation), state, episode_start, deterministic
+        )
+        if self.residual_scale is not None:
+            base, _ = self.baseline.predict(observation)
+            action = residual_action(base, action, self.residual_scale).astype(np.float32)
+        return action, state
+
+
+def load_policy(env: gym.Env, spec: str) -> Policy:
+    """The env's baseline for spec "baseline", zero actions for "zero" (the passive dynamics,
+    e.g. the parallelepiped's flips), else the stable-baselines3 model saved at `spec`, with
+    the VecNormalize statistics and the metadata that train.py saved next to it (a residual
+    policy then adds its correction to the env's baseline).
+
+    Raises ValueError if the file is missing, is not an SB3 zip, or was trained on other spaces,
+    and ImportError if stable-baselines3 is not installed (`pip install inertial-gym[rl]`).
+    """
+    if spec == "baseline":
+        return make_baseline(env)
+    if spec == "zero":
+        return ZeroPolicy(env.action_space)
+    path = Path(spec)
+    if not path.is_file():
+        raise ValueError(f"no policy file {path}: give 'baseline' or a stable-baselines3 .zip")
+    algorithm = sb3_algorithm(path)
+    try:
+        import stable_baselines3  # here: the baseline needs neither SB3 nor torch
+    except ImportError as error:
+        raise ImportError(f"loading {path} needs stable-baselines3: {error}") from None
+
+    model = getattr(stable_baselines3, algorithm).load(path, device="cpu")
+    for name in ("observation_space", "action_space"):
+        trained, wanted = getattr(model, name).shape, getattr(env, name).shape
+        if trained != wanted:
+            raise ValueError(
+                f"{path} ({algorithm}) was trained with an {name} of shape {trained}, "
+                f"but {env.spec.id} has {wanted}"
+            )
+    metadata: dict[str, Any] = {}
+    if policy_metadata_path(path).is_file():
+        import yaml
+
+        metadata = yaml.safe_load(policy_metadata_path(path).read_text()) or {}
+        trained_on = metadata.get("env")
+        if trained_on and trained_on != env.spec.id:
+            raise ValueError(f"{path} was trained on {trained_on}, not on {env.spec.id}")
+    normalizer = None
+    if vecnormalize_path(path).is_file():
+        with open(vecnormalize_path(path), "rb") as file:
+            normalizer = pickle.load(file)  # SB3's VecNormalize, pickled without its envs
+    return TrainedPolicy(
+        model,
+        normalizer=normalizer,
+        baseline=make_baseline(env) if metadata.get("residual_scale") is not None else None,
+        metadata=metadata,
+    )
+
+
+def policy_label(spec: str) -> str:
+    """Short name of a policy spec for file names: "baseline" or the zip's stem."""
+    return spec if spec in ("baseline", "zero") else Path(spec).stem
