@@ -41,28 +41,8 @@ def reference(case, ctrls) -> rigid_body.RigidState:
     return ag.simulate_book(case.start, case.wrench_fn, ctrls, HOLD, case.params)
 
 
-@pytest.fixture(scope="module")
-def convergence(case, ctrls, reference) -> dict[str, list[ag.ConvergenceRow]]:
-    rows = ag.convergence_table(
-        case.model, case.start, ctrls, HOLD, reference, CONVERGENCE_DT,
-        ("RK4", "Euler", "implicitfast"),
-    )  # fmt: skip
-    out: dict[str, list[ag.ConvergenceRow]] = {}
-    for r in rows:
-        out.setdefault(r.integrator, []).append(r)
-    return out
-
-
 # ----------------------------------------------------------------------------------------------
 # the MuJoCo conventions the module relies on
-
-
-def test_model_matches_params(case):
-    """Mass, inertia, centre of mass and gravity of the MJCF equal those of (4.2)."""
-    diff = ag.model_consistency(case.model, case.params)
-    # the values are copied, not computed: equal to the last bit but for one rounding in the
-    # inertia's rotation back from MuJoCo's principal frame (identity here)
-    assert max(diff.values()) <= 1e-12, diff
 
 
 def test_free_joint_qfrc_frames(case):
@@ -193,42 +173,6 @@ def test_trajectory_errors_definitions(reference):
 # MuJoCo vs (4.2)
 
 
-def test_mujoco_rk4_agrees_with_book(convergence):
-    """MuJoCo RK4 at the project's dt = 0.01 s follows (4.2) over 10 s.
-
-    Measured (seed 0): 1.68e-7 m of 326 m (relative 5.1e-10), 6.7e-10 rad (2.1e-10 of 3.14 rad),
-    3.1e-8 m/s of 71 m/s (4.3e-10). Seeds 0-5 give relative position errors 1.9e-10 to 1.0e-9.
-    The issue asked for <= 1e-6 relative; MuJoCo 4's RK4 beats that by three orders of
-    magnitude, so the test asserts the measured level (1e-8: 20x margin over seed 0) rather than
-    1e-6, which would not notice a regression to MuJoCo < 4.0's second-order orientations.
-    """
-    (row,) = [r for r in convergence["RK4"] if r.timestep == 0.01]
-    e = row.errors
-    assert e.rel_position <= 1e-8, e
-    assert e.rel_attitude <= 1e-8, e
-    assert e.rel_velocity <= 1e-8, e
-    assert e.position <= 1e-6, e  # absolute: 6x the measured 1.68e-7 m
-
-
-@pytest.mark.parametrize(
-    ("integrator", "expected"), [("RK4", 4.0), ("Euler", 1.0), ("implicitfast", 1.0)]
-)
-def test_convergence_orders(convergence, integrator, expected):
-    """Observed orders log2(err(2dt)/err(dt)) over dt = 0.02 .. 0.0025 s, position and attitude.
-
-    Measured: RK4 4.00, 4.00, 4.00 (position) and 4.00, 4.00, 4.02 (attitude); Euler 1.00;
-    implicitfast 0.99-1.01. All pairs are in the asymptotic range (RK4's finest error, 6.6e-10 m,
-    is still 300x above the reference's 2e-12 m and MuJoCo's rounding). Band ±0.25: 10x the
-    measured spread, and still far from the neighbouring orders (e.g. RK4's former second-order
-    orientations, or an Euler-like first order from a mis-timed control).
-    """
-    rows = convergence[integrator]
-    assert [r.timestep for r in rows] == list(CONVERGENCE_DT)
-    for r in rows[1:]:
-        assert abs(r.order_position - expected) <= 0.25, (r.timestep, r.order_position)
-        assert abs(r.order_attitude - expected) <= 0.25, (r.timestep, r.order_attitude)
-
-
 def test_actuator_wrench_equals_mixing_matrix(case):
     """MuJoCo's actuator wrench = §4.3 mixing matrix for random rotor speeds and attitudes."""
     params = quadrotor.QuadrotorParams()
@@ -244,14 +188,6 @@ def test_actuator_wrench_equals_mixing_matrix(case):
     np.testing.assert_allclose(check.mujoco_force[:, :2], 0.0, rtol=0, atol=1e-12 * scale)
     np.testing.assert_allclose(check.mujoco_force[:, 2], -tau[:, 0], rtol=0, atol=1e-12 * scale)
     np.testing.assert_allclose(check.mujoco_torque, tau[:, 1:], rtol=0, atol=1e-12 * scale)
-
-
-def test_hover_keyframe_does_not_drift(case):
-    """From keyframe "hover", the model as shipped (RK4, 0.01 s, contacts on) stays put."""
-    drift = ag.hover_drift(case.model, 10.0)
-    # measured 4.9e-14 m: 4β·12.2625 equals m·g up to one rounding (~1e-14 m/s² residual)
-    assert drift.position <= 1e-9
-    assert drift.attitude <= 1e-12  # measured 0: the four yaw reactions cancel exactly
 
 
 # ----------------------------------------------------------------------------------------------

@@ -34,7 +34,6 @@ from inertial_gym.models.frames import (
 )
 from inertial_gym.models.helicopter import (
     ACTUATORS,
-    XML_PATH,
     HelicopterParams,
     body_wrench,
     build_model,
@@ -89,32 +88,14 @@ def test_hover_inputs_carry_the_weight_without_torque():
     assert PARAMS.u_high[0] * PARAMS.input_matrix[0, 0] / tau[0] == pytest.approx(4.08, abs=0.01)
 
 
-def _compiled_values(model: mujoco.MjModel) -> dict:
-    body = model.body("vehicle")
-    return {
-        "mass": body.mass.copy(),
-        "inertia": body.inertia.copy(),
-        "ipos": body.ipos.copy(),
-        "iquat": body.iquat.copy(),
-        "gravity": model.opt.gravity.copy(),
-        "gear": model.actuator_gear.copy(),
-        "ctrlrange": model.actuator_ctrlrange.copy(),
-        "tail": model.site("tail_rotor").pos.copy(),
-        "hover": model.key("hover").ctrl.copy(),
-    }
-
-
-def test_mjcf_file_agrees_with_parameters():
-    """helicopter.xml on its own is the same vehicle as HelicopterParams (the source)."""
-    from_file = _compiled_values(mujoco.MjModel.from_xml_path(str(XML_PATH)))
-    from_params = _compiled_values(build_model(PARAMS))
-    for key, value in from_file.items():
-        assert np.allclose(value, from_params[key], rtol=1e-12, atol=0), key
-    assert from_params["mass"] == PARAMS.mass
-    assert np.allclose(from_params["inertia"], PARAMS.inertia_diag)
-    assert np.allclose(from_params["ctrlrange"], np.c_[PARAMS.u_low, PARAMS.u_high])
-    assert np.allclose(from_params["tail"], flip_vector([-PARAMS.tail_arm, 0.0, 0.0]))
+def test_actuators_and_sites_are_ex25s():
+    """The compiled model carries HelicopterParams (the file agrees with it: tests/
+    test_agreement_cases.py): mass, inertia, input ranges, rotor sites, actuator order."""
     model = build_model(PARAMS)
+    assert model.body("vehicle").mass == PARAMS.mass
+    np.testing.assert_array_equal(model.body("vehicle").inertia, PARAMS.inertia_diag)
+    np.testing.assert_allclose(model.actuator_ctrlrange, np.c_[PARAMS.u_low, PARAMS.u_high])
+    np.testing.assert_allclose(model.site("tail_rotor").pos, flip_vector([-PARAMS.tail_arm, 0, 0]))
     assert [model.actuator(i).name for i in range(model.nu)] == list(ACTUATORS)
     # the main rotor's thrust passes through the centre of mass: its site is on the body z axis
     assert np.allclose(model.site("main_rotor").pos[:2], 0.0)
@@ -128,13 +109,6 @@ def test_parameters_change_the_plant():
     assert model.key("hover").ctrl[0] == pytest.approx(12.0 * 9.81 / 250.0)
 
 
-def test_model_options():
-    model = build_model(PARAMS)
-    assert model.opt.integrator == mujoco.mjtIntegrator.mjINT_RK4
-    assert model.opt.timestep == 0.01
-    assert {model.sensor(i).name for i in range(model.nsensor)} >= {"gyro", "accelerometer"}
-
-
 # ----------------------------------------------------------------------------------------------
 # MuJoCo vs (4.2)
 
@@ -142,19 +116,6 @@ def test_model_options():
 @pytest.fixture(scope="module")
 def case() -> ag.AgreementCase:
     return ag.helicopter_case()
-
-
-@pytest.fixture(scope="module")
-def convergence(case) -> dict[str, list[ag.ConvergenceRow]]:
-    ctrls = case.sample_controls(np.random.default_rng(0), N_HOLDS)
-    reference = ag.simulate_book(case.start, case.wrench_fn, ctrls, HOLD, case.params)
-    rows = ag.convergence_table(
-        case.model, case.start, ctrls, HOLD, reference, (0.02, 0.01, 0.005), ("RK4", "Euler")
-    )
-    out: dict[str, list[ag.ConvergenceRow]] = {}
-    for r in rows:
-        out.setdefault(r.integrator, []).append(r)
-    return out
 
 
 def test_actuator_wrench_equals_input_matrix(case):
@@ -183,36 +144,6 @@ def test_each_input_moves_the_book_axis_it_should(case):
         domega_book = flip_vector(d.qacc[3:6])
         assert np.sign(domega_book[axis]) == sign, (ACTUATORS[i], domega_book)
         assert np.count_nonzero(np.abs(domega_book) > 1e-12) == 1
-
-
-def test_mujoco_rk4_agrees_with_book(convergence):
-    """MuJoCo RK4 at dt = 0.01 s follows (4.2) over 10 s of random held inputs.
-
-    Measured (seed 0): 1.45e-7 m of 431 m (relative 3.4e-10), 1.9e-9 rad (6.0e-10 of 3.14 rad),
-    3.1e-8 m/s of 90 m/s (3.4e-10). Asserted: 1e-8 relative (~15x margin) and 1e-6 m absolute;
-    a frame or sign error in one gear would give O(1) errors, second-order orientations (MuJoCo
-    < 4.0) ~1e-5.
-    """
-    (row,) = [r for r in convergence["RK4"] if r.timestep == 0.01]
-    e = row.errors
-    assert e.rel_position <= 1e-8 and e.rel_attitude <= 1e-8 and e.rel_velocity <= 1e-8, e
-    assert e.position <= 1e-6, e
-
-
-@pytest.mark.parametrize(("integrator", "expected"), [("RK4", 4.0), ("Euler", 1.0)])
-def test_convergence_orders(convergence, integrator, expected):
-    """Observed orders over dt = 0.02, 0.01, 0.005 s: measured 4.00 (RK4) and 1.00 (Euler) for
-    position and attitude. Band +-0.25: far from the neighbouring orders."""
-    for r in convergence[integrator][1:]:
-        assert abs(r.order_position - expected) <= 0.25, (r.timestep, r.order_position)
-        assert abs(r.order_attitude - expected) <= 0.25, (r.timestep, r.order_attitude)
-
-
-def test_hover_keyframe_does_not_drift(case):
-    drift = ag.hover_drift(case.model, 10.0)
-    # measured 5.6e-13 m: 200 * 0.4905 equals m g up to one rounding
-    assert drift.position <= 1e-9
-    assert drift.attitude <= 1e-12  # measured 6.7e-15 rad: drag and tail torque cancel
 
 
 # ----------------------------------------------------------------------------------------------

@@ -24,7 +24,6 @@ from inertial_gym.models import agreement as ag
 from inertial_gym.models import so3
 from inertial_gym.models.frames import flip_vector
 from inertial_gym.models.hexarotor import (
-    XML_PATH,
     HexarotorParams,
     body_wrench,
     build_model,
@@ -105,22 +104,6 @@ def test_hover_forces_carry_the_weight():
 # the MJCF
 
 
-def _compiled_values(model: mujoco.MjModel) -> dict:
-    body = model.body("vehicle")
-    return {
-        "mass": body.mass.copy(),
-        "inertia": body.inertia.copy(),
-        "ipos": body.ipos.copy(),
-        "iquat": body.iquat.copy(),
-        "gravity": model.opt.gravity.copy(),
-        "gear": model.actuator_gear.copy(),
-        "ctrlrange": model.actuator_ctrlrange.copy(),
-        "site_pos": np.stack([model.site(f"rotor{i}").pos for i in range(1, 7)]),
-        "site_quat": np.stack([model.site(f"rotor{i}").quat for i in range(1, 7)]),
-        "hover": model.key("hover").ctrl.copy(),
-    }
-
-
 def _site_z_axes(model: mujoco.MjModel) -> np.ndarray:
     """The rotor sites' z axes in the body frame (MuJoCo's), from their compiled quaternions."""
     axes = np.empty((6, 3))
@@ -131,23 +114,20 @@ def _site_z_axes(model: mujoco.MjModel) -> np.ndarray:
     return axes
 
 
-def test_mjcf_file_agrees_with_parameters():
-    """hexarotor.xml on its own is the same vehicle as HexarotorParams (the source)."""
-    from_file = _compiled_values(mujoco.MjModel.from_xml_path(str(XML_PATH)))
+def test_rotor_sites_are_the_table_of_ex26():
+    """The compiled model carries HexarotorParams (the file agrees with it: tests/
+    test_agreement_cases.py): mass, inertia, rotor positions q(i) and thrust directions d(i)."""
     model = build_model(PARAMS)
-    from_params = _compiled_values(model)
-    for key, value in from_file.items():
-        # the file writes -49.05 N, the params compute m g / 2 = 49.050000000000004: one ulp
-        assert np.allclose(value, from_params[key], rtol=1e-12, atol=1e-15), key
-    assert from_params["mass"] == PARAMS.mass
-    np.testing.assert_array_equal(from_params["inertia"], PARAMS.inertia_diag)
-    np.testing.assert_array_equal(from_params["site_pos"], flip_vector(PARAMS.rotor_positions))
+    assert model.body("vehicle").mass == PARAMS.mass
+    np.testing.assert_array_equal(model.body("vehicle").inertia, PARAMS.inertia_diag)
+    sites = np.stack([model.site(f"rotor{i}").pos for i in range(1, 7)])
+    np.testing.assert_array_equal(sites, flip_vector(PARAMS.rotor_positions))
     # site z axis = T d(i): the thrust direction; quaternions from zaxis carry ~1e-16 rounding
     np.testing.assert_allclose(
         _site_z_axes(model), flip_vector(PARAMS.rotor_directions), rtol=0, atol=1e-15
     )
-    np.testing.assert_array_equal(from_params["gear"], np.tile([0, 0, 1, 0, 0, 0], (6, 1)))
-    np.testing.assert_array_equal(from_params["ctrlrange"], [[-200.0, 200.0]] * 6)
+    np.testing.assert_array_equal(model.actuator_gear, np.tile([0, 0, 1, 0, 0, 0], (6, 1)))
+    np.testing.assert_array_equal(model.actuator_ctrlrange, [[-200.0, 200.0]] * 6)
 
 
 def test_parameters_change_the_plant():
@@ -158,14 +138,6 @@ def test_parameters_change_the_plant():
     np.testing.assert_allclose(model.key("hover").ctrl, [0, -58.86, 0, -58.86, 0, 0], atol=1e-12)
 
 
-def test_model_options():
-    model = build_model(PARAMS)
-    assert model.opt.integrator == mujoco.mjtIntegrator.mjINT_RK4
-    assert model.opt.timestep == 0.01
-    assert model.nu == 6
-    assert {model.sensor(i).name for i in range(model.nsensor)} >= {"gyro", "accelerometer"}
-
-
 # ----------------------------------------------------------------------------------------------
 # MuJoCo vs (4.2)
 
@@ -173,24 +145,6 @@ def test_model_options():
 @pytest.fixture(scope="module")
 def case() -> ag.AgreementCase:
     return ag.hexarotor_case()
-
-
-@pytest.fixture(scope="module")
-def convergence(case) -> dict[str, list[ag.ConvergenceRow]]:
-    ctrls = case.sample_controls(np.random.default_rng(0), N_HOLDS)
-    reference = ag.simulate_book(case.start, case.wrench_fn, ctrls, HOLD, case.params)
-    rows = ag.convergence_table(
-        case.model, case.start, ctrls, HOLD, reference, CONVERGENCE_DT, ("RK4", "Euler")
-    )
-    out: dict[str, list[ag.ConvergenceRow]] = {}
-    for r in rows:
-        out.setdefault(r.integrator, []).append(r)
-    return out
-
-
-def test_model_matches_params(case):
-    diff = ag.model_consistency(case.model, case.params)
-    assert max(diff.values()) <= 1e-12, diff  # copied values: equal up to one rounding
 
 
 def test_actuator_wrench_equals_wrench_matrix(case):
@@ -208,40 +162,6 @@ def test_actuator_wrench_equals_wrench_matrix(case):
         rtol=0,
         atol=1e-12 * PARAMS.f_max * 6,
     )
-
-
-def test_mujoco_rk4_agrees_with_book(convergence):
-    """MuJoCo RK4 at dt = 0.01 s follows (4.2) over 10 s.
-
-    Measured (seed 0): 6.1e-8 m of 255 m (relative 2.4e-10), 9.9e-11 rad (5.8e-11 of 1.71 rad),
-    1.2e-8 m/s of 68 m/s (1.8e-10). Bound 1e-8 relative: 40x the measurement, and far below
-    what a second-order orientation update (MuJoCo < 4.0) or a frame error would give.
-    """
-    (row,) = [r for r in convergence["RK4"] if r.timestep == 0.01]
-    e = row.errors
-    assert e.rel_position <= 1e-8, e
-    assert e.rel_attitude <= 1e-8, e
-    assert e.rel_velocity <= 1e-8, e
-    assert e.position <= 1e-6, e  # absolute: 16x the measured 6.1e-8 m
-
-
-@pytest.mark.parametrize(("integrator", "expected"), [("RK4", 4.0), ("Euler", 1.0)])
-def test_convergence_orders(convergence, integrator, expected):
-    """Observed orders over dt = 0.02 .. 0.0025 s: measured RK4 4.00, 4.00, 3.99 (position and
-    attitude), Euler 1.00. Band ±0.25: 10x the spread, far from the neighbouring orders."""
-    rows = convergence[integrator]
-    assert [r.timestep for r in rows] == list(CONVERGENCE_DT)
-    for r in rows[1:]:
-        assert abs(r.order_position - expected) <= 0.25, (r.timestep, r.order_position)
-        assert abs(r.order_attitude - expected) <= 0.25, (r.timestep, r.order_attitude)
-
-
-def test_hover_keyframe_does_not_drift(case):
-    """From keyframe "hover", the model as shipped (RK4, 0.01 s, contacts on) stays put."""
-    drift = ag.hover_drift(case.model, 10.0)
-    # measured 6.0e-14 m: the two lifts equal m g up to rounding (~1e-15 m/s² residual)
-    assert drift.position <= 1e-9
-    assert drift.attitude <= 1e-12  # measured 0: rotors 2 and 4 balance their torques exactly
 
 
 # ----------------------------------------------------------------------------------------------

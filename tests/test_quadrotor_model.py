@@ -1,12 +1,10 @@
 """The quadrotor of §4.3: mixing matrix, parameters, and the MJCF that carries them."""
 
-import mujoco
 import numpy as np
 import pytest
 
 from inertial_gym.models.frames import flip_vector
 from inertial_gym.models.quadrotor import (
-    XML_PATH,
     QuadrotorParams,
     body_wrench,
     build_model,
@@ -49,30 +47,14 @@ def test_hover_speed_carries_weight():
     )
 
 
-def _compiled_values(model: mujoco.MjModel) -> dict:
-    body = model.body("vehicle")
-    return {
-        "mass": body.mass.copy(),
-        "inertia": body.inertia.copy(),
-        "ipos": body.ipos.copy(),
-        "iquat": body.iquat.copy(),
-        "gravity": model.opt.gravity.copy(),
-        "gear": model.actuator_gear.copy(),
-        "ctrlrange": model.actuator_ctrlrange.copy(),
-        "sites": np.stack([model.site(f"rotor{i}").pos for i in range(1, 5)]),
-        "hover": model.key("hover").ctrl.copy(),
-    }
-
-
-def test_mjcf_file_agrees_with_parameters():
-    """quadrotor.xml on its own is the same vehicle as QuadrotorParams (the source)."""
-    from_file = _compiled_values(mujoco.MjModel.from_xml_path(str(XML_PATH)))
-    from_params = _compiled_values(build_model(PARAMS))
-    for key, value in from_file.items():
-        assert np.allclose(value, from_params[key], rtol=1e-12, atol=0), key
-    assert from_params["mass"] == PARAMS.mass
-    assert np.allclose(from_params["inertia"], PARAMS.inertia_diag)
-    assert np.allclose(from_params["sites"], flip_vector(PARAMS.rotor_positions))
+def test_rotor_sites_are_the_course_quadrotors():
+    """The compiled model carries QuadrotorParams (the file agrees with it: tests/
+    test_agreement_cases.py): mass, inertia and the rotor positions of §4.3."""
+    model = build_model(PARAMS)
+    assert model.body("vehicle").mass == PARAMS.mass
+    np.testing.assert_array_equal(model.body("vehicle").inertia, PARAMS.inertia_diag)
+    sites = np.stack([model.site(f"rotor{i}").pos for i in range(1, 5)])
+    np.testing.assert_array_equal(sites, flip_vector(PARAMS.rotor_positions))
 
 
 def test_parameters_change_the_plant():
@@ -80,10 +62,3 @@ def test_parameters_change_the_plant():
     assert heavy.body("vehicle").mass == 12.0
     assert np.allclose(heavy.actuator_gear[:, 2], 2.5)
     assert np.allclose(heavy.key("hover").ctrl, 12.0 * 9.81 / (4 * 2.5))
-
-
-def test_model_options():
-    model = build_model(PARAMS)
-    assert model.opt.integrator == mujoco.mjtIntegrator.mjINT_RK4
-    assert model.opt.timestep == 0.01
-    assert {model.sensor(i).name for i in range(model.nsensor)} >= {"gyro", "accelerometer"}
