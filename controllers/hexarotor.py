@@ -13,7 +13,7 @@ import gymnasium as gym
 import numpy as np
 
 from inertial_gym.controllers.base import BaselinePolicy, unpack_observation
-from inertial_gym.controllers.inertial import acceleration_control, orientator_body, positioner
+from inertial_gym.controllers.inertial import acceleration_control, orientator_body, positioner_for
 from inertial_gym.models.hexarotor import HexarotorParams, forces_for
 
 
@@ -49,14 +49,7 @@ class HexarotorBaseline(BaselinePolicy):
         """Rotor forces f_1..f_6 (N, unclipped) for observations (..., obs_dim), book frames."""
         o = unpack_observation(obs)
         p, w = self.params, o.omega_body
-        dv_d = positioner(
-            o.pos_error_body,
-            o.v_body,
-            w,
-            o.target_vel_body,
-            o.target_acc_body,
-            *self.position_gains,
-        )  # (5.2)
+        dv_d = positioner_for(o, *self.position_gains)  # (5.2)
         dw_d = orientator_body(
             o.att_error_body, w, o.target_omega, o.target_domega, *self.attitude_gains
         )  # (5.3)

@@ -8,6 +8,8 @@ errors obey e'' + alpha1 e' + alpha0 e = 0 on the resulting kinematic model.
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 
 from inertial_gym.models import so3
@@ -56,6 +58,22 @@ def positioner(
         v_r'^d = R^T p_d'' - omega_r ^ v_r + alpha1 (R^T p_d' - v_r) + alpha0 R^T (p_d - p)
     """
     return ddp_d_r - so3.cross(omega_r, v_r) + alpha1 * (dp_d_r - v_r) + alpha0 * e_r
+
+
+def positioner_for(o: Any, alpha0: float, alpha1: float) -> np.ndarray:
+    """The positioner (5.2) on a pose-tracking observation `o` (a
+    `controllers.base.TrackingObservation`, any leading axes): the wanted body acceleration from
+    its position error, velocity, angular velocity and the target's velocity and acceleration
+    (book body frame)."""
+    return positioner(
+        o.pos_error_body,
+        o.v_body,
+        o.omega_body,
+        o.target_vel_body,
+        o.target_acc_body,
+        alpha0,
+        alpha1,
+    )
 
 
 def orientator_body(

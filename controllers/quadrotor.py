@@ -13,7 +13,7 @@ import gymnasium as gym
 import numpy as np
 
 from inertial_gym.controllers.base import BaselinePolicy, unpack_observation
-from inertial_gym.controllers.inertial import acceleration_control, orientator_body, positioner
+from inertial_gym.controllers.inertial import acceleration_control, orientator_body, positioner_for
 from inertial_gym.models import so3
 from inertial_gym.models.quadrotor import QuadrotorParams
 
@@ -96,14 +96,7 @@ class QuadrotorBaseline(BaselinePolicy):
         o = unpack_observation(obs)
         p, R, w = self.params, o.R, o.omega_body
         zero = np.zeros_like(w)
-        dv_d = positioner(
-            o.pos_error_body,
-            o.v_body,
-            w,
-            o.target_vel_body,
-            o.target_acc_body,
-            *self.position_gains,
-        )  # (5.2)
+        dv_d = positioner_for(o, *self.position_gains)  # (5.2)
         f_d, _ = acceleration_control(
             p.mass, p.rigid.inertia, p.rigid.g_world, R, o.v_body, w, dv_d, zero
         )  # (5.1)

@@ -20,7 +20,7 @@ import gymnasium as gym
 import numpy as np
 
 from inertial_gym.controllers.base import BaselinePolicy, unpack_observation
-from inertial_gym.controllers.inertial import positioner
+from inertial_gym.controllers.inertial import positioner_for
 from inertial_gym.models import so3
 from inertial_gym.models.torpedo import TorpedoParams
 
@@ -81,9 +81,7 @@ class TorpedoBaseline(BaselinePolicy):
         """Outer loop: ω̄_r (..., 3) rad/s and ā_rx (...) m/s² from observations."""
         o = unpack_observation(obs)
         w, v_r = o.omega_body, o.v_body
-        dv_d = positioner(
-            o.pos_error_body, v_r, w, o.target_vel_body, o.target_acc_body, *self.position_gains
-        )  # (5.2)
+        dv_d = positioner_for(o, *self.position_gains)  # (5.2)
         accel = dv_d + so3.cross(w, v_r)  # A = Rᵀ p̈*, since v̇_r + ω ∧ v_r = Rᵀ p̈
         v = v_r[..., 0]
         v_eff = np.maximum(v, self.v_min)

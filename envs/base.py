@@ -282,9 +282,13 @@ class InertialEnv(MujocoEnv, utils.EzPickle):
 
     metadata: ClassVar[dict[str, Any]] = {"render_modes": ["human", "rgb_array", "depth_array"]}
     vehicle: ClassVar[str] = ""
-    """The vehicle's name (``quadrotor``, ...)."""
+    """The vehicle's name (``quadrotor``, ...): its model module's (set from `model_module`)."""
     env_id: ClassVar[str] = ""
-    """The registered id (``inertial_gym/Quadrotor-v0``); the declaration's key (`VehicleSpec`)."""
+    """The registered id, ``inertial_gym/NAME-vVERSION`` for class ``NAMEEnv`` (set from the
+    class name and `version`); the declaration's key (`VehicleSpec`)."""
+    version: ClassVar[int] = 0
+    """The env's version: a change of its task or reward makes a new one (`versions` says what
+    each changed)."""
     model_module: ClassVar[ModuleType]
     """The vehicle's model module (`inertial_gym.models.NAME`): its `XML_PATH` and
     `build_model(params) -> MjModel`."""
@@ -326,8 +330,12 @@ class InertialEnv(MujocoEnv, utils.EzPickle):
     mj_setConst derives the rest)."""
 
     def __init_subclass__(cls, **kwargs: Any) -> None:
-        """Fill the shared parts of the subclass's docstring (`inertial_gym.envs.docs`)."""
+        """Name the vehicle after its model module and fill the shared parts of the subclass's
+        docstring (`inertial_gym.envs.docs`)."""
         super().__init_subclass__(**kwargs)
+        if "model_module" in cls.__dict__:  # a vehicle: its names follow its classes
+            cls.vehicle = cls.model_module.__name__.rpartition(".")[2]
+            cls.env_id = f"inertial_gym/{cls.__name__.removesuffix('Env')}-v{cls.version}"
         if cls.__doc__:
             cls.__doc__ = expand(cls.__doc__, cls, {**COMMON_ARGUMENTS, **cls.defaults})
 

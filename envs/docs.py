@@ -3,8 +3,9 @@
 An env's docstring names a shared part with a marker line, ``{{observation_space}}`` say, and
 `expand` (run by `InertialEnv.__init_subclass__`) replaces it with the text below, filled with
 the env's own values (its defaults, time limit, mismatch keys) and wrapped at the marker's
-indentation. So `help(QuadrotorEnv)` reads as one document, and a change to the reward or the
-observation is written in one place.
+indentation; Episode End, Arguments, Model mismatch and Version History follow the env's own
+sections (Description to Starting State) without a marker. So `help(QuadrotorEnv)` reads as one
+document, and a change to the reward or the observation is written in one place.
 """
 
 from __future__ import annotations
@@ -135,8 +136,11 @@ _MARKER = re.compile(r"^([ \t]*)\{\{(\w+)\}\}[ \t]*$", re.MULTILINE)
 
 
 def expand(doc: str, env: type, settings: dict[str, Any]) -> str:
-    """`doc` with each marker line ``{{name}}`` replaced by the shared text `name`."""
+    """`doc` with each marker line ``{{name}}`` replaced by the shared text `name`, and the
+    sections after Starting State (`_tail`) appended."""
     sections = _sections(env, settings)
+    indent = re.match(r"\s*", doc.lstrip("\n")).group(0)
+    doc = doc.rstrip() + f"\n\n{indent}{{{{tail}}}}\n{indent[:-4]}"
 
     def fill(match: re.Match) -> str:
         indent, name = match.groups()

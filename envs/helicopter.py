@@ -78,12 +78,8 @@ class HelicopterEnv(InertialEnv):
     reference flies at 13 m/s on the vehicle's heading (0.4 rad), starts 4 m ahead of the
     vehicle (so that the episode starts with a position error to take out, not on the path),
     10 m up, and loops with radius 10 m from t = 3 s (loop top 30 m up).
-
-    {{tail}}
     """
 
-    vehicle = "helicopter"
-    env_id = "inertial_gym/Helicopter-v0"
     params_class = HelicopterParams
     model_module = helicopter_model
     baseline_class = HelicopterBaseline

@@ -71,12 +71,8 @@ class HexarotorEnv(InertialEnv):
     `scenario="book"`: ex. 26.3, the platform p_d(t) = (sin 0.3t, cos 0.4t, −10 + 0.1 sin 0.3t)
     (book frame, 10 m up: the course's offset) with R_d(t) = Exp(sin t, cos 2t, t), from the
     course's initial state p = (10, 0, −20), R = R_euler(0.2, 0.3, 0.4), at rest.
-
-    {{tail}}
     """
 
-    vehicle = "hexarotor"
-    env_id = "inertial_gym/Hexarotor-v0"
     params_class = HexarotorParams
     model_module = hexarotor_model
     baseline_class = HexarotorBaseline

@@ -57,12 +57,8 @@ class ParallelepipedEnv(InertialEnv):
     attitude. `scenario="book"`: ex. 16.5's flip, spinning at 2 rad/s about the intermediate axis y
     slightly off it (ω_r = (0.01, 2, 0.01) rad/s), target: the initial attitude. With zero actions
     it flips every ~4 s (the video shows it); the baseline stops the spin and returns to the target.
-
-    {{tail}}
     """
 
-    vehicle = "parallelepiped"
-    env_id = "inertial_gym/Parallelepiped-v0"
     params_class = ParallelepipedParams
     model_module = parallelepiped_model
     baseline_class = ParallelepipedBaseline

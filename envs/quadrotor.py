@@ -64,12 +64,8 @@ class QuadrotorEnv(InertialEnv):
     ex. 26.3, p_d(t) = (sin 0.3t, cos 0.4t, −10 + 0.1 sin 0.3t) (book frame, 10 m up) with
     heading 0, from the course's initial state p = (10, 0, −20), R = R_euler(0.2, 0.3, 0.4),
     at rest.
-
-    {{tail}}
     """
 
-    vehicle = "quadrotor"
-    env_id = "inertial_gym/Quadrotor-v0"
     params_class = QuadrotorParams
     model_module = quadrotor_model
     baseline_class = QuadrotorBaseline

@@ -73,12 +73,8 @@ class RollingDiskEnv(InertialEnv):
     settle on the 20.7 circle of the same lean (0.1 rad) and spin (2.5 rad/s), heading rate
     0.264 rad/s (radius 9.35 m), placed `book_offset_m` = 2 m to the disk's left: the target
     starts 2 m from the disk with the disk's heading.
-
-    {{tail}}
     """
 
-    vehicle = "rolling_disk"
-    env_id = "inertial_gym/RollingDisk-v0"
     params_class = RollingDiskParams
     model_module = rolling_disk_model
     baseline_class = RollingDiskBaseline

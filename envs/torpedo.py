@@ -96,12 +96,8 @@ class TorpedoEnv(InertialEnv):
     speed of 0.3-1.2 m/s. `scenario="book"` (fig. 5.6): the leader turns left at 1 m/s on a
     circle of radius 10 m, 5 m deep, from (0, 0, 5) heading north; the vehicle starts at rest,
     level, heading north, at (−6, 4, 7), i.e. 7.5 m from it, and must join the turn.
-
-    {{tail}}
     """
 
-    vehicle = "torpedo"
-    env_id = "inertial_gym/Torpedo-v0"
     params_class = TorpedoParams
     model_module = torpedo_model
     max_episode_steps = 1200
