@@ -7,15 +7,16 @@
 Per env and N: env steps per second (all worlds together) of
 - the single env (`gym.make`, one world) for reference;
 - the batched env (`gym.make_vec(..., vectorization_mode="vector_entry_point")`) with the
-  baseline flying every world (the policy's time is not counted: only `step`), so episodes run
-  to the time limit as a trained policy's do;
-- the physics alone, two ways, on the same backend and worlds (`mujoco.rollout` on the same
-  thread pool for "cpu"): with the env's own calls (one call of `frame_skip` steps per env step;
-  the torpedo: one call per MuJoCo step, its forces depend on the state), which is the limit of
-  an env that takes new actions every step; and with 50 env steps per call, the machine's limit
-  (a rollout call costs about one extra MuJoCo step per world: state in, state out).
+  baseline flying every world (`--policy baseline`: episodes run to the time limit, as a trained
+  policy's do) or random actions (`--policy random`: episodes end every few hundred steps, as
+  early in RL training, so resets weigh in); the policy's time is not counted, only `step`;
+- the physics alone, on the same worlds: the env's backend with the env's own calls (one call
+  of `frame_skip` steps per env step; the torpedo: one call per MuJoCo step, its forces depend
+  on the state), the limit of an env that takes new actions every step; the backend with 50 env
+  steps per call; and MuJoCo's `mujoco.rollout` with 50 env steps per call on the same threads,
+  the machine's limit independent of this project's backend.
 The ratios batched / physics say how much of that the env's Python leaves to MuJoCo (goal:
->= 0.8 for large N). Every figure is the best of `--repeats` interleaved runs.
+>= 0.8 for large N). Every figure is the median of `--repeats` interleaved runs.
 """
 
 from __future__ import annotations
@@ -28,6 +29,7 @@ import common  # noqa: F401 (first: it picks MUJOCO_GL and checks EGL)
 import gymnasium as gym
 import mujoco
 import numpy as np
+from mujoco import rollout
 
 from inertial_gym.controllers import make_baseline
 from inertial_gym.envs import ENV_IDS
@@ -60,7 +62,7 @@ def single_rate(env_id: str, seconds: float) -> float:
 class Batched:
     """A batched env flown by the baseline, and its backend stepped alone on the same worlds."""
 
-    def __init__(self, env_id: str, n: int, backend: str, nthread: int | None) -> None:
+    def __init__(self, env_id: str, n: int, backend: str, nthread: int | None, policy: str) -> None:
         self.envs = gym.make_vec(
             env_id,
             num_envs=n,
@@ -69,13 +71,20 @@ class Batched:
             nthread=nthread,
         )
         self.policy = make_baseline(self.envs)
+        self.random = policy == "random"
+        self.rng = np.random.default_rng(0)
         self.obs, _ = self.envs.reset(seed=0)
         self.n = n
+
+    def actions(self) -> np.ndarray:
+        if self.random:
+            return self.rng.uniform(-1.0, 1.0, self.envs.action_space.shape)
+        return self.policy.predict(self.obs)[0]
 
     def env_rate(self, seconds: float) -> float:
         steps, spent = 0, 0.0
         while spent < seconds or steps < 3:
-            actions, _ = self.policy.predict(self.obs)
+            actions = self.actions()
             start = time.perf_counter()
             self.obs, *_ = self.envs.step(actions)
             spent += time.perf_counter() - start
@@ -88,8 +97,7 @@ class Batched:
         env's own calls (`frame_skip` MuJoCo steps per call, or one per call for a vehicle
         with per-step forces, `frame_skip` calls per env step)."""
         u = self.envs.unwrapped
-        actions, _ = self.policy.predict(self.obs)
-        ctrl = u.sampler._action_to_ctrl(np.asarray(actions, dtype=float))
+        ctrl = u.sampler._action_to_ctrl(np.asarray(self.actions(), dtype=float))
         fs = u._frame_skip
         if env_steps_per_call is not None:
             nstep, calls_per_env_step = env_steps_per_call * fs, 1 / env_steps_per_call
@@ -107,23 +115,66 @@ class Batched:
             calls += 1
         return calls / calls_per_env_step * self.n / spent
 
+    def rollout_rate(self, seconds: float) -> float:
+        """`mujoco.rollout` alone on the same worlds and threads, 50 env steps per call."""
+        u = self.envs.unwrapped
+        model = u.sampler.model
+        nstep = RAW_STEPS * u._frame_skip
+        ctrl = u.sampler._action_to_ctrl(np.asarray(self.actions(), dtype=float))
+        control = np.ascontiguousarray(np.repeat(ctrl[:, None, :], nstep, axis=1))
+        state = np.ascontiguousarray(u._state)
+        nthread = max(u.backend.nthread, 1)
+        datas = [mujoco.MjData(model) for _ in range(nthread)]
+        states = np.empty((self.n, nstep, state.shape[1]))
+        sensordata = np.empty((self.n, nstep, model.nsensordata))
+        calls, spent = 0, 0.0
+        with rollout.Rollout(nthread=nthread if nthread > 1 else 0) as pool:
+            while spent < seconds or calls < 1:
+                start = time.perf_counter()
+                pool.rollout(
+                    [model] * self.n,
+                    datas,
+                    state,
+                    control,
+                    skip_checks=True,
+                    nstep=nstep,
+                    state=states,
+                    sensordata=sensordata,
+                    chunk_size=max(1, self.n // nthread),
+                )
+                spent += time.perf_counter() - start
+                calls += 1
+        return calls * RAW_STEPS * self.n / spent
+
     def close(self) -> None:
         self.envs.close()
 
 
 def benchmark(
-    env_id: str, sizes: list[int], backend: str, nthread: int | None, seconds: float, repeats: int
+    env_id: str,
+    sizes: list[int],
+    backend: str,
+    nthread: int | None,
+    seconds: float,
+    repeats: int,
+    policy: str = "baseline",
 ) -> list[list[str]]:
     rows = []
-    single = max(single_rate(env_id, seconds / repeats) for _ in range(repeats))
+    single = float(np.median([single_rate(env_id, seconds / repeats) for _ in range(repeats)]))
     for n in sizes:
-        batched = Batched(env_id, n, backend, nthread)
-        env_best = same_calls = machine = 0.0
-        for _ in range(repeats):  # interleaved: a slow spell of the machine hits all three
-            env_best = max(env_best, batched.env_rate(seconds / repeats))
-            same_calls = max(same_calls, batched.physics_rate(seconds / repeats, None))
-            machine = max(machine, batched.physics_rate(seconds / repeats, RAW_STEPS))
+        batched = Batched(env_id, n, backend, nthread, policy)
+        rounds: dict[str, list[float]] = {"env": [], "calls": [], "50": [], "rollout": []}
+        for _ in range(repeats):  # interleaved: a slow spell of the machine hits all four
+            rounds["env"].append(batched.env_rate(seconds / repeats))
+            rounds["calls"].append(batched.physics_rate(seconds / repeats, None))
+            rounds["50"].append(batched.physics_rate(seconds / repeats, RAW_STEPS))
+            if backend == "cpu":
+                rounds["rollout"].append(batched.rollout_rate(seconds / repeats))
         batched.close()
+        env_best, same_calls, machine = (
+            float(np.median(rounds[key])) for key in ("env", "calls", "50")
+        )
+        rollout_rate = float(np.median(rounds["rollout"])) if rounds["rollout"] else np.nan
         rows.append(
             [
                 env_id.split("/")[-1],
@@ -134,6 +185,8 @@ def benchmark(
                 f"{machine:,.0f}",
                 f"{env_best / same_calls:.2f}",
                 f"{env_best / machine:.2f}",
+                f"{rollout_rate:,.0f}",
+                f"{env_best / rollout_rate:.2f}",
                 f"{env_best / single:.1f}",
                 f"{1e6 / env_best - 1e6 / same_calls:.2f}",
             ]
@@ -151,6 +204,8 @@ HEADERS = [
     "physics, 50 steps/call",
     "batched / env's calls",
     "batched / 50 steps/call",
+    "mujoco.rollout, 50 steps/call",
+    "batched / mujoco.rollout",
     "batched / single",
     "env's Python (µs per world-step)",
 ]
@@ -169,7 +224,13 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     parser.add_argument(
         "--seconds", type=float, default=3.0, help="time per figure, all repeats (default: 3)"
     )
-    parser.add_argument("--repeats", type=int, default=3, help="best of (default: 3)")
+    parser.add_argument("--repeats", type=int, default=3, help="median of (default: 3)")
+    parser.add_argument(
+        "--policy",
+        default="baseline",
+        choices=("baseline", "random"),
+        help="what flies the worlds (default: the baseline; random: episodes end early)",
+    )
     args = parser.parse_args(argv)
     if args.seconds <= 0 or args.repeats < 1 or min(args.num_envs) < 1:
         parser.error("--seconds must be positive, --repeats and --num-envs at least 1")
@@ -180,11 +241,18 @@ def main(argv: list[str] | None = None) -> None:
     args = parse_args(argv)
     versions = f"mujoco {mujoco.__version__}, gymnasium {gym.__version__}, numpy {np.__version__}"
     print(f"backend {args.backend}; {os.cpu_count()} CPUs; {versions}")
-    print(f"best of {args.repeats} interleaved runs of {args.seconds / args.repeats:.2g} s\n")
+    print(f"median of {args.repeats} interleaved runs of {args.seconds / args.repeats:.2g} s")
+    print(f"policy: {args.policy}\n")
     rows = []
     for env_id in env_ids(args.env):
         rows += benchmark(
-            env_id, args.num_envs, args.backend, args.nthread, args.seconds, args.repeats
+            env_id,
+            args.num_envs,
+            args.backend,
+            args.nthread,
+            args.seconds,
+            args.repeats,
+            args.policy,
         )
     print()
     print(markdown_table(HEADERS, rows))
