@@ -13,9 +13,9 @@ from inertial_gym.envs.targets import TrajectoryTarget
 from inertial_gym.envs.vector import InertialVectorEnv
 from inertial_gym.models import helicopter as helicopter_model
 from inertial_gym.models import so3
-from inertial_gym.models.agreement import helicopter_case
 from inertial_gym.models.frames import RigidState
 from inertial_gym.models.helicopter import HelicopterParams
+from inertial_gym.models.verification import helicopter_case
 
 BOOK_START = RigidState(
     np.array([0.0, 0.0, -10.0]),

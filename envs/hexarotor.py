@@ -18,9 +18,9 @@ from inertial_gym.envs.targets import (
 from inertial_gym.envs.vector import InertialVectorEnv
 from inertial_gym.models import hexarotor as hexarotor_model
 from inertial_gym.models import so3
-from inertial_gym.models.agreement import hexarotor_case
 from inertial_gym.models.frames import RigidState, quat_to_matrix
 from inertial_gym.models.hexarotor import HexarotorParams
+from inertial_gym.models.verification import hexarotor_case
 
 
 class HexarotorEnv(InertialEnv):

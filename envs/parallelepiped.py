@@ -13,9 +13,9 @@ from inertial_gym.envs.targets import StaticTarget
 from inertial_gym.envs.vector import InertialVectorEnv
 from inertial_gym.models import parallelepiped as parallelepiped_model
 from inertial_gym.models import so3
-from inertial_gym.models.agreement import parallelepiped_case
 from inertial_gym.models.frames import RigidState
 from inertial_gym.models.parallelepiped import ParallelepipedParams, flip_state
+from inertial_gym.models.verification import parallelepiped_case
 
 
 class ParallelepipedEnv(InertialEnv):

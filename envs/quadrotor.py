@@ -19,9 +19,9 @@ from inertial_gym.envs.targets import (
 from inertial_gym.envs.vector import InertialVectorEnv
 from inertial_gym.models import quadrotor as quadrotor_model
 from inertial_gym.models import so3
-from inertial_gym.models.agreement import quadrotor_case
 from inertial_gym.models.frames import RigidState
 from inertial_gym.models.quadrotor import QuadrotorParams
+from inertial_gym.models.verification import quadrotor_case
 
 
 class QuadrotorEnv(InertialEnv):

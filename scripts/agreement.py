@@ -1,5 +1,5 @@
 #!/usr/bin/env python
-"""Print how closely MuJoCo follows the book's equations for a vehicle (see models/agreement.py).
+"""Print how closely MuJoCo follows the book's equations for a vehicle (see models/verification/).
 
     python scripts/agreement.py [--vehicle quadrotor] [--seconds 10] [--seed 0] [--hold 0.02]
 
@@ -40,10 +40,12 @@ from collections.abc import Sequence
 import numpy as np
 
 from inertial_gym.envs import VEHICLES
-from inertial_gym.models import agreement as ag
 from inertial_gym.models import rolling_disk as rd
 from inertial_gym.models import so3
 from inertial_gym.models import torpedo as tp
+from inertial_gym.models import verification as ag
+from inertial_gym.models.verification import rolling_disk as disk_check
+from inertial_gym.models.verification import torpedo as torpedo_check
 
 CONVERGENCE_DT = (0.02, 0.01, 0.005, 0.0025)
 DEAD_RECKONING_DT = (0.01, 0.005, 0.0025)
@@ -258,11 +260,11 @@ def print_torpedo(seconds: float, seed: int, hold: float) -> None:
     params = tp.TorpedoParams()
     n_holds = max(1, round(seconds / hold))
     seconds = n_holds * hold
-    inputs = tp.random_inputs(np.random.default_rng(seed), n_holds, params)
-    start = tp.AGREEMENT_START
+    inputs = torpedo_check.random_inputs(np.random.default_rng(seed), n_holds, params)
+    start = torpedo_check.AGREEMENT_START
 
     progress(f"MuJoCo, {n_holds} random inputs held {hold:g} s")
-    run = tp.simulate_mujoco(inputs, hold, params, start)
+    run = torpedo_check.simulate_mujoco(inputs, hold, params, start)
     print(f"# MuJoCo vs the book: torpedo (ex. 23), {seconds:g} s, seed {seed}")
     print(
         f"\nRandom inputs held {hold:g} s: u0 uniform in [0.5, 1.5], fins uniform in "
@@ -273,7 +275,7 @@ def print_torpedo(seconds: float, seed: int, hold: float) -> None:
     )
 
     progress("(a) reference: (4.2) with the same force laws, RK4 at 1 ms")
-    err = tp.rigid_body_errors(run, inputs, hold, params, start, dt=1e-3)
+    err = torpedo_check.rigid_body_errors(run, inputs, hold, params, start, dt=1e-3)
     print(f"\n## (a) MuJoCo vs (4.2) with the same force laws over {seconds:g} s\n")
     print(
         "Reference: `rigid_wrench` (thrust, fin lifts, hull drag and lateral damping, −D·ω_r, "
@@ -284,7 +286,7 @@ def print_torpedo(seconds: float, seed: int, hold: float) -> None:
     print(errors_table(err))
 
     progress("(b) the course's model (23.2)")
-    ce = tp.course_errors(run, inputs, hold, params, start)
+    ce = torpedo_check.course_errors(run, inputs, hold, params, start)
     print(f"\n## (b) MuJoCo vs the course's model (23.2) over {seconds:g} s\n")
     print(
         f"(23.2) by RK4 at {run.timestep:g} s, same inputs; max over every step. Scales: the "
@@ -308,10 +310,10 @@ def print_torpedo(seconds: float, seed: int, hold: float) -> None:
     )
 
     progress(f"(c) side slip; the book's turn, {TURN_SECONDS:g} s")
-    v_turn, r_turn = tp.BOOK_TURN
-    turn = tp.simulate_turn(v_turn, r_turn, TURN_SECONDS, params)
+    v_turn, r_turn = torpedo_check.BOOK_TURN
+    turn = torpedo_check.simulate_turn(v_turn, r_turn, TURN_SECONDS, params)
     late = turn.t >= TURN_SETTLE_S
-    u = tp.turn_inputs(v_turn, r_turn, params)
+    u = torpedo_check.turn_inputs(v_turn, r_turn, params)
     print("\n## (c) Side slip: lateral / forward speed ‖(v_y, v_z)‖ / v_x\n")
     print(
         f"Book's turn (fig. 5.6): the inputs for which (23.2) turns at {v_turn:g} m/s and "
@@ -336,7 +338,7 @@ def print_torpedo(seconds: float, seed: int, hold: float) -> None:
     )
 
     progress("(d) neutral buoyancy")
-    drift = tp.neutral_buoyancy_drift(seconds, params)
+    drift = torpedo_check.neutral_buoyancy_drift(seconds, params)
     print(f"\n## (d) Neutral buoyancy: drift from the 'rest' keyframe over {seconds:g} s\n")
     print(
         table(
@@ -353,14 +355,14 @@ def print_rolling_disk(seconds: float) -> None:
     progress = Progress(3)
     params = rd.RollingDiskParams()
     dt = params.timestep
-    x0 = rd.START_20_6
+    x0 = disk_check.START_20_6
 
     progress(f"(a) ex. 20.6, {seconds:g} s: MuJoCo and (20.5)")
-    run = rd.simulate_mujoco(x0, seconds, every=DISK_EVERY, params=params)
-    book = rd.simulate_book(x0, seconds, dt=dt, every=DISK_EVERY, params=params)
+    run = disk_check.simulate_mujoco(x0, seconds, every=DISK_EVERY, params=params)
+    book = disk_check.simulate_book(x0, seconds, dt=dt, every=DISK_EVERY, params=params)
     path = float(np.sum(np.linalg.norm(np.diff(book[:, :2], axis=0), axis=1)))
     dp = np.linalg.norm(run.states[:, :2] - book[:, :2], axis=1)
-    da = rd.angle_differences(run.states, book)
+    da = disk_check.angle_differences(run.states, book)
     dr = np.abs(run.states[:, 5:] - book[:, 5:])
     print(f"# MuJoCo vs the book: rolling disk (ex. 20), {seconds:g} s")
     print(
@@ -395,11 +397,11 @@ def print_rolling_disk(seconds: float) -> None:
     )
 
     progress(f"(c) the steady circle of 20.7, {seconds:g} s: MuJoCo and (20.5)")
-    circle = rd.circle_20_7(params)
+    circle = disk_check.circle_20_7(params)
     c0 = circle.state(0.0, params)
     rho = float(np.hypot(*(c0[:2] - circle.centre)))
-    c_mj = rd.simulate_mujoco(c0, seconds, every=DISK_EVERY, params=params)
-    c_book = rd.simulate_book(c0, seconds, dt=dt, every=DISK_EVERY, params=params)
+    c_mj = disk_check.simulate_mujoco(c0, seconds, every=DISK_EVERY, params=params)
+    c_book = disk_check.simulate_book(c0, seconds, dt=dt, every=DISK_EVERY, params=params)
     print(f"\n## (c) The steady circle of 20.7 over {seconds:g} s, kept by both models\n")
     print(
         f"θ = {circle.theta:g} rad, φ' = {circle.phi_dot:g} rad/s, ψ' = {circle.psi_dot:.4f} "
@@ -409,17 +411,18 @@ def print_rolling_disk(seconds: float) -> None:
     )
     rows = []
     for label, states, t in (("(20.5)", c_book, c_mj.t), ("MuJoCo", c_mj.states, c_mj.t)):
-        ce = rd.circle_errors(states, t, circle, params)
+        ce = disk_check.circle_errors(states, t, circle, params)
         rows.append([label, e(ce.radius.max()), e(ce.lean.max()), e(ce.position.max())])
     print(table(["model", "radius (m)", "lean θ (rad)", "position (m)"], rows))
 
     progress("(d) actuators, 1 s")
-    check = rd.actuator_check(1.0, params=params)
+    check = disk_check.actuator_check(1.0, params=params)
     mj = check.mujoco.states[-1]
-    u = rd.ACTUATOR_TORQUES
+    u = disk_check.ACTUATOR_TORQUES
     print("\n## (d) Actuators vs (20.5)'s generalised forces J^T τ, after 1 s\n")
     print(
-        f"Constant (τ_drive, τ_steer) = {u.tolist()} N m from x0 = {rd.ACTUATOR_START.tolist()}. "
+        f"Constant (τ_drive, τ_steer) = {u.tolist()} N m from "
+        f"x0 = {disk_check.ACTUATOR_START.tolist()}. "
         "Effect: how far the torques move (20.5)'s rates from the free rolling.\n"
     )
     print(
@@ -458,8 +461,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         if len(names) > 1:
             print(f"[{name}]", file=sys.stderr, flush=True)
         if name == TORPEDO:
-            seconds = args.seconds if args.seconds is not None else tp.AGREEMENT_SECONDS
-            print_torpedo(seconds, args.seed, args.hold or tp.AGREEMENT_HOLD_S)
+            seconds = args.seconds if args.seconds is not None else torpedo_check.AGREEMENT_SECONDS
+            print_torpedo(seconds, args.seed, args.hold or torpedo_check.AGREEMENT_HOLD_S)
         elif name == DISK:
             print_rolling_disk(args.seconds if args.seconds is not None else 10.0)
         else:

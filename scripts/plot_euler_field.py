@@ -20,8 +20,8 @@ import matplotlib.pyplot as plt
 import numpy as np
 from PIL import Image
 
-from inertial_gym.models import agreement as ag
 from inertial_gym.models import parallelepiped as pp
+from inertial_gym.models import verification as ag
 
 
 def euler_trajectory(omega0: np.ndarray, inertia: np.ndarray, seconds: float, dt: float = 1e-3):

@@ -1,4 +1,4 @@
-"""MuJoCo against the book's equations for the quadrotor (models/agreement.py).
+"""MuJoCo against the book's equations for the quadrotor (models/verification/).
 
 Scenario of every test below (unless stated): `quadrotor_case()`, random rotor speeds
 ω_i ∈ [0.6, 1.4]·ω_hover drawn with seed 0 and held for 0.02 s (the env's control period) over
@@ -17,8 +17,8 @@ import mujoco
 import numpy as np
 import pytest
 
-from inertial_gym.models import agreement as ag
 from inertial_gym.models import frames, quadrotor, rigid_body, so3
+from inertial_gym.models import verification as ag
 
 HOLD = 0.02  # s, control hold = the env's 2 steps of 0.01 s
 SECONDS = 10.0

@@ -1,5 +1,5 @@
 """MuJoCo against the book's equations, the same checks for every vehicle that declares an
-agreement case (`VehicleSpec.agreement`: random controls held against (4.2), models/agreement.py),
+agreement case (`VehicleSpec.agreement`: random controls held against (4.2), models/verification/),
 and the MJCF checks for every vehicle.
 
 Scenario per case (seed 0): the case's random controls, held for 0.02 s (the env's control
@@ -19,7 +19,7 @@ import numpy as np
 import pytest
 
 from inertial_gym.envs import VEHICLES
-from inertial_gym.models import agreement as ag
+from inertial_gym.models import verification as ag
 
 HOLD = 0.02  # s, control hold = the env's 2 steps of 0.01 s
 N_HOLDS = 500  # 10 s

@@ -23,8 +23,8 @@ from inertial_gym.controllers.helicopter import (
 )
 from inertial_gym.controllers.inertial import target_rates
 from inertial_gym.envs.targets import TrajectoryTarget
-from inertial_gym.models import agreement as ag
 from inertial_gym.models import so3
+from inertial_gym.models import verification as ag
 from inertial_gym.models.frames import (
     RigidState,
     flip_rotation,

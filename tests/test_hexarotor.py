@@ -20,8 +20,8 @@ import inertial_gym.envs  # noqa: F401 (registers the envs)
 from inertial_gym.controllers import make_baseline
 from inertial_gym.controllers.base import TrackingObservation, pack_observation
 from inertial_gym.controllers.hexarotor import HexarotorBaseline
-from inertial_gym.models import agreement as ag
 from inertial_gym.models import so3
+from inertial_gym.models import verification as ag
 from inertial_gym.models.frames import flip_vector
 from inertial_gym.models.hexarotor import (
     HexarotorParams,

@@ -8,8 +8,8 @@ import pytest
 
 import inertial_gym.envs  # noqa: F401
 from inertial_gym.controllers import make_baseline
-from inertial_gym.models import agreement as ag
 from inertial_gym.models import parallelepiped as pp
+from inertial_gym.models import verification as ag
 from inertial_gym.models.frames import RigidState, flip_vector
 
 PARAMS = pp.ParallelepipedParams()

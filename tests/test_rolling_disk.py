@@ -10,7 +10,6 @@ import pytest
 
 import inertial_gym.envs  # noqa: F401
 from inertial_gym.controllers import make_baseline
-from inertial_gym.models import rolling_disk as rd
 from inertial_gym.models import rolling_disk_equations, so3
 from inertial_gym.models.rolling_disk import (
     XML_PATH,
@@ -25,9 +24,10 @@ from inertial_gym.models.rolling_disk import (
     steady_lean,
     to_mujoco,
 )
+from inertial_gym.models.verification import rolling_disk as disk_check
 
 PARAMS = RollingDiskParams()
-BOOK_START = rd.START_20_6
+BOOK_START = disk_check.START_20_6
 SCRIPT = Path(__file__).resolve().parents[1] / "scripts" / "derive_rolling_disk.py"
 
 
@@ -135,7 +135,9 @@ def test_state_maps_round_trip_and_frames():
 @pytest.fixture(scope="module")
 def book_20_6():
     """Ex. 20.6 for 10 s: MuJoCo (sampled every 10 ms) and (20.5) by RK4 at 1 ms (final state)."""
-    return rd.simulate_mujoco(BOOK_START, 10.0), rd.simulate_book(BOOK_START, 10.0)[-1]
+    return disk_check.simulate_mujoco(BOOK_START, 10.0), disk_check.simulate_book(BOOK_START, 10.0)[
+        -1
+    ]
 
 
 def test_contact_point_does_not_slide(book_20_6):
@@ -156,7 +158,7 @@ def test_mujoco_agrees_with_book_20_6(book_20_6):
     run, x_book = book_20_6
     x_mj = run.states[-1]
     assert np.linalg.norm(x_mj[:2] - x_book[:2]) < 0.02
-    assert np.all(rd.angle_differences(x_mj, x_book) < 0.01)
+    assert np.all(disk_check.angle_differences(x_mj, x_book) < 0.01)
     assert np.allclose(x_mj[5:], x_book[5:], atol=0.01)  # rates, rad/s, same sources
 
 
@@ -172,14 +174,14 @@ def test_energy_is_conserved_by_book_model():
 
 
 def test_steady_circle_20_7_kept_by_both_models():
-    circle = rd.circle_20_7(PARAMS)
+    circle = disk_check.circle_20_7(PARAMS)
     x0, x10 = circle.state(0.0, PARAMS), circle.state(10.0, PARAMS)
-    book = rd.simulate_book(x0, 10.0)[-1]
+    book = disk_check.simulate_book(x0, 10.0)[-1]
     # (20.5) from the closed form: RK4 error only (~1e-10)
     assert np.allclose(book[[0, 1, 3, 5, 6, 7]], x10[[0, 1, 3, 5, 6, 7]], atol=1e-8)
-    run = rd.simulate_mujoco(x0, 10.0, every=100)
+    run = disk_check.simulate_mujoco(x0, 10.0, every=100)
     assert np.all(run.contacts >= 1)
-    mj = rd.circle_errors(run.states[-1], 10.0, circle, PARAMS)
+    mj = disk_check.circle_errors(run.states[-1], 10.0, circle, PARAMS)
     # MuJoCo: the centre stays on the circle within 1 cm (soft-contact sources as for 20.6),
     # the lean within 0.01 rad; the position along the circle within 2 cm.
     assert mj.radius[0] < 0.01
@@ -191,7 +193,7 @@ def test_steady_circle_20_7_kept_by_both_models():
 def test_actuators_match_generalised_forces():
     """Constant torques for 1 s from upright rolling: MuJoCo's actuators (axle motor, world-z
     motor through refsite) drive the disk as (20.5)'s J^T tau: same signs, same responses."""
-    check = rd.actuator_check(1.0)
+    check = disk_check.actuator_check(1.0)
     mj, book, free = check.mujoco.states[-1], check.book, check.free
     assert np.all(check.mujoco.contacts >= 1)
     assert np.linalg.norm(book[5:] - free[5:]) > 0.5  # the torques matter

@@ -15,26 +15,27 @@ import pytest
 
 import inertial_gym.envs  # noqa: F401
 from inertial_gym.controllers import make_baseline
-from inertial_gym.models import agreement as ag
 from inertial_gym.models import so3
 from inertial_gym.models import torpedo as tp
+from inertial_gym.models import verification as ag
 from inertial_gym.models.frames import state_from_mujoco, state_to_mujoco
+from inertial_gym.models.verification import torpedo as torpedo_check
 
 PARAMS = tp.TorpedoParams()
-HOLD_S = tp.AGREEMENT_HOLD_S
-N_HOLDS = round(tp.AGREEMENT_SECONDS / HOLD_S)
-START = tp.AGREEMENT_START
+HOLD_S = torpedo_check.AGREEMENT_HOLD_S
+N_HOLDS = round(torpedo_check.AGREEMENT_SECONDS / HOLD_S)
+START = torpedo_check.AGREEMENT_START
 
 
 @pytest.fixture(scope="module")
 def controls() -> np.ndarray:
-    return tp.random_inputs(np.random.default_rng(0), N_HOLDS, PARAMS)
+    return torpedo_check.random_inputs(np.random.default_rng(0), N_HOLDS, PARAMS)
 
 
 @pytest.fixture(scope="module")
-def mujoco_run(controls) -> tp.MujocoRun:
+def mujoco_run(controls) -> torpedo_check.MujocoRun:
     """MuJoCo's states after every timestep (0.01 s) of the agreement scenario."""
-    return tp.simulate_mujoco(controls, HOLD_S, PARAMS, START)
+    return torpedo_check.simulate_mujoco(controls, HOLD_S, PARAMS, START)
 
 
 def test_B_from_fin_geometry():
@@ -91,7 +92,7 @@ def test_mjcf_file_matches_params():
 
 def test_neutral_buoyancy():
     """At rest with zero inputs the vehicle neither sinks nor rises (gravcomp = buoyancy)."""
-    drift = tp.neutral_buoyancy_drift(10.0, PARAMS)
+    drift = torpedo_check.neutral_buoyancy_drift(10.0, PARAMS)
     # gravity and gravcomp cancel to the last bit: nothing moves at all
     assert drift.position < 1e-9 and drift.speed < 1e-9 and drift.attitude < 1e-9
 
@@ -102,7 +103,7 @@ def test_mujoco_integrates_the_rigid_body_model(controls, mujoco_run):
     The hull and fin forces depend on the state and are held over each 0.01 s step: first order,
     measured 0.041 m over the 14 m run (0.3 %) and 0.008 rad, halving with the step.
     """
-    errors = tp.rigid_body_errors(mujoco_run, controls, HOLD_S, PARAMS, START, dt=1e-3)
+    errors = torpedo_check.rigid_body_errors(mujoco_run, controls, HOLD_S, PARAMS, START, dt=1e-3)
     assert errors.position < 0.06 and errors.attitude < 0.012  # measured x 1.5
 
 
@@ -114,7 +115,7 @@ def test_mujoco_follows_the_course_model(controls, mujoco_run):
     lateral speed (side slip, next test) bends the path a little. Measured: attitude 0.22 rad
     against τ·max|Δω| = 0.28 rad; position 0.30 m over the 14.2 m path; speed 0.015 m/s.
     """
-    errors = tp.course_errors(mujoco_run, controls, HOLD_S, PARAMS, START)
+    errors = torpedo_check.course_errors(mujoco_run, controls, HOLD_S, PARAMS, START)
     assert errors.attitude < 1.2 * errors.lag_bound  # the lag bound plus slip and gyroscopic terms
     assert errors.position < 0.05 * errors.path  # 2 % measured: the heading lag times the distance
     assert errors.speed < 0.03  # the speed law is the same; slip and turning cost ~2 %
@@ -151,7 +152,7 @@ def test_baseline_turns_left_at_one_metre_per_second():
     assert np.allclose(speed, 1.0, atol=0.01)  # measured within 2e-3
     assert np.allclose(yaw_rate, -0.1, atol=0.005)  # measured within 1e-3
     assert np.allclose(radius, 10.0, atol=0.05)  # measured within 0.01 m
-    assert np.max(tp.side_slip(late[:, 0:3])) < 0.015  # measured 1.08 %
+    assert np.max(torpedo_check.side_slip(late[:, 0:3])) < 0.015  # measured 1.08 %
 
 
 def test_baseline_default_task_more_seeds():
