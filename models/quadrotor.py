@@ -88,12 +88,6 @@ def rotor_speeds_for(tau: np.ndarray, params: QuadrotorParams) -> np.ndarray:
     return np.sign(sq) * np.sqrt(np.abs(sq))
 
 
-def constant_speed_wrench(omega: np.ndarray, params: QuadrotorParams):
-    """A `rigid_body.Wrench` that holds the rotor speeds omega (no state dependence)."""
-    f_r, tau_r = body_wrench(omega, params)
-    return lambda state: (f_r, tau_r)
-
-
 def build_model(params: QuadrotorParams | None = None, xml_path: Path = XML_PATH) -> mujoco.MjModel:
     """Compile quadrotor.xml with the given parameters written into it (MjSpec).
 

@@ -103,29 +103,39 @@ def step_rk_midpoint(
     return _advance(state, k2, dt, mid.omega_r)
 
 
+def rk4(f: Callable[[np.ndarray], np.ndarray], x: np.ndarray, dt: float) -> np.ndarray:
+    """One classical Runge-Kutta step of x' = f(x): the one RK4 of the project (the rigid
+    body's reference, the rolling disk's (20.5), the torpedo's (23.2))."""
+    k1 = f(x)
+    k2 = f(x + dt / 2 * k1)
+    k3 = f(x + dt / 2 * k2)
+    k4 = f(x + dt * k3)
+    return x + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+
+
+def pack_state(state: RigidState) -> np.ndarray:
+    """The 18 numbers (p, R row-major, v_r, ω_r) of one state, as the integrators take them."""
+    return np.concatenate([state.p, state.R.reshape(9), state.v_r, state.omega_r])
+
+
+def unpack_state(x: np.ndarray) -> RigidState:
+    """`pack_state`'s inverse (views into x)."""
+    return RigidState(x[0:3], x[3:12].reshape(3, 3), x[12:15], x[15:18])
+
+
 def step_rk4(state: RigidState, wrench: Wrench, params: RigidBodyParams, dt: float) -> RigidState:
-    """Reference integrator: classical RK4 on the embedding (p, R as 9 numbers, v_r, omega_r).
+    """Reference integrator: classical RK4 (`rk4`) on the embedding (p, R as 9 numbers, v_r,
+    omega_r).
 
     RK4 on R^18 is exactly fourth order for (4.2); R leaves SO(3) by O(dt^5) per step, so it is
     projected back after each step (§1.6).
     """
 
-    def f(s: RigidState) -> RigidState:
-        return derivative(s, *wrench(s), params)
+    def f(x: np.ndarray) -> np.ndarray:
+        s = unpack_state(x)
+        return pack_state(derivative(s, *wrench(s), params))
 
-    def add(s: RigidState, k: RigidState, h: float) -> RigidState:
-        return RigidState(*(x + h * dx for x, dx in zip(s, k, strict=True)))
-
-    k1 = f(state)
-    k2 = f(add(state, k1, dt / 2))
-    k3 = f(add(state, k2, dt / 2))
-    k4 = f(add(state, k3, dt))
-    nxt = RigidState(
-        *(
-            x + dt / 6 * (a + 2 * b + 2 * c + d)
-            for x, a, b, c, d in zip(state, k1, k2, k3, k4, strict=True)
-        )
-    )
+    nxt = unpack_state(rk4(f, pack_state(state), dt))
     return nxt._replace(R=so3.project(nxt.R))
 
 

@@ -32,6 +32,7 @@ from inertial_gym.models import rolling_disk_equations as eqs
 from inertial_gym.models import so3
 from inertial_gym.models.frames import RigidState, matrix_to_quat, quat_to_matrix, state_from_mujoco
 from inertial_gym.models.mjcf import vehicle_spec
+from inertial_gym.models.rigid_body import rk4
 
 XML_PATH = Path(__file__).with_name("rolling_disk.xml")
 
@@ -83,12 +84,8 @@ def energy(x: np.ndarray, params: RollingDiskParams | None = None) -> np.ndarray
 
 
 def rk4_step(x: np.ndarray, u: np.ndarray, dt: float, params: RollingDiskParams) -> np.ndarray:
-    """One classical RK4 step of (20.5) with u held over the step."""
-    k1 = state_derivative(x, u, params)
-    k2 = state_derivative(x + dt / 2 * k1, u, params)
-    k3 = state_derivative(x + dt / 2 * k2, u, params)
-    k4 = state_derivative(x + dt * k3, u, params)
-    return x + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+    """One classical RK4 step (`rigid_body.rk4`) of (20.5) with u held over the step."""
+    return rk4(lambda y: state_derivative(y, u, params), x, dt)
 
 
 def simulate(

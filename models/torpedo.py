@@ -52,7 +52,7 @@ from inertial_gym.models.frames import (
     flip_vector,
 )
 from inertial_gym.models.mjcf import vehicle_spec
-from inertial_gym.models.rigid_body import RigidBodyParams, Wrench
+from inertial_gym.models.rigid_body import RigidBodyParams, Wrench, rk4
 
 XML_PATH = Path(__file__).with_name("torpedo.xml")
 FIN_ANGLES_RAD = np.array([0.0, 2.0 * np.pi / 3.0, -2.0 * np.pi / 3.0])
@@ -225,11 +225,7 @@ def simulate_course(
     out = [x]
     for u in controls:
         for _ in range(steps):
-            k1 = dynamic_derivative(x, u, params)
-            k2 = dynamic_derivative(x + 0.5 * dt * k1, u, params)
-            k3 = dynamic_derivative(x + 0.5 * dt * k2, u, params)
-            k4 = dynamic_derivative(x + dt * k3, u, params)
-            x = x + dt / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+            x = rk4(lambda y, u=u: dynamic_derivative(y, u, params), x, dt)
             out.append(x)
     return np.stack(out)
 

@@ -38,6 +38,7 @@ import time
 from collections.abc import Sequence
 
 import numpy as np
+from tqdm import tqdm
 
 from inertial_gym.envs import VEHICLES
 from inertial_gym.models import rolling_disk as rd
@@ -90,15 +91,22 @@ def order(x: float | None) -> str:
 
 
 class Progress:
-    """Numbered stage messages with elapsed time, on stderr."""
+    """A tqdm bar on stderr over a vehicle's `n` stages: `progress(what)` starts the next one."""
 
     def __init__(self, n: int) -> None:
-        self.n, self.k, self.t0 = n, 0, time.perf_counter()
+        self.t0 = time.perf_counter()
+        self._bar = tqdm(total=n, file=sys.stderr, unit="stage", leave=False)
+        self._started = False
 
     def __call__(self, what: str) -> None:
-        self.k += 1
-        dt = time.perf_counter() - self.t0
-        print(f"[{self.k}/{self.n}] {what} ... ({dt:.1f} s)", file=sys.stderr, flush=True)
+        if self._started:
+            self._bar.update()
+        self._started = True
+        self._bar.set_description(what)
+
+    def close(self) -> None:
+        self._bar.update(self._bar.total - self._bar.n)
+        self._bar.close()
 
 
 def pct(x: float) -> str:
@@ -250,6 +258,7 @@ def print_case(name: str, seconds: float, seed: int, hold: float) -> None:
             ],
         )
     )
+    progress.close()
     print(f"\n({time.perf_counter() - progress.t0:.1f} s)")
 
 
@@ -346,6 +355,7 @@ def print_torpedo(seconds: float, seed: int, hold: float) -> None:
             [[f"{seconds:g}", e(drift.position), e(drift.attitude), e(drift.speed)]],
         )
     )
+    progress.close()
     print(f"\n({time.perf_counter() - progress.t0:.1f} s)")
 
 
@@ -437,6 +447,7 @@ def print_rolling_disk(seconds: float) -> None:
             ],
         )
     )
+    progress.close()
     print(f"\n({time.perf_counter() - progress.t0:.1f} s)")
 
 

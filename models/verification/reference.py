@@ -119,10 +119,6 @@ def simulate_mujoco(
     return state_from_mujoco(qpos, qvel)
 
 
-def _pack(state: RigidState) -> np.ndarray:
-    return np.concatenate([state.p, state.R.ravel(), state.v_r, state.omega_r])
-
-
 def simulate_book(
     start_state: RigidState,
     wrench_fn: ControlWrench,
@@ -159,10 +155,10 @@ def simulate_book(
         f_r, tau_r = (np.asarray(x, dtype=float) for x in wrench_fn(c))
 
         def rhs(_t: float, y: np.ndarray, f_r=f_r, tau_r=tau_r) -> np.ndarray:
-            s = RigidState(y[0:3], y[3:12].reshape(3, 3), y[12:15], y[15:18])
-            return _pack(rigid_body.derivative(s, f_r, tau_r, params))  # (4.2)
+            s = rigid_body.unpack_state(y)
+            return rigid_body.pack_state(rigid_body.derivative(s, f_r, tau_r, params))  # (4.2)
 
-        y0 = _pack(state._replace(p=np.zeros(3)))
+        y0 = rigid_body.pack_state(state._replace(p=np.zeros(3)))
         sol = solve_ivp(rhs, (0.0, hold_s), y0, method="DOP853", rtol=rtol, atol=atol)
         if not sol.success:
             raise RuntimeError(f"reference integration failed: {sol.message}")
