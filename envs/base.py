@@ -1,18 +1,17 @@
 """What every inertial_gym env shares: a MuJoCo free body tracking a target pose.
 
 `InertialEnv` builds on Gymnasium's `MujocoEnv` (model, `frame_skip`, rendering, seeding) and owns
-everything that is not vehicle-specific: the pose-tracking observation (book frames, see
-`inertial_gym.controllers.base`), the reward, termination on crash, leaving the arena or diverging
-physics, checks on actions and reset options, and the target shown as a mocap body. A vehicle
+everything that is not vehicle-specific: building the vehicle's model from its declaration,
+stepping, termination on crash, leaving the arena or diverging physics, reset options, model
+mismatch, copies in mid-episode, and the target shown as a mocap body. The per-step formulas
+(observation, reward, errors, success) are in `inertial_gym.envs.tracking` and the checks of
+arguments and actions in `inertial_gym.envs.checks`, both shared with the batched env. A vehicle
 subclass gives its model, its action-to-control map and its tasks (`_action_to_ctrl`,
 `_sample_task`).
 """
 
 from __future__ import annotations
 
-import math
-import os
-import sys
 from pathlib import Path
 from types import ModuleType
 from typing import Any, ClassVar
@@ -23,11 +22,24 @@ from gymnasium import spaces, utils
 from gymnasium.envs.mujoco.mujoco_env import MujocoEnv
 from gymnasium.error import ResetNeeded
 
-from inertial_gym.controllers.base import OBSERVATION_DIM, TrackingObservation, pack_observation
+from inertial_gym.controllers.base import OBSERVATION_DIM
+from inertial_gym.envs.checks import (
+    check_actions,
+    check_display,
+    check_integer,
+    check_mismatch,
+    check_number,
+    check_params,
+    check_reward_weights,
+)
 from inertial_gym.envs.docs import expand
 from inertial_gym.envs.physics import DIVERGENCE_WARNINGS, FULLPHYSICS, get_state
 from inertial_gym.envs.targets import TargetSample, TargetTrack
-from inertial_gym.models import so3
+from inertial_gym.envs.tracking import (
+    is_success,
+    sane_state,
+    tracking,
+)
 from inertial_gym.models.frames import (
     RigidState,
     flip_rotation,
@@ -38,142 +50,9 @@ from inertial_gym.models.frames import (
 )
 from inertial_gym.models.mjcf import CONTACT_SENSOR
 
-DEFAULT_REWARD_WEIGHTS = {
-    "alive": 1.0,
-    "position": 0.2,
-    "attitude": 0.1,
-    "rate": 0.01,
-    "action": 0.01,
-}
-
-
-INFO_KEYS = (
-    "time",
-    "position_error",
-    "attitude_error",
-    "is_success",
-    "crashed",
-    "out_of_arena",
-    "diverged",
-)
-"""The keys of every step's info (`InertialEnv._info`; the batched env's are (N,) arrays)."""
-
 MISMATCH_KEYS = ("mass", "inertia", "actuator_gain")
 """Plant factors every env takes in `mismatch`: the vehicle's mass, its inertia (all three
 principal moments), and the gain of every actuator (thrusts, torques, fin lifts)."""
-
-
-def check_mismatch(
-    mismatch: dict[str, float | tuple[float, float]] | None, keys: tuple[str, ...]
-) -> dict[str, float | tuple[float, float]]:
-    """Validate a `mismatch` argument: {key: factor} or {key: (low, high)}, factors > 0.
-
-    A factor is held for every episode; a (low, high) range is drawn uniformly at each reset.
-    Returns a copy with floats and float pairs.
-    """
-    if mismatch is None:
-        return {}
-    if not isinstance(mismatch, dict):
-        raise TypeError(f"mismatch must be a dict of factors, got {type(mismatch).__name__}")
-    unknown = set(mismatch) - set(keys)
-    if unknown:
-        raise ValueError(f"unknown mismatch keys {sorted(unknown)}; known: {list(keys)}")
-    checked: dict[str, float | tuple[float, float]] = {}
-    for key, value in mismatch.items():
-        try:
-            values = np.atleast_1d(np.asarray(value, dtype=float))
-        except (TypeError, ValueError):
-            values = np.array([np.nan])  # not numbers: the error below names the key
-        if values.shape not in ((1,), (2,)) or not np.all(np.isfinite(values) & (values > 0)):
-            raise ValueError(
-                f"mismatch[{key!r}] must be a positive factor or a (low, high) range, got {value!r}"
-            )
-        if values.shape == (2,) and values[0] > values[1]:
-            raise ValueError(f"mismatch[{key!r}] range must have low <= high, got {value!r}")
-        checked[key] = float(values[0]) if values.shape == (1,) else (values[0], values[1])
-    return checked
-
-
-def check_number(name: str, value: Any, *, low: float = 0.0, inclusive: bool = False) -> float:
-    """`value` as a float if it is a finite real number above `low` (or equal, `inclusive`);
-    otherwise TypeError (not a real number) or ValueError naming the argument `name`."""
-    if isinstance(value, bool) or not isinstance(value, int | float | np.integer | np.floating):
-        raise TypeError(f"{name} must be a real number, got {type(value).__name__} {value!r}")
-    value = float(value)
-    if not (math.isfinite(value) and (value >= low if inclusive else value > low)):
-        bound = "" if low == -math.inf else f" >= {low}" if inclusive else f" > {low}"
-        raise ValueError(f"{name} must be a finite number{bound}, got {value!r}")
-    return value
-
-
-def check_integer(name: str, value: Any, *, low: int = 1) -> int:
-    """`value` as an int if it is an integer (not a bool) >= `low`; TypeError or ValueError
-    naming the argument `name` otherwise."""
-    if isinstance(value, bool) or not isinstance(value, int | np.integer):
-        raise TypeError(f"{name} must be an integer, got {type(value).__name__} {value!r}")
-    if value < low:
-        raise ValueError(f"{name} must be an integer >= {low}, got {value!r}")
-    return int(value)
-
-
-def check_params(params: Any, params_class: type) -> Any:
-    """The vehicle's `params`: an instance of `params_class`, or None for the nominal ones."""
-    if params is None:
-        return params_class()
-    if not isinstance(params, params_class):
-        raise TypeError(
-            f"params must be a {params_class.__name__} or None, got {type(params).__name__}"
-        )
-    return params
-
-
-def check_reward_weights(weights: Any) -> dict[str, float]:
-    """`reward_weights` (None or {name: finite number}, names from DEFAULT_REWARD_WEIGHTS)
-    merged over the defaults."""
-    if weights is None:
-        return dict(DEFAULT_REWARD_WEIGHTS)
-    if not isinstance(weights, dict):
-        raise TypeError(f"reward_weights must be a dict or None, got {type(weights).__name__}")
-    unknown = set(weights) - set(DEFAULT_REWARD_WEIGHTS)
-    if unknown:
-        raise ValueError(
-            f"unknown reward weights {sorted(unknown, key=str)}; "
-            f"known: {sorted(DEFAULT_REWARD_WEIGHTS)}"
-        )
-    checked = {
-        key: check_number(f"reward_weights[{key!r}]", value, low=-math.inf)
-        for key, value in weights.items()
-    }
-    return {**DEFAULT_REWARD_WEIGHTS, **checked}
-
-
-def check_actions(actions: Any, shape: tuple[int, ...]) -> np.ndarray:
-    """Actions as float64 clipped to [-1, 1], for one world (`shape` (nu,)) or n ((n, nu)).
-    A wrong shape or a non-finite value is a ValueError, complex numbers, strings or objects a
-    TypeError (no silent cast), naming the worlds at fault in a batch."""
-    a = np.asarray(actions)
-    if a.dtype.kind not in "biuf":
-        raise TypeError(f"actions must hold real numbers, got dtype {a.dtype}")
-    a = a.astype(np.float64, copy=False)
-    if a.shape != shape:
-        raise ValueError(f"actions must have shape {shape}, got {a.shape}")
-    if not np.isfinite(a).all():
-        if a.ndim == 1:
-            raise ValueError(f"actions must be finite, got {a}")
-        bad = np.flatnonzero(~np.isfinite(a).all(axis=-1)).tolist()
-        raise ValueError(f"actions must be finite; not finite for worlds {bad[:10]}")
-    return a.clip(-1.0, 1.0)
-
-
-def _check_display(render_mode: str | None) -> None:
-    """A clear error instead of GLFW's abort when a window is asked for on a headless machine."""
-    if render_mode != "human" or sys.platform != "linux":
-        return
-    if not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
-        raise RuntimeError(
-            "render_mode='human' opens a window but there is no display "
-            "(DISPLAY is unset); use render_mode='rgb_array' for offscreen frames"
-        )
 
 
 COMMON_ARGUMENTS: dict[str, Any] = {
@@ -191,83 +70,6 @@ COMMON_ARGUMENTS: dict[str, Any] = {
 }
 """Constructor keywords every env takes, with their defaults (a vehicle may change a default in
 its `defaults`); each env's docstring lists them under Arguments."""
-
-
-def _squared_norm(x: np.ndarray) -> np.ndarray | float:
-    """|x|² over the last axis (a float for one vector: numpy's reductions cost more there)."""
-    return float(x @ x) if x.ndim == 1 else np.einsum("...i,...i->...", x, x)
-
-
-def _norm(x: np.ndarray) -> np.ndarray | float:
-    """|x| over the last axis (a float for one vector)."""
-    return math.sqrt(x @ x) if x.ndim == 1 else np.sqrt(np.einsum("...i,...i->...", x, x))
-
-
-def _transpose(R: np.ndarray) -> np.ndarray:
-    """Rᵀ of one matrix or of a batch (the last two axes)."""
-    return R.T if R.ndim == 2 else np.swapaxes(R, -1, -2)
-
-
-def _rotate(R: np.ndarray, v: np.ndarray) -> np.ndarray:
-    """R v for one matrix and vector, or batches of them."""
-    return R @ v if v.ndim == 1 else so3.rotate(R, v)
-
-
-def tracking(
-    s: RigidState,
-    sample: TargetSample,
-    action: np.ndarray,
-    weights: dict[str, Any],
-) -> tuple[np.ndarray, Any, Any, Any]:
-    """The observation, reward and errors of one world (arrays without a world axis: the single
-    env) or of n worlds (a leading axis n: the batched env); one definition for both.
-
-    Returns the observation ((OBSERVATION_DIM,) or (n, OBSERVATION_DIM)), the reward, and the
-    position (m) and attitude (rad, geodesic) errors (floats, or (n,) arrays). `weights`: the
-    reward weights, floats or (n,) arrays.
-    """
-    Rt = _transpose(s.R)
-    att_world = so3.log(sample.R @ Rt)  # ||Log(R_d R^T)||: the geodesic distance R -> R_d
-    pos_world = sample.p - s.p
-    target_Rt = _transpose(sample.R)
-    obs = pack_observation(
-        TrackingObservation(
-            _rotate(Rt, pos_world),
-            s.R,
-            s.v_r,
-            s.omega_r,
-            _rotate(Rt, sample.dp),
-            _rotate(Rt, sample.ddp),
-            _rotate(Rt, att_world),
-            _rotate(target_Rt, sample.omega),
-            _rotate(target_Rt, sample.domega),
-        )
-    )
-    position_error, attitude_error = _norm(pos_world), _norm(att_world)
-    reward = (
-        weights["alive"]
-        - weights["position"] * position_error
-        - weights["attitude"] * attitude_error
-        - weights["rate"] * _squared_norm(s.omega_r)
-        - weights["action"] * _squared_norm(action)
-    )
-    return obs, reward, position_error, attitude_error
-
-
-def sane_state(qpos: np.ndarray, qvel: np.ndarray, max_speed: float) -> Any:
-    """Finite positions and every velocity component below `max_speed`, for one world
-    ((nq,), (nv,): a bool) or a batch ((n, nq), (n, nv): (n,) bools)."""
-    if qpos.ndim == 1:  # one world: two reductions instead of four
-        return math.isfinite(qpos.sum()) and float(np.abs(qvel).max()) < max_speed
-    return np.isfinite(qpos).all(axis=-1) & (np.abs(qvel) < max_speed).all(axis=-1)
-
-
-def is_success(position_error: Any, attitude_error: Any, limits: Any) -> Any:
-    """Both errors below the success thresholds (`limits`: an env with `success_position_m` and
-    `success_attitude_rad`, floats or per-world arrays)."""
-    return (position_error < limits["success_position_m"]) & (
-        attitude_error < limits["success_attitude_rad"]
-    )
 
 
 class InertialEnv(MujocoEnv, utils.EzPickle):
@@ -392,7 +194,7 @@ class InertialEnv(MujocoEnv, utils.EzPickle):
                 f"unknown render_mode {render_mode!r}; choose one of "
                 f"{type(self).metadata['render_modes']} or None"
             )
-        _check_display(render_mode)
+        check_display(render_mode)
         self.scenario = scenario
         self.reward_weights = check_reward_weights(reward_weights)
         self.success_position_m = check_number("success_position_m", success_position_m)

@@ -15,6 +15,8 @@ import re
 import textwrap
 from typing import Any
 
+from inertial_gym.envs.tracking import DEFAULT_REWARD_WEIGHTS
+
 WIDTH = 100
 """The line length the expanded text is wrapped to, indentation included."""
 
@@ -112,8 +114,6 @@ def _tail(env: type, settings: dict[str, Any]) -> str:
 
 def _sections(env: type, settings: dict[str, Any]) -> dict[str, str]:
     """The shared texts for `env`, with `settings` its constructor defaults."""
-    from inertial_gym.envs.base import DEFAULT_REWARD_WEIGHTS
-
     terms = [REWARD_TERMS[key].format(w) for key, w in DEFAULT_REWARD_WEIGHTS.items()]
     return {
         "arguments": _arguments(env, settings),

@@ -7,7 +7,8 @@ from typing import Any, ClassVar
 import numpy as np
 
 from inertial_gym.controllers.rolling_disk import RollingDiskBaseline
-from inertial_gym.envs.base import InertialEnv, check_number
+from inertial_gym.envs.base import InertialEnv
+from inertial_gym.envs.checks import check_number
 from inertial_gym.envs.spec import VehicleSpec
 from inertial_gym.envs.targets import TargetSample, TrajectoryTarget
 from inertial_gym.envs.vector import InertialVectorEnv

@@ -29,7 +29,8 @@ from stable_baselines3.common.vec_env.base_vec_env import (
 
 from inertial_gym.controllers import make_baseline
 from inertial_gym.controllers.base import residual_action
-from inertial_gym.envs.vector import INFO_KEYS, InertialVectorEnv
+from inertial_gym.envs.tracking import INFO_KEYS
+from inertial_gym.envs.vector import InertialVectorEnv
 
 
 def make_sb3_vec_env(env_id: str, num_envs: int, **kwargs: Any) -> SB3VecEnv:

@@ -37,18 +37,11 @@ import numpy as np
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
-from inertial_gym.envs.base import (
-    INFO_KEYS,
-    InertialEnv,
-    check_actions,
-    check_number,
-    check_reward_weights,
-    is_success,
-    sane_state,
-    tracking,
-)
+from inertial_gym.envs.base import InertialEnv
+from inertial_gym.envs.checks import check_actions, check_number, check_reward_weights
 from inertial_gym.envs.physics import CTRL, BatchBackend, get_state, state_slices
 from inertial_gym.envs.targets import TABLE_STEPS, TARGET_SIZE, unpack_samples
+from inertial_gym.envs.tracking import INFO_KEYS, is_success, sane_state, tracking
 from inertial_gym.models.frames import (
     state_from_mujoco,
 )

@@ -9,10 +9,11 @@ import pytest
 from gymnasium.utils.env_checker import check_env
 
 import inertial_gym.envs
+import inertial_gym.envs.tracking
 from inertial_gym.controllers import make_baseline
 
 ENV_IDS = list(inertial_gym.envs.ENV_IDS)
-INFO_KEYS = set(inertial_gym.envs.base.INFO_KEYS)
+INFO_KEYS = set(inertial_gym.envs.tracking.INFO_KEYS)
 
 
 @pytest.fixture(params=ENV_IDS)

@@ -28,7 +28,8 @@ from hypothesis import strategies as st
 from hypothesis.extra import numpy as hnp
 
 import inertial_gym.envs
-from inertial_gym.envs.base import COMMON_ARGUMENTS, DEFAULT_REWARD_WEIGHTS, MISMATCH_KEYS
+from inertial_gym.envs.base import COMMON_ARGUMENTS, MISMATCH_KEYS
+from inertial_gym.envs.tracking import DEFAULT_REWARD_WEIGHTS
 
 settings.register_profile(
     "ci",

@@ -1,0 +1,112 @@
+"""The per-step formulas of every env, written once for one world (arrays without a world axis:
+the single env) or n worlds (a leading axis n: the batched env): the observation, the reward,
+the errors, the sanity of a state, success."""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from inertial_gym.controllers.base import TrackingObservation, pack_observation
+from inertial_gym.envs.targets import TargetSample
+from inertial_gym.models import so3
+from inertial_gym.models.frames import RigidState
+
+DEFAULT_REWARD_WEIGHTS = {
+    "alive": 1.0,
+    "position": 0.2,
+    "attitude": 0.1,
+    "rate": 0.01,
+    "action": 0.01,
+}
+
+
+INFO_KEYS = (
+    "time",
+    "position_error",
+    "attitude_error",
+    "is_success",
+    "crashed",
+    "out_of_arena",
+    "diverged",
+)
+"""The keys of every step's info (`InertialEnv._info`; the batched env's are (N,) arrays)."""
+
+
+def _squared_norm(x: np.ndarray) -> np.ndarray | float:
+    """|x|² over the last axis (a float for one vector: numpy's reductions cost more there)."""
+    return float(x @ x) if x.ndim == 1 else np.einsum("...i,...i->...", x, x)
+
+
+def _norm(x: np.ndarray) -> np.ndarray | float:
+    """|x| over the last axis (a float for one vector)."""
+    return math.sqrt(x @ x) if x.ndim == 1 else np.sqrt(np.einsum("...i,...i->...", x, x))
+
+
+def _transpose(R: np.ndarray) -> np.ndarray:
+    """Rᵀ of one matrix or of a batch (the last two axes)."""
+    return R.T if R.ndim == 2 else np.swapaxes(R, -1, -2)
+
+
+def _rotate(R: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """R v for one matrix and vector, or batches of them."""
+    return R @ v if v.ndim == 1 else so3.rotate(R, v)
+
+
+def tracking(
+    s: RigidState,
+    sample: TargetSample,
+    action: np.ndarray,
+    weights: dict[str, Any],
+) -> tuple[np.ndarray, Any, Any, Any]:
+    """The observation, reward and errors of one world (arrays without a world axis: the single
+    env) or of n worlds (a leading axis n: the batched env); one definition for both.
+
+    Returns the observation ((OBSERVATION_DIM,) or (n, OBSERVATION_DIM)), the reward, and the
+    position (m) and attitude (rad, geodesic) errors (floats, or (n,) arrays). `weights`: the
+    reward weights, floats or (n,) arrays.
+    """
+    Rt = _transpose(s.R)
+    att_world = so3.log(sample.R @ Rt)  # ||Log(R_d R^T)||: the geodesic distance R -> R_d
+    pos_world = sample.p - s.p
+    target_Rt = _transpose(sample.R)
+    obs = pack_observation(
+        TrackingObservation(
+            _rotate(Rt, pos_world),
+            s.R,
+            s.v_r,
+            s.omega_r,
+            _rotate(Rt, sample.dp),
+            _rotate(Rt, sample.ddp),
+            _rotate(Rt, att_world),
+            _rotate(target_Rt, sample.omega),
+            _rotate(target_Rt, sample.domega),
+        )
+    )
+    position_error, attitude_error = _norm(pos_world), _norm(att_world)
+    reward = (
+        weights["alive"]
+        - weights["position"] * position_error
+        - weights["attitude"] * attitude_error
+        - weights["rate"] * _squared_norm(s.omega_r)
+        - weights["action"] * _squared_norm(action)
+    )
+    return obs, reward, position_error, attitude_error
+
+
+def sane_state(qpos: np.ndarray, qvel: np.ndarray, max_speed: float) -> Any:
+    """Finite positions and every velocity component below `max_speed`, for one world
+    ((nq,), (nv,): a bool) or a batch ((n, nq), (n, nv): (n,) bools)."""
+    if qpos.ndim == 1:  # one world: two reductions instead of four
+        return math.isfinite(qpos.sum()) and float(np.abs(qvel).max()) < max_speed
+    return np.isfinite(qpos).all(axis=-1) & (np.abs(qvel) < max_speed).all(axis=-1)
+
+
+def is_success(position_error: Any, attitude_error: Any, limits: Any) -> Any:
+    """Both errors below the success thresholds (`limits`: an env with `success_position_m` and
+    `success_attitude_rad`, floats or per-world arrays)."""
+    return (position_error < limits["success_position_m"]) & (
+        attitude_error < limits["success_attitude_rad"]
+    )
