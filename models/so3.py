@@ -66,7 +66,7 @@ _NEXT, _PREV = np.array([1, 2, 0]), np.array([2, 0, 1])
 
 def cross(a: ArrayLike, b: ArrayLike) -> Array:
     """ω ∧ x of §1.4, batched (...,3) x (...,3) -> (...,3); same as np.cross on the last axis,
-    written with two index permutations because np.cross costs ~15 µs on single vectors."""
+    written with two index permutations, which is cheaper than np.cross on single vectors."""
     a = np.asarray(a, dtype=np.float64)
     b = np.asarray(b, dtype=np.float64)
     if a.shape == b.shape == (3,):  # two single vectors: the same products on Python floats

@@ -57,9 +57,9 @@ def simulate_mujoco(
     """MuJoCo (`build_model`: RK4 at 1 ms, contacts on) from x0 (8,) with ctrl = (tau_drive,
     tau_steer) (N m) held for `seconds` (s), sampled at t = 0, every·dt, ..., seconds.
 
-    Ex. 20.6 (`START_20_6`, 10 s, every = 10), measured: contact-point speed ≤ 1.9e-4 m/s (the
-    creep of the soft contact, against ~2.5 m/s of rolling); against (20.5) at the end, 5.1 mm in
-    the centre and ≤ 9.1e-4 rad in the angles.
+    Ex. 20.6 (`START_20_6`, 10 s, every = 10) is the agreement run: its figures (the contact
+    point's creep, the distance to (20.5)) are printed by ``scripts/agreement.py --vehicle
+    rolling_disk`` and asserted by tests/test_rolling_disk.py.
 
     The extra `mj_forward` at the samples recomputes derived quantities only: the trajectory is
     bit for bit that of plain `mj_step`s.

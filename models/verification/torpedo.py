@@ -150,8 +150,8 @@ def rigid_body_errors(
     the holds (`agreement.trajectory_errors`: m, rad, m/s in the world frame, rad/s).
 
     The hull and fin forces depend on the state and MuJoCo holds them over each 0.01 s step:
-    first order, measured 0.041 m over the 14 m of the default run (0.3 %) and 0.008 rad, halving
-    with the step.
+    first order, halving with the step (the figures: ``scripts/agreement.py --vehicle torpedo``,
+    asserted by tests/test_torpedo.py).
     """
     ref = simulate_rigid_body(inputs, hold_s, params, start, dt)
     return trajectory_errors(run.at_holds(), ref)
@@ -191,8 +191,8 @@ def course_errors(
 
     Where they differ: ω_r reaches v|v|·B·sin(u) after a first-order lag τ = 0.25 s, so the
     heading lags by at most τ·Δω (the integral of a first-order lag's error telescopes), and the
-    side slip bends the path a little. Measured on the default 12 s run: attitude 0.22 rad
-    against τ·max|Δω| = 0.28 rad; position 0.30 m over the 14.2 m path (2 %); speed 0.015 m/s.
+    side slip bends the path a little (the figures: ``scripts/agreement.py --vehicle torpedo``,
+    asserted by tests/test_torpedo.py).
     """
     params = params or TorpedoParams()
     x = simulate_course(course_state(start), inputs, hold_s, run.timestep, params)[1:]
@@ -232,9 +232,7 @@ def simulate_turn(
     """MuJoCo with `turn_inputs` held for `seconds` (s), from AGREEMENT_START at `speed`: the
     course's open-loop turn. ω_r settles within ~1 s (4 turn time constants); the side slip then
     stays at the lateral speed the fins' side force needs, ≈ 0.095·|ω_yz| of the forward speed
-    (test_side_slip_is_small in tests/test_torpedo.py). Measured for the book's turn after 5 s:
-    side slip 1.08 %, speed 0.9997 m/s, yaw rate −0.0999 rad/s (the closed-loop baseline of
-    test_baseline_turns_left_at_one_metre_per_second: 1.08 % too)."""
+    (test_side_slip_is_small in tests/test_torpedo.py, which holds the figures)."""
     params = params or TorpedoParams()
     start = AGREEMENT_START._replace(v_r=np.array([speed, 0.0, 0.0]))
     u = turn_inputs(speed, yaw_rate, params)
@@ -245,5 +243,5 @@ def neutral_buoyancy_drift(
     seconds: float = 10.0, params: TorpedoParams | None = None
 ) -> HoverDrift:
     """Drift from the "rest" keyframe (at rest, zero inputs) over `seconds` (s), the model as it
-    is: gravity and gravcomp (buoyancy) cancel, so nothing should move (measured: exactly 0)."""
+    is: gravity and gravcomp (buoyancy) cancel, so nothing should move."""
     return hover_drift(build_model(params), seconds, key="rest")
