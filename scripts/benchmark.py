@@ -18,7 +18,7 @@ import os
 import time
 from collections.abc import Callable
 
-import common  # noqa: F401 (first: it picks MUJOCO_GL and checks EGL)
+import common  # first: it picks MUJOCO_GL and checks EGL
 import gymnasium as gym
 import mujoco
 import numpy as np
@@ -176,21 +176,11 @@ HEADERS = [
 
 
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
-    parser = argparse.ArgumentParser(
-        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
-    )
+    parser = common.script_parser(__doc__)
     parser.add_argument(
         "--env", default="all", choices=[*ENV_IDS, "all"], help="env id (default: all)"
     )
-    parser.add_argument(
-        "--seconds",
-        type=float,
-        default=1.0,
-        help="time per figure per env, all repeats together (s; default: 1)",
-    )
-    parser.add_argument(
-        "--repeats", type=int, default=5, help="interleaved runs, best kept (default: 5)"
-    )
+    common.add_timing_arguments(parser, 1.0, 5, "time per figure per env (the best run kept)")
     parser.add_argument(
         "--batch", type=int, default=256, help="observations per batched call (default: 256)"
     )

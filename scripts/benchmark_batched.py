@@ -25,7 +25,7 @@ import argparse
 import os
 import time
 
-import common  # noqa: F401 (first: it picks MUJOCO_GL and checks EGL)
+import common  # first: it picks MUJOCO_GL and checks EGL
 import gymnasium as gym
 import mujoco
 import numpy as np
@@ -212,19 +212,14 @@ HEADERS = [
 
 
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
-    parser = argparse.ArgumentParser(
-        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
-    )
+    parser = common.script_parser(__doc__)
     parser.add_argument("--env", default="all", choices=[*ENV_IDS, "all"])
     parser.add_argument("--num-envs", type=int, nargs="+", default=[1, 16, 256, 1024])
     parser.add_argument("--backend", default="cpu", choices=BACKENDS)
     parser.add_argument(
         "--nthread", type=int, default=None, help="CPU backend threads (default: every core)"
     )
-    parser.add_argument(
-        "--seconds", type=float, default=3.0, help="time per figure, all repeats (default: 3)"
-    )
-    parser.add_argument("--repeats", type=int, default=3, help="median of (default: 3)")
+    common.add_timing_arguments(parser, 3.0, 3, "time per figure (the median run kept)")
     parser.add_argument(
         "--policy",
         default="baseline",

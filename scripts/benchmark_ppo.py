@@ -27,7 +27,7 @@ import time
 from pathlib import Path
 from typing import Any
 
-import common  # noqa: F401 (first: it picks MUJOCO_GL and checks EGL)
+import common  # first: it picks MUJOCO_GL and checks EGL
 import gymnasium as gym
 import numpy as np
 from train import make_envs, resolve_config
@@ -125,9 +125,7 @@ def run(kind: str, n_envs: int, args: argparse.Namespace, target: float) -> dict
 
 
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
-    parser = argparse.ArgumentParser(
-        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
-    )
+    parser = common.script_parser(__doc__)
     parser.add_argument("--env", default="inertial_gym/Quadrotor-v0", choices=list(ENV_IDS))
     parser.add_argument("--subprocess-envs", type=int, default=2)
     parser.add_argument("--batched-envs", type=int, default=32)

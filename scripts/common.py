@@ -8,6 +8,7 @@ in `inertial_gym.rendering`.
 
 from __future__ import annotations
 
+import argparse
 import os
 import sys
 
@@ -21,4 +22,26 @@ try:  # importing MuJoCo loads the MUJOCO_GL backend's libraries: a missing libE
 except (AttributeError, OSError, RuntimeError) as import_error:
     sys.exit(
         rendering_error("MuJoCo could not load its OpenGL library", import_error, on_import=True)
+    )
+
+
+def script_parser(doc: str) -> argparse.ArgumentParser:
+    """An argument parser whose --help shows the script's docstring as written."""
+    return argparse.ArgumentParser(
+        description=doc, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+
+
+def add_timing_arguments(
+    parser: argparse.ArgumentParser, seconds: float, repeats: int, what: str
+) -> None:
+    """--seconds and --repeats of a benchmark: `what` says what the seconds are spent on."""
+    parser.add_argument(
+        "--seconds",
+        type=float,
+        default=seconds,
+        help=f"{what}, all repeats together (s; default: {seconds:g})",
+    )
+    parser.add_argument(
+        "--repeats", type=int, default=repeats, help=f"interleaved runs (default: {repeats})"
     )

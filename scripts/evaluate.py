@@ -29,7 +29,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
-import common  # noqa: F401 (first: it picks MUJOCO_GL and checks EGL)
+import common  # first: it picks MUJOCO_GL and checks EGL
 import numpy as np
 from tqdm import tqdm
 
@@ -339,9 +339,7 @@ def side_by_side_video(
 
 # -- command line ---------------------------------------------------------------------------------
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
-    parser = argparse.ArgumentParser(
-        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
-    )
+    parser = common.script_parser(__doc__)
     parser.add_argument("--env", default="all", choices=[*ENV_IDS, "all"])
     parser.add_argument("--episodes", type=int, default=10, help="per policy and plant")
     parser.add_argument("--seed", type=int, default=1000, help="first seed (default: 1000)")

@@ -13,7 +13,7 @@ import argparse
 import sys
 from pathlib import Path
 
-import common  # noqa: F401 (first: it picks MUJOCO_GL and checks EGL)
+import common  # first: it picks MUJOCO_GL and checks EGL
 
 from inertial_gym.envs import ENV_IDS
 from inertial_gym.evaluation import make_env, run_episode
@@ -24,9 +24,7 @@ DEFAULT_ENV = "inertial_gym/Quadrotor-v0"
 
 
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
-    parser = argparse.ArgumentParser(
-        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
-    )
+    parser = common.script_parser(__doc__)
     parser.add_argument(
         "--env", default=DEFAULT_ENV, choices=list(ENV_IDS), help="env id (default: %(default)s)"
     )

@@ -16,7 +16,7 @@ import argparse
 import sys
 import time
 
-import common  # noqa: F401 (first: it picks MUJOCO_GL and checks EGL)
+import common  # first: it picks MUJOCO_GL and checks EGL
 import gymnasium as gym
 from tqdm import tqdm
 
@@ -38,9 +38,7 @@ DEFAULT_VIDEO_FPS = 25
 
 
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
-    parser = argparse.ArgumentParser(
-        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
-    )
+    parser = common.script_parser(__doc__)
     parser.add_argument(
         "--env",
         default=DEFAULT_ENV,

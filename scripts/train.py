@@ -32,7 +32,7 @@ import time
 from pathlib import Path
 from typing import Any
 
-import common  # noqa: F401 (first: it picks MUJOCO_GL and checks EGL)
+import common  # first: it picks MUJOCO_GL and checks EGL
 import yaml
 
 from inertial_gym.envs import ENV_IDS
@@ -345,9 +345,7 @@ def _has_rich() -> bool:
 
 # -- command line ---------------------------------------------------------------------------------
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
-    parser = argparse.ArgumentParser(
-        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
-    )
+    parser = common.script_parser(__doc__)
     parser.add_argument("--env", default="inertial_gym/Quadrotor-v0", choices=list(ENV_IDS))
     parser.add_argument("--algo", choices=ALGORITHMS, help="default: the YAML's (PPO)")
     parser.add_argument(
