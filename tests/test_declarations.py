@@ -54,8 +54,6 @@ def test_docstring_sections_are_filled(spec):
     settings = {**COMMON_ARGUMENTS, **spec.env.defaults}
     assert f'gym.make("{spec.env_id}", scenario="{settings["scenario"]}"' in flat
     assert f"frame_skip={settings['frame_skip']}" in flat
-    assert (
-        f"after {spec.max_episode_steps} steps" in flat or f"{spec.max_episode_steps} steps" in flat
-    )
+    assert f"time limit, {spec.max_episode_steps} steps" in flat
     for key in spec.env.mismatch_keys:
         assert f"`{key}` (" in flat
