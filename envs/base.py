@@ -75,8 +75,8 @@ its `defaults`); each env's docstring lists them under Arguments."""
 class InertialEnv(MujocoEnv, utils.EzPickle):
     """Base class: one free body named ``vehicle`` (freejoint first in qpos) and a mocap ``target``.
 
-    A vehicle's subclass declares its class attributes (`vehicle`, `env_id`, `baseline_class`,
-    `params_class`, `xml_path`, `build_model`, ...: see docs/new_vehicle.md), checks its own
+    A vehicle's subclass declares its class attributes (`model_module`, `params_class`,
+    `baseline_class`, ...: see docs/new_vehicle.md; `vehicle` and `env_id` follow), checks its own
     keyword arguments and passes them on (``super().__init__(params, {...}, **kwargs)``, for
     pickling), and implements `_action_to_ctrl(action) -> ctrl` and
     `_sample_task(scenario) -> (RigidState, target)`.
@@ -446,14 +446,14 @@ class InertialEnv(MujocoEnv, utils.EzPickle):
 
     def _info(self, *, diverged: bool, crashed: bool, far: bool) -> dict[str, Any]:
         position_error, attitude_error = self._errors
-        limits = {
-            name: getattr(self, name) for name in ("success_position_m", "success_attitude_rad")
-        }
+        success = is_success(
+            position_error, attitude_error, self.success_position_m, self.success_attitude_rad
+        )
         return {
             "time": float(self.data.time),
             "position_error": position_error,
             "attitude_error": attitude_error,
-            "is_success": bool(is_success(position_error, attitude_error, limits)),
+            "is_success": bool(success),
             "crashed": crashed,
             "out_of_arena": far,
             "diverged": diverged,

@@ -122,9 +122,8 @@ class BatchBackend:
         self._plant_fields: dict[str, None] = {}  # the expanded fields, in order of use
         self._stale: set[int] = set()  # worlds whose derived constants need mj_setConst
         self._outputs: dict[tuple[int, int], dict] = {}
-        self._batch: batch.Batch | None = None
         self._pid = os.getpid()
-        self._batch = self._new_batch()
+        self._batch: batch.Batch | None = self._new_batch()
 
     def _new_batch(self) -> batch.Batch:
         b = batch.Batch(self._model, self.num_worlds, nthread=self.nthread)

@@ -19,7 +19,7 @@ class VehicleSpec:
     (id, name, baseline, time limit) is in the env class's attributes.
 
     `agreement`: a function returning the vehicle's `AgreementCase` (random controls against
-    the book's equations, `inertial_gym.models.agreement`), or None for a vehicle whose forces
+    the book's equations, `inertial_gym.models.verification`), or None for a vehicle whose forces
     depend on the state (the torpedo, the rolling disk: their own checks).
     """
 

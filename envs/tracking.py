@@ -42,7 +42,7 @@ def _squared_norm(x: np.ndarray) -> np.ndarray | float:
 
 def _norm(x: np.ndarray) -> np.ndarray | float:
     """|x| over the last axis (a float for one vector)."""
-    return math.sqrt(x @ x) if x.ndim == 1 else np.sqrt(np.einsum("...i,...i->...", x, x))
+    return math.sqrt(x @ x) if x.ndim == 1 else np.sqrt(_squared_norm(x))
 
 
 def _transpose(R: np.ndarray) -> np.ndarray:
@@ -104,9 +104,8 @@ def sane_state(qpos: np.ndarray, qvel: np.ndarray, max_speed: float) -> Any:
     return np.isfinite(qpos).all(axis=-1) & (np.abs(qvel) < max_speed).all(axis=-1)
 
 
-def is_success(position_error: Any, attitude_error: Any, limits: Any) -> Any:
-    """Both errors below the success thresholds (`limits`: an env with `success_position_m` and
-    `success_attitude_rad`, floats or per-world arrays)."""
-    return (position_error < limits["success_position_m"]) & (
-        attitude_error < limits["success_attitude_rad"]
-    )
+def is_success(
+    position_error: Any, attitude_error: Any, position_limit_m: Any, attitude_limit_rad: Any
+) -> Any:
+    """Both errors below the success thresholds (floats, or per-world arrays)."""
+    return (position_error < position_limit_m) & (attitude_error < attitude_limit_rad)

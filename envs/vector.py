@@ -38,7 +38,12 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from inertial_gym.envs.base import InertialEnv
-from inertial_gym.envs.checks import check_actions, check_number, check_reward_weights
+from inertial_gym.envs.checks import (
+    check_actions,
+    check_integer,
+    check_number,
+    check_reward_weights,
+)
 from inertial_gym.envs.physics import CTRL, BatchBackend, get_state, state_slices
 from inertial_gym.envs.targets import TABLE_STEPS, TARGET_SIZE, unpack_samples
 from inertial_gym.envs.tracking import INFO_KEYS, is_success, sane_state, tracking
@@ -249,7 +254,12 @@ class InertialVectorEnv(VectorEnv):
             "time": self._state[:, self._slices["time"]][:, 0].copy(),
             "position_error": self._errors[:, 0].copy(),
             "attitude_error": self._errors[:, 1].copy(),
-            "is_success": is_success(self._errors[:, 0], self._errors[:, 1], self._limits),
+            "is_success": is_success(
+                self._errors[:, 0],
+                self._errors[:, 1],
+                self._limits["success_position_m"],
+                self._limits["success_attitude_rad"],
+            ),
             **info_arrays,
         }
         for key in INFO_KEYS:
@@ -455,14 +465,10 @@ class InertialVectorEnv(VectorEnv):
                 raise ValueError(f"expected {self.num_envs} seeds, got {len(seeds)}")
         else:
             raise TypeError(f"seed must be None, an int or a list of ints, got {seed!r}")
-        for i, s in enumerate(seeds):
-            if s is None:
-                continue
-            if isinstance(s, bool) or not isinstance(s, int | np.integer):
-                raise TypeError(f"seed of world {i} must be an int or None, got {s!r}")
-            if s < 0:
-                raise ValueError(f"seed of world {i} must be >= 0, got {s}")
-        return [None if s is None else int(s) for s in seeds]
+        return [
+            None if s is None else check_integer(f"seed of world {i}", s, low=0)
+            for i, s in enumerate(seeds)
+        ]
 
     def _check_mask(self, mask: Any) -> np.ndarray:
         mask = np.asarray(mask)
