@@ -7,7 +7,9 @@ The envs build their observations with `pack_observation` and the controllers re
 
 from __future__ import annotations
 
-from typing import NamedTuple
+from collections.abc import Mapping
+from types import MappingProxyType
+from typing import Any, ClassVar, NamedTuple
 
 import gymnasium as gym
 import numpy as np
@@ -62,8 +64,27 @@ class BaselinePolicy:
     `predict` accepts one observation or a batch (as from a VecEnv) and clips to the action space.
     """
 
-    def __init__(self, action_space: gym.spaces.Box) -> None:
+    params_class: ClassVar[type | None] = None
+    """The vehicle's parameter dataclass; `params` defaults to its nominal instance."""
+    default_gains: ClassVar[Mapping[str, Any]] = MappingProxyType({})
+    """The controller's settings and their defaults: each is a keyword of the constructor and an
+    attribute of the instance."""
+
+    def __init__(
+        self, action_space: gym.spaces.Box, params: Any | None = None, **gains: Any
+    ) -> None:
+        unknown = sorted(set(gains) - set(self.default_gains))
+        if unknown:
+            raise TypeError(
+                f"{type(self).__name__} has no setting {', '.join(unknown)}; "
+                f"its settings: {', '.join(self.default_gains) or 'none'}"
+            )
         self.action_space = action_space
+        if params is None and self.params_class is not None:
+            params = self.params_class()
+        self.params = params
+        for name, default in self.default_gains.items():
+            setattr(self, name, gains.get(name, default))
 
     def act(self, obs: np.ndarray) -> np.ndarray:
         raise NotImplementedError

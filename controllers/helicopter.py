@@ -20,8 +20,8 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from types import MappingProxyType
 
-import gymnasium as gym
 import numpy as np
 
 from inertial_gym.controllers.base import BaselinePolicy, unpack_observation
@@ -240,19 +240,10 @@ class HelicopterBaseline(BaselinePolicy):
     only the nominal parameters (m, I, the input matrix and its limits).
     """
 
-    def __init__(
-        self,
-        action_space: gym.spaces.Box,
-        params: HelicopterParams | None = None,
-        position_gains: tuple[float, float] = (2.25, 3.0),
-        attitude_gains: tuple[float, float] = (36.0, 12.0),
-    ) -> None:
-        super().__init__(action_space)
-        self.params = params or HelicopterParams()
-        self.position_gains = position_gains
-        self.attitude_gains = attitude_gains
-        self._u_low = np.asarray(self.params.u_low)
-        self._u_span = np.asarray(self.params.u_high) - self._u_low
+    params_class = HelicopterParams
+    default_gains = MappingProxyType(
+        {"position_gains": (2.25, 3.0), "attitude_gains": (36.0, 12.0)}
+    )
 
     def act(self, obs: np.ndarray) -> np.ndarray:
         o = unpack_observation(obs)
@@ -272,4 +263,5 @@ class HelicopterBaseline(BaselinePolicy):
             self.position_gains,
             self.attitude_gains,
         )
-        return 2.0 * (u - self._u_low) / self._u_span - 1.0
+        low, high = np.asarray(self.params.u_low), np.asarray(self.params.u_high)
+        return 2.0 * (u - low) / (high - low) - 1.0

@@ -9,7 +9,8 @@ tracked independently, with the target's rates fed forward.
 
 from __future__ import annotations
 
-import gymnasium as gym
+from types import MappingProxyType
+
 import numpy as np
 
 from inertial_gym.controllers.base import BaselinePolicy, unpack_observation
@@ -33,17 +34,8 @@ class HexarotorBaseline(BaselinePolicy):
     converges. Uses only the nominal parameters m, I, the rotor table and f_max.
     """
 
-    def __init__(
-        self,
-        action_space: gym.spaces.Box,
-        params: HexarotorParams | None = None,
-        position_gains: tuple[float, float] = (1.0, 2.0),
-        attitude_gains: tuple[float, float] = (9.0, 6.0),
-    ) -> None:
-        super().__init__(action_space)
-        self.params = params or HexarotorParams()
-        self.position_gains = position_gains
-        self.attitude_gains = attitude_gains
+    params_class = HexarotorParams
+    default_gains = MappingProxyType({"position_gains": (1.0, 2.0), "attitude_gains": (9.0, 6.0)})
 
     def rotor_forces(self, obs: np.ndarray) -> np.ndarray:
         """Rotor forces f_1..f_6 (N, unclipped) for observations (..., obs_dim), book frames."""

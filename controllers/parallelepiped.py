@@ -8,7 +8,8 @@ and the target's rates, (5.1) turns it into τ_r = I ω_r'^d + ω_r ∧ (I ω_r)
 
 from __future__ import annotations
 
-import gymnasium as gym
+from types import MappingProxyType
+
 import numpy as np
 
 from inertial_gym.controllers.base import BaselinePolicy, unpack_observation
@@ -23,15 +24,8 @@ class ParallelepipedBaseline(BaselinePolicy):
     nominal inertia and torque limit given at construction.
     """
 
-    def __init__(
-        self,
-        action_space: gym.spaces.Box,
-        params: ParallelepipedParams | None = None,
-        attitude_gains: tuple[float, float] = (1.0, 2.0),
-    ) -> None:
-        super().__init__(action_space)
-        self.params = params or ParallelepipedParams()
-        self.attitude_gains = attitude_gains
+    params_class = ParallelepipedParams
+    default_gains = MappingProxyType({"attitude_gains": (1.0, 2.0)})
 
     def act(self, obs: np.ndarray) -> np.ndarray:
         o = unpack_observation(obs)

@@ -9,7 +9,8 @@ the inverse of the mixing matrix gives the rotor speeds, clipped to [0, omega_ma
 
 from __future__ import annotations
 
-import gymnasium as gym
+from types import MappingProxyType
+
 import numpy as np
 
 from inertial_gym.controllers.base import BaselinePolicy, unpack_observation
@@ -63,24 +64,16 @@ class QuadrotorBaseline(BaselinePolicy):
     heading. Uses only the nominal parameters m, I, beta, delta, l, omega_max.
     """
 
-    def __init__(
-        self,
-        action_space: gym.spaces.Box,
-        params: QuadrotorParams | None = None,
-        position_gains: tuple[float, float] = (1.0, 2.0),
-        attitude_gains: tuple[float, float] = (16.0, 8.0),
-        max_tilt: float = 0.8,
-        min_lift: float = 0.3,
-        max_heading_step: float = 0.5,
-    ) -> None:
-        super().__init__(action_space)
-        self.params = params or QuadrotorParams()
-        self.position_gains = position_gains
-        self.attitude_gains = attitude_gains
-        self.max_tilt = max_tilt
-        self.min_lift = min_lift
-        self.max_heading_step = max_heading_step
-        self._mixing_inv = np.linalg.inv(self.params.mixing_matrix)
+    params_class = QuadrotorParams
+    default_gains = MappingProxyType(
+        {
+            "position_gains": (1.0, 2.0),
+            "attitude_gains": (16.0, 8.0),
+            "max_tilt": 0.8,
+            "min_lift": 0.3,
+            "max_heading_step": 0.5,
+        }
+    )
 
     def _heading_command(self, R: np.ndarray, att_error_body: np.ndarray) -> np.ndarray:
         """The target's heading, approached at most `max_heading_step` rad ahead of the current
@@ -111,6 +104,8 @@ class QuadrotorBaseline(BaselinePolicy):
             p.mass, p.rigid.inertia, p.rigid.g_world, R, o.v_body, w, zero, dw_d
         )  # (5.1)
         tau = np.concatenate([thrust[..., None], tau_r], axis=-1)
-        squares = np.einsum("ij,...j->...i", self._mixing_inv, tau)  # §4.3 inverted
+        squares = np.einsum(
+            "ij,...j->...i", np.linalg.inv(self.params.mixing_matrix), tau
+        )  # §4.3 inverted
         omega = np.sqrt(np.clip(squares, 0.0, p.omega_max**2))
         return 2.0 * omega / p.omega_max - 1.0

@@ -21,7 +21,8 @@ by the steer torque, and the spin by the drive torque. Four loops, slowest first
 
 from __future__ import annotations
 
-import gymnasium as gym
+from types import MappingProxyType
+
 import numpy as np
 
 from inertial_gym.controllers.base import BaselinePolicy, unpack_observation
@@ -53,23 +54,16 @@ class RollingDiskBaseline(BaselinePolicy):
     bounds the lean command. Uses only the nominal parameters m, r, g and the torque limits.
     """
 
-    def __init__(
-        self,
-        action_space: gym.spaces.Box,
-        params: RollingDiskParams | None = None,
-        guidance_gains: tuple[float, float, float] = (0.5, 0.04, 0.4),
-        lean_gains: tuple[float, float] = (9.0, 6.0),
-        steer_rate_gain: float = 15.0,
-        spin_rate_gain: float = 2.0,
-        max_lean_rad: float = 0.5,
-    ) -> None:
-        super().__init__(action_space)
-        self.params = params or RollingDiskParams()
-        self.guidance_gains = guidance_gains
-        self.lean_gains = lean_gains
-        self.steer_rate_gain = steer_rate_gain
-        self.spin_rate_gain = spin_rate_gain
-        self.max_lean_rad = max_lean_rad
+    params_class = RollingDiskParams
+    default_gains = MappingProxyType(
+        {
+            "guidance_gains": (0.5, 0.04, 0.4),
+            "lean_gains": (9.0, 6.0),
+            "steer_rate_gain": 15.0,
+            "spin_rate_gain": 2.0,
+            "max_lean_rad": 0.5,
+        }
+    )
 
     def _disk_states(self, obs: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Disk state x (c1 = c2 = 0: only p_d - p is needed), the target's (angles, rates)

@@ -16,7 +16,8 @@ the unicycle); ω̄_x levels the roll. Reads observations only; batched.
 
 from __future__ import annotations
 
-import gymnasium as gym
+from types import MappingProxyType
+
 import numpy as np
 
 from inertial_gym.controllers.base import BaselinePolicy, unpack_observation
@@ -57,25 +58,17 @@ class TorpedoBaseline(BaselinePolicy):
     Uses only the nominal parameters p1..p4, B and the input limits.
     """
 
-    def __init__(
-        self,
-        action_space: gym.spaces.Box,
-        params: TorpedoParams | None = None,
-        position_gains: tuple[float, float] = (0.16, 0.8),
-        roll_gain: float = 2.0,
-        v_min: float = 0.4,
-        speed_gain: float = 1.0,
-        max_rate: float = 0.3,
-        max_accel: float = 1.0,
-    ) -> None:
-        super().__init__(action_space)
-        self.params = params or TorpedoParams()
-        self.position_gains = position_gains
-        self.roll_gain = roll_gain
-        self.v_min = v_min
-        self.speed_gain = speed_gain
-        self.max_rate = max_rate
-        self.max_accel = max_accel
+    params_class = TorpedoParams
+    default_gains = MappingProxyType(
+        {
+            "position_gains": (0.16, 0.8),
+            "roll_gain": 2.0,
+            "v_min": 0.4,
+            "speed_gain": 1.0,
+            "max_rate": 0.3,
+            "max_accel": 1.0,
+        }
+    )
 
     def wanted_rates(self, obs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Outer loop: ω̄_r (..., 3) rad/s and ā_rx (...) m/s² from observations."""

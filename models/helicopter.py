@@ -21,7 +21,7 @@ import mujoco
 import numpy as np
 
 from inertial_gym.models.mjcf import vehicle_spec
-from inertial_gym.models.rigid_body import RigidBodyMixin, thrust_wrench
+from inertial_gym.models.rigid_body import RotorcraftParams, thrust_wrench
 
 XML_PATH = Path(__file__).with_name("helicopter.xml")
 ACTUATORS = ("collective", "roll_cyclic", "pitch_cyclic", "tail_rotor")
@@ -29,7 +29,7 @@ ACTUATORS = ("collective", "roll_cyclic", "pitch_cyclic", "tail_rotor")
 
 
 @dataclass(frozen=True)
-class HelicopterParams(RigidBodyMixin):
+class HelicopterParams(RotorcraftParams):
     """Parameters of ex. 25 (SI units, book frames).
 
     mass (kg), inertia_diag (kg m^2, body principal axes), gravity (m/s^2), tail_arm: l, distance
@@ -47,9 +47,7 @@ class HelicopterParams(RigidBodyMixin):
     rotor's drag up to u1 = 2 (u4 = -u1) with +-40 N m (2 rad/s^2 in yaw) to spare.
     """
 
-    mass: float = 10.0
     inertia_diag: tuple[float, float, float] = (10.0, 20.0, 20.0)
-    gravity: float = 9.81
     tail_arm: float = 2.0
     omega1: float = 100.0
     omega2: float = 100.0

@@ -20,7 +20,7 @@ import numpy as np
 
 from inertial_gym.models.frames import flip_vector
 from inertial_gym.models.mjcf import vehicle_spec
-from inertial_gym.models.rigid_body import RigidBodyMixin
+from inertial_gym.models.rigid_body import RotorcraftParams
 
 XML_PATH = Path(__file__).with_name("hexarotor.xml")
 N_ROTORS = 6
@@ -37,7 +37,7 @@ ROTOR_DIRECTIONS = np.array(
 
 
 @dataclass(frozen=True)
-class HexarotorParams(RigidBodyMixin):
+class HexarotorParams(RotorcraftParams):
     """Parameters of the book's hexarotor (ex. 26; course values m, I, arm).
 
     mass (kg), inertia_diag (kg m^2, body principal axes), gravity (m/s^2), arm: scale of the
@@ -52,9 +52,6 @@ class HexarotorParams(RigidBodyMixin):
     each, 25 % of f_max.
     """
 
-    mass: float = 10.0
-    inertia_diag: tuple[float, float, float] = (10.0, 10.0, 20.0)
-    gravity: float = 9.81
     arm: float = 1.0
     f_max: float = 200.0
 

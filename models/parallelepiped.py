@@ -10,14 +10,14 @@ inertia from the box geom, which a test compares with `box_inertia` (ex. 16.1).
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 
 import mujoco
 import numpy as np
 
 from inertial_gym.models.frames import RigidState
-from inertial_gym.models.rigid_body import RigidBodyParams
+from inertial_gym.models.rigid_body import RigidBodyMixin
 
 XML_PATH = Path(__file__).with_name("parallelepiped.xml")
 
@@ -33,7 +33,7 @@ def box_inertia(mass: float, a: float, b: float, c: float) -> np.ndarray:
 
 
 @dataclass(frozen=True)
-class ParallelepipedParams:
+class ParallelepipedParams(RigidBodyMixin):
     """Ex. 16.5's box: sides a, b, c (m) along body x, y, z, mass (kg); no gravity (m/s²);
     torque_max: the largest reaction torque about each body axis (N m), ours: it stops the
     book's 2 rad/s flip scenario (angular momentum |I2 ω| = 1.5 N m s) in about 2 s."""
@@ -44,11 +44,17 @@ class ParallelepipedParams:
     mass: float = 1.0
     gravity: float = 0.0
     torque_max: float = 1.0
-    rigid: RigidBodyParams = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
-        inertia = box_inertia(self.mass, self.a, self.b, self.c)
-        object.__setattr__(self, "rigid", RigidBodyParams(self.mass, inertia, self.gravity))
+        sizes = {"a": self.a, "b": self.b, "c": self.c, "mass": self.mass}
+        bad = {name: value for name, value in sizes.items() if not value > 0.0}
+        if bad:
+            raise ValueError(f"the box's sides and mass must be positive, got {bad}")
+
+    @property
+    def inertia_diag(self) -> tuple[float, float, float]:
+        """Principal moments of inertia (kg m²) of the uniform box, ex. 16.1 (`box_inertia`)."""
+        return tuple(np.diag(box_inertia(self.mass, self.a, self.b, self.c)).tolist())
 
 
 def body_wrench(action: np.ndarray, params: ParallelepipedParams) -> tuple[np.ndarray, np.ndarray]:

@@ -18,7 +18,7 @@ import numpy as np
 
 from inertial_gym.models.frames import flip_vector
 from inertial_gym.models.mjcf import vehicle_spec
-from inertial_gym.models.rigid_body import RigidBodyMixin, thrust_wrench
+from inertial_gym.models.rigid_body import RotorcraftParams, thrust_wrench
 
 XML_PATH = Path(__file__).with_name("quadrotor.xml")
 ROTOR_YAW_SIGNS = np.array([-1.0, 1.0, -1.0, 1.0])
@@ -26,7 +26,7 @@ ROTOR_YAW_SIGNS = np.array([-1.0, 1.0, -1.0, 1.0])
 
 
 @dataclass(frozen=True)
-class QuadrotorParams(RigidBodyMixin):
+class QuadrotorParams(RotorcraftParams):
     """Parameters of the book's quadrotor (§4.3; values of the course's Python skeletons).
 
     mass (kg), inertia_diag (kg m^2, body principal axes), gravity (m/s^2), beta: thrust factor
@@ -35,9 +35,6 @@ class QuadrotorParams(RigidBodyMixin):
     4*beta*omega_max^2/(m g) = 4.0 and the hover speed sits at the middle of [0, omega_max].
     """
 
-    mass: float = 10.0
-    inertia_diag: tuple[float, float, float] = (10.0, 10.0, 20.0)
-    gravity: float = 9.81
     beta: float = 2.0
     delta: float = 1.0
     arm: float = 1.0

@@ -10,6 +10,7 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass
 from functools import cached_property
+from typing import ClassVar
 
 import numpy as np
 
@@ -39,12 +40,29 @@ def _mat_t_vec(R: np.ndarray, v: np.ndarray) -> np.ndarray:
 
 
 class RigidBodyMixin:
-    """Gives a vehicle's parameter dataclass (fields `mass` kg, `inertia_diag` kg m^2 about the
-    body principal axes, `gravity` m/s^2) its `rigid` parameters of (4.2), built once."""
+    """Gives a vehicle's parameter dataclass its `rigid` parameters of (4.2), built once.
+
+    They are read from the attributes named by `rigid_attributes`: the mass (kg), the principal
+    moments of inertia about the body axes (kg m^2) and gravity (m/s^2).
+    """
+
+    rigid_attributes: ClassVar[tuple[str, str, str]] = ("mass", "inertia_diag", "gravity")
 
     @cached_property
     def rigid(self) -> RigidBodyParams:
-        return RigidBodyParams(self.mass, np.diag(self.inertia_diag), self.gravity)
+        mass, inertia_diag, gravity = (getattr(self, name) for name in self.rigid_attributes)
+        return RigidBodyParams(mass, np.diag(inertia_diag), gravity)
+
+
+@dataclass(frozen=True)
+class RotorcraftParams(RigidBodyMixin):
+    """The rigid body shared by the book's rotorcraft (§4.3, ex. 25, ex. 26): mass (kg),
+    inertia_diag (kg m^2, body principal axes), gravity (m/s^2). Defaults: the course's values,
+    m = 10 kg, I = diag(10, 10, 20); a vehicle redeclares a field whose value differs."""
+
+    mass: float = 10.0
+    inertia_diag: tuple[float, float, float] = (10.0, 10.0, 20.0)
+    gravity: float = 9.81
 
 
 def thrust_wrench(tau: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

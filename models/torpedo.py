@@ -39,9 +39,9 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, ClassVar
 
 import mujoco
 import numpy as np
@@ -52,7 +52,7 @@ from inertial_gym.models.frames import (
     flip_vector,
 )
 from inertial_gym.models.mjcf import vehicle_spec
-from inertial_gym.models.rigid_body import RigidBodyParams, Wrench, rk4
+from inertial_gym.models.rigid_body import RigidBodyMixin, Wrench, rk4
 
 XML_PATH = Path(__file__).with_name("torpedo.xml")
 FIN_ANGLES_RAD = np.array([0.0, 2.0 * np.pi / 3.0, -2.0 * np.pi / 3.0])
@@ -60,7 +60,7 @@ FIN_ANGLES_RAD = np.array([0.0, 2.0 * np.pi / 3.0, -2.0 * np.pi / 3.0])
 
 
 @dataclass(frozen=True)
-class TorpedoParams:
+class TorpedoParams(RigidBodyMixin):
     """Parameters of the Riptide of ex. 23 (SI units, book frames). See models/README.md.
 
     Course values (shared/book/README.md): p1 (thrust, m/s² per propeller unit²), p2 (hull drag,
@@ -86,11 +86,7 @@ class TorpedoParams:
     propeller_max: float = 2.0
     turn_time_constant_s: float = 0.25
     sway_time_constant_s: float = 0.0125
-    rigid: RigidBodyParams = field(init=False, repr=False, compare=False)
-
-    def __post_init__(self) -> None:
-        rigid = RigidBodyParams(self.mass_kg, np.diag(self.inertia_diag), self.gravity)
-        object.__setattr__(self, "rigid", rigid)
+    rigid_attributes: ClassVar[tuple[str, str, str]] = ("mass_kg", "inertia_diag", "gravity")
 
     @property
     def hull_mass_kg(self) -> float:

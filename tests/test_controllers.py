@@ -17,14 +17,7 @@ from inertial_gym.models.frames import RigidState
 from inertial_gym.models.quadrotor import QuadrotorParams, body_wrench
 
 PARAMS = rigid_body.RigidBodyParams(3.0, np.diag([1.0, 2.0, 2.5]), 9.81)
-
-
-def _rk4(f, x, h):
-    k1 = f(x)
-    k2 = f(x + h / 2 * k1)
-    k3 = f(x + h / 2 * k2)
-    k4 = f(x + h * k3)
-    return x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+_rk4 = rigid_body.rk4
 
 
 def test_acceleration_control_gives_wanted_accelerations():

@@ -57,3 +57,20 @@ def test_docstring_sections_are_filled(spec):
     assert f"time limit, {spec.max_episode_steps} steps" in flat
     for key in spec.env.mismatch_keys:
         assert f"`{key}` (" in flat
+
+
+@pytest.mark.parametrize("spec", SPECS, ids=lambda spec: spec.name)
+def test_baseline_settings_are_keywords(spec):
+    """Each baseline's settings are constructor keywords with its declared defaults; an unknown
+    one is refused with the list of those it has; `params` defaults to the nominal vehicle."""
+    cls = spec.env.baseline_class
+    space = gym.spaces.Box(-1.0, 1.0, (4,))
+    assert cls.params_class is spec.env.params_class
+    policy = cls(space)
+    assert policy.params == cls.params_class()
+    assert {name: getattr(policy, name) for name in cls.default_gains} == dict(cls.default_gains)
+    name, default = next(iter(cls.default_gains.items()))
+    changed = tuple(2.0 * v for v in default) if isinstance(default, tuple) else 2.0 * default
+    assert getattr(cls(space, **{name: changed}), name) == changed
+    with pytest.raises(TypeError, match=name):
+        cls(space, no_such_gain=1.0)
