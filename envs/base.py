@@ -45,6 +45,7 @@ from inertial_gym.models.frames import (
     flip_rotation,
     flip_vector,
     matrix_to_quat,
+    stack_states,
     state_from_mujoco,
     state_to_mujoco,
 )
@@ -313,18 +314,32 @@ class InertialEnv(MujocoEnv, utils.EzPickle):
         self._check_scenario(options.get("scenario", self.scenario))
 
     def reset_model(self) -> np.ndarray:
-        self._task_rng_state = self.np_random.bit_generator.state  # a copy: see __getstate__
-        start, self._target = self._sample_task(self._episode_scenario)
-        self._set_plant(self._sample_plant())  # after the task: the same seed, the same task
-        qpos, qvel = state_to_mujoco(start)
-        full_qpos, full_qvel = self.init_qpos.copy(), self.init_qvel.copy()
-        full_qpos[:7], full_qvel[:6] = qpos, qvel
-        self.set_state(full_qpos, full_qvel)
+        start, self._target, plant = self._draw_episode(self._episode_scenario)
+        self._set_plant(plant)
+        qpos, qvel = self._start_qpos_qvel(stack_states([start]))
+        self.set_state(qpos[0], qvel[0])
         self._warnings_at_reset = self._divergence_warning_count()
         self._track = TargetTrack(self._target, self.model.opt.timestep, self.frame_skip)
         self._steps = 0
         obs, _ = self._observe(self._target_sample())
         return obs
+
+    def _draw_episode(self, scenario: str) -> tuple[RigidState, Any, dict[str, float]]:
+        """An episode's draws from `np_random`, in order: the start and the target
+        (`_sample_task`), then the plant's factors (after the task: the same seed, the same
+        task). The batched env draws each world's with the world's generator."""
+        self._task_rng_state = self.np_random.bit_generator.state  # a copy: see __getstate__
+        start, target = self._sample_task(scenario)
+        return start, target, self._sample_plant()
+
+    def _start_qpos_qvel(self, starts: RigidState) -> tuple[np.ndarray, np.ndarray]:
+        """The full MuJoCo (qpos, qvel), (W, nq) and (W, nv), of W start states (leading world
+        axis): the free joint's from the book-frame state, the other joints' at rest."""
+        qpos, qvel = state_to_mujoco(starts)
+        full_qpos = np.repeat(self.init_qpos[None], len(qpos), axis=0)
+        full_qvel = np.repeat(self.init_qvel[None], len(qvel), axis=0)
+        full_qpos[:, :7], full_qvel[:, :6] = qpos, qvel
+        return full_qpos, full_qvel
 
     def _get_reset_info(self) -> dict[str, Any]:
         return {**self._info(diverged=False, crashed=False, far=False), "plant": dict(self.plant)}

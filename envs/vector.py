@@ -20,10 +20,11 @@ How a step runs, with no Python loop over worlds:
   env's too) and the vehicle's hooks on arrays with a leading world axis; the baselines take the
   (N, 33) observations as they are.
 
-Resets (at the start and as worlds end) go through one single env of the vehicle, the
-*sampler*, whose random generator is swapped for the world's own: the task, the plant and the
-first observation are the single env's, draw for draw. Only the worlds being reset are looped
-over, about one world-step in a thousand.
+Resets (at the start and as worlds end) draw each world's episode, the task and the plant,
+with one single env of the vehicle, the *sampler*, whose random generator is swapped for the
+world's own (`InertialEnv._draw_episode`): draw for draw the single env's. The rest of a reset
+runs on arrays over the worlds being reset, with the single env's formulas: the start states,
+the first observation and the infos.
 """
 
 from __future__ import annotations
@@ -34,6 +35,7 @@ from typing import Any, ClassVar
 import gymnasium as gym
 import mujoco
 import numpy as np
+from gymnasium.utils import seeding
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
@@ -44,12 +46,20 @@ from inertial_gym.envs.checks import (
     check_number,
     check_reward_weights,
 )
-from inertial_gym.envs.physics import CTRL, BatchBackend, get_state, state_slices
-from inertial_gym.envs.targets import TABLE_STEPS, TARGET_SIZE, unpack_samples
-from inertial_gym.envs.tracking import INFO_KEYS, is_success, sane_state, tracking
-from inertial_gym.models.frames import (
-    state_from_mujoco,
+from inertial_gym.envs.physics import (
+    CTRL,
+    BatchBackend,
+    get_state,
+    state_slices,
 )
+from inertial_gym.envs.targets import (
+    TABLE_STEPS,
+    TARGET_SIZE,
+    TargetTrack,
+    unpack_samples,
+)
+from inertial_gym.envs.tracking import INFO_KEYS, is_success, sane_state, tracking
+from inertial_gym.models.frames import stack_states, state_from_mujoco
 
 BACKENDS = ("cpu", "warp")
 TASK_LIMITS = ("success_position_m", "success_attitude_rad", "max_distance_m")
@@ -131,6 +141,11 @@ class InertialVectorEnv(VectorEnv):
         self._static = np.zeros(n, dtype=bool)  # static targets read row 0 forever
         self._tracks: list[Any] = [None] * n
         self._rngs: list[np.random.Generator | None] = [None] * n
+        self._task_rng_states: list[dict[str, Any] | None] = [None] * n
+        # a world's physics state after its reset: MuJoCo's reset state (mj_resetData, as the
+        # single env's reset) with the start's qpos and qvel written in
+        mujoco.mj_resetData(model, sampler.data)
+        self._reset_state = get_state(model, sampler.data)
         self._plant_arrays = np.ones((n, len(sampler.mismatch_keys)))
         self._needs_reset = np.zeros(n, dtype=bool)
         self._world_index = np.arange(n)
@@ -226,9 +241,7 @@ class InertialVectorEnv(VectorEnv):
         worlds = self._world_index if mask is None else np.flatnonzero(self._check_mask(mask))
         seeds = self._check_seeds(seed)  # every check before any world changes
         self._sampler._check_reset_options(options)
-        infos: dict[str, Any] = {}
-        for i in worlds:
-            infos = self._add_info(infos, self._reset_world(int(i), seeds[i], options), int(i))
+        infos = self._reset_worlds(worlds, [seeds[i] for i in worlds], options, {})
         self._needs_reset[worlds] = False
         return self._obs.copy(), infos
 
@@ -266,9 +279,8 @@ class InertialVectorEnv(VectorEnv):
             infos[f"_{key}"] = self._all_true.copy()
         done = terminated | truncated
         if resetting is not None:  # NEXT_STEP: these worlds were reset instead of stepped
-            for i in np.flatnonzero(resetting):
-                info = self._reset_world(int(i), None, {})
-                infos = self._add_info(infos, info, int(i))
+            worlds = np.flatnonzero(resetting)
+            infos = self._reset_worlds(worlds, [None] * len(worlds), {}, infos)
             self._needs_reset[resetting] = False
         if self.autoreset_mode == AutoresetMode.NEXT_STEP:
             self._needs_reset |= done
@@ -393,13 +405,104 @@ class InertialVectorEnv(VectorEnv):
         return reset | ~sane_state(qpos, qvel, self._sampler.max_speed)
 
     # -- resets -----------------------------------------------------------------------------
-    def _reset_world(self, i: int, seed: int | None, options: dict[str, Any]) -> dict[str, Any]:
-        """Reset world i through the sampler with the world's own generator; returns its info."""
+    def _reset_worlds(
+        self,
+        worlds: np.ndarray,
+        seeds: list[int | None],
+        options: dict[str, Any],
+        infos: dict[str, Any],
+    ) -> dict[str, Any]:
+        """Reset `worlds` (seeded by `seeds`) and add their reset infos to `infos`.
+
+        Each world draws its episode with its own generator through the sampler's
+        `_draw_episode`, as its single env would, draw for draw; the rest runs on arrays over
+        the worlds, with the single env's formulas: the start states (`_start_qpos_qvel`), the
+        first observation (`tracking`, step 0 of each
+        world's `TargetTrack`), the info.
+        """
+        if len(worlds) == 0:
+            return infos
         sampler = self._sampler
-        sampler._np_random = self._rngs[i]
-        _, info = sampler.reset(seed=seed, options=options or None)
-        self._store_world(i)
-        return info
+        scenario = options.get("scenario", sampler.scenario)
+        starts, plants = [], []
+        for i, seed in zip(worlds.tolist(), seeds, strict=True):
+            if seed is not None or self._rngs[i] is None:
+                self._rngs[i], _ = seeding.np_random(seed)
+            sampler._np_random = self._rngs[i]
+            start, target, plant = sampler._draw_episode(scenario)
+            self._task_rng_states[i] = sampler._task_rng_state
+            self._set_track(i, TargetTrack(target, self._timestep, self._frame_skip))
+            self._set_world_plant(i, plant)
+            starts.append(start)
+            plants.append(plant)
+        qpos, qvel = sampler._start_qpos_qvel(stack_states(starts))
+        self._steps[worlds] = 0
+        sample = sampler._target_for_state(unpack_samples(self._target_rows(worlds)), qpos, qvel)
+        state = np.repeat(self._reset_state[None], len(worlds), axis=0)
+        state[:, self._slices["qpos"]] = qpos
+        state[:, self._slices["qvel"]] = qvel
+        self._state[worlds] = state
+        weights = {key: w[worlds] for key, w in self._weights.items()}
+        no_action = np.zeros((len(worlds), *self.single_action_space.shape))
+        obs, _, *errors = tracking(
+            state_from_mujoco(qpos[:, :7], qvel[:, :6]), sample, no_action, weights
+        )
+        self._obs[worlds] = obs
+        self._errors[worlds] = np.stack(errors, axis=-1)
+        position_error, attitude_error = self._errors[worlds].T
+        never = np.zeros(len(worlds), dtype=bool)
+        values = {
+            "time": np.zeros(len(worlds)),
+            "position_error": position_error,
+            "attitude_error": attitude_error,
+            "is_success": is_success(
+                position_error,
+                attitude_error,
+                self._limits["success_position_m"][worlds],
+                self._limits["success_attitude_rad"][worlds],
+            ),
+            "crashed": never,
+            "out_of_arena": never,
+            "diverged": never,
+            "plant": {key: np.array([p[key] for p in plants]) for key in sampler.mismatch_keys},
+        }
+        return self._add_infos(infos, values, worlds)
+
+    def _add_infos(
+        self, infos: dict[str, Any], values: dict[str, Any], worlds: np.ndarray
+    ) -> dict[str, Any]:
+        """`VectorEnv._add_info` for many worlds at once: `values` holds one array per key (or
+        a dict of them) over `worlds`; each key gets its (N,) array and its `_key` mask."""
+        for key, value in values.items():
+            if isinstance(value, dict):
+                array = self._add_infos(infos.get(key, {}), value, worlds)
+            else:
+                array = infos.get(key)
+                if array is None:
+                    array = np.zeros(self.num_envs, dtype=value.dtype)
+                array[worlds] = value
+            mask = infos.get(f"_{key}")
+            if mask is None:
+                mask = np.zeros(self.num_envs, dtype=bool)
+            mask[worlds] = True
+            infos[key], infos[f"_{key}"] = array, mask
+        return infos
+
+    def _set_track(self, i: int, track: TargetTrack) -> None:
+        self._tracks[i] = track
+        self._rows[i] = track.rows
+        self._row_start[i] = track.start
+        self._static[i] = track.static
+
+    def _set_world_plant(self, i: int, plant: dict[str, float]) -> None:
+        """World i's plant: its factors, and the MjModel fields they give (the sampler's
+        `_set_plant` computes them) in the backend when plants differ between worlds."""
+        sampler = self._sampler
+        self._plant_arrays[i] = [plant[key] for key in sampler.mismatch_keys]
+        if self._per_world_plant:
+            sampler._set_plant(plant)
+            model = sampler.model
+            self.backend.set_plant(i, {name: getattr(model, name) for name in sampler.plant_fields})
 
     def _store_world(self, i: int) -> None:
         """World i takes the sampler's episode (after a reset or a call on the sampler)."""
@@ -410,20 +513,15 @@ class InertialVectorEnv(VectorEnv):
         self._obs[i] = sampler._last_obs
         self._errors[i] = sampler._errors
         self._steps[i] = sampler._steps
-        track = sampler._track
-        self._tracks[i] = track
-        self._rows[i] = track.rows
-        self._row_start[i] = track.start
-        self._static[i] = track.static
-        self._plant_arrays[i] = [sampler.plant[key] for key in sampler.mismatch_keys]
-        if self._per_world_plant:
-            model = sampler.model
-            self.backend.set_plant(i, {name: getattr(model, name) for name in sampler.plant_fields})
+        self._task_rng_states[i] = sampler._task_rng_state
+        self._set_track(i, sampler._track)
+        self._set_world_plant(i, sampler.plant)
 
     def _load_world(self, i: int) -> None:
         """The sampler takes world i's episode, as if it had run it (see `call_world`)."""
         sampler, model, data = self._sampler, self._sampler.model, self._sampler.data
         sampler._np_random = self._rngs[i]
+        sampler._task_rng_state = self._task_rng_states[i]
         sampler._set_plant(self.plants[i])
         mujoco.mj_setState(model, data, self._state[i], mujoco.mjtState.mjSTATE_FULLPHYSICS)
         mujoco.mj_forward(model, data)
@@ -444,9 +542,10 @@ class InertialVectorEnv(VectorEnv):
         for key in INFO_KEYS:
             final_info[key] = np.where(done, infos[key], np.zeros_like(infos[key]))
             final_info[f"_{key}"] = done.copy()
-        for i in np.flatnonzero(done):
+        worlds = np.flatnonzero(done)
+        for i in worlds:
             final_obs[i] = self._obs[i].copy()
-            infos = self._add_info(infos, self._reset_world(int(i), None, {}), int(i))
+        infos = self._reset_worlds(worlds, [None] * len(worlds), {}, infos)
         infos["final_obs"], infos["_final_obs"] = final_obs, done.copy()
         infos["final_info"], infos["_final_info"] = final_info, done.copy()
         return infos

@@ -34,6 +34,11 @@ class RigidState(NamedTuple):
     omega_r: np.ndarray
 
 
+def stack_states(states: list[RigidState]) -> RigidState:
+    """One RigidState with a leading axis over `states` (each field stacked)."""
+    return RigidState(*(np.stack(field) for field in zip(*states, strict=True)))
+
+
 def flip_vector(v: np.ndarray) -> np.ndarray:
     """T·v: a world or body vector from one convention to the other (its own inverse)."""
     return np.asarray(v, dtype=float) * _FLIP

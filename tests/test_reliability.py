@@ -119,7 +119,9 @@ def test_sb3_adapter_answers_per_world_as_a_dummy_vec_env():
     for venv in (ours, dummy):
         venv.seed(0)
     obs = [venv.reset() for venv in (ours, dummy)]
-    np.testing.assert_array_equal(obs[0], obs[1])
+    # the batched env computes the observations of all worlds at once: equal to a few ulp
+    # (the states are bit-identical, tests/test_vector.py), as at every step
+    np.testing.assert_allclose(obs[0], obs[1], rtol=0, atol=1e-12)
     assert obs[0].dtype == obs[1].dtype == ours.observation_space.dtype
     assert ours.get_attr("plant") == dummy.get_attr("plant")
     assert len({p["mass"] for p in ours.get_attr("plant")}) == 4
@@ -147,7 +149,9 @@ def test_sb3_adapter_answers_per_world_as_a_dummy_vec_env():
         venv.set_options([{}, {"scenario": "book"}, {}, {}])
         venv.seed(7)
     obs = [venv.reset() for venv in (ours, dummy)]
-    np.testing.assert_array_equal(obs[0], obs[1])
+    # the batched env computes the observations of all worlds at once: equal to a few ulp
+    # (the states are bit-identical, tests/test_vector.py), as at every step
+    np.testing.assert_allclose(obs[0], obs[1], rtol=0, atol=1e-12)
     assert ours.get_attr("scenario") == ["default"] * 4  # the option held for one reset
 
     with pytest.raises(ValueError, match="shared by all worlds"):
