@@ -1,5 +1,6 @@
 """Episodes of any policy on any inertial_gym env, one by one or all at once in the batched
 env, their metrics (errors, success, effort, how they ended) and markdown tables of them.
+`inertial_gym.comparison` runs several policies on the same episodes and compares them.
 """
 
 from __future__ import annotations
@@ -110,6 +111,15 @@ def run_episode(
         steps,
         dt,
     )
+
+
+def evaluate_episode(env: gym.Env, policy: Policy, seed: int) -> dict[str, Any]:
+    """One deterministic episode from `env.reset(seed=seed)`: {"record": its metrics
+    (`run_episode`'s, without "seconds"), "trace": its time series (`run_episode`'s trace)}."""
+    trace: dict[str, Any] = {}
+    record = run_episode(env, policy, seed, trace=trace)
+    record.pop("seconds")
+    return {"record": record, "trace": trace}
 
 
 def episode_record(

@@ -84,6 +84,19 @@ def vecnormalize_path(policy: Path) -> Path:
     return Path(policy).with_suffix(".vecnormalize.pkl")
 
 
+def find_vecnormalize(policy: Path) -> Path | None:
+    """The VecNormalize statistics of the SB3 zip `policy`: train.py's NAME.vecnormalize.pkl,
+    else the RL Zoo's layout (RUN/ENV.zip and RUN/best_model.zip beside RUN/ENV/vecnormalize.pkl),
+    else None."""
+    policy = Path(policy)
+    candidates = [vecnormalize_path(policy), policy.with_suffix("") / "vecnormalize.pkl"]
+    found = [path for path in candidates if path.is_file()]
+    if not found:  # the RL Zoo's best_model.zip: its run's one ENV/vecnormalize.pkl
+        found = sorted(policy.parent.glob("*/vecnormalize.pkl"))[:2]
+        found = found if len(found) == 1 else []
+    return found[0] if found else None
+
+
 def policy_metadata_path(policy: Path) -> Path:
     """Where train.py writes how the SB3 zip `policy` was trained: NAME.yml."""
     return Path(policy).with_suffix(".yml")
@@ -135,7 +148,8 @@ def load_policy(env: gym.Env, spec: str) -> Policy:
     """The env's baseline for spec "baseline", zero actions for "zero" (the passive dynamics,
     e.g. the parallelepiped's flips), else the stable-baselines3 model saved at `spec`, with
     the VecNormalize statistics and the metadata that train.py saved next to it (a residual
-    policy then adds its correction to the env's baseline).
+    policy then adds its correction to the env's baseline), or that rl_zoo3 saved in its log
+    folder (`find_vecnormalize`).
 
     Raises ValueError if the file is missing, is not an SB3 zip, or was trained on other spaces,
     and ImportError if stable-baselines3 is not installed (`pip install inertial-gym[rl]`).
@@ -170,8 +184,9 @@ def load_policy(env: gym.Env, spec: str) -> Policy:
         if trained_on and trained_on != env.spec.id:
             raise ValueError(f"{path} was trained on {trained_on}, not on {env.spec.id}")
     normalizer = None
-    if vecnormalize_path(path).is_file():
-        with open(vecnormalize_path(path), "rb") as file:
+    statistics = find_vecnormalize(path)
+    if statistics is not None:
+        with open(statistics, "rb") as file:
             normalizer = pickle.load(file)  # SB3's VecNormalize, pickled without its envs
     return TrainedPolicy(
         model,

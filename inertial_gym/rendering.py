@@ -1,4 +1,5 @@
-"""Offscreen rendering: EGL checks with a one-line diagnosis, mp4 recording, matplotlib.
+"""Offscreen rendering: EGL checks with a one-line diagnosis, mp4 recording (one episode, or
+several policies' episodes side by side), matplotlib.
 
 MuJoCo reads MUJOCO_GL once, on its first import: set it (``MUJOCO_GL=egl`` on a machine
 without a display) before importing anything that imports mujoco. `scripts/common.py` does so
@@ -17,6 +18,7 @@ from typing import Any
 import gymnasium as gym
 import imageio.v2 as imageio
 import mujoco
+import numpy as np
 from tqdm import tqdm
 
 EGL_PACKAGES = "libegl1 libegl-mesa0 libgl1-mesa-dri"
@@ -68,6 +70,27 @@ def check_video_size(width: int, height: int) -> None:
         raise ValueError(f"video width and height must be even and positive, got {width}x{height}")
 
 
+def mp4_writer(path: Path, fps: float) -> Any:
+    """imageio's writer of an mp4 at `path` (H.264, yuv420p; its folder is created). Frames must
+    have even sizes (`check_video_size`): macro_block_size=2, so imageio never rescales them."""
+    Path(path).parent.mkdir(parents=True, exist_ok=True)
+    return imageio.get_writer(
+        path,
+        format="FFMPEG",
+        fps=fps,
+        codec="libx264",
+        pixelformat="yuv420p",
+        macro_block_size=2,
+        ffmpeg_log_level="error",
+    )
+
+
+def frame_due(time_s: float, frames: int, fps: float, dt: float) -> bool:
+    """Whether the next frame of a video at `fps` (frame k shows k / fps s after the reset; the
+    video has `frames` so far) is due at `time_s`: the nearest state, of steps `dt` apart."""
+    return time_s + dt / 2 >= frames / fps
+
+
 class VideoRecorder:
     """Renders an env while an episode runs and writes the frames to an mp4 (H.264, yuv420p).
 
@@ -93,19 +116,10 @@ class VideoRecorder:
         check_video_size(self.width, self.height)
         check_rendering()
         self.env, self.path, self.frames = env, Path(path), 0
-        self._half_step = env.unwrapped.dt / 2
-        episode_s = env.spec.max_episode_steps * env.unwrapped.dt
+        self._dt = env.unwrapped.dt
+        episode_s = env.spec.max_episode_steps * self._dt
         self._max_frames = math.ceil(min(seconds or episode_s, episode_s) * self.fps - 1e-9)
-        self.path.parent.mkdir(parents=True, exist_ok=True)
-        self._writer = imageio.get_writer(
-            self.path,
-            format="FFMPEG",
-            fps=self.fps,
-            codec="libx264",
-            pixelformat="yuv420p",
-            macro_block_size=2,
-            ffmpeg_log_level="error",
-        )  # macro_block_size=2: sizes are even (checked), so imageio never rescales
+        self._writer = mp4_writer(self.path, self.fps)
         self._bar = tqdm(
             total=self._max_frames,
             desc="frames",
@@ -116,7 +130,8 @@ class VideoRecorder:
 
     def capture(self, time_s: float) -> None:
         """Render the current state if a frame is due at `time_s` seconds after the reset."""
-        if self.frames >= self._max_frames or time_s + self._half_step < self.frames / self.fps:
+        due = frame_due(time_s, self.frames, self.fps, self._dt)
+        if self.frames >= self._max_frames or not due:
             return
         frame = self.env.render()
         if frame.shape != (self.height, self.width, 3):
@@ -139,6 +154,41 @@ class VideoRecorder:
 
     def __exit__(self, *exc_info: object) -> None:
         self.close()
+
+
+def side_by_side_video(
+    env_id: str, specs: dict[str, str], seed: int, path: Path, seconds: float
+) -> None:
+    """The policies `specs` (name: `load_policy` spec) on one episode of `env_id` (nominal plant,
+    `env.reset(seed=seed)`, at most `seconds` simulated), rendered at 320x240 next to each other,
+    left to right in the order of `specs`, to the mp4 `path` at the env's render_fps, at most 25;
+    a policy whose episode ends early holds its last frame."""
+    from inertial_gym.evaluation import make_env  # here: evaluation imports this module
+    from inertial_gym.policies import load_policy
+
+    check_rendering()
+    frames_by_policy, fps = [], 25.0
+    for spec in specs.values():
+        env = make_env(env_id, render=True, width=320, height=240)
+        policy = load_policy(env, spec)
+        fps, dt = min(fps, env.metadata["render_fps"]), env.unwrapped.dt
+        obs, _ = env.reset(seed=seed)
+        frames, steps, done = [env.render()], 0, False
+        while not done and steps * dt < seconds:
+            action, _ = policy.predict(obs, deterministic=True)
+            obs, _, terminated, truncated, _ = env.step(action)
+            steps += 1
+            done = terminated or truncated
+            if frame_due(steps * dt, len(frames), fps, dt):
+                frames.append(env.render())
+        frames_by_policy.append(frames)
+        env.close()
+    n = max(len(f) for f in frames_by_policy)
+    with mp4_writer(path, fps) as writer:
+        for k in tqdm(range(n), desc="video", unit="frame", leave=False, disable=None):
+            row = [f[min(k, len(f) - 1)] for f in frames_by_policy]
+            writer.append_data(np.concatenate(row, axis=1))
+    tqdm.write(f"video: {path} ({n} frames; left to right: {', '.join(specs)})")
 
 
 def pyplot() -> Any:

@@ -9,7 +9,7 @@ inertia, factors in [0.8, 1.2]): the mean final position error of the baseline o
 about g·|1 - k| per unit of k_p, see results/README.md). On the nominal plant no PPO run of
 minutes comes near the baseline's 1e-5 m, so that target would measure nothing.
 
-Each run trains PPO with train.py's hyperparameters (scripts/hyperparams.yml) and the same
+Each run trains PPO with train.py's hyperparameters (inertial_gym/hyperparams/ppo.yml) and the same
 rollout size per update (n_steps × n_envs = 2048), on
 - SB3's SubprocVecEnv of `--subprocess-envs` single envs (train.py's default), and
 - the native batched env (`--vec-env batched`) with `--batched-envs` worlds,
@@ -30,13 +30,12 @@ from typing import Any
 import common  # first: it picks MUJOCO_GL and checks EGL
 import gymnasium as gym
 import numpy as np
-from train import make_envs, resolve_config
-from train import parse_args as train_args
 
 from inertial_gym.controllers import make_baseline
 from inertial_gym.envs import ENV_IDS
 from inertial_gym.evaluation import markdown_table
 from inertial_gym.rendering import pyplot
+from inertial_gym.training import algo_kwargs, hyperparameters, make_envs
 
 ROLLOUT = 2048
 """Env steps per PPO update in both runs (n_steps × n_envs)."""
@@ -75,15 +74,11 @@ def run(kind: str, n_envs: int, args: argparse.Namespace, target: float) -> dict
     from stable_baselines3.common.vec_env import VecNormalize
 
     torch.set_num_threads(1)
-    n_steps = f"PPO.n_steps={ROLLOUT // n_envs}"
-    config = resolve_config(
-        train_args(["--env", args.env, "--n-envs", str(n_envs), "--set", n_steps])
-    )
-    venv = VecNormalize(
-        make_envs(args.env, config, args.seed, n_envs, kind),
-        gamma=float(config["algo_kwargs"]["gamma"]),
-    )
-    model = PPO("MlpPolicy", venv, seed=args.seed, device="cpu", **config["algo_kwargs"])
+    config = hyperparameters(args.env, overrides={"n_envs": n_envs, "n_steps": ROLLOUT // n_envs})
+    kwargs = algo_kwargs(config)
+    venv = VecNormalize(make_envs(args.env, config, args.seed, n_envs, kind), gamma=kwargs["gamma"])
+    model = PPO(config["policy"], venv, seed=args.seed, device="cpu", **kwargs)
+    mismatch = config["env_kwargs"].get("mismatch")
     history: list[dict[str, float]] = []
 
     def policy(obs: np.ndarray) -> np.ndarray:
@@ -99,7 +94,7 @@ def run(kind: str, n_envs: int, args: argparse.Namespace, target: float) -> dict
                 return True
             self.clock += time.perf_counter() - self.start
             self.next_eval += args.eval_every
-            error, early = final_errors(args.env, config["mismatch"], args.eval_worlds, policy)
+            error, early = final_errors(args.env, mismatch, args.eval_worlds, policy)
             history.append(
                 {"steps": self.num_timesteps, "wall_s": self.clock, "error": error, "early": early}
             )
@@ -146,7 +141,7 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
 
 def main(argv: list[str] | None = None) -> None:
     args = parse_args(argv)
-    mismatch = resolve_config(train_args(["--env", args.env]))["mismatch"]
+    mismatch = hyperparameters(args.env)["env_kwargs"].get("mismatch")
     baseline = make_baseline(gym.make(args.env))
     target, early = final_errors(
         args.env, mismatch, args.eval_worlds, lambda obs: baseline.predict(obs)[0]

@@ -2,8 +2,9 @@
 folder is on sys.path): on a machine without a display it selects MuJoCo's EGL backend (MuJoCo
 reads MUJOCO_GL once, on its first import), and it turns a missing EGL into one line saying what
 to install instead of a traceback. What the scripts do lives in the package: policies in
-`inertial_gym.policies`, episodes and tables in `inertial_gym.evaluation`, rendering and videos
-in `inertial_gym.rendering`.
+`inertial_gym.policies`, episodes and tables in `inertial_gym.evaluation`, the policy-vs-baseline
+comparison in `inertial_gym.comparison` (its figures in `inertial_gym.plots`), training in
+`inertial_gym.training`, rendering and videos in `inertial_gym.rendering`.
 """
 
 from __future__ import annotations

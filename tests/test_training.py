@@ -1,4 +1,5 @@
-"""RL pipeline: residual wrapper, train.py (plain, residual, resume), evaluate.py, results/.
+"""RL pipeline: residual wrapper, training (plain, residual, resume, the RL Zoo), evaluation,
+results/.
 
 The training runs are a few thousand steps: they prove the pipeline (files, normalisation,
 metadata, loading), not the learning, which results/ documents.
@@ -7,6 +8,8 @@ metadata, loading), not the learning, which results/ documents.
 from __future__ import annotations
 
 import json
+import subprocess
+import sys
 from pathlib import Path
 
 import gymnasium as gym
@@ -14,8 +17,9 @@ import numpy as np
 import pytest
 import yaml
 
-from inertial_gym import evaluation, policies
+from inertial_gym import evaluation, policies, training
 from inertial_gym.controllers import make_baseline
+from inertial_gym.envs import ENV_IDS
 from inertial_gym.envs.wrappers import ResidualAction
 
 pytest.importorskip("stable_baselines3")
@@ -23,16 +27,6 @@ pytest.importorskip("stable_baselines3")
 ROOT = Path(__file__).resolve().parents[1]
 RESULTS = ROOT / "results"
 QUAD = "inertial_gym/Quadrotor-v0"
-
-
-@pytest.fixture
-def scripts(monkeypatch):
-    """train and evaluate, imported as a user runs them (their folder on sys.path)."""
-    monkeypatch.syspath_prepend(str(ROOT / "scripts"))
-    import evaluate
-    import train
-
-    return train, evaluate
 
 
 def test_residual_wrapper_with_zero_correction_is_the_baseline():
@@ -65,28 +59,62 @@ def test_residual_correction_is_bounded_by_its_scale():
         ResidualAction(gym.make(QUAD), scale=0.0)
 
 
-def test_config_layers_and_overrides(scripts):
-    train, _ = scripts
-    args = train.parse_args(
-        ["--env", "inertial_gym/Torpedo-v0", "--residual", "--n-envs", "3"]
-        + ["--set", "PPO.learning_rate=1e-4", "eval_episodes=2", "--mismatch", "drag=0.5:2"]
+def test_config_layers_and_overrides():
+    """The RL Zoo entry < the residual entry < overrides; env_kwargs merge key by key."""
+    config = training.hyperparameters(
+        "inertial_gym/Torpedo-v0",
+        residual=True,
+        overrides={"n_envs": 3, "learning_rate": 1e-4, "env_kwargs": {"target_speed": 1.0}},
     )
-    config = train.resolve_config(args)
-    assert config["n_envs"] == 3 and config["eval_episodes"] == 2
-    assert config["algo_kwargs"]["learning_rate"] == 1e-4
-    assert config["algo_kwargs"]["policy_kwargs"]["log_std_init"] == -1.5  # the residual layer
-    assert config["residual_scale"] == 0.2 and config["mismatch"] == {"drag": [0.5, 2.0]}
-    for bad in (["--set", "nonsense=1"], ["--set", "PPO"], ["--mismatch", "mass"]):
-        with pytest.raises(ValueError):
-            train.resolve_config(train.parse_args(bad))
+    assert config["n_envs"] == 3 and config["learning_rate"] == 1e-4
+    assert config["n_timesteps"] == 300_000  # the residual entry's budget, an int
+    assert config["policy_kwargs"]["log_std_init"] == -1.5  # the residual entry
+    assert config["residual_scale"] == 0.2
+    assert config["env_kwargs"] == {
+        "mismatch": {"mass": [0.8, 1.2], "inertia": [0.8, 1.2]},  # kept from the env's entry
+        "target_speed": 1.0,
+    }
+    assert training.algo_kwargs(config)["learning_rate"] == 1e-4
+    assert "n_envs" not in training.algo_kwargs(config)
+    plain = training.hyperparameters("inertial_gym/Torpedo-v0")
+    assert plain["residual_scale"] is None and plain["n_timesteps"] == 600_000
+    assert training.parse_override("policy_kwargs={net_arch: [32, 32]}") == (
+        "policy_kwargs",
+        {"net_arch": [32, 32]},
+    )
+    assert training.parse_mismatch(["drag=0.5:2", "mass=1.1"]) == {"drag": [0.5, 2.0], "mass": 1.1}
+    with pytest.raises(ValueError, match="nonsense"):
+        training.hyperparameters(QUAD, overrides={"nonsense": 1})
+    with pytest.raises(ValueError, match="algorithm"):
+        training.hyperparameters(QUAD, algo="DQN")
+    with pytest.raises(ValueError, match="n_envs"):
+        training.hyperparameters(QUAD, overrides={"n_envs": 0})
+    for bad in ("PPO", "x.y=1"):
+        with pytest.raises(ValueError, match="KEY=VALUE"):
+            training.parse_override(bad)
+    with pytest.raises(ValueError, match="mismatch"):
+        training.parse_mismatch(["mass"])
 
 
-def test_short_training_plain_with_subprocesses(scripts, tmp_path):
-    train, evaluate = scripts
+@pytest.mark.parametrize("algo", training.ALGORITHMS)
+def test_every_env_has_an_rl_zoo_entry(algo):
+    """Each package file has an entry for every env, with the RL Zoo's required keys."""
+    table = yaml.safe_load(training.hyperparams_path(algo).read_text())
+    for env_id in ENV_IDS:
+        entry = table[env_id]
+        assert {"n_timesteps", "policy"} <= set(entry), env_id
+        training.hyperparameters(env_id, algo)  # every key is known
+
+
+def test_short_training_plain_with_subprocesses(tmp_path):
+    """The command line, as a user runs it: scripts/train.py in its own process."""
     out = tmp_path / "run"
-    train.main(
-        ["--timesteps", "2048", "--n-envs", "2", "--out", str(out), "--no-progress"]
-        + ["--set", "PPO.n_steps=512", "eval_freq=1024", "eval_episodes=1"]
+    subprocess.run(
+        [sys.executable, str(ROOT / "scripts" / "train.py"), "--timesteps", "2048"]
+        + ["--n-envs", "2", "--out", str(out), "--no-progress", "--set", "n_steps=512"]
+        + ["--eval-freq", "1024", "--eval-episodes", "1"],
+        check=True,
+        timeout=600,
     )
     for name in ("model", "best_model"):
         for ext in ("zip", "vecnormalize.pkl", "yml"):
@@ -94,23 +122,23 @@ def test_short_training_plain_with_subprocesses(scripts, tmp_path):
     meta = yaml.safe_load((out / "model.yml").read_text())
     assert meta["trained_timesteps"] == 2048 and meta["residual_scale"] is None
     assert meta["mismatch"] == {"mass": [0.8, 1.2], "inertia": [0.8, 1.2]}  # the YAML default
+    assert meta["algo_kwargs"]["n_steps"] == 512 and meta["vec_env"] == "subprocess"
     env = gym.make(QUAD)
     policy = policies.load_policy(env, str(out / "best_model.zip"))
     assert policy.obs_rms is not None and policy.residual_scale is None
     obs, _ = env.reset(seed=0)
     normalized = policy.normalize(obs)
     assert normalized.shape == obs.shape and np.all(np.abs(normalized) <= 10.0)
-    result = evaluate.evaluate_episode(env, policy, seed=0)
-    assert result["record"]["steps"] == len(result["trace"]["t"]) >= 1
+    record = evaluation.run_episode(env, policy, seed=0)
+    assert record["steps"] >= 1
 
 
-def test_short_training_residual_and_resume(scripts, tmp_path):
-    train, _ = scripts
+def test_short_training_residual_and_resume(tmp_path):
     out = tmp_path / "residual"
-    common_args = ["--residual", "--out", str(out), "--no-progress", "--no-subprocess"]
-    overrides = ["--set", "PPO.n_steps=512", "checkpoint_freq=1024", "eval_freq=100000"]
-    train.main(["--timesteps", "1024", *common_args, *overrides])
-    train.main(["--timesteps", "2048", "--resume", *common_args, *overrides])
+    options = {"residual": True, "out": out, "progress": False, "vec_env": "dummy"}
+    options.update(checkpoint_freq=1024, eval_freq=100_000)
+    training.train(QUAD, overrides={"n_steps": 512, "n_timesteps": 1024}, **options)
+    training.train(QUAD, overrides={"n_steps": 512, "n_timesteps": 2048}, resume=True, **options)
     meta = yaml.safe_load((out / "model.yml").read_text())
     assert meta["trained_timesteps"] == 2048 and meta["residual_scale"] == 0.2
     assert (out / "checkpoints" / "rl_model_2048_steps.zip").is_file()
@@ -120,17 +148,23 @@ def test_short_training_residual_and_resume(scripts, tmp_path):
     action, _ = policy.predict(obs)
     base = make_baseline(env).act(obs)
     assert np.all(np.abs(action - base) <= 0.2 + 1e-6)  # a correction of the baseline
+    with pytest.raises(ValueError, match="checkpoint"):
+        training.train(QUAD, resume=True, out=tmp_path / "empty")
 
 
-def test_short_training_on_the_batched_env_residual(scripts, tmp_path):
-    """--vec-env batched: the native batched env behind SB3 (VecResidualAction adds the
+def test_short_training_on_the_batched_env_residual(tmp_path):
+    """vec_env="batched": the native batched env behind SB3 (VecResidualAction adds the
     baseline evaluated on all worlds at once); the policy loads and corrects the baseline."""
-    train, _ = scripts
     out = tmp_path / "batched"
-    train.main(
-        ["--timesteps", "2048", "--n-envs", "16", "--vec-env", "batched", "--residual"]
-        + ["--out", str(out), "--no-progress", "--set", "PPO.n_steps=64", "eval_freq=1024"]
-        + ["eval_episodes=1"]
+    training.train(
+        QUAD,
+        residual=True,
+        overrides={"n_timesteps": 2048, "n_envs": 16, "n_steps": 64},
+        vec_env="batched",
+        out=out,
+        progress=False,
+        eval_freq=1024,
+        eval_episodes=1,
     )
     meta = yaml.safe_load((out / "model.yml").read_text())
     assert meta["trained_timesteps"] == 2048 and meta["vec_env"] == "batched"
@@ -144,16 +178,40 @@ def test_short_training_on_the_batched_env_residual(scripts, tmp_path):
 
 
 @pytest.mark.parametrize("algo", ["SAC", "TD3"])
-def test_short_training_off_policy(scripts, tmp_path, algo):
-    train, _ = scripts
+def test_short_training_off_policy(tmp_path, algo):
     out = tmp_path / algo
-    train.main(
-        ["--algo", algo, "--timesteps", "300", "--out", str(out), "--no-progress"]
-        + ["--no-subprocess", "--set", f"{algo}.learning_starts=100", "eval_freq=100000"]
+    training.train(
+        QUAD,
+        algo,
+        overrides={"n_timesteps": 300, "learning_starts": 100},
+        vec_env="dummy",
+        out=out,
+        progress=False,
+        eval_freq=100_000,
     )
     policy = policies.load_policy(gym.make(QUAD), str(out / "model.zip"))
     assert type(policy.model).__name__ == algo
     assert yaml.safe_load((out / "model.yml").read_text())["algo"] == algo
+
+
+def test_rl_zoo_trains_with_the_hyperparameter_file(tmp_path):
+    """rl_zoo3, a real client of the envs, trains PPO from scripts/hyperparams.yml."""
+    pytest.importorskip("rl_zoo3")
+    command = [sys.executable, "-m", "rl_zoo3.train", "--algo", "ppo", "--env", QUAD]
+    command += ["--gym-packages", "inertial_gym.envs", "--conf-file", "scripts/hyperparams.yml"]
+    command += ["-n", "512", "--hyperparams", "n_envs:1", "n_steps:256", "batch_size:64"]
+    command += ["--log-folder", str(tmp_path), "--eval-freq", "-1", "--seed", "0"]
+    done = subprocess.run(command, cwd=ROOT, capture_output=True, text=True, timeout=600)
+    assert done.returncode == 0, done.stdout[-2000:] + done.stderr[-2000:]
+    run = tmp_path / "ppo" / "inertial_gym-Quadrotor-v0_1"
+    model = run / "inertial_gym-Quadrotor-v0.zip"
+    assert model.is_file(), done.stdout[-2000:]
+    config = (run / "inertial_gym-Quadrotor-v0" / "config.yml").read_text()
+    assert "mismatch" in config and "log_std_init" in config  # the entry reached the run
+    env = gym.make(QUAD)
+    policy = policies.load_policy(env, str(model))  # with the RL Zoo's VecNormalize statistics
+    assert policy.obs_rms is not None and policy.obs_rms.count > 256
+    assert evaluation.run_episode(env, policy, seed=0)["steps"] >= 1
 
 
 def _committed(policy: str, plant: str) -> list[dict]:
@@ -166,18 +224,19 @@ def _committed(policy: str, plant: str) -> list[dict]:
 
 
 @pytest.mark.parametrize(("policy", "plant"), [("rl", "nominal"), ("residual", "heavy")])
-def test_committed_policies_reproduce_the_committed_metrics(scripts, policy, plant):
+def test_committed_policies_reproduce_the_committed_metrics(policy, plant):
     """The quadrotor's committed zips, on the committed seeds: the same episodes. MuJoCo and the
     MLP are deterministic on one machine; 1e-6 relative absorbs a BLAS that sums differently."""
-    _, evaluate = scripts
+    from inertial_gym import comparison
+
     committed = _committed(policy, plant)[:2]
     assert committed, "results/metrics.json has no such records"
-    env = evaluation.make_env(QUAD, mismatch=evaluate.PLANTS[plant] or None)
+    env = evaluation.make_env(QUAD, mismatch=comparison.PLANTS[plant] or None)
     suffix = "_residual" if policy == "residual" else ""
     spec = str(RESULTS / "policies" / f"quadrotor_ppo{suffix}.zip")
     loaded = policies.load_policy(env, spec)
     for record in committed:
-        again = evaluate.evaluate_episode(env, loaded, record["seed"])["record"]
+        again = evaluation.evaluate_episode(env, loaded, record["seed"])["record"]
         assert again["steps"] == record["steps"] and again["end"] == record["end"]
         for key in ("return", "mean_position_error_m", "final_position_error_m", "effort"):
             assert again[key] == pytest.approx(record[key], rel=1e-6, abs=1e-9), key
@@ -194,25 +253,51 @@ def test_results_cover_every_env_and_policy():
         assert (RESULTS / name).is_file()
 
 
-def test_evaluate_writes_tables_plots_and_a_side_by_side_video(scripts, tmp_path):
-    _, evaluate = scripts
+def test_evaluate_writes_tables_plots_and_a_side_by_side_video(tmp_path):
+    """The comparison of the package (`comparison.compare`), then the command line over it
+    (scripts/evaluate.py in its own process, as a user runs it) on one of the same episodes."""
     import imageio.v2 as imageio
 
+    from inertial_gym import comparison
+
     env_id = "inertial_gym/Parallelepiped-v0"
-    records = evaluate.main(
-        ["--env", env_id, "--episodes", "1", "--plants", "nominal", "weak"]
-        + ["--policies", str(RESULTS / "policies"), "--out", str(tmp_path)]
-        + ["--video", "--video-seconds", "1"]
+    result = comparison.compare(
+        [env_id],
+        [1000],
+        ["nominal", "weak"],
+        RESULTS / "policies",
+        tmp_path,
+        command="test",
+        video=True,
+        video_seconds=1.0,
+        progress=False,
     )
+    records = result.records
     assert {(r["policy"], r["plant_name"]) for r in records} == {
         (p, plant) for p in ("baseline", "rl", "residual") for plant in ("nominal", "weak")
     }
     assert json.loads((tmp_path / "metrics.json").read_text()) == records
     report = (tmp_path / "evaluation.md").read_text()
+    assert report == result.report
     assert "## Overview" in report and "| residual RL | weak" in report
+    assert comparison.env_table(comparison.summarize(records)) in report
     for kind in ("errors", "trajectory", "bars"):
         assert (tmp_path / "plots" / f"parallelepiped_{kind}.png").stat().st_size > 10_000
     with imageio.get_reader(tmp_path / "videos" / "parallelepiped_side_by_side.mp4") as reader:
         frames = [frame for frame in reader]
     assert frames[0].shape == (240, 3 * 320, 3)  # the three policies side by side
     assert len(frames) == 26  # 1 s at 25 fps, and the frame at t = 0
+
+    cli = tmp_path / "cli"  # no zips there: the baseline alone, on the nominal plant
+    printed = subprocess.run(
+        [sys.executable, str(ROOT / "scripts" / "evaluate.py"), "--env", env_id]
+        + ["--episodes", "1", "--plants", "nominal", "--policies", str(cli), "--out", str(cli)]
+        + ["--no-plots"],
+        check=True,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    ).stdout
+    assert "RL skipped" in printed and f"written: {cli / 'evaluation.md'}" in printed
+    baseline = [r for r in records if r["policy"] == "baseline" and r["plant_name"] == "nominal"]
+    assert json.loads((cli / "metrics.json").read_text()) == baseline

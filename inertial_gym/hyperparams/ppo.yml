@@ -1,0 +1,53 @@
+# PPO hyperparameters of the inertial_gym envs, in the RL Zoo's per-env format (rl_zoo3 reads
+# the entry named by --env; `inertial_gym.training` reads the same file):
+#
+#   python -m rl_zoo3.train --algo ppo --env inertial_gym/Quadrotor-v0 \
+#       --gym-packages inertial_gym.envs --conf-file scripts/hyperparams.yml
+#   python scripts/train.py --env inertial_gym/Quadrotor-v0            # the same entry
+#
+# Keys, as the RL Zoo reads them: n_envs (parallel envs), n_timesteps (env steps in all, summed
+# over the envs), policy, normalize (VecNormalize on observations and rewards; its statistics
+# are saved with the model), env_kwargs (the env's keywords: `mismatch` draws a new plant each
+# episode), policy_kwargs; every other key is a keyword of stable_baselines3.PPO.
+# `residual` is not an env: scripts/train.py --residual layers it over the env's entry (the RL
+# Zoo never reads it). The budgets fit a 2-core machine (results/README.md has the figures).
+
+default: &default
+  n_envs: 2
+  n_timesteps: !!float 1e6
+  policy: MlpPolicy
+  normalize: true
+  env_kwargs: {mismatch: {mass: [0.8, 1.2], inertia: [0.8, 1.2]}}
+  n_steps: 1024
+  batch_size: 256
+  n_epochs: 10
+  learning_rate: !!float 3e-4
+  gamma: 0.99
+  gae_lambda: 0.95
+  clip_range: 0.2
+  ent_coef: 0.0
+  policy_kwargs: {net_arch: [64, 64], log_std_init: -0.5}
+
+inertial_gym/Quadrotor-v0:
+  <<: *default
+inertial_gym/Hexarotor-v0:
+  <<: *default
+  n_timesteps: !!float 8e5
+inertial_gym/Helicopter-v0:
+  <<: *default
+  n_timesteps: !!float 8e5
+inertial_gym/Parallelepiped-v0:
+  <<: *default
+inertial_gym/RollingDisk-v0:
+  <<: *default
+  n_timesteps: !!float 4e5
+inertial_gym/Torpedo-v0:
+  <<: *default
+  n_timesteps: !!float 6e5
+
+# With --residual the policy learns a correction of at most `residual_scale` per actuator on top
+# of the baseline; a small initial exploration noise keeps the first rollouts near the baseline.
+residual:
+  residual_scale: 0.2
+  n_timesteps: !!float 3e5
+  policy_kwargs: {net_arch: [64, 64], log_std_init: -1.5}

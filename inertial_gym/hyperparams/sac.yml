@@ -1,0 +1,43 @@
+# SAC hyperparameters of the inertial_gym envs, in the RL Zoo's per-env format (see
+# ppo.yml for the keys):
+#
+#   python -m rl_zoo3.train --algo sac --env inertial_gym/Torpedo-v0 \
+#       --gym-packages inertial_gym.envs --conf-file inertial_gym/hyperparams/sac.yml
+#   python scripts/train.py --env inertial_gym/Torpedo-v0 --algo SAC
+
+default: &default
+  n_envs: 2
+  n_timesteps: !!float 1e6
+  policy: MlpPolicy
+  normalize: true
+  env_kwargs: {mismatch: {mass: [0.8, 1.2], inertia: [0.8, 1.2]}}
+  learning_rate: !!float 3e-4
+  buffer_size: 300000
+  batch_size: 256
+  learning_starts: 5000
+  gamma: 0.99
+  tau: 0.005
+  train_freq: 1
+  gradient_steps: 1
+  policy_kwargs: {net_arch: [64, 64]}
+
+inertial_gym/Quadrotor-v0:
+  <<: *default
+inertial_gym/Hexarotor-v0:
+  <<: *default
+  n_timesteps: !!float 8e5
+inertial_gym/Helicopter-v0:
+  <<: *default
+  n_timesteps: !!float 8e5
+inertial_gym/Parallelepiped-v0:
+  <<: *default
+inertial_gym/RollingDisk-v0:
+  <<: *default
+  n_timesteps: !!float 4e5
+inertial_gym/Torpedo-v0:
+  <<: *default
+  n_timesteps: !!float 6e5
+
+residual:
+  residual_scale: 0.2
+  n_timesteps: !!float 3e5

@@ -1,0 +1,117 @@
+"""Figures of `inertial_gym.comparison`'s results: error against time, paths, and bars of the
+final errors and success rates, one figure per env, on matplotlib's Agg backend (files only).
+matplotlib is imported when a figure is drawn, not with this module.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from inertial_gym.comparison import COLORS, POLICY_LABELS
+from inertial_gym.rendering import pyplot
+
+
+def plot_errors(env_id: str, traces: dict, plants: Sequence[str], path: Path) -> None:
+    """Position and attitude error against time: median over episodes, interquartile band."""
+    plt = pyplot()
+    shown = [p for p in ("nominal", "heavy") if p in plants] or plants[:1]
+    fig, axes = plt.subplots(2, len(shown), figsize=(6 * len(shown), 6), squeeze=False)
+    for col, plant in enumerate(shown):
+        for row, (key, label) in enumerate(
+            (("pos_err", "position error (m)"), ("att_err", "attitude error (rad)"))
+        ):
+            ax = axes[row, col]
+            for policy in POLICY_LABELS:
+                runs = traces.get((policy, plant))
+                if not runs:
+                    continue
+                n = max(len(r["t"]) for r in runs)
+                values = np.full((len(runs), n), np.nan)
+                for i, r in enumerate(runs):
+                    values[i, : len(r[key])] = r[key]
+                t = np.arange(1, n + 1) * (runs[0]["t"][0])
+                values = np.maximum(values, 1e-9)  # log scale; the box's position error is 0
+                median = np.nanmedian(values, axis=0)
+                q1, q3 = np.nanpercentile(values, [25, 75], axis=0)
+                ax.plot(t, median, color=COLORS[policy], label=POLICY_LABELS[policy])
+                ax.fill_between(t, q1, q3, color=COLORS[policy], alpha=0.2)
+            ax.set_yscale("log")
+            ax.set_xlabel("time (s)")
+            ax.set_ylabel(label)
+            ax.grid(True, which="both", alpha=0.3)
+            if row == 0:
+                ax.set_title(f"{env_id}, {plant} plant")
+                ax.legend()
+    fig.tight_layout()
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
+
+
+def plot_trajectory(env_id: str, traces: dict, path: Path) -> None:
+    """North-east path and altitude of each policy on the first episode of the nominal plant."""
+    plt = pyplot()
+    fig, (top, side) = plt.subplots(1, 2, figsize=(12, 5))
+    first = None
+    for policy in POLICY_LABELS:
+        runs = traces.get((policy, "nominal"))
+        if not runs:
+            continue
+        r = runs[0]
+        first = first or r
+        top.plot(r["p"][:, 1], r["p"][:, 0], color=COLORS[policy], label=POLICY_LABELS[policy])
+        side.plot(r["t"], -r["p"][:, 2], color=COLORS[policy], label=POLICY_LABELS[policy])
+    if first is not None:
+        top.plot(first["p_target"][:, 1], first["p_target"][:, 0], "k--", label="target")
+        side.plot(first["t"], -first["p_target"][:, 2], "k--", label="target")
+        top.plot(first["p"][0, 1], first["p"][0, 0], "ko", label="start")
+        top.plot(
+            first["p_target"][-1, 1], first["p_target"][-1, 0], "k*", ms=12, label="target, end"
+        )
+    top.set_xlabel("east y (m)")
+    top.set_ylabel("north x (m)")
+    top.set_aspect("equal", adjustable="datalim")
+    top.set_title(f"{env_id}: path from above (nominal plant, first seed)")
+    side.set_xlabel("time (s)")
+    side.set_ylabel("height −z (m)")
+    for ax in (top, side):
+        ax.grid(True, alpha=0.3)
+        ax.legend()
+    fig.tight_layout()
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
+
+
+def plot_bars(env_id: str, rows: list[dict[str, Any]], plants: Sequence[str], path: Path) -> None:
+    """Final position error (mean over the episodes, log scale) and success rate, grouped by
+    plant, one bar per policy."""
+    plt = pyplot()
+    policies = [p for p in POLICY_LABELS if any(r["policy"] == p for r in rows)]
+    key, ylabel = "final_position_error_m", "final position error (m)"
+    if all(r[key] == 0.0 for r in rows):  # a task of attitude only (the parallelepiped)
+        key, ylabel = "final_attitude_error_rad", "final attitude error (rad)"
+    fig, (err_ax, ok_ax) = plt.subplots(1, 2, figsize=(12, 4))
+    width = 0.8 / len(policies)
+    x = np.arange(len(plants))
+    for i, policy in enumerate(policies):
+        by_plant = {r["plant"]: r for r in rows if r["policy"] == policy}
+        errors = [by_plant[p][key] if p in by_plant else np.nan for p in plants]
+        success = [by_plant[p]["success_rate"] if p in by_plant else np.nan for p in plants]
+        offset = (i - (len(policies) - 1) / 2) * width
+        kwargs = {"width": width, "color": COLORS[policy], "label": POLICY_LABELS[policy]}
+        err_ax.bar(x + offset, errors, **kwargs)
+        ok_ax.bar(x + offset, success, **kwargs)
+    for ax, label in ((err_ax, ylabel), (ok_ax, "success rate")):
+        ax.set_xticks(x, plants)
+        ax.set_ylabel(label)
+        ax.grid(True, axis="y", alpha=0.3)
+    err_ax.set_yscale("log")
+    ok_ax.set_ylim(0, 1)
+    err_ax.set_title(env_id)
+    ok_ax.legend()
+    fig.tight_layout()
+    fig.savefig(path, dpi=90)
+    plt.close(fig)

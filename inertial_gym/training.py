@@ -1,0 +1,338 @@
+"""Train a stable-baselines3 policy on an inertial_gym env, plain or residual on the baseline.
+
+`train(env_id, ...)` is what `scripts/train.py` runs. Hyperparameters come from the RL Zoo's
+per-env files in `inertial_gym/hyperparams/` (`ppo.yml`, `sac.yml`, `td3.yml`; rl_zoo3 reads
+the same files with `--conf-file`), layered as: the env's entry < the file's `residual` entry
+(for a residual run) < `overrides`. Parallel envs run in SB3's SubprocVecEnv, DummyVecEnv, or
+the native batched env (`vec_env="batched"`: all worlds in one process); VecNormalize
+normalises observations and rewards, EvalCallback keeps the best model, CheckpointCallback saves
+every `checkpoint_freq` steps. The run directory (default runs/{env}_{algo}[_residual]) gets
+
+    model.zip, best_model.zip     the final and the best policy (SB3 zips)
+    *.vecnormalize.pkl            the VecNormalize statistics of each (loaded with it)
+    *.yml                         how it was trained (read by `inertial_gym.policies`)
+    checkpoints/, eval/, monitor/, tensorboard/ (if tensorboard is installed)
+
+Every policy file loads with `inertial_gym.policies.load_policy`, which applies its
+normalisation and, for a residual policy, adds its correction to the baseline. Needs the "rl"
+extra.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import inspect
+import re
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from inertial_gym.envs.wrappers import DEFAULT_RESIDUAL_SCALE, ResidualAction
+from inertial_gym.policies import policy_metadata_path, policy_stem, vecnormalize_path
+
+HYPERPARAMS_DIR = Path(__file__).with_name("hyperparams")
+ALGORITHMS = ("PPO", "SAC", "TD3")
+ZOO_KEYS = ("n_envs", "n_timesteps", "policy", "normalize", "env_kwargs")
+"""The keys of an RL Zoo entry that are not keywords of the SB3 class."""
+VEC_ENVS = ("subprocess", "dummy", "batched")
+
+
+# -- configuration --------------------------------------------------------------------------------
+def hyperparams_path(algo: str) -> Path:
+    """The package's RL Zoo file for `algo` (PPO, SAC or TD3)."""
+    return HYPERPARAMS_DIR / f"{algo.lower()}.yml"
+
+
+def parse_override(text: str) -> tuple[str, Any]:
+    """ "learning_rate=1e-4" -> ("learning_rate", 0.0001): the value is read as YAML, so
+    "policy_kwargs={net_arch: [32, 32]}" gives a dict (the RL Zoo's --hyperparams, in YAML)."""
+    key, sep, value = text.partition("=")
+    if not sep or not re.fullmatch(r"\w+", key):
+        raise ValueError(f"an override is KEY=VALUE, got {text!r}")
+    return key, yaml.safe_load(value)
+
+
+def parse_mismatch(texts: list[str]) -> dict[str, Any] | None:
+    """["mass=0.8:1.2", "inertia=1.1"] -> {"mass": [0.8, 1.2], "inertia": 1.1}; ["none"] -> None."""
+    if texts == ["none"]:
+        return None
+    mismatch: dict[str, Any] = {}
+    for text in texts:
+        match = re.fullmatch(r"(\w+)=([0-9.eE+-]+)(?::([0-9.eE+-]+))?", text)
+        if not match:
+            raise ValueError(f"--mismatch takes KEY=FACTOR or KEY=LOW:HIGH, got {text!r}")
+        key, low, high = match.groups()
+        mismatch[key] = float(low) if high is None else [float(low), float(high)]
+    return mismatch
+
+
+def hyperparameters(
+    env_id: str,
+    algo: str = "PPO",
+    residual: bool = False,
+    overrides: dict[str, Any] | None = None,
+    path: Path | None = None,
+) -> dict[str, Any]:
+    """The run's hyperparameters: the RL Zoo entry of `env_id` (or the file's `default`), then
+    the file's `residual` entry for a residual run, then `overrides`; each layer replaces whole
+    keys, as the RL Zoo's --hyperparams does, but for `env_kwargs`, merged key by key.
+
+    Returns the entry's keys: the RL Zoo's own (`ZOO_KEYS`, `n_timesteps` as an int),
+    `residual_scale` (None for a plain run) and the SB3 class's keywords. Raises ValueError for
+    an unknown algorithm, env entry or keyword, or a budget below 1.
+    """
+    if algo not in ALGORITHMS:
+        raise ValueError(f"unknown algorithm {algo!r}; choose one of {ALGORITHMS}")
+    path = Path(path) if path is not None else hyperparams_path(algo)
+    with open(path) as file:
+        table = yaml.safe_load(file)
+    if env_id not in table and "default" not in table:
+        raise ValueError(f"{path}: no entry for {env_id} and no default")
+    config = dict(table.get(env_id, table.get("default")))
+    layers = [dict(table.get("residual") or {})] if residual else []
+    for layer in [*layers, dict(overrides or {})]:
+        env_kwargs = {**config.get("env_kwargs", {}), **layer.pop("env_kwargs", {})}
+        config.update(layer, env_kwargs=env_kwargs)
+    scale = config.pop("residual_scale", DEFAULT_RESIDUAL_SCALE)
+    import stable_baselines3
+
+    accepted = set(inspect.signature(getattr(stable_baselines3, algo)).parameters)
+    unknown = set(config) - set(ZOO_KEYS) - (accepted - {"policy", "env"})
+    if unknown:
+        raise ValueError(
+            f"unknown hyperparameters {sorted(unknown)}: neither the RL Zoo's {list(ZOO_KEYS)} "
+            f"nor keywords of stable_baselines3.{algo}"
+        )
+    config["n_timesteps"] = int(config.get("n_timesteps", 0))
+    for key in ("n_envs", "n_timesteps"):
+        if int(config.get(key, 1)) < 1:
+            raise ValueError(f"{key} must be at least 1, got {config[key]}")
+    config.setdefault("n_envs", 1)
+    config.setdefault("policy", "MlpPolicy")
+    config["residual_scale"] = scale if residual else None
+    return config
+
+
+def algo_kwargs(config: dict[str, Any]) -> dict[str, Any]:
+    """The SB3 class's keywords of a configuration (all but the RL Zoo's own keys)."""
+    return {k: v for k, v in config.items() if k not in (*ZOO_KEYS, "residual_scale")}
+
+
+# -- training -------------------------------------------------------------------------------------
+def make_envs(
+    env_id: str,
+    config: dict[str, Any],
+    seed: int,
+    n_envs: int,
+    vec_env: str,
+    monitor_dir: Path | None = None,
+):
+    """SB3 VecEnv of `n_envs` Monitor-wrapped envs (ResidualAction for a residual run):
+    SB3's SubprocVecEnv or DummyVecEnv of single envs, or the native batched env."""
+    from stable_baselines3.common.env_util import make_vec_env
+    from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecMonitor
+
+    if vec_env not in VEC_ENVS:
+        raise ValueError(f"unknown vec_env {vec_env!r}; choose one of {VEC_ENVS}")
+    scale = config["residual_scale"]
+    if vec_env == "batched":
+        from inertial_gym.envs.sb3 import VecResidualAction, make_sb3_vec_env
+
+        venv = make_sb3_vec_env(env_id, n_envs, **config["env_kwargs"])
+        venv.seed(seed)
+        if monitor_dir is not None:
+            monitor_dir.mkdir(parents=True, exist_ok=True)
+        venv = VecMonitor(venv, str(monitor_dir / "batched") if monitor_dir else None)
+        return VecResidualAction(venv, scale) if scale is not None else venv
+    return make_vec_env(
+        # "module:id" makes gym.make import (and so register) the envs in each subprocess
+        f"inertial_gym.envs:{env_id}",
+        n_envs=n_envs,
+        seed=seed,
+        vec_env_cls=SubprocVecEnv if vec_env == "subprocess" and n_envs > 1 else DummyVecEnv,
+        env_kwargs=config["env_kwargs"],
+        wrapper_class=ResidualAction if scale is not None else None,
+        wrapper_kwargs={"scale": scale} if scale is not None else None,
+        monitor_dir=str(monitor_dir) if monitor_dir is not None else None,
+    )
+
+
+def latest_checkpoint(run_dir: Path) -> tuple[Path, int] | None:
+    """The newest `checkpoints/rl_model_<steps>_steps.zip` of a run and its step count."""
+    found = []
+    for path in (run_dir / "checkpoints").glob("rl_model_*_steps.zip"):
+        match = re.fullmatch(r"rl_model_(\d+)_steps", path.stem)
+        if match:
+            found.append((int(match.group(1)), path))
+    if not found:
+        return None
+    steps, path = max(found)
+    return path, steps
+
+
+def save_policy(model: Any, vec_normalize: Any, path: Path, metadata: dict[str, Any]) -> None:
+    """The SB3 zip at `path` with its VecNormalize statistics and metadata next to it."""
+    model.save(path)
+    if vec_normalize is not None:
+        vec_normalize.save(vecnormalize_path(path))
+    write_metadata(path, metadata)
+
+
+def write_metadata(policy: Path, metadata: dict[str, Any]) -> None:
+    with open(policy_metadata_path(policy), "w") as file:
+        yaml.safe_dump(metadata, file, sort_keys=False)
+
+
+def train(
+    env_id: str,
+    algo: str = "PPO",
+    residual: bool = False,
+    *,
+    seed: int = 0,
+    overrides: dict[str, Any] | None = None,
+    hyperparams: Path | None = None,
+    vec_env: str = "subprocess",
+    out: Path | None = None,
+    resume: bool = False,
+    eval_freq: int = 50_000,
+    eval_episodes: int = 5,
+    checkpoint_freq: int = 100_000,
+    progress: bool = True,
+    torch_threads: int = 1,
+    command: str | None = None,
+) -> Path:
+    """Train `algo` on `env_id` with `hyperparameters(env_id, algo, residual, overrides,
+    hyperparams)`; returns the run directory. `eval_freq` and `checkpoint_freq` count env steps
+    summed over the parallel envs; `resume` goes on from the newest checkpoint of `out`."""
+    import stable_baselines3
+    import torch
+    from stable_baselines3.common.callbacks import (
+        BaseCallback,
+        CallbackList,
+        CheckpointCallback,
+        EvalCallback,
+    )
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    for key, value in (("eval_freq", eval_freq), ("eval_episodes", eval_episodes)):
+        if int(value) < 1:
+            raise ValueError(f"{key} must be at least 1, got {value}")
+    if int(checkpoint_freq) < 1:
+        raise ValueError(f"checkpoint_freq must be at least 1, got {checkpoint_freq}")
+    config = hyperparameters(env_id, algo, residual, overrides, hyperparams)
+    torch.set_num_threads(torch_threads)
+    run_dir = Path(out or f"runs/{policy_stem(env_id, algo, residual)}")
+    checkpoint = latest_checkpoint(run_dir) if resume else None
+    if resume and checkpoint is None:
+        raise ValueError(f"resume: no checkpoint in {run_dir / 'checkpoints'}")
+    run_dir.mkdir(parents=True, exist_ok=True)
+    n_envs = int(config["n_envs"])
+    venv = make_envs(env_id, config, seed, n_envs, vec_env, run_dir / "monitor")
+    # SB3 syncs the normalisation through matching wrapper stacks: evaluate on the same kind
+    eval_env = make_envs(
+        env_id, config, seed + 10_000, 1, "batched" if vec_env == "batched" else "dummy"
+    )
+    kwargs = algo_kwargs(config)
+    if config.get("normalize", True):
+        if checkpoint is not None:
+            stats = run_dir / "checkpoints" / f"rl_model_vecnormalize_{checkpoint[1]}_steps.pkl"
+            venv = VecNormalize.load(str(stats), venv)
+        else:
+            gamma = float(kwargs.get("gamma", 0.99))
+            venv = VecNormalize(venv, norm_obs=True, norm_reward=True, gamma=gamma)
+        eval_env = VecNormalize(eval_env, training=False, norm_obs=True, norm_reward=False)
+    vec_normalize = venv if isinstance(venv, VecNormalize) else None
+
+    metadata = {
+        "env": env_id,
+        "algo": algo,
+        "residual_scale": config["residual_scale"],
+        "normalize": vec_normalize is not None,
+        "mismatch": config["env_kwargs"].get("mismatch"),
+        "n_timesteps": config["n_timesteps"],
+        "n_envs": n_envs,
+        "vec_env": vec_env,
+        "seed": seed,
+        "algo_kwargs": kwargs,
+        "command": command or " ".join(["python", "scripts/train.py", *sys.argv[1:]]),
+        "versions": {
+            "stable_baselines3": stable_baselines3.__version__,
+            "torch": torch.__version__.split("+")[0],
+        },
+    }
+
+    class SaveBestStatistics(BaseCallback):
+        """With each new best model, its VecNormalize statistics and metadata."""
+
+        def _on_step(self) -> bool:
+            best = run_dir / "best_model.zip"
+            if vec_normalize is not None:
+                vec_normalize.save(vecnormalize_path(best))
+            write_metadata(best, {**metadata, "trained_timesteps": int(self.model.num_timesteps)})
+            return True
+
+    tensorboard = importlib.util.find_spec("tensorboard") is not None
+    algo_class = getattr(stable_baselines3, algo)
+    if checkpoint is not None:
+        model = algo_class.load(checkpoint[0], env=venv, device="cpu")
+        print(f"resuming {run_dir} from {checkpoint[0].name} ({checkpoint[1]} steps)")
+    else:
+        model = algo_class(
+            config["policy"],
+            venv,
+            seed=seed,
+            device="cpu",
+            verbose=0,
+            tensorboard_log=str(run_dir / "tensorboard") if tensorboard else None,
+            **kwargs,
+        )
+    callbacks = CallbackList(
+        [
+            EvalCallback(
+                eval_env,
+                n_eval_episodes=int(eval_episodes),
+                eval_freq=max(int(eval_freq) // n_envs, 1),
+                best_model_save_path=str(run_dir),
+                log_path=str(run_dir / "eval"),
+                deterministic=True,
+                callback_on_new_best=SaveBestStatistics(),
+                verbose=0,
+            ),
+            CheckpointCallback(
+                save_freq=max(int(checkpoint_freq) // n_envs, 1),
+                save_path=str(run_dir / "checkpoints"),
+                save_vecnormalize=True,
+            ),
+        ]
+    )
+    total = config["n_timesteps"]
+    done = model.num_timesteps if checkpoint is not None else 0
+    start = time.perf_counter()
+    model.learn(
+        total_timesteps=max(total - done, 0),
+        callback=callbacks,
+        progress_bar=progress and _has_rich(),
+        reset_num_timesteps=checkpoint is None,
+    )
+    wall_s = round(time.perf_counter() - start, 1)
+    metadata.update(trained_timesteps=int(model.num_timesteps), wall_clock_s=wall_s)
+    save_policy(model, vec_normalize, run_dir / "model.zip", metadata)
+    best = run_dir / "best_model.zip"
+    if not best.exists():  # no evaluation ran (a very short run): the final model is the best
+        save_policy(model, vec_normalize, best, metadata)
+    best_metadata = yaml.safe_load(policy_metadata_path(best).read_text())
+    best_metadata.update(run_timesteps=metadata["trained_timesteps"], run_wall_clock_s=wall_s)
+    write_metadata(best, best_metadata)
+    venv.close()
+    eval_env.close()
+    rate = (model.num_timesteps - done) / max(wall_s, 1e-9)
+    print(f"trained {model.num_timesteps} steps in {wall_s:.0f} s ({rate:.0f} steps/s): {run_dir}")
+    return run_dir
+
+
+def _has_rich() -> bool:
+    """SB3's progress bar needs rich and tqdm."""
+    return all(importlib.util.find_spec(name) is not None for name in ("rich", "tqdm"))

@@ -1,0 +1,1 @@
+../inertial_gym/hyperparams/ppo.yml
