@@ -30,8 +30,9 @@ class HexarotorBaseline(BaselinePolicy):
     equation holds to first order in the error only (see `inertial.orientator`); a faster loop
     makes that regime arrive sooner. In the book scenario the largest force asked for is 143 N,
     inside f_max = 200 N; on the default task's random starts (any attitude) the rotors may
-    saturate for a few steps at the start, and the clipped wrench still converges (the env
-    test_baseline_solves_default_task in tests/test_envs.py flies it from those starts). Uses only the nominal parameters m, I, the rotor table and f_max.
+    saturate for a few steps at the start, and the clipped wrench still converges
+    (test_baseline_solves_default_task in tests/test_envs.py flies it from those starts).
+    Uses only the nominal parameters m, I, the rotor table and f_max.
     """
 
     params_class = HexarotorParams
