@@ -11,21 +11,15 @@
        same run (scripts/agreement.py, vehicle helicopter). -->
   <option timestep="0.01" integrator="RK4" gravity="0 0 -9.81"/>
 
+  <!-- The shared scene (sky, floor, sun, render settings); class "scene" below sizes it. -->
+  <include file="scene.xml"/>
+
   <visual>
-    <global offwidth="1280" offheight="720"/>
-    <!-- Software (Mesa) rendering: a 2048 shadow map and 2x multisampling keep a frame ~0.1 s;
-         shadowclip keeps the shadow map tight around the vehicle (rotor radius 1.8 m). -->
-    <quality shadowsize="2048" offsamples="2"/>
+    <!-- shadowclip keeps the shadow map tight around the vehicle (rotor radius 1.8 m). -->
     <map shadowclip="5"/>
-    <headlight ambient="0.3 0.3 0.3" diffuse="0.5 0.5 0.5"/>
   </visual>
 
   <asset>
-    <texture name="sky" type="skybox" builtin="gradient" rgb1="0.55 0.7 0.9" rgb2="0.1 0.15 0.25"
-             width="512" height="512"/>
-    <texture name="grid" type="2d" builtin="checker" rgb1="0.22 0.26 0.3" rgb2="0.3 0.34 0.38"
-             width="512" height="512" mark="edge" markrgb="0.5 0.55 0.6"/>
-    <material name="grid" texture="grid" texrepeat="100 100"/>
     <material name="hull" rgba="0.85 0.2 0.12 1"/>
     <material name="canopy" rgba="0.15 0.25 0.4 0.9"/>
     <material name="metal" rgba="0.3 0.3 0.32 1"/>
@@ -36,6 +30,13 @@
   </asset>
 
   <default>
+    <!-- The scene's figures (models/scene.xml): floor half-sides, checker tiling, sun (the
+         floor and the sun's height fit the loops of ex. 25). -->
+    <default class="scene">
+      <geom size="200 200 0.1"/>
+      <material texrepeat="100 100"/>
+      <light pos="0 0 40"/>
+    </default>
     <default class="visual">
       <geom contype="0" conaffinity="0" group="2" density="0"/>
     </default>
@@ -48,9 +49,6 @@
   </default>
 
   <worldbody>
-    <light name="sun" directional="true" pos="0 0 40" dir="0.3 0.2 -1" castshadow="true"/>
-    <geom name="floor" type="plane" size="200 200 0.1" material="grid"/>
-
     <!-- The target pose; the env moves this mocap body. Visual only: a sphere and its nose. -->
     <body name="target" mocap="true" pos="0 0 10">
       <geom class="visual" type="sphere" size="0.3" material="target"/>

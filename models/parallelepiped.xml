@@ -9,6 +9,8 @@
        the book's Euler equation (4.1) to ~1e-9 and keeps E_K to ~1e-12 (tests). -->
   <option timestep="0.01" integrator="RK4" gravity="0 0 0"/>
 
+  <!-- Its own world, not models/scene.xml: a night sky and a dark floor 2 m below without
+       contacts (MJCF cannot override an included texture). -->
   <visual>
     <global offwidth="1280" offheight="720"/>
     <quality shadowsize="2048" offsamples="2"/>

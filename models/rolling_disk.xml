@@ -11,19 +11,14 @@
        noslip iterations and impratio were tried and changed nothing measurable. -->
   <option timestep="0.001" integrator="RK4" cone="elliptic" gravity="0 0 -9.81"/>
 
+  <!-- The shared scene (sky, floor, sun, render settings); class "scene" below sizes it. -->
+  <include file="scene.xml"/>
+
   <visual>
-    <global offwidth="1280" offheight="720"/>
-    <quality shadowsize="2048" offsamples="2"/>
     <map shadowclip="4"/>
-    <headlight ambient="0.3 0.3 0.3" diffuse="0.5 0.5 0.5"/>
   </visual>
 
   <asset>
-    <texture name="sky" type="skybox" builtin="gradient" rgb1="0.55 0.7 0.9" rgb2="0.1 0.15 0.25"
-             width="512" height="512"/>
-    <texture name="grid" type="2d" builtin="checker" rgb1="0.22 0.26 0.3" rgb2="0.3 0.34 0.38"
-             width="512" height="512" mark="edge" markrgb="0.5 0.55 0.6"/>
-    <material name="grid" texture="grid" texrepeat="60 60"/>
     <material name="disk" rgba="0.2 0.45 0.85 1"/>
     <material name="rim" rgba="0.1 0.1 0.12 1"/>
     <material name="mark" rgba="0.95 0.8 0.1 1"/>
@@ -32,6 +27,15 @@
   </asset>
 
   <default>
+    <!-- The scene's figures (models/scene.xml): floor half-sides and the contact surface
+         the disk rolls on (the same as the rim's, see the collision class), checker
+         tiling, sun. -->
+    <default class="scene">
+      <geom size="80 80 0.1" condim="3" friction="1.5 0 0" solref="0.002 1"
+            solimp="0.99 0.999 0.001"/>
+      <material texrepeat="60 60"/>
+      <light pos="0 0 30"/>
+    </default>
     <default class="visual">
       <geom contype="0" conaffinity="0" group="2" density="0"/>
     </default>
@@ -43,9 +47,6 @@
   </default>
 
   <worldbody>
-    <light name="sun" directional="true" pos="0 0 30" dir="0.3 0.2 -1" castshadow="true"/>
-    <geom name="floor" type="plane" size="80 80 0.1" material="grid" condim="3"
-          friction="1.5 0 0" solref="0.002 1" solimp="0.99 0.999 0.001"/>
     <!-- World-fixed frame of the steer torque (about the world's vertical). -->
     <site name="world" pos="0 0 0" size="0.01" group="5"/>
 

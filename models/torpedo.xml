@@ -13,6 +13,8 @@
        RK4 beat Euler and implicitfast by ~10-40 % there (no contacts in the water). -->
   <option timestep="0.01" integrator="RK4" gravity="0 0 -9.81"/>
 
+  <!-- Its own world under water, not models/scene.xml: a sea sky, the sand `seabed` 16 m
+       deep, the water surface and a sun that follows the vehicle. -->
   <visual>
     <global offwidth="1280" offheight="720"/>
     <quality shadowsize="2048" offsamples="2"/>
