@@ -7,6 +7,7 @@ metadata, loading), not the learning, which results/ documents.
 
 from __future__ import annotations
 
+import importlib.util
 import json
 import subprocess
 import sys
@@ -196,7 +197,9 @@ def test_short_training_off_policy(tmp_path, algo):
 
 def test_rl_zoo_trains_with_the_hyperparameter_file(tmp_path):
     """rl_zoo3, a real client of the envs, trains PPO from scripts/hyperparams.yml."""
-    pytest.importorskip("rl_zoo3")
+    # not imported here: importing rl_zoo3 patches Gymnasium's TimeLimit for the whole process
+    if importlib.util.find_spec("rl_zoo3") is None:
+        pytest.skip("rl_zoo3 is not installed (the 'zoo' extra)")
     command = [sys.executable, "-m", "rl_zoo3.train", "--algo", "ppo", "--env", QUAD]
     command += ["--gym-packages", "inertial_gym.envs", "--conf-file", "scripts/hyperparams.yml"]
     command += ["-n", "512", "--hyperparams", "n_envs:1", "n_steps:256", "batch_size:64"]
