@@ -2,8 +2,8 @@
 
 import gymnasium as gym
 import inertial_gym.envs
-env = gym.make("inertial_gym/Quadrotor-v0")
-envs = gym.make_vec("inertial_gym/Quadrotor-v0", num_envs=1024,
+env = gym.make("inertial_gym/Quadrotor-v1")
+envs = gym.make_vec("inertial_gym/Quadrotor-v1", num_envs=1024,
                     vectorization_mode="vector_entry_point")  # native batched, see envs.vector
 
 `VEHICLES` holds each vehicle's declaration (`inertial_gym.envs.spec.VehicleSpec`), by env id:
@@ -30,14 +30,32 @@ VEHICLES: dict[str, VehicleSpec] = {
     for module in (quadrotor, helicopter, hexarotor, parallelepiped, rolling_disk, torpedo)
 }
 ENV_IDS: tuple[str, ...] = tuple(VEHICLES)
+"""The latest version of each env."""
+ALL_ENV_IDS: tuple[str, ...] = tuple(
+    spec.env_id.rpartition("-v")[0] + f"-v{version}"
+    for spec in VEHICLES.values()
+    for version in range(spec.env.version + 1)
+)
+"""Every registered id: each env's versions (an older one keeps its task and reward, so that its
+results and policies stay reproducible)."""
 
 for _spec in VEHICLES.values():
-    if _spec.env_id not in gym.registry:
-        gym.register(
-            id=_spec.env_id,
-            entry_point=f"{_spec.env.__module__}:{_spec.env.__name__}",
-            vector_entry_point=f"{_spec.vector_env.__module__}:{_spec.vector_env.__name__}",
-            max_episode_steps=_spec.max_episode_steps,
-        )
+    for _version in range(_spec.env.version + 1):
+        _id = _spec.env_id.rpartition("-v")[0] + f"-v{_version}"
+        if _id not in gym.registry:
+            gym.register(
+                id=_id,
+                entry_point=f"{_spec.env.__module__}:{_spec.env.__name__}",
+                vector_entry_point=f"{_spec.vector_env.__module__}:{_spec.vector_env.__name__}",
+                max_episode_steps=_spec.max_episode_steps,
+                kwargs={"version": _version},
+            )
 
-__all__ = ["ENV_IDS", "VEHICLES", "InertialEnv", "VehicleSpec"]
+
+def latest(env_id: str) -> str:
+    """The latest version's id of an env id of any version."""
+    name = env_id.rpartition("-v")[0]
+    return next(i for i in ENV_IDS if i.rpartition("-v")[0] == name)
+
+
+__all__ = ["ALL_ENV_IDS", "ENV_IDS", "VEHICLES", "InertialEnv", "VehicleSpec", "latest"]

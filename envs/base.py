@@ -36,7 +36,10 @@ from inertial_gym.envs.docs import expand
 from inertial_gym.envs.physics import DIVERGENCE_WARNINGS, FULLPHYSICS, get_state
 from inertial_gym.envs.targets import TargetSample, TargetTrack
 from inertial_gym.envs.tracking import (
+    LATEST_VERSION,
+    REWARD_WEIGHTS,
     is_success,
+    on_target,
     sane_state,
     tracking,
 )
@@ -68,6 +71,7 @@ COMMON_ARGUMENTS: dict[str, Any] = {
     "success_attitude_rad": 0.1,
     "max_distance_m": 30.0,
     "mismatch": None,
+    "version": None,
 }
 """Constructor keywords every env takes, with their defaults (a vehicle may change a default in
 its `defaults`); each env's docstring lists them under Arguments."""
@@ -89,9 +93,10 @@ class InertialEnv(MujocoEnv, utils.EzPickle):
     env_id: ClassVar[str] = ""
     """The registered id, ``inertial_gym/NAME-vVERSION`` for class ``NAMEEnv`` (set from the
     class name and `version`); the declaration's key (`VehicleSpec`)."""
-    version: ClassVar[int] = 0
-    """The env's version: a change of its task or reward makes a new one (`versions` says what
-    each changed)."""
+    version: ClassVar[int] = LATEST_VERSION
+    """The env's latest version: a change of its task or reward makes a new one (`versions` says
+    what each changed). Every version stays registered (``NAME-v0``, ``NAME-v1``, ...); an
+    instance's `task_version` is the one it runs."""
     model_module: ClassVar[ModuleType]
     """The vehicle's model module (`inertial_gym.models.NAME`): its `XML_PATH` and
     `build_model(params) -> MjModel`."""
@@ -111,7 +116,12 @@ class InertialEnv(MujocoEnv, utils.EzPickle):
     """More of the docstring's Episode End, after the shared text."""
     arguments_doc: ClassVar[str] = ""
     """The vehicle's own arguments, for the docstring's Arguments after the shared text."""
-    versions: ClassVar[tuple[str, ...]] = ("v0: initial release.",)
+    versions: ClassVar[tuple[str, ...]] = (
+        "v0: initial release.",
+        "v1: the reward adds precision terms close to the target, a bonus while the success "
+        "criteria hold, and counts the effort from the trim action (`REWARD_WEIGHTS[1]`); the "
+        "task, the observation and the success criteria are v0's.",
+    )
     """The docstring's Version History."""
     actuator_gain_doc: ClassVar[str] = "every actuator's force or torque"
     """What `mismatch["actuator_gain"]` scales, for the docstring."""
@@ -185,8 +195,17 @@ class InertialEnv(MujocoEnv, utils.EzPickle):
         success_attitude_rad: float,
         max_distance_m: float,
         mismatch: dict[str, float | tuple[float, float]] | None,
+        version: int | None,
     ) -> None:
         self._check_scenario(scenario)
+        self.task_version = (
+            self.version if version is None else check_integer("version", version, low=0)
+        )
+        if self.task_version not in REWARD_WEIGHTS or self.task_version > self.version:
+            raise ValueError(
+                f"unknown version {version!r}; {type(self).__name__} has versions 0 to "
+                f"{self.version}"
+            )
         self.mismatch = check_mismatch(mismatch, self.mismatch_keys)
         frame_skip = check_integer("frame_skip", frame_skip)
         width, height = check_integer("width", width), check_integer("height", height)
@@ -197,7 +216,9 @@ class InertialEnv(MujocoEnv, utils.EzPickle):
             )
         check_display(render_mode)
         self.scenario = scenario
-        self.reward_weights = check_reward_weights(reward_weights)
+        self.reward_weights = check_reward_weights(
+            reward_weights, REWARD_WEIGHTS[self.task_version]
+        )
         self.success_position_m = check_number("success_position_m", success_position_m)
         self.success_attitude_rad = check_number("success_attitude_rad", success_attitude_rad)
         self.max_distance_m = check_number("max_distance_m", max_distance_m)
@@ -226,6 +247,8 @@ class InertialEnv(MujocoEnv, utils.EzPickle):
         self.action_space = spaces.Box(-1.0, 1.0, (self.model.nu,), np.float32)
         self._target_mocap = int(self.model.body("target").mocapid[0])
         self._no_action = np.zeros(self.model.nu)  # the reset's observation: no effort yet
+        self._trim = np.zeros(self.model.nu)  # the action the effort is counted from
+        self._trim_policy = self.baseline_class(self.action_space, params=self.params)
         self._target: Any = None
         self._track: TargetTrack | None = None
         self._task_rng_state: dict[str, Any] | None = None  # the generator before the task draw
@@ -321,7 +344,9 @@ class InertialEnv(MujocoEnv, utils.EzPickle):
         self._warnings_at_reset = self._divergence_warning_count()
         self._track = TargetTrack(self._target, self.model.opt.timestep, self.frame_skip)
         self._steps = 0
-        obs, _ = self._observe(self._target_sample())
+        sample = self._target_sample()
+        self._trim = self._trim_actions(TargetSample(*(x[None] for x in sample)))[0]
+        obs, _ = self._observe(sample)
         return obs
 
     def _draw_episode(self, scenario: str) -> tuple[RigidState, Any, dict[str, float]]:
@@ -331,6 +356,18 @@ class InertialEnv(MujocoEnv, utils.EzPickle):
         self._task_rng_state = self.np_random.bit_generator.state  # a copy: see __getstate__
         start, target = self._sample_task(scenario)
         return start, target, self._sample_plant()
+
+    def _trim_actions(self, samples: TargetSample) -> np.ndarray:
+        """The trim actions (W, nu) of W episodes (samples: their targets at step 0, a leading
+        world axis): what the baseline, designed with `params`, commands on the target and
+        moving with it (`on_target`). From v1 on, the effort penalty counts from it (the hover
+        or cruise action is not a = 0 on every vehicle); v0 counts from 0."""
+        n = len(samples.p)
+        if self.task_version < 1:
+            return np.zeros((n, self.model.nu))
+        no_action = np.zeros((n, self.model.nu))
+        obs, *_ = tracking(on_target(samples), samples, no_action, self.reward_weights)
+        return np.clip(self._trim_policy.act(obs), -1.0, 1.0)
 
     def _start_qpos_qvel(self, starts: RigidState) -> tuple[np.ndarray, np.ndarray]:
         """The full MuJoCo (qpos, qvel), (W, nq) and (W, nv), of W start states (leading world
@@ -380,6 +417,7 @@ class InertialEnv(MujocoEnv, utils.EzPickle):
                 "rng": self.np_random.bit_generator.state,
                 "plant": dict(self.plant),
                 "steps": self._steps,
+                "trim": self._trim.copy(),
                 "errors": self._errors,
                 "last_obs": self._last_obs.copy(),
             }
@@ -404,6 +442,7 @@ class InertialEnv(MujocoEnv, utils.EzPickle):
         self._warnings_at_reset = self._divergence_warning_count()
         self._track = TargetTrack(self._target, self.model.opt.timestep, self.frame_skip)
         self._steps = episode["steps"]
+        self._trim = episode["trim"]
         self._observe(self._target_sample())  # the target marker
         self._errors, self._last_obs = episode["errors"], episode["last_obs"]
 
@@ -447,7 +486,12 @@ class InertialEnv(MujocoEnv, utils.EzPickle):
         sample = self._target_for_state(sample, data.qpos, data.qvel)
         action = self._no_action if action is None else action
         obs, reward, position_error, attitude_error = tracking(
-            self.rigid_state(), sample, action, self.reward_weights
+            self.rigid_state(),
+            sample,
+            action,
+            self.reward_weights,
+            self._trim,
+            (self.success_position_m, self.success_attitude_rad),
         )
         self._errors = (position_error, attitude_error)
         self._show_target(sample)

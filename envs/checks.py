@@ -77,24 +77,27 @@ def check_params(params: Any, params_class: type) -> Any:
     return params
 
 
-def check_reward_weights(weights: Any) -> dict[str, float]:
-    """`reward_weights` (None or {name: finite number}, names from DEFAULT_REWARD_WEIGHTS)
-    merged over the defaults."""
+def check_reward_weights(
+    weights: Any, defaults: dict[str, float] = DEFAULT_REWARD_WEIGHTS
+) -> dict[str, float]:
+    """`reward_weights` (None or {name: finite number}, names from `defaults`, the env version's
+    weights) merged over `defaults`."""
     if weights is None:
-        return dict(DEFAULT_REWARD_WEIGHTS)
+        return dict(defaults)
     if not isinstance(weights, dict):
         raise TypeError(f"reward_weights must be a dict or None, got {type(weights).__name__}")
-    unknown = set(weights) - set(DEFAULT_REWARD_WEIGHTS)
+    unknown = set(weights) - set(defaults)
     if unknown:
         raise ValueError(
-            f"unknown reward weights {sorted(unknown, key=str)}; "
-            f"known: {sorted(DEFAULT_REWARD_WEIGHTS)}"
+            f"unknown reward weights {sorted(unknown, key=str)}; known: {sorted(defaults)}"
         )
     checked = {
         key: check_number(f"reward_weights[{key!r}]", value, low=-math.inf)
         for key, value in weights.items()
     }
-    return {**DEFAULT_REWARD_WEIGHTS, **checked}
+    if checked.get("precision_scale", 1.0) <= 0.0:
+        raise ValueError(f"reward_weights['precision_scale'] must be > 0, got {checked}")
+    return {**defaults, **checked}
 
 
 def check_actions(actions: Any, shape: tuple[int, ...]) -> np.ndarray:

@@ -35,11 +35,15 @@ OBSERVATION_TABLE = """\
 
 REWARD_TERMS = {
     "alive": "alive [{}]",
-    "position": "position [{}]·‖p_d − p‖",
-    "attitude": "attitude [{}]·‖Log(R_d Rᵀ)‖",
-    "rate": "rate [{}]·‖ω_r‖²",
-    "action": "action [{}]·‖a‖²",
+    "position": "− position [{}]·e_p",
+    "attitude": "− attitude [{}]·e_a",
+    "position_precision": "+ position_precision [{}]·precision(e_p)",
+    "attitude_precision": "+ attitude_precision [{}]·precision(e_a)",
+    "success": "+ success [{}]·[success]",
+    "rate": "− rate [{}]·‖ω_r‖²",
+    "action": "− action [{}]·‖a − a_trim‖²",
 }
+"""The reward's terms in `tracking`'s order; `precision_scale` σ enters precision(e)."""
 
 
 def _literal(value: Any) -> str:
@@ -114,7 +118,8 @@ def _tail(env: type, settings: dict[str, Any]) -> str:
 
 def _sections(env: type, settings: dict[str, Any]) -> dict[str, str]:
     """The shared texts for `env`, with `settings` its constructor defaults."""
-    terms = [REWARD_TERMS[key].format(w) for key, w in DEFAULT_REWARD_WEIGHTS.items()]
+    terms = [REWARD_TERMS[key].format(DEFAULT_REWARD_WEIGHTS[key]) for key in REWARD_TERMS]
+    scale = DEFAULT_REWARD_WEIGHTS["precision_scale"]
     return {
         "arguments": _arguments(env, settings),
         "frames": "All observations are in the book's frames: world x north, y east, z **down**; "
@@ -125,9 +130,14 @@ def _sections(env: type, settings: dict[str, Any]) -> dict[str, str]:
         "observation_space": "`Box(-inf, inf, (33,), float64)`, the pose-tracking layout shared "
         "by every inertial_gym env (`inertial_gym.controllers.base.TrackingObservation`); R is "
         "the world ← body rotation.\n\n" + OBSERVATION_TABLE,
-        "reward": "Per step, with the `reward_weights` (defaults in brackets): `"
-        + " − ".join(terms)
-        + "`. The alive bonus makes crashing early a bad bargain.",
+        "reward": "Per step, with the `reward_weights` (the latest version's defaults in "
+        "brackets), e_p = ‖p_d − p‖ (m) and e_a = ‖Log(R_d Rᵀ)‖ (rad): `"
+        + " ".join(terms)
+        + f"`, where precision(e) = 1/(1 + (e/σ)²) with σ = precision_scale [{scale}], "
+        "[success] is 1 while both errors are below the success thresholds, and a_trim is what "
+        "the baseline commands on the target, moving with it (`inertial_gym.envs.tracking`). "
+        "Every term but the penalties is positive, so crashing early is a bad bargain. v0's "
+        "weights (`REWARD_WEIGHTS[0]`) are linear penalties only and count the effort from 0.",
         "tail": _tail(env, settings),
     }
 

@@ -14,13 +14,36 @@ from inertial_gym.envs.targets import TargetSample
 from inertial_gym.models import so3
 from inertial_gym.models.frames import RigidState
 
-DEFAULT_REWARD_WEIGHTS = {
-    "alive": 1.0,
-    "position": 0.2,
-    "attitude": 0.1,
-    "rate": 0.01,
-    "action": 0.01,
+REWARD_WEIGHTS: dict[int, dict[str, float]] = {
+    0: {
+        "alive": 1.0,
+        "position": 0.2,
+        "attitude": 0.1,
+        "rate": 0.01,
+        "action": 0.01,
+        "position_precision": 0.0,
+        "attitude_precision": 0.0,
+        "success": 0.0,
+        "precision_scale": 0.2,
+    },
+    1: {
+        "alive": 1.0,
+        "position": 0.05,
+        "attitude": 0.05,
+        "rate": 0.01,
+        "action": 0.02,
+        "position_precision": 1.0,
+        "attitude_precision": 1.0,
+        "success": 1.0,
+        "precision_scale": 0.2,
+    },
 }
+"""The default `reward_weights` of each env version (see `tracking` for the formula). v0: a
+linear penalty of the errors; the effort counted from a = 0. v1 adds precision terms that keep
+a gradient close to the target, a bonus while the task's success criteria hold, and counts the
+effort from the trim action (what the baseline commands on the target)."""
+LATEST_VERSION = max(REWARD_WEIGHTS)
+DEFAULT_REWARD_WEIGHTS = REWARD_WEIGHTS[LATEST_VERSION]
 
 
 INFO_KEYS = (
@@ -55,18 +78,35 @@ def _rotate(R: np.ndarray, v: np.ndarray) -> np.ndarray:
     return R @ v if v.ndim == 1 else so3.rotate(R, v)
 
 
+def precision(error: Any, scale: Any) -> Any:
+    """1 / (1 + (error/scale)²): 1 on the target, 1/2 at `scale`, with a slope that stays large
+    close to the target (−2/scale per unit of error/scale at error = scale/√3), unlike a linear
+    penalty's constant one."""
+    x = error / scale
+    return 1.0 / (1.0 + x * x)
+
+
 def tracking(
     s: RigidState,
     sample: TargetSample,
     action: np.ndarray,
     weights: dict[str, Any],
+    trim: np.ndarray | None = None,
+    limits: tuple[Any, Any] = (0.1, 0.1),
 ) -> tuple[np.ndarray, Any, Any, Any]:
     """The observation, reward and errors of one world (arrays without a world axis: the single
     env) or of n worlds (a leading axis n: the batched env); one definition for both.
 
     Returns the observation ((OBSERVATION_DIM,) or (n, OBSERVATION_DIM)), the reward, and the
     position (m) and attitude (rad, geodesic) errors (floats, or (n,) arrays). `weights`: the
-    reward weights, floats or (n,) arrays.
+    reward weights, floats or (n,) arrays; `trim`: the action the effort is counted from (None:
+    a = 0); `limits`: the success thresholds (m, rad) of the success bonus.
+
+    The reward, with e_p = ‖p_d − p‖, e_a = ‖Log(R_d Rᵀ)‖ and σ = precision_scale:
+
+        alive − position·e_p − attitude·e_a + position_precision·precision(e_p, σ)
+        + attitude_precision·precision(e_a, σ) + success·[e_p < limits[0] and e_a < limits[1]]
+        − rate·‖ω_r‖² − action·‖a − trim‖²
     """
     Rt = _transpose(s.R)
     att_world = so3.log(sample.R @ Rt)  # ||Log(R_d R^T)||: the geodesic distance R -> R_d
@@ -86,14 +126,28 @@ def tracking(
         )
     )
     position_error, attitude_error = _norm(pos_world), _norm(att_world)
+    effort = action if trim is None else action - trim
+    scale = weights["precision_scale"]
     reward = (
         weights["alive"]
         - weights["position"] * position_error
         - weights["attitude"] * attitude_error
+        + weights["position_precision"] * precision(position_error, scale)
+        + weights["attitude_precision"] * precision(attitude_error, scale)
+        + weights["success"] * is_success(position_error, attitude_error, *limits)
         - weights["rate"] * _squared_norm(s.omega_r)
-        - weights["action"] * _squared_norm(action)
+        - weights["action"] * _squared_norm(effort)
     )
     return obs, reward, position_error, attitude_error
+
+
+def on_target(sample: TargetSample) -> RigidState:
+    """The state that sits on the target and moves with it (body velocities R_dᵀ p_d', R_dᵀ ω_d):
+    where the trim action is read (`InertialEnv._trim_actions`)."""
+    target_Rt = _transpose(sample.R)
+    return RigidState(
+        sample.p, sample.R, _rotate(target_Rt, sample.dp), _rotate(target_Rt, sample.omega)
+    )
 
 
 def sane_state(qpos: np.ndarray, qvel: np.ndarray, max_speed: float) -> Any:

@@ -147,6 +147,7 @@ class InertialVectorEnv(VectorEnv):
         mujoco.mj_resetData(model, sampler.data)
         self._reset_state = get_state(model, sampler.data)
         self._plant_arrays = np.ones((n, len(sampler.mismatch_keys)))
+        self._trims = np.zeros((n, model.nu))  # each world's trim action (`_trim_actions`)
         self._needs_reset = np.zeros(n, dtype=bool)
         self._world_index = np.arange(n)
         self._weights = {key: np.full(n, w) for key, w in sampler.reward_weights.items()}
@@ -338,6 +339,8 @@ class InertialVectorEnv(VectorEnv):
             sample,
             action,
             {key: w[sel] for key, w in self._weights.items()},
+            self._trims[sel],
+            (self._limits["success_position_m"][sel], self._limits["success_attitude_rad"][sel]),
         )
         errors = np.stack(errors, axis=-1)
         crashed = sampler._crashed_state(qpos, qvel, sensordata)
@@ -437,15 +440,26 @@ class InertialVectorEnv(VectorEnv):
             plants.append(plant)
         qpos, qvel = sampler._start_qpos_qvel(stack_states(starts))
         self._steps[worlds] = 0
-        sample = sampler._target_for_state(unpack_samples(self._target_rows(worlds)), qpos, qvel)
+        first = unpack_samples(self._target_rows(worlds))
+        self._trims[worlds] = sampler._trim_actions(first)
+        sample = sampler._target_for_state(first, qpos, qvel)
         state = np.repeat(self._reset_state[None], len(worlds), axis=0)
         state[:, self._slices["qpos"]] = qpos
         state[:, self._slices["qvel"]] = qvel
         self._state[worlds] = state
         weights = {key: w[worlds] for key, w in self._weights.items()}
         no_action = np.zeros((len(worlds), *self.single_action_space.shape))
+        limits = (
+            self._limits["success_position_m"][worlds],
+            self._limits["success_attitude_rad"][worlds],
+        )
         obs, _, *errors = tracking(
-            state_from_mujoco(qpos[:, :7], qvel[:, :6]), sample, no_action, weights
+            state_from_mujoco(qpos[:, :7], qvel[:, :6]),
+            sample,
+            no_action,
+            weights,
+            self._trims[worlds],
+            limits,
         )
         self._obs[worlds] = obs
         self._errors[worlds] = np.stack(errors, axis=-1)
@@ -513,6 +527,7 @@ class InertialVectorEnv(VectorEnv):
         self._obs[i] = sampler._last_obs
         self._errors[i] = sampler._errors
         self._steps[i] = sampler._steps
+        self._trims[i] = sampler._trim
         self._task_rng_states[i] = sampler._task_rng_state
         self._set_track(i, sampler._track)
         self._set_world_plant(i, sampler.plant)
@@ -529,6 +544,7 @@ class InertialVectorEnv(VectorEnv):
         sampler._track = self._tracks[i]
         sampler._target = None if sampler._track is None else sampler._track.target
         sampler._steps = int(self._steps[i])
+        sampler._trim = self._trims[i].copy()
         sampler._errors = tuple(self._errors[i].tolist())
         sampler._last_obs = self._obs[i].copy()
         sampler.reward_weights = self.get_world_attr("reward_weights", [i])[0]

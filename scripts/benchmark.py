@@ -1,7 +1,7 @@
 """Time each env against its raw MuJoCo physics and its baseline controller.
 
     python scripts/benchmark.py                          # every env, about 5 s each
-    python scripts/benchmark.py --env inertial_gym/Quadrotor-v0 --seconds 5 --repeats 10
+    python scripts/benchmark.py --env inertial_gym/Quadrotor-v1 --seconds 5 --repeats 10
 
 Per env: steps/s of the `gym.make` env (wrappers and TimeLimit included, resets counted) and of
 the unwrapped env, both on random actions; steps/s of `frame_skip` raw `mujoco.mj_step` calls on
@@ -23,7 +23,7 @@ import gymnasium as gym
 import mujoco
 import numpy as np
 
-from inertial_gym.envs import ENV_IDS
+from inertial_gym.envs import ALL_ENV_IDS
 from inertial_gym.evaluation import env_ids, make_env, markdown_table
 from inertial_gym.policies import Policy, load_policy
 
@@ -178,7 +178,7 @@ HEADERS = [
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     parser = common.script_parser(__doc__)
     parser.add_argument(
-        "--env", default="all", choices=[*ENV_IDS, "all"], help="env id (default: all)"
+        "--env", default="all", choices=[*ALL_ENV_IDS, "all"], help="env id (default: all)"
     )
     common.add_timing_arguments(parser, 1.0, 5, "time per figure per env (the best run kept)")
     parser.add_argument(

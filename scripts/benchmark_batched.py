@@ -1,7 +1,7 @@
 """Steps per second of the native batched envs against the physics alone and the single env.
 
     python scripts/benchmark_batched.py                         # every env, N = 1 16 256 1024
-    python scripts/benchmark_batched.py --env inertial_gym/Quadrotor-v0 --num-envs 1024 4096
+    python scripts/benchmark_batched.py --env inertial_gym/Quadrotor-v1 --num-envs 1024 4096
     python scripts/benchmark_batched.py --backend warp --num-envs 1024 4096 8192   # on a GPU
 
 Per env and N: env steps per second (all worlds together) of
@@ -32,7 +32,7 @@ import numpy as np
 from mujoco import rollout
 
 from inertial_gym.controllers import make_baseline
-from inertial_gym.envs import ENV_IDS
+from inertial_gym.envs import ALL_ENV_IDS
 from inertial_gym.envs.physics import CTRL
 from inertial_gym.envs.vector import BACKENDS
 from inertial_gym.evaluation import env_ids, make_env, markdown_table
@@ -213,7 +213,7 @@ HEADERS = [
 
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     parser = common.script_parser(__doc__)
-    parser.add_argument("--env", default="all", choices=[*ENV_IDS, "all"])
+    parser.add_argument("--env", default="all", choices=[*ALL_ENV_IDS, "all"])
     parser.add_argument("--num-envs", type=int, nargs="+", default=[1, 16, 256, 1024])
     parser.add_argument("--backend", default="cpu", choices=BACKENDS)
     parser.add_argument(

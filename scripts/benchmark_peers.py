@@ -38,7 +38,7 @@ from typing import IO, Any, Protocol
 import gymnasium as gym
 import numpy as np
 
-OUR_ENV_ID = "inertial_gym/Quadrotor-v0"
+OUR_ENV_ID = "inertial_gym/Quadrotor-v1"
 PEER_ENV_ID = "PyFlyt/QuadX-Hover-v4"
 PEER_VENV = Path("/tmp/pyflyt-venv")
 PEER_PYTHON_VARIABLE = "INERTIAL_GYM_PEER_PYTHON"

@@ -1,6 +1,6 @@
 """What per-world plants cost in the batched env: memory and reset time, nominal against drawn.
 
-    python3 scripts/benchmark_resets.py --env inertial_gym/Quadrotor-v0 --num-envs 256 4096
+    python3 scripts/benchmark_resets.py --env inertial_gym/Quadrotor-v1 --num-envs 256 4096
 
 Each row is measured in a fresh process: the growth of its resident memory (VmRSS) from before
 `gym.make_vec` to after two full resets and one step, and the time of the second full reset per
@@ -53,7 +53,7 @@ def measure(env_id: str, num_envs: int, mismatch: dict | None) -> dict[str, floa
 
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--env", default="inertial_gym/Quadrotor-v0")
+    parser.add_argument("--env", default="inertial_gym/Quadrotor-v1")
     parser.add_argument("--num-envs", type=int, nargs="+", default=[256])
     args = parser.parse_args(argv)
     print("| env | N | plants | memory growth (MB) | per world (KB) | reset per world (µs) |")

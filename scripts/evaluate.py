@@ -1,7 +1,7 @@
 """Compare the book's baseline, a trained RL policy and a residual RL policy on the same episodes.
 
     python scripts/evaluate.py                                # every env, results/policies, 10 ep.
-    python scripts/evaluate.py --env inertial_gym/Quadrotor-v0 --episodes 20 --video
+    python scripts/evaluate.py --env inertial_gym/Quadrotor-v1 --episodes 20 --video
     python scripts/evaluate.py --plants nominal heavy --out /tmp/eval
 
 Each policy runs on the same seeds (the same tasks and start states) on each plant: the nominal
@@ -31,13 +31,13 @@ from typing import Any
 import common  # first: it picks MUJOCO_GL and checks EGL
 
 from inertial_gym.comparison import PLANTS, compare
-from inertial_gym.envs import ENV_IDS
+from inertial_gym.envs import ALL_ENV_IDS
 from inertial_gym.evaluation import env_ids
 
 
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     parser = common.script_parser(__doc__)
-    parser.add_argument("--env", default="all", choices=[*ENV_IDS, "all"])
+    parser.add_argument("--env", default="all", choices=[*ALL_ENV_IDS, "all"])
     parser.add_argument("--episodes", type=int, default=10, help="per policy and plant")
     parser.add_argument("--seed", type=int, default=1000, help="first seed (default: 1000)")
     parser.add_argument(

@@ -15,18 +15,21 @@ from pathlib import Path
 
 import common  # first: it picks MUJOCO_GL and checks EGL
 
-from inertial_gym.envs import ENV_IDS
+from inertial_gym.envs import ALL_ENV_IDS
 from inertial_gym.evaluation import make_env, run_episode
 from inertial_gym.policies import env_name, load_policy, policy_label
 from inertial_gym.rendering import VideoRecorder, check_video_size
 
-DEFAULT_ENV = "inertial_gym/Quadrotor-v0"
+DEFAULT_ENV = "inertial_gym/Quadrotor-v1"
 
 
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     parser = common.script_parser(__doc__)
     parser.add_argument(
-        "--env", default=DEFAULT_ENV, choices=list(ENV_IDS), help="env id (default: %(default)s)"
+        "--env",
+        default=DEFAULT_ENV,
+        choices=list(ALL_ENV_IDS),
+        help="env id (default: %(default)s)",
     )
     parser.add_argument(
         "--policy",

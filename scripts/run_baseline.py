@@ -20,7 +20,7 @@ import common  # first: it picks MUJOCO_GL and checks EGL
 import gymnasium as gym
 from tqdm import tqdm
 
-from inertial_gym.envs import ENV_IDS
+from inertial_gym.envs import ALL_ENV_IDS, ENV_IDS
 from inertial_gym.evaluation import (
     env_ids,
     episodes_table,
@@ -32,7 +32,7 @@ from inertial_gym.evaluation import (
 from inertial_gym.policies import Policy, env_name, load_policy, policy_label
 from inertial_gym.rendering import VideoRecorder
 
-DEFAULT_ENV = "inertial_gym/Quadrotor-v0"
+DEFAULT_ENV = "inertial_gym/Quadrotor-v1"
 DEFAULT_VIDEO = "out/{env}_{policy}.mp4"
 DEFAULT_VIDEO_FPS = 25
 
@@ -42,7 +42,7 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     parser.add_argument(
         "--env",
         default=DEFAULT_ENV,
-        choices=[*ENV_IDS, "all"],
+        choices=[*ALL_ENV_IDS, "all"],
         help="env id, or all (default: %(default)s)",
     )
     parser.add_argument("--episodes", type=int, default=5, help="episodes per env (default: 5)")

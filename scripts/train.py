@@ -1,10 +1,10 @@
 """Train a stable-baselines3 policy on an inertial_gym env, plain or residual on the baseline.
 
-    python scripts/train.py --env inertial_gym/Quadrotor-v0               # PPO, the YAML budget
-    python scripts/train.py --env inertial_gym/Quadrotor-v0 --residual    # correct the baseline
+    python scripts/train.py --env inertial_gym/Quadrotor-v1               # PPO, the YAML budget
+    python scripts/train.py --env inertial_gym/Quadrotor-v1 --residual    # correct the baseline
     python scripts/train.py --env inertial_gym/Torpedo-v0 --algo SAC --timesteps 200000
-    python scripts/train.py --env inertial_gym/Quadrotor-v0 --set learning_rate=1e-4 n_envs=4
-    python scripts/train.py --env inertial_gym/Quadrotor-v0 --resume      # go on from a checkpoint
+    python scripts/train.py --env inertial_gym/Quadrotor-v1 --set learning_rate=1e-4 n_envs=4
+    python scripts/train.py --env inertial_gym/Quadrotor-v1 --resume      # go on from a checkpoint
 
 A command line over `inertial_gym.training.train` (its docstring tells what a run writes).
 Hyperparameters: the RL Zoo files in inertial_gym/hyperparams/ (scripts/hyperparams.yml is the
@@ -21,12 +21,12 @@ import common  # first: it picks MUJOCO_GL and checks EGL
 import yaml
 
 from inertial_gym import training
-from inertial_gym.envs import ENV_IDS
+from inertial_gym.envs import ALL_ENV_IDS
 
 
 def parse_args(argv: list[str] | None = None):
     parser = common.script_parser(__doc__)
-    parser.add_argument("--env", default="inertial_gym/Quadrotor-v0", choices=list(ENV_IDS))
+    parser.add_argument("--env", default="inertial_gym/Quadrotor-v1", choices=list(ALL_ENV_IDS))
     parser.add_argument("--algo", default="PPO", choices=training.ALGORITHMS)
     parser.add_argument(
         "--residual", action="store_true", help="learn a bounded correction to the baseline"

@@ -46,7 +46,7 @@ def test_without_peer_prints_our_rows_and_how_to_make_the_peer() -> None:
     )
     assert result.returncode == 0, result.stderr
     out = result.stdout
-    rows = [line for line in out.splitlines() if line.startswith("| inertial_gym/Quadrotor-v0")]
+    rows = [line for line in out.splitlines() if line.startswith("| inertial_gym/Quadrotor-v1")]
     assert len(rows) == 2 and "× 4 (make_vec)" in rows[1]
     cells = [c.strip() for c in rows[0].strip("|").split("|")]
     assert cells[2] == "0.02" and cells[3] == "100"  # agent step (s), physics (Hz)

@@ -73,6 +73,7 @@ ARGUMENT_VALUES = {
         st.dictionaries(st.sampled_from([*MISMATCH_KEYS, "bogus"]), factors, max_size=2),
         st.sampled_from([1.2, "mass", [1.2]]),
     ),
+    "version": st.sampled_from([None, 0, 1, 2, -1, True, 1.0, "1"]),
 }
 # a KeyError here: a new common argument needs its strategy (render_mode="human" needs a display)
 CONSTRUCTOR_ARGUMENTS = {

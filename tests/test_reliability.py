@@ -39,7 +39,7 @@ def test_per_world_plants_cost_what_differs():
     nominal env's own growth of about 20 MB)."""
     before = _rss_mb()
     envs = gym.make_vec(
-        "inertial_gym/Quadrotor-v0", num_envs=256, mismatch={"mass": (0.8, 1.2)}, **VEC
+        "inertial_gym/Quadrotor-v1", num_envs=256, mismatch={"mass": (0.8, 1.2)}, **VEC
     )
     envs.reset(seed=0)
     envs.reset(seed=1)
@@ -86,7 +86,7 @@ def _step_in_child(envs, actions, queue):
 def test_forked_child_steps_as_its_parent():
     """After the thread pool ran, a forked child steps (within 60 s, not a hang) and its step
     is the parent's own next step, bit for bit."""
-    envs = gym.make_vec("inertial_gym/Quadrotor-v0", num_envs=64, mismatch={"mass": 1.1}, **VEC)
+    envs = gym.make_vec("inertial_gym/Quadrotor-v1", num_envs=64, mismatch={"mass": 1.1}, **VEC)
     envs.reset(seed=0)
     actions = np.full((64, 4), 0.1)
     envs.step(actions)
@@ -114,7 +114,7 @@ def test_sb3_adapter_answers_per_world_as_a_dummy_vec_env():
     from inertial_gym.envs.sb3 import make_sb3_vec_env
 
     kw = {"mismatch": {"mass": (0.5, 1.5)}}
-    ours = make_sb3_vec_env("inertial_gym/Quadrotor-v0", 4, max_episode_steps=None, **kw)
+    ours = make_sb3_vec_env("inertial_gym/Quadrotor-v1", 4, max_episode_steps=None, **kw)
     dummy = DummyVecEnv([lambda: QuadrotorEnv(**kw)] * 4)
     for venv in (ours, dummy):
         venv.seed(0)
@@ -192,7 +192,7 @@ def test_copy_in_mid_episode_carries_the_episode_over(env_id, how):
 
 
 def test_step_before_reset_is_gymnasiums_error():
-    raw = gym.make("inertial_gym/Quadrotor-v0").unwrapped
+    raw = gym.make("inertial_gym/Quadrotor-v1").unwrapped
     with pytest.raises(ResetNeeded):
         raw.step(np.zeros(4))
     clone = copy.deepcopy(raw)  # a copy before any reset needs one too
@@ -228,7 +228,7 @@ BAD_ARGUMENTS = [
 @pytest.mark.parametrize("env_id", IDS)
 def test_bad_arguments_fail_at_construction(env_id):
     for kwargs, error, name in BAD_ARGUMENTS:
-        if "start_offset_m" in kwargs and env_id.endswith("Parallelepiped-v0"):
+        if "start_offset_m" in kwargs and "Parallelepiped-v" in env_id:
             continue  # the free box has no start offset
         with pytest.raises(error, match=name):
             gym.make(env_id, **kwargs)
@@ -249,7 +249,7 @@ def test_complex_actions_are_rejected_without_a_cast(env_id):
 
 @pytest.mark.parametrize("seed", [[5, 6, -1], [5, 6], [5, "6", 7], [5, True, 7], -3, 2.5], ids=repr)
 def test_bad_batched_seeds_change_no_world(seed):
-    envs = gym.make_vec("inertial_gym/Quadrotor-v0", num_envs=3, **VEC)
+    envs = gym.make_vec("inertial_gym/Quadrotor-v1", num_envs=3, **VEC)
     envs.reset(seed=0)
     state = envs.unwrapped._state.copy()
     with pytest.raises((ValueError, TypeError), match="seed"):

@@ -24,7 +24,7 @@ from inertial_gym import evaluation, policies
 
 ROOT = Path(__file__).resolve().parents[1]
 SCRIPTS = ROOT / "scripts"
-ENV_ID = "inertial_gym/Quadrotor-v0"
+ENV_ID = "inertial_gym/Quadrotor-v1"
 SUMMARY_LABELS = ("return", "final pos. err. (m)", "mean att. err. (rad)", "success", "steps")
 
 
@@ -133,7 +133,7 @@ def test_benchmark_batched_prints_its_table() -> None:
 
 def test_benchmark_resets_prints_nominal_and_drawn_plants() -> None:
     result = run_script("benchmark_resets.py", "--num-envs", "4")
-    rows = [line.split("|") for line in result.stdout.splitlines() if "| Quadrotor-v0 |" in line]
+    rows = [line.split("|") for line in result.stdout.splitlines() if "| Quadrotor-v1 |" in line]
     assert [row[3].strip() for row in rows] == ["nominal", "drawn"]
     for row in rows:
         assert float(row[6].strip().replace(",", "")) > 0  # µs per world reset

@@ -246,11 +246,13 @@ def test_committed_policies_reproduce_the_committed_metrics(policy, plant):
 
 
 def test_results_cover_every_env_and_policy():
+    """Every vehicle has results for the baseline, plain RL and residual RL (the committed
+    results may be of an older version of its env: their ids say which)."""
     records = json.loads((RESULTS / "metrics.json").read_text())
-    from inertial_gym.envs import ENV_IDS
+    from inertial_gym.envs import ENV_IDS, latest
 
     for env_id in ENV_IDS:
-        policies = {r["policy"] for r in records if r["env"] == env_id}
+        policies = {r["policy"] for r in records if latest(r["env"]) == env_id}
         assert policies == {"baseline", "rl", "residual"}, env_id
     for name in ("evaluation.md", "README.md"):
         assert (RESULTS / name).is_file()

@@ -45,6 +45,24 @@ inertial_gym/Torpedo-v0:
   <<: *default
   n_timesteps: !!float 6e5
 
+# v1: the reward of REWARD_WEIGHTS[1] (see the envs' Version History)
+inertial_gym/Quadrotor-v1:
+  <<: *default
+inertial_gym/Hexarotor-v1:
+  <<: *default
+  n_timesteps: !!float 8e5
+inertial_gym/Helicopter-v1:
+  <<: *default
+  n_timesteps: !!float 8e5
+inertial_gym/Parallelepiped-v1:
+  <<: *default
+inertial_gym/RollingDisk-v1:
+  <<: *default
+  n_timesteps: !!float 4e5
+inertial_gym/Torpedo-v1:
+  <<: *default
+  n_timesteps: !!float 6e5
+
 # With --residual the policy learns a correction of at most `residual_scale` per actuator on top
 # of the baseline; a small initial exploration noise keeps the first rollouts near the baseline.
 residual:

@@ -38,6 +38,24 @@ inertial_gym/Torpedo-v0:
   <<: *default
   n_timesteps: !!float 6e5
 
+# v1: the reward of REWARD_WEIGHTS[1] (see the envs' Version History)
+inertial_gym/Quadrotor-v1:
+  <<: *default
+inertial_gym/Hexarotor-v1:
+  <<: *default
+  n_timesteps: !!float 8e5
+inertial_gym/Helicopter-v1:
+  <<: *default
+  n_timesteps: !!float 8e5
+inertial_gym/Parallelepiped-v1:
+  <<: *default
+inertial_gym/RollingDisk-v1:
+  <<: *default
+  n_timesteps: !!float 4e5
+inertial_gym/Torpedo-v1:
+  <<: *default
+  n_timesteps: !!float 6e5
+
 residual:
   residual_scale: 0.2
   n_timesteps: !!float 3e5
