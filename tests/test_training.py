@@ -21,6 +21,7 @@ import yaml
 from inertial_gym import evaluation, policies, training
 from inertial_gym.controllers import make_baseline
 from inertial_gym.envs import ENV_IDS
+from inertial_gym.envs.sb3 import make_sb3_vec_env
 from inertial_gym.envs.wrappers import ResidualAction
 
 pytest.importorskip("stable_baselines3")
@@ -28,6 +29,10 @@ pytest.importorskip("stable_baselines3")
 ROOT = Path(__file__).resolve().parents[1]
 RESULTS = ROOT / "results"
 QUAD = "inertial_gym/Quadrotor-v0"
+LEARN_STEPS = 200_000
+"""The learnability test's budget (env steps)."""
+LEARNED_FRACTION = 0.75
+"""The learnability test's margin (see its docstring)."""
 
 
 def test_residual_wrapper_with_zero_correction_is_the_baseline():
@@ -306,3 +311,43 @@ def test_evaluate_writes_tables_plots_and_a_side_by_side_video(tmp_path):
     assert "RL skipped" in printed and f"written: {cli / 'evaluation.md'}" in printed
     baseline = [r for r in records if r["policy"] == "baseline" and r["plant_name"] == "nominal"]
     assert json.loads((cli / "metrics.json").read_text()) == baseline
+
+
+def test_ppo_learns_the_quadrotor_in_a_short_batched_run(tmp_path):
+    """CI's guard of learnability: PPO on 32 batched worlds of the latest quadrotor for a short
+    budget brings the vehicle much closer to its targets than the untrained policy does (the
+    same network before training, whose near-zero actions hover in place). A change that makes
+    the env unlearnable (a broken reward, scales, terminations) fails here.
+
+    Margin: over 16 evaluation episodes (seeds 30000-30015, disjoint from training's), the
+    trained policy's mean position error over the episode must be below LEARNED_FRACTION = 0.75
+    of the untrained one's. Measured ratios: 0.53 after 150k steps and 0.54 after 200k
+    (untrained 4.2-5.5 m); a policy that learnt nothing scores about 1. So 0.75 sits between
+    the two, with room for the run-to-run spread (results/README.md, "CI's learnability
+    test")."""
+    from stable_baselines3 import PPO
+
+    env_id = "inertial_gym/Quadrotor-v1"
+    overrides = {"n_timesteps": LEARN_STEPS, "n_envs": 32, "n_steps": 64, "batch_size": 512}
+    overrides["env_kwargs"] = {"mismatch": None}
+    run = training.train(
+        env_id,
+        overrides=overrides,
+        vec_env="batched",
+        out=tmp_path / "learn",
+        progress=False,
+        eval_freq=10**9,  # no evaluation during the run: the final model is scored below
+        checkpoint_freq=10**9,
+    )
+    seeds = list(range(30_000, 30_016))
+    trained = policies.load_policy(gym.make(env_id), str(run / "model.zip"))
+    untrained = policies.TrainedPolicy(
+        PPO("MlpPolicy", make_sb3_vec_env(env_id, 1), seed=0, device="cpu"),
+        normalizer=trained.normalizer,
+    )
+    scores = {}
+    for name, policy in (("trained", trained), ("untrained", untrained)):
+        records = evaluation.run_episodes_batched(env_id, policy, seeds)
+        scores[name] = np.mean([r["mean_position_error_m"] for r in records])
+    print(f"learnability: mean position error (m) {scores}")
+    assert scores["trained"] < LEARNED_FRACTION * scores["untrained"], scores
