@@ -32,12 +32,20 @@ import common  # first: it picks MUJOCO_GL and checks EGL
 
 from inertial_gym.comparison import PLANTS, compare
 from inertial_gym.envs import ALL_ENV_IDS
+from inertial_gym.envs.tracking import LATEST_VERSION
 from inertial_gym.evaluation import env_ids
 
 
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     parser = common.script_parser(__doc__)
     parser.add_argument("--env", default="all", choices=[*ALL_ENV_IDS, "all"])
+    parser.add_argument(
+        "--env-version",
+        type=int,
+        default=0,
+        help="with --env all: the envs' version (default 0, that of the committed policies and "
+        f"results; the latest is {LATEST_VERSION})",
+    )
     parser.add_argument("--episodes", type=int, default=10, help="per policy and plant")
     parser.add_argument("--seed", type=int, default=1000, help="first seed (default: 1000)")
     parser.add_argument(
@@ -60,7 +68,9 @@ def main(argv: list[str] | None = None) -> list[dict[str, Any]]:
     command = " ".join(["python scripts/evaluate.py", *(sys.argv[1:] if argv is None else argv)])
     try:
         result = compare(
-            env_ids(args.env),
+            [i.rpartition("-v")[0] + f"-v{args.env_version}" for i in env_ids(args.env)]
+            if args.env == "all"
+            else [args.env],
             [args.seed + i for i in range(args.episodes)],
             args.plants,
             args.policies,

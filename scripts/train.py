@@ -58,9 +58,9 @@ def parse_args(argv: list[str] | None = None):
     parser.add_argument(
         "--vec-env",
         choices=training.VEC_ENVS,
-        default="subprocess",
-        help="SB3's SubprocVecEnv (default) or DummyVecEnv of single envs, or the native "
-        "batched env (inertial_gym.envs.vector; best with many envs)",
+        default="batched",
+        help="the native batched env (default: inertial_gym.envs.vector, all worlds in one "
+        "process), or SB3's SubprocVecEnv or DummyVecEnv of single envs",
     )
     parser.add_argument(
         "--eval-freq", type=int, default=50_000, help="env steps between evaluations"

@@ -118,7 +118,7 @@ def test_short_training_plain_with_subprocesses(tmp_path):
     subprocess.run(
         [sys.executable, str(ROOT / "scripts" / "train.py"), "--timesteps", "2048"]
         + ["--n-envs", "2", "--out", str(out), "--no-progress", "--set", "n_steps=512"]
-        + ["--eval-freq", "1024", "--eval-episodes", "1"],
+        + ["--eval-freq", "1024", "--eval-episodes", "1", "--vec-env", "subprocess"],
         check=True,
         timeout=600,
     )

@@ -45,22 +45,31 @@ inertial_gym/Torpedo-v0:
   <<: *default
   n_timesteps: !!float 6e5
 
-# v1: the reward of REWARD_WEIGHTS[1] (see the envs' Version History)
+# v1: the reward of REWARD_WEIGHTS[1] (see the envs' Version History), trained on the native
+# batched env (scripts/train.py's default --vec-env batched): 64 worlds, 64 steps each per update
+# (about 7,000 env steps/s on 2 cores, results/README.md)
+default_v1: &default_v1
+  <<: *default
+  n_envs: 64
+  n_steps: 64
+  batch_size: 1024
+
 inertial_gym/Quadrotor-v1:
-  <<: *default
+  <<: *default_v1
+  n_timesteps: !!float 3e6
 inertial_gym/Hexarotor-v1:
-  <<: *default
+  <<: *default_v1
   n_timesteps: !!float 8e5
 inertial_gym/Helicopter-v1:
-  <<: *default
+  <<: *default_v1
   n_timesteps: !!float 8e5
 inertial_gym/Parallelepiped-v1:
-  <<: *default
+  <<: *default_v1
 inertial_gym/RollingDisk-v1:
-  <<: *default
+  <<: *default_v1
   n_timesteps: !!float 4e5
 inertial_gym/Torpedo-v1:
-  <<: *default
+  <<: *default_v1
   n_timesteps: !!float 6e5
 
 # With --residual the policy learns a correction of at most `residual_scale` per actuator on top
