@@ -31,8 +31,15 @@ VEHICLES: dict[str, VehicleSpec] = {
 }
 ENV_IDS: tuple[str, ...] = tuple(VEHICLES)
 """The latest version of each env."""
+
+
+def with_version(env_id: str, version: int) -> str:
+    """The id of `version` of the env `env_id` (of any version): "NAME-v1", 0 -> "NAME-v0"."""
+    return f"{env_id.rpartition('-v')[0]}-v{version}"
+
+
 ALL_ENV_IDS: tuple[str, ...] = tuple(
-    spec.env_id.rpartition("-v")[0] + f"-v{version}"
+    with_version(spec.env_id, version)
     for spec in VEHICLES.values()
     for version in range(spec.env.version + 1)
 )
@@ -41,7 +48,7 @@ results and policies stay reproducible)."""
 
 for _spec in VEHICLES.values():
     for _version in range(_spec.env.version + 1):
-        _id = _spec.env_id.rpartition("-v")[0] + f"-v{_version}"
+        _id = with_version(_spec.env_id, _version)
         if _id not in gym.registry:
             gym.register(
                 id=_id,
@@ -54,8 +61,15 @@ for _spec in VEHICLES.values():
 
 def latest(env_id: str) -> str:
     """The latest version's id of an env id of any version."""
-    name = env_id.rpartition("-v")[0]
-    return next(i for i in ENV_IDS if i.rpartition("-v")[0] == name)
+    return next(i for i in ENV_IDS if with_version(i, 0) == with_version(env_id, 0))
 
 
-__all__ = ["ALL_ENV_IDS", "ENV_IDS", "VEHICLES", "InertialEnv", "VehicleSpec", "latest"]
+__all__ = [
+    "ALL_ENV_IDS",
+    "ENV_IDS",
+    "VEHICLES",
+    "InertialEnv",
+    "VehicleSpec",
+    "latest",
+    "with_version",
+]

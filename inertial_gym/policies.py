@@ -181,7 +181,9 @@ def load_policy(env: gym.Env, spec: str) -> Policy:
 
         metadata = yaml.safe_load(policy_metadata_path(path).read_text()) or {}
         trained_on = metadata.get("env")
-        if trained_on and trained_on.rpartition("-v")[0] != env.spec.id.rpartition("-v")[0]:
+        from inertial_gym.envs import with_version
+
+        if trained_on and with_version(trained_on, 0) != with_version(env.spec.id, 0):
             # another version of the same env has the same spaces: its policy runs there
             raise ValueError(f"{path} was trained on {trained_on}, not on {env.spec.id}")
     normalizer = None

@@ -31,7 +31,7 @@ from typing import Any
 import common  # first: it picks MUJOCO_GL and checks EGL
 
 from inertial_gym.comparison import PLANTS, compare
-from inertial_gym.envs import ALL_ENV_IDS
+from inertial_gym.envs import ALL_ENV_IDS, with_version
 from inertial_gym.envs.tracking import LATEST_VERSION
 from inertial_gym.evaluation import env_ids
 
@@ -68,7 +68,7 @@ def main(argv: list[str] | None = None) -> list[dict[str, Any]]:
     command = " ".join(["python scripts/evaluate.py", *(sys.argv[1:] if argv is None else argv)])
     try:
         result = compare(
-            [i.rpartition("-v")[0] + f"-v{args.env_version}" for i in env_ids(args.env)]
+            [with_version(i, args.env_version) for i in env_ids(args.env)]
             if args.env == "all"
             else [args.env],
             [args.seed + i for i in range(args.episodes)],

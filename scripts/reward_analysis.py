@@ -59,12 +59,12 @@ from inertial_gym.controllers.base import (
     TrackingObservation,
     unpack_observation,
 )
-from inertial_gym.envs import ENV_IDS
+from inertial_gym.envs import ENV_IDS, with_version
 from inertial_gym.evaluation import episode_end, markdown_table
 from inertial_gym.policies import ZeroPolicy, env_name, load_policy
 from inertial_gym.rendering import pyplot
 
-V0_ENV_IDS = tuple(dict.fromkeys(env_id.rpartition("-v")[0] + "-v0" for env_id in ENV_IDS))
+V0_ENV_IDS = tuple(dict.fromkeys(with_version(env_id, 0) for env_id in ENV_IDS))
 """Each env's version 0 (ENV_IDS may hold later versions): the reward analysed here."""
 TERMS = ("alive", "position", "attitude", "rate", "action")
 """The v0 reward's terms, in the order of the formula; each is reported signed (alive > 0)."""
