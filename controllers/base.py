@@ -37,6 +37,12 @@ class TrackingObservation(NamedTuple):
 
 OBSERVATION_SIZES = (3, 9, 3, 3, 3, 3, 3, 3, 3)
 OBSERVATION_DIM = sum(OBSERVATION_SIZES)
+SCALED_ERRORS_DIM = 6
+"""From env v2 on, the observation ends with the position and attitude errors scaled to
+e/(‖e‖ + s) (`inertial_gym.envs.tracking.scaled_errors`), for learners; the baselines read the
+first OBSERVATION_DIM values only."""
+OBSERVATION_DIMS = (OBSERVATION_DIM, OBSERVATION_DIM + SCALED_ERRORS_DIM)
+"""The sizes of the envs' observations: v0 and v1's, v2's."""
 _ENDS = np.cumsum(OBSERVATION_SIZES).tolist()
 _SLICES = tuple(slice(a, b) for a, b in zip([0, *_ENDS[:-1]], _ENDS, strict=True))
 
@@ -48,10 +54,11 @@ def pack_observation(obs: TrackingObservation) -> np.ndarray:
 
 
 def unpack_observation(obs: np.ndarray) -> TrackingObservation:
-    """Split a (..., OBSERVATION_DIM) observation into its fields (views, R as (..., 3, 3))."""
+    """Split a (..., OBSERVATION_DIM) observation, or a v2 one (the scaled errors after it, left
+    out), into its fields (views, R as (..., 3, 3))."""
     obs = np.asarray(obs, dtype=float)
-    if obs.shape[-1] != OBSERVATION_DIM:
-        raise ValueError(f"expected observations of size {OBSERVATION_DIM}, got shape {obs.shape}")
+    if obs.shape[-1] not in OBSERVATION_DIMS:
+        raise ValueError(f"expected observations of size {OBSERVATION_DIMS}, got shape {obs.shape}")
     parts = [obs[..., part] for part in _SLICES]  # views; np.split costs ~10x more
     parts[1] = parts[1].reshape(obs.shape[:-1] + (3, 3))
     return TrackingObservation(*parts)

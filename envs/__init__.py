@@ -2,8 +2,8 @@
 
 import gymnasium as gym
 import inertial_gym.envs
-env = gym.make("inertial_gym/Quadrotor-v1")
-envs = gym.make_vec("inertial_gym/Quadrotor-v1", num_envs=1024,
+env = gym.make("inertial_gym/Quadrotor-v2")
+envs = gym.make_vec("inertial_gym/Quadrotor-v2", num_envs=1024,
                     vectorization_mode="vector_entry_point")  # native batched, see envs.vector
 
 `VEHICLES` holds each vehicle's declaration (`inertial_gym.envs.spec.VehicleSpec`), by env id:
@@ -64,8 +64,13 @@ def latest(env_id: str) -> str:
     return next(i for i in ENV_IDS if with_version(i, 0) == with_version(env_id, 0))
 
 
+DEFAULT_ENV_ID: str = latest("inertial_gym/Quadrotor-v0")
+"""The scripts' default env: the quadrotor's latest version."""
+
+
 __all__ = [
     "ALL_ENV_IDS",
+    "DEFAULT_ENV_ID",
     "ENV_IDS",
     "VEHICLES",
     "InertialEnv",

@@ -22,7 +22,7 @@ from gymnasium import spaces, utils
 from gymnasium.envs.mujoco.mujoco_env import MujocoEnv
 from gymnasium.error import ResetNeeded
 
-from inertial_gym.controllers.base import OBSERVATION_DIM
+from inertial_gym.controllers.base import OBSERVATION_DIMS
 from inertial_gym.envs.checks import (
     check_actions,
     check_display,
@@ -36,6 +36,7 @@ from inertial_gym.envs.docs import expand
 from inertial_gym.envs.physics import DIVERGENCE_WARNINGS, FULLPHYSICS, get_state
 from inertial_gym.envs.targets import TargetSample, TargetTrack
 from inertial_gym.envs.tracking import (
+    ERROR_SCALE,
     LATEST_VERSION,
     REWARD_WEIGHTS,
     is_success,
@@ -121,6 +122,11 @@ class InertialEnv(MujocoEnv, utils.EzPickle):
         "v1: the reward adds precision terms close to the target, a bonus while the success "
         "criteria hold, and counts the effort from the trim action (`REWARD_WEIGHTS[1]`); the "
         "task, the observation and the success criteria are v0's.",
+        "v2: half of each precision term is a broad kernel (`broad_scale`, 1 m or 1 rad), which "
+        "keeps pulling 0.3-1 m from the target, where v1's policies settled, and the position's "
+        "weighs twice the attitude's (`REWARD_WEIGHTS[2]`); the observation ends with the "
+        "position and attitude errors scaled to e/(‖e‖ + 0.1) (39 values); the task and the "
+        "success criteria are v1's.",
     )
     """The docstring's Version History."""
     actuator_gain_doc: ClassVar[str] = "every actuator's force or torque"
@@ -225,7 +231,10 @@ class InertialEnv(MujocoEnv, utils.EzPickle):
         self._prebuilt_model = model
         fps = int(np.round(1.0 / (model.opt.timestep * frame_skip)))
         self.metadata = {**type(self).metadata, "render_fps": fps}
-        observation_space = spaces.Box(-np.inf, np.inf, (OBSERVATION_DIM,), np.float64)
+        # from v2 on the observation ends with the scaled errors (`tracking`, `ERROR_SCALE`)
+        self._error_scale = ERROR_SCALE if self.task_version >= 2 else None
+        self.observation_dim = OBSERVATION_DIMS[self.task_version >= 2]
+        observation_space = spaces.Box(-np.inf, np.inf, (self.observation_dim,), np.float64)
         if camera_name is not None:
             if not isinstance(camera_name, str):
                 raise TypeError(
@@ -258,7 +267,7 @@ class InertialEnv(MujocoEnv, utils.EzPickle):
         except KeyError:  # nothing can touch the floor in this model
             self._contact_sensor = None
         self._episode_scenario = scenario
-        self._last_obs = np.zeros(OBSERVATION_DIM)
+        self._last_obs = np.zeros(self.observation_dim)
         self._errors = (0.0, 0.0)  # position (m) and attitude (rad) errors of the last observation
         body = self.model.body("vehicle").id
         self._nominal_plant = {
@@ -492,6 +501,7 @@ class InertialEnv(MujocoEnv, utils.EzPickle):
             self.reward_weights,
             self._trim,
             (self.success_position_m, self.success_attitude_rad),
+            self._error_scale,
         )
         self._errors = (position_error, attitude_error)
         self._show_target(sample)

@@ -95,8 +95,9 @@ def check_reward_weights(
         key: check_number(f"reward_weights[{key!r}]", value, low=-math.inf)
         for key, value in weights.items()
     }
-    if checked.get("precision_scale", 1.0) <= 0.0:
-        raise ValueError(f"reward_weights['precision_scale'] must be > 0, got {checked}")
+    for key in ("precision_scale", "broad_scale"):
+        if checked.get(key, 1.0) <= 0.0:
+            raise ValueError(f"reward_weights[{key!r}] must be > 0, got {checked[key]}")
     return {**defaults, **checked}
 
 

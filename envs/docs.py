@@ -15,12 +15,13 @@ import re
 import textwrap
 from typing import Any
 
-from inertial_gym.envs.tracking import DEFAULT_REWARD_WEIGHTS
+from inertial_gym.controllers.base import OBSERVATION_DIMS
+from inertial_gym.envs.tracking import DEFAULT_REWARD_WEIGHTS, ERROR_SCALE
 
 WIDTH = 100
 """The line length the expanded text is wrapped to, indentation included."""
 
-OBSERVATION_TABLE = """\
+OBSERVATION_TABLE = f"""\
 | Num   | Observation                                        | Unit   |
 |-------|----------------------------------------------------|--------|
 | 0-2   | position error in the body frame Rᵀ(p_d − p)       | m      |
@@ -31,7 +32,9 @@ OBSERVATION_TABLE = """\
 | 21-23 | target acceleration in the body frame Rᵀp̈_d        | m/s²   |
 | 24-26 | attitude error Rᵀ·Log(R_d Rᵀ) (§5.3, step 3)       | rad    |
 | 27-29 | target angular velocity R_dᵀω_d                    | rad/s  |
-| 30-32 | target angular acceleration R_dᵀω̇_d               | rad/s² |"""
+| 30-32 | target angular acceleration R_dᵀω̇_d               | rad/s² |
+| 33-35 | position error scaled, e/(‖e‖ + {ERROR_SCALE}) of 0-2 (v2)   | -      |
+| 36-38 | attitude error scaled, e/(‖e‖ + {ERROR_SCALE}) of 24-26 (v2) | -      |"""
 
 REWARD_TERMS = {
     "alive": "alive [{}]",
@@ -43,7 +46,8 @@ REWARD_TERMS = {
     "rate": "− rate [{}]·‖ω_r‖²",
     "action": "− action [{}]·‖a − a_trim‖²",
 }
-"""The reward's terms in `tracking`'s order; `precision_scale` σ enters precision(e)."""
+"""The reward's terms in `tracking`'s order; `precision_scale` σ and `broad_scale` σ_b enter
+precision(e)."""
 
 
 def _literal(value: Any) -> str:
@@ -120,6 +124,7 @@ def _sections(env: type, settings: dict[str, Any]) -> dict[str, str]:
     """The shared texts for `env`, with `settings` its constructor defaults."""
     terms = [REWARD_TERMS[key].format(DEFAULT_REWARD_WEIGHTS[key]) for key in REWARD_TERMS]
     scale = DEFAULT_REWARD_WEIGHTS["precision_scale"]
+    broad = DEFAULT_REWARD_WEIGHTS["broad_scale"]
     return {
         "arguments": _arguments(env, settings),
         "frames": "All observations are in the book's frames: world x north, y east, z **down**; "
@@ -127,17 +132,23 @@ def _sections(env: type, settings: dict[str, Any]) -> dict[str, str]:
         "is the map).",
         "bad_actions": "Values outside [-1, 1] are clipped; NaN/inf, complex values or a wrong "
         "shape raise `ValueError`/`TypeError` and leave the state as it was.",
-        "observation_space": "`Box(-inf, inf, (33,), float64)`, the pose-tracking layout shared "
-        "by every inertial_gym env (`inertial_gym.controllers.base.TrackingObservation`); R is "
-        "the world ← body rotation.\n\n" + OBSERVATION_TABLE,
+        "observation_space": f"`Box(-inf, inf, ({OBSERVATION_DIMS[-1]},), float64)`, the "
+        "pose-tracking layout shared by every inertial_gym env "
+        "(`inertial_gym.controllers.base.TrackingObservation`, then the scaled errors of "
+        "`inertial_gym.envs.tracking.scaled_errors`, which give a learner the centimetres that "
+        "its input normalisation hides in the raw errors); R is the world ← body rotation. v0 "
+        f"and v1 end at 32 (`Box(-inf, inf, ({OBSERVATION_DIMS[0]},), float64)`).\n\n"
+        + OBSERVATION_TABLE,
         "reward": "Per step, with the `reward_weights` (the latest version's defaults in "
         "brackets), e_p = ‖p_d − p‖ (m) and e_a = ‖Log(R_d Rᵀ)‖ (rad): `"
         + " ".join(terms)
-        + f"`, where precision(e) = 1/(1 + (e/σ)²) with σ = precision_scale [{scale}], "
+        + "`, where precision(e) = ½/(1 + (e/σ)²) + ½/(1 + (e/σ_b)²) with σ = precision_scale "
+        f"[{scale}] and σ_b = broad_scale [{broad}], "
         "[success] is 1 while both errors are below the success thresholds, and a_trim is what "
         "the baseline commands on the target, moving with it (`inertial_gym.envs.tracking`). "
         "Every term but the penalties is positive, so crashing early is a bad bargain. v0's "
-        "weights (`REWARD_WEIGHTS[0]`) are linear penalties only and count the effort from 0.",
+        "weights (`REWARD_WEIGHTS[0]`) are linear penalties only and count the effort from 0; "
+        "v1's have σ_b = σ (one kernel).",
         "tail": _tail(env, settings),
     }
 

@@ -127,6 +127,20 @@ class TorpedoEnv(InertialEnv):
         # where the vehicle's xfrc_applied starts in a CTRL | XFRC_APPLIED control vector
         self._xfrc_column = self.model.nu + 6 * int(self.model.body("vehicle").id)
 
+    versions = (
+        *InertialEnv.versions,
+        "Torpedo-v2 also ends an episode when the vehicle touches the seabed (`crashed`); v0 "
+        "and v1 let it slide along the seabed.",
+    )
+
+    def _crashed_state(
+        self, qpos: np.ndarray, qvel: np.ndarray, sensordata: np.ndarray
+    ) -> np.ndarray:
+        """Touching the seabed is a crash from v2 on; v0 and v1 never crash (kept as they were)."""
+        if self.task_version < 2:
+            return np.zeros(qpos.shape[:-1], dtype=bool)
+        return super()._crashed_state(qpos, qvel, sensordata)
+
     def _action_to_ctrl(self, action: np.ndarray) -> np.ndarray:
         """The physical inputs u = (u0, u1, u2, u3) of (23.2); `_step_mujoco_simulation` turns
         them into MuJoCo's controls, which depend on the state (fin lift ~ v|v|)."""

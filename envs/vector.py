@@ -341,6 +341,7 @@ class InertialVectorEnv(VectorEnv):
             {key: w[sel] for key, w in self._weights.items()},
             self._trims[sel],
             (self._limits["success_position_m"][sel], self._limits["success_attitude_rad"][sel]),
+            sampler._error_scale,
         )
         errors = np.stack(errors, axis=-1)
         crashed = sampler._crashed_state(qpos, qvel, sensordata)
@@ -460,6 +461,7 @@ class InertialVectorEnv(VectorEnv):
             weights,
             self._trims[worlds],
             limits,
+            sampler._error_scale,
         )
         self._obs[worlds] = obs
         self._errors[worlds] = np.stack(errors, axis=-1)

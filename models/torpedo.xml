@@ -48,8 +48,10 @@
   </default>
 
   <worldbody>
-    <!-- Seabed 16 m deep: the only thing the torpedo can touch (contact ends an episode). -->
-    <geom name="seabed" type="plane" pos="0 0 -16" size="200 200 0.1" material="seabed"/>
+    <!-- Seabed 16 m deep: the only thing the torpedo can touch, named `floor` for the crash test
+         (mjcf.vehicle_spec adds the `contacts` sensor on it); from Torpedo-v2 on, touching it
+         ends an episode. -->
+    <geom name="floor" type="plane" pos="0 0 -16" size="200 200 0.1" material="seabed"/>
     <!-- Water surface, depth 0: visual only (a plane collides with everything below it). -->
     <geom name="surface" class="visual" type="plane" size="200 200 0.1" material="surface"/>
 

@@ -1,7 +1,7 @@
 """Time each env against its raw MuJoCo physics and its baseline controller.
 
     python scripts/benchmark.py                          # every env, about 5 s each
-    python scripts/benchmark.py --env inertial_gym/Quadrotor-v1 --seconds 5 --repeats 10
+    python scripts/benchmark.py --env inertial_gym/Quadrotor-v2 --seconds 5 --repeats 10
 
 Per env: steps/s of the `gym.make` env (wrappers and TimeLimit included, resets counted) and of
 the unwrapped env, both on random actions; steps/s of `frame_skip` raw `mujoco.mj_step` calls on

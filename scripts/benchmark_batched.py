@@ -1,7 +1,7 @@
 """Steps per second of the native batched envs against the physics alone and the single env.
 
     python scripts/benchmark_batched.py                         # every env, N = 1 16 256 1024
-    python scripts/benchmark_batched.py --env inertial_gym/Quadrotor-v1 --num-envs 1024 4096
+    python scripts/benchmark_batched.py --env inertial_gym/Quadrotor-v2 --num-envs 1024 4096
     python scripts/benchmark_batched.py --backend warp --num-envs 1024 4096 8192   # on a GPU
 
 Per env and N: env steps per second (all worlds together) of

@@ -32,7 +32,7 @@ import gymnasium as gym
 import numpy as np
 
 from inertial_gym.controllers import make_baseline
-from inertial_gym.envs import ALL_ENV_IDS
+from inertial_gym.envs import ALL_ENV_IDS, DEFAULT_ENV_ID
 from inertial_gym.evaluation import markdown_table
 from inertial_gym.rendering import pyplot
 from inertial_gym.training import algo_kwargs, hyperparameters, make_envs
@@ -121,7 +121,7 @@ def run(kind: str, n_envs: int, args: argparse.Namespace, target: float) -> dict
 
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     parser = common.script_parser(__doc__)
-    parser.add_argument("--env", default="inertial_gym/Quadrotor-v1", choices=list(ALL_ENV_IDS))
+    parser.add_argument("--env", default=DEFAULT_ENV_ID, choices=list(ALL_ENV_IDS))
     parser.add_argument("--subprocess-envs", type=int, default=2)
     parser.add_argument("--batched-envs", type=int, default=32)
     parser.add_argument("--max-steps", type=int, default=500_000, help="per run")

@@ -1,7 +1,7 @@
 """Compare the book's baseline, a trained RL policy and a residual RL policy on the same episodes.
 
     python scripts/evaluate.py                                # every env, results/policies, 10 ep.
-    python scripts/evaluate.py --env inertial_gym/Quadrotor-v1 --episodes 20 --video
+    python scripts/evaluate.py --env inertial_gym/Quadrotor-v2 --episodes 20 --video
     python scripts/evaluate.py --plants nominal heavy --out /tmp/eval
 
 Each policy runs on the same seeds (the same tasks and start states) on each plant: the nominal

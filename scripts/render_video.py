@@ -15,12 +15,12 @@ from pathlib import Path
 
 import common  # first: it picks MUJOCO_GL and checks EGL
 
-from inertial_gym.envs import ALL_ENV_IDS
+from inertial_gym.envs import ALL_ENV_IDS, DEFAULT_ENV_ID
 from inertial_gym.evaluation import make_env, run_episode
 from inertial_gym.policies import env_name, load_policy, policy_label
 from inertial_gym.rendering import VideoRecorder, check_video_size
 
-DEFAULT_ENV = "inertial_gym/Quadrotor-v1"
+DEFAULT_ENV = DEFAULT_ENV_ID
 
 
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:

@@ -20,7 +20,7 @@ import common  # first: it picks MUJOCO_GL and checks EGL
 import gymnasium as gym
 from tqdm import tqdm
 
-from inertial_gym.envs import ALL_ENV_IDS, ENV_IDS
+from inertial_gym.envs import ALL_ENV_IDS, DEFAULT_ENV_ID, ENV_IDS
 from inertial_gym.evaluation import (
     env_ids,
     episodes_table,
@@ -32,7 +32,7 @@ from inertial_gym.evaluation import (
 from inertial_gym.policies import Policy, env_name, load_policy, policy_label
 from inertial_gym.rendering import VideoRecorder
 
-DEFAULT_ENV = "inertial_gym/Quadrotor-v1"
+DEFAULT_ENV = DEFAULT_ENV_ID
 DEFAULT_VIDEO = "out/{env}_{policy}.mp4"
 DEFAULT_VIDEO_FPS = 25
 

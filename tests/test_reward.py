@@ -1,4 +1,5 @@
-"""The reward of each env version (`inertial_gym.envs.tracking`): v0 kept as it was, v1's terms."""
+"""The reward and observation of each env version (`inertial_gym.envs.tracking`): v0 kept as it
+was, v1's terms, v2's broad precision kernel and scaled errors."""
 
 from __future__ import annotations
 
@@ -7,7 +8,8 @@ import numpy as np
 import pytest
 
 from inertial_gym.controllers import make_baseline
-from inertial_gym.envs import ALL_ENV_IDS, ENV_IDS
+from inertial_gym.controllers.base import OBSERVATION_DIMS
+from inertial_gym.envs import ALL_ENV_IDS, ENV_IDS, with_version
 from inertial_gym.envs.targets import TargetSample
 from inertial_gym.envs.tracking import REWARD_WEIGHTS, on_target, precision, tracking
 
@@ -55,8 +57,30 @@ def test_precision_keeps_a_slope_near_the_target():
     assert abs(slope[1]) > 50 * abs(slope[3])  # 0.1 m matters far more than 3 m
 
 
+def test_v2_precision_adds_a_broad_kernel():
+    """v2: precision(e) = ½/(1 + (e/σ)²) + ½/(1 + (e/σ_b)²). With σ_b = σ it is v1's one kernel
+    bit for bit (v1's weights have broad_scale = precision_scale, so v1's rewards are unchanged);
+    at 0.65 m, where v1's quadrotor policies settled, its slope is 1.8 times v1's, and it still
+    pulls at 3 m, where v1's kernel has gone flat."""
+    v1, v2 = REWARD_WEIGHTS[1], REWARD_WEIGHTS[2]
+    assert v1["broad_scale"] == v1["precision_scale"]
+    e = np.linspace(0.0, 5.0, 101)
+    sigma, broad = v2["precision_scale"], v2["broad_scale"]
+    assert np.array_equal(precision(e, sigma, sigma), precision(e, sigma))
+    expected = 0.5 / (1 + (e / sigma) ** 2) + 0.5 / (1 + (e / broad) ** 2)
+    np.testing.assert_allclose(precision(e, sigma, broad), expected, rtol=1e-15)
+    h = 1e-6
+
+    def slope(x, *scales):
+        return (precision(x + h, *scales) - precision(x - h, *scales)) / (2 * h)
+
+    assert abs(slope(0.65, sigma, broad)) > 1.5 * abs(slope(0.65, sigma))
+    assert abs(slope(3.0, sigma, broad)) > 5 * abs(slope(3.0, sigma))
+    assert precision(0.0, sigma, broad) == 1.0  # the same bonus on the target
+
+
 @pytest.mark.parametrize("env_id", ENV_IDS)
-def test_v1_on_target_with_the_trim_earns_every_bonus(env_id):
+def test_on_target_with_the_trim_earns_every_bonus(env_id):
     """A state on the target, moving with it, commanding the trim action: the reward is alive +
     both precisions (1 each) + the success bonus − the rate term, and the trim is the baseline's
     action there."""
@@ -81,7 +105,9 @@ def test_v1_on_target_with_the_trim_earns_every_bonus(env_id):
     _, reward_off, e_off, _ = tracking(off, sample, trim, w, trim, (0.1, 0.1))
     assert e_off == pytest.approx(0.15)
     assert reward - reward_off == pytest.approx(
-        w["success"] + w["position"] * 0.15 + w["position_precision"] * (1 - precision(0.15, 0.2)),
+        w["success"]
+        + w["position"] * 0.15
+        + w["position_precision"] * (1 - precision(0.15, w["precision_scale"], w["broad_scale"])),
         abs=1e-9,
     )
 
@@ -101,3 +127,22 @@ def test_v1_return_ranks_precision():
         done = terminated or truncated
     assert successes[-1] and np.mean(rewards[-100:]) > 3.5  # ~alive + 2 + success
     assert np.mean(rewards[-100:]) > np.mean(rewards[:25]) + 1.0
+
+
+@pytest.mark.parametrize("env_id", ENV_IDS)
+def test_v2_observation_ends_with_the_scaled_errors(env_id):
+    """v2's observation is v1's (the same task draw gives the same 33 values) followed by
+    e/(‖e‖ + 0.1) of the body-frame position and attitude errors; the baseline reads the first
+    33 only, so it acts the same on both."""
+    v2 = gym.make(env_id)
+    v1 = gym.make(with_version(env_id, 1))
+    assert v2.observation_space.shape == (OBSERVATION_DIMS[1],) == (39,)
+    assert v1.observation_space.shape == (OBSERVATION_DIMS[0],) == (33,)
+    obs, _ = v2.reset(seed=4)
+    old, _ = v1.reset(seed=4)
+    np.testing.assert_array_equal(obs[:33], old)
+    for error, scaled in ((obs[0:3], obs[33:36]), (obs[24:27], obs[36:39])):
+        np.testing.assert_allclose(scaled, error / (np.linalg.norm(error) + 0.1), rtol=1e-12)
+        assert np.linalg.norm(scaled) < 1.0
+    baseline = make_baseline(v2)
+    np.testing.assert_array_equal(baseline.act(obs), baseline.act(old))

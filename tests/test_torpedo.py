@@ -165,3 +165,24 @@ def test_baseline_default_task_more_seeds():
             obs, _, terminated, truncated, info = env.step(policy.predict(obs)[0])
             done = terminated or truncated
         assert truncated and not terminated and info["is_success"], (seed, info)
+
+
+@pytest.mark.parametrize("version", [1, 2])
+def test_touching_the_seabed_is_a_crash_from_v2_on(version):
+    """Torpedo-v2 ends an episode when the hull (radius 1 m) touches the seabed 16 m deep, in the
+    single env and in the batched env alike; v1 lets it slide along (kept as it was)."""
+    env_id = f"inertial_gym/Torpedo-v{version}"
+    env = gym.make(env_id)
+    env.reset(seed=0)
+    raw = env.unwrapped
+    raw.data.qpos[2] = -15.5  # MuJoCo's z up: the hull's axis 0.5 m above the seabed
+    mujoco.mj_forward(raw.model, raw.data)
+    *_, terminated, truncated, info = env.step(np.zeros(4, dtype=np.float32))
+    assert terminated == info["crashed"] == (version >= 2) and not truncated
+    envs = gym.make_vec(env_id, num_envs=2, vectorization_mode="vector_entry_point")
+    envs.reset(seed=[0, 1])
+    batched = envs.unwrapped
+    batched._state[0, batched._slices["qpos"].start + 2] = -15.5  # world 0 only
+    *_, terminated, _, info = envs.step(np.zeros((2, 4), dtype=np.float32))
+    assert list(info["crashed"]) == [version >= 2, False]
+    assert list(terminated) == [version >= 2, False]

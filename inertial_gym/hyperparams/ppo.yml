@@ -72,6 +72,28 @@ inertial_gym/Torpedo-v1:
   <<: *default_v1
   n_timesteps: !!float 6e5
 
+# v2: the reward of REWARD_WEIGHTS[2] (see the envs' Version History), on the batched env as
+# v1, with the learning rate decaying linearly to 0 (the RL Zoo's lin_ schedule): at a constant
+# rate the quadrotor's policies settled 0.12 m off (0 % success after 3M steps), with the decay
+# 100 % after 4M (results/README.md)
+default_v2: &default_v2
+  <<: *default_v1
+  n_timesteps: !!float 3e6
+  learning_rate: lin_3e-4
+
+inertial_gym/Quadrotor-v2:
+  <<: *default_v2
+inertial_gym/Hexarotor-v2:
+  <<: *default_v2
+inertial_gym/Helicopter-v2:
+  <<: *default_v2
+inertial_gym/Parallelepiped-v2:
+  <<: *default_v2
+inertial_gym/RollingDisk-v2:
+  <<: *default_v2
+inertial_gym/Torpedo-v2:
+  <<: *default_v2
+
 # With --residual the policy learns a correction of at most `residual_scale` per actuator on top
 # of the baseline; a small initial exploration noise keeps the first rollouts near the baseline.
 residual:

@@ -56,6 +56,24 @@ inertial_gym/Torpedo-v1:
   <<: *default
   n_timesteps: !!float 6e5
 
+# v2: the reward of REWARD_WEIGHTS[2] (see the envs' Version History)
+inertial_gym/Quadrotor-v2:
+  <<: *default
+inertial_gym/Hexarotor-v2:
+  <<: *default
+  n_timesteps: !!float 8e5
+inertial_gym/Helicopter-v2:
+  <<: *default
+  n_timesteps: !!float 8e5
+inertial_gym/Parallelepiped-v2:
+  <<: *default
+inertial_gym/RollingDisk-v2:
+  <<: *default
+  n_timesteps: !!float 4e5
+inertial_gym/Torpedo-v2:
+  <<: *default
+  n_timesteps: !!float 6e5
+
 residual:
   residual_scale: 0.2
   n_timesteps: !!float 3e5
