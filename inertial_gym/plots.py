@@ -115,3 +115,36 @@ def plot_bars(env_id: str, rows: list[dict[str, Any]], plants: Sequence[str], pa
     fig.tight_layout()
     fig.savefig(path, dpi=90)
     plt.close(fig)
+
+
+def plot_learning_curves(
+    title: str, curves: dict[str, Sequence[dict[str, Any]]], summary: dict[str, Any], path: Path
+) -> None:
+    """Success rate and return against env steps and against wall clock: each training run
+    (`curves`: label -> its curve) thin, the mean over runs thick with a ± std band
+    (`inertial_gym.learning.aggregate`)."""
+    plt = pyplot()
+    fig, axes = plt.subplots(2, 2, figsize=(12, 7), sharey="row")
+    for row, (key, label) in enumerate((("success", "success rate"), ("return", "return"))):
+        column = "success" if key == "success" else "return_mean"
+        for col, x_key in enumerate(("steps", "wall_s")):
+            ax = axes[row, col]
+            scale = 1e6 if x_key == "steps" else 60.0
+            for name, curve in curves.items():
+                x = [r[x_key] / scale for r in curve]
+                y = [r[column] or 0.0 for r in curve]
+                ax.plot(x, y, lw=0.8, alpha=0.5, label=name)
+            if summary.get("steps"):
+                x_mean = np.array(summary["steps"] if x_key == "steps" else summary["wall_s_mean"])
+                mean, std = np.array(summary[f"{key}_mean"]), np.array(summary[f"{key}_std"])
+                ax.plot(x_mean / scale, mean, color="k", lw=2, label="mean over seeds")
+                ax.fill_between(x_mean / scale, mean - std, mean + std, color="k", alpha=0.15)
+            ax.set_xlabel("env steps (millions)" if x_key == "steps" else "wall clock (min)")
+            ax.set_ylabel(label)
+            ax.grid(True, alpha=0.3)
+            if row == 0 and col == 0:
+                ax.legend(fontsize=8)
+    fig.suptitle(title)
+    fig.tight_layout()
+    fig.savefig(path, dpi=90)
+    plt.close(fig)

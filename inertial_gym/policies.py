@@ -73,6 +73,23 @@ class ZeroPolicy:
         return np.zeros(shape, dtype=self.action_space.dtype), state
 
 
+class RandomPolicy:
+    """Uniform random actions in the action space (SB3's predict face; a batch of observations
+    gets a batch of actions), from a generator that `seed` restarts."""
+
+    def __init__(self, action_space: gym.spaces.Box, seed: int = 0) -> None:
+        self.action_space = action_space
+        self.rng = np.random.default_rng(seed)
+
+    def seed(self, seed: int) -> None:
+        self.rng = np.random.default_rng(seed)
+
+    def predict(self, observation, state=None, episode_start=None, deterministic=True):
+        low, high = self.action_space.low, self.action_space.high
+        shape = np.shape(observation)[:-1] + self.action_space.shape
+        return self.rng.uniform(low, high, shape).astype(self.action_space.dtype), state
+
+
 def policy_stem(env_id: str, algo: str, residual: bool) -> str:
     """How train.py's run directories and results/policies name a trained policy:
     ENV_ALGO[_residual], e.g. "quadrotor_ppo_residual"."""
@@ -146,7 +163,8 @@ class TrainedPolicy:
 
 def load_policy(env: gym.Env, spec: str) -> Policy:
     """The env's baseline for spec "baseline", zero actions for "zero" (the passive dynamics,
-    e.g. the parallelepiped's flips), else the stable-baselines3 model saved at `spec`, with
+    e.g. the parallelepiped's flips), uniform random actions for "random" (`RandomPolicy`, the
+    floor of the normalised score), else the stable-baselines3 model saved at `spec`, with
     the VecNormalize statistics and the metadata that train.py saved next to it (a residual
     policy then adds its correction to the env's baseline), or that rl_zoo3 saved in its log
     folder (`find_vecnormalize`).
@@ -158,9 +176,13 @@ def load_policy(env: gym.Env, spec: str) -> Policy:
         return make_baseline(env)
     if spec == "zero":
         return ZeroPolicy(env.action_space)
+    if spec == "random":
+        return RandomPolicy(env.action_space)
     path = Path(spec)
     if not path.is_file():
-        raise ValueError(f"no policy file {path}: give 'baseline' or a stable-baselines3 .zip")
+        raise ValueError(
+            f"no policy file {path}: give 'baseline', 'zero', 'random' or a stable-baselines3 .zip"
+        )
     algorithm = sb3_algorithm(path)
     try:
         import stable_baselines3  # here: the baseline needs neither SB3 nor torch

@@ -11,6 +11,7 @@ every `checkpoint_freq` steps. The run directory (default runs/{env}_{algo}[_res
     model.zip, best_model.zip     the final and the best policy (SB3 zips)
     *.vecnormalize.pkl            the VecNormalize statistics of each (loaded with it)
     *.yml                         how it was trained (read by `inertial_gym.policies`)
+    curve.json                    each evaluation's steps, wall clock, return and success
     checkpoints/, eval/, monitor/, tensorboard/ (if tensorboard is installed)
 
 Every policy file loads with `inertial_gym.policies.load_policy`, which applies its
@@ -22,12 +23,14 @@ from __future__ import annotations
 
 import importlib.util
 import inspect
+import json
 import re
 import sys
 import time
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import yaml
 
 from inertial_gym.envs.wrappers import DEFAULT_RESIDUAL_SCALE, ResidualAction
@@ -38,6 +41,8 @@ ALGORITHMS = ("PPO", "SAC", "TD3")
 ZOO_KEYS = ("n_envs", "n_timesteps", "policy", "normalize", "env_kwargs")
 """The keys of an RL Zoo entry that are not keywords of the SB3 class."""
 VEC_ENVS = ("subprocess", "dummy", "batched")
+CURVE_FILE = "curve.json"
+"""A run's learning curve: one row per evaluation (`train`)."""
 
 
 # -- configuration --------------------------------------------------------------------------------
@@ -121,6 +126,33 @@ def algo_kwargs(config: dict[str, Any]) -> dict[str, Any]:
     return {k: v for k, v in config.items() if k not in (*ZOO_KEYS, "residual_scale")}
 
 
+class LinearSchedule:
+    """The RL Zoo's ``lin_<value>`` schedule: `value` × the progress remaining (1 at the start
+    of training, 0 at its end). A class, not a lambda, so that a saved model pickles it."""
+
+    def __init__(self, value: float) -> None:
+        self.value = value
+
+    def __call__(self, progress_remaining: float) -> float:
+        return progress_remaining * self.value
+
+    def __repr__(self) -> str:
+        return f"lin_{self.value:g}"
+
+
+def with_schedules(kwargs: dict[str, Any]) -> dict[str, Any]:
+    """The SB3 keywords with the RL Zoo's ``lin_<value>`` strings (learning_rate, clip_range)
+    as `LinearSchedule`s; a malformed one is a ValueError."""
+    resolved = dict(kwargs)
+    for key, value in kwargs.items():
+        if isinstance(value, str) and value.startswith("lin_"):
+            try:
+                resolved[key] = LinearSchedule(float(value.removeprefix("lin_")))
+            except ValueError:
+                raise ValueError(f"{key}: a schedule is lin_<number>, got {value!r}") from None
+    return resolved
+
+
 # -- training -------------------------------------------------------------------------------------
 def make_envs(
     env_id: str,
@@ -197,8 +229,8 @@ def train(
     vec_env: str = "subprocess",
     out: Path | None = None,
     resume: bool = False,
-    eval_freq: int = 50_000,
-    eval_episodes: int = 5,
+    eval_freq: int = 200_000,
+    eval_episodes: int = 20,
     checkpoint_freq: int = 100_000,
     progress: bool = True,
     torch_threads: int = 1,
@@ -231,9 +263,15 @@ def train(
     run_dir.mkdir(parents=True, exist_ok=True)
     n_envs = int(config["n_envs"])
     venv = make_envs(env_id, config, seed, n_envs, vec_env, run_dir / "monitor")
-    # SB3 syncs the normalisation through matching wrapper stacks: evaluate on the same kind
+    # SB3 syncs the normalisation through matching wrapper stacks: evaluate on the same kind;
+    # batched, one world per evaluation episode (they run at once)
+    batched = vec_env == "batched"
     eval_env = make_envs(
-        env_id, config, seed + 10_000, 1, "batched" if vec_env == "batched" else "dummy"
+        env_id,
+        config,
+        seed + 10_000,
+        int(eval_episodes) if batched else 1,
+        "batched" if batched else "dummy",
     )
     kwargs = algo_kwargs(config)
     if config.get("normalize", True):
@@ -274,6 +312,32 @@ def train(
             write_metadata(best, {**metadata, "trained_timesteps": int(self.model.num_timesteps)})
             return True
 
+    curve_path = run_dir / CURVE_FILE
+    curve = json.loads(curve_path.read_text()) if checkpoint and curve_path.exists() else []
+    curve = [row for row in curve if checkpoint is None or row["steps"] <= checkpoint[1]]
+    clock = {"start": time.perf_counter(), "before": curve[-1]["wall_s"] if curve else 0.0}
+
+    class LearningCurve(BaseCallback):
+        """After each evaluation: env steps, wall clock since the run began (evaluations and
+        earlier sessions of a resumed run included), return and success rate, into curve.json."""
+
+        def _on_step(self) -> bool:
+            evaluation = self.parent
+            returns = evaluation.evaluations_results[-1]
+            successes = evaluation._is_success_buffer
+            curve.append(
+                {
+                    "steps": int(self.model.num_timesteps),
+                    "wall_s": round(clock["before"] + time.perf_counter() - clock["start"], 2),
+                    "return_mean": float(np.mean(returns)),
+                    "return_std": float(np.std(returns)),
+                    "success": float(np.mean(successes)) if successes else None,
+                    "episodes": len(returns),
+                }
+            )
+            curve_path.write_text(json.dumps(curve, indent=1))
+            return True
+
     tensorboard = importlib.util.find_spec("tensorboard") is not None
     algo_class = getattr(stable_baselines3, algo)
     if checkpoint is not None:
@@ -287,7 +351,7 @@ def train(
             device="cpu",
             verbose=0,
             tensorboard_log=str(run_dir / "tensorboard") if tensorboard else None,
-            **kwargs,
+            **with_schedules(kwargs),
         )
     callbacks = CallbackList(
         [
@@ -299,6 +363,7 @@ def train(
                 log_path=str(run_dir / "eval"),
                 deterministic=True,
                 callback_on_new_best=SaveBestStatistics(),
+                callback_after_eval=LearningCurve(),
                 verbose=0,
             ),
             CheckpointCallback(

@@ -61,7 +61,7 @@ from inertial_gym.controllers.base import (
 )
 from inertial_gym.envs import ENV_IDS, with_version
 from inertial_gym.evaluation import episode_end, markdown_table
-from inertial_gym.policies import ZeroPolicy, env_name, load_policy
+from inertial_gym.policies import RandomPolicy, ZeroPolicy, env_name, load_policy
 from inertial_gym.rendering import pyplot
 
 V0_ENV_IDS = tuple(dict.fromkeys(with_version(env_id, 0) for env_id in ENV_IDS))
@@ -141,21 +141,6 @@ def reward_terms(
 
 
 # -- policies -------------------------------------------------------------------------------------
-class RandomPolicy:
-    """Uniform random actions in the action space (SB3's predict face), reseeded per episode."""
-
-    def __init__(self, action_space: gym.spaces.Box) -> None:
-        self.action_space = action_space
-        self.rng = np.random.default_rng(0)
-
-    def seed(self, seed: int) -> None:
-        self.rng = np.random.default_rng(seed)
-
-    def predict(self, observation, state=None, episode_start=None, deterministic=True):
-        low, high = self.action_space.low, self.action_space.high
-        return self.rng.uniform(low, high).astype(self.action_space.dtype), state
-
-
 def make_policies(
     env: gym.Env, names: Sequence[str], policy_dir: Path
 ) -> tuple[dict[str, tuple[Any, bool]], list[str]]:

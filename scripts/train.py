@@ -1,10 +1,10 @@
 """Train a stable-baselines3 policy on an inertial_gym env, plain or residual on the baseline.
 
-    python scripts/train.py --env inertial_gym/Quadrotor-v1               # PPO, the YAML budget
-    python scripts/train.py --env inertial_gym/Quadrotor-v1 --residual    # correct the baseline
+    python scripts/train.py --env inertial_gym/Quadrotor-v2               # PPO, the YAML budget
+    python scripts/train.py --env inertial_gym/Quadrotor-v2 --residual    # correct the baseline
     python scripts/train.py --env inertial_gym/Torpedo-v0 --algo SAC --timesteps 200000
-    python scripts/train.py --env inertial_gym/Quadrotor-v1 --set learning_rate=1e-4 n_envs=4
-    python scripts/train.py --env inertial_gym/Quadrotor-v1 --resume      # go on from a checkpoint
+    python scripts/train.py --env inertial_gym/Quadrotor-v2 --set learning_rate=1e-4 n_envs=4
+    python scripts/train.py --env inertial_gym/Quadrotor-v2 --resume      # go on from a checkpoint
 
 A command line over `inertial_gym.training.train` (its docstring tells what a run writes).
 Hyperparameters: the RL Zoo files in inertial_gym/hyperparams/ (scripts/hyperparams.yml is the
@@ -21,12 +21,12 @@ import common  # first: it picks MUJOCO_GL and checks EGL
 import yaml
 
 from inertial_gym import training
-from inertial_gym.envs import ALL_ENV_IDS
+from inertial_gym.envs import ALL_ENV_IDS, DEFAULT_ENV_ID
 
 
 def parse_args(argv: list[str] | None = None):
     parser = common.script_parser(__doc__)
-    parser.add_argument("--env", default="inertial_gym/Quadrotor-v1", choices=list(ALL_ENV_IDS))
+    parser.add_argument("--env", default=DEFAULT_ENV_ID, choices=list(ALL_ENV_IDS))
     parser.add_argument("--algo", default="PPO", choices=training.ALGORITHMS)
     parser.add_argument(
         "--residual", action="store_true", help="learn a bounded correction to the baseline"
@@ -63,9 +63,14 @@ def parse_args(argv: list[str] | None = None):
         "process), or SB3's SubprocVecEnv or DummyVecEnv of single envs",
     )
     parser.add_argument(
-        "--eval-freq", type=int, default=50_000, help="env steps between evaluations"
+        "--eval-freq", type=int, default=200_000, help="env steps between evaluations"
     )
-    parser.add_argument("--eval-episodes", type=int, default=5, help="episodes per evaluation")
+    parser.add_argument(
+        "--eval-episodes",
+        type=int,
+        default=20,
+        help="episodes per evaluation (the batched env runs them at once)",
+    )
     parser.add_argument(
         "--checkpoint-freq", type=int, default=100_000, help="env steps between checkpoints"
     )

@@ -20,7 +20,7 @@ import yaml
 
 from inertial_gym import evaluation, policies, training
 from inertial_gym.controllers import make_baseline
-from inertial_gym.envs import ENV_IDS
+from inertial_gym.envs import DEFAULT_ENV_ID, ENV_IDS
 from inertial_gym.envs.sb3 import make_sb3_vec_env
 from inertial_gym.envs.wrappers import ResidualAction
 
@@ -29,10 +29,11 @@ pytest.importorskip("stable_baselines3")
 ROOT = Path(__file__).resolve().parents[1]
 RESULTS = ROOT / "results"
 QUAD = "inertial_gym/Quadrotor-v0"
-LEARN_STEPS = 200_000
+LEARN_STEPS = 400_000
 """The learnability test's budget (env steps)."""
-LEARNED_FRACTION = 0.75
-"""The learnability test's margin (see its docstring)."""
+LEARNED_FRACTION = 0.8
+RETURN_FACTOR = 5.0
+"""The learnability test's margins (see its docstring)."""
 
 
 def test_residual_wrapper_with_zero_correction_is_the_baseline():
@@ -100,6 +101,20 @@ def test_config_layers_and_overrides():
             training.parse_override(bad)
     with pytest.raises(ValueError, match="mismatch"):
         training.parse_mismatch(["mass"])
+
+
+def test_rl_zoo_linear_schedules():
+    """``lin_<value>`` (the RL Zoo's syntax) becomes value × progress remaining; it pickles, as a
+    saved model needs; anything else passes through."""
+    import pickle
+
+    kwargs = training.with_schedules({"learning_rate": "lin_3e-4", "gamma": 0.99})
+    schedule = kwargs["learning_rate"]
+    assert kwargs["gamma"] == 0.99
+    assert schedule(1.0) == pytest.approx(3e-4) and schedule(0.25) == pytest.approx(7.5e-5)
+    assert pickle.loads(pickle.dumps(schedule))(0.5) == pytest.approx(1.5e-4)
+    with pytest.raises(ValueError, match="lin_<number>"):
+        training.with_schedules({"clip_range": "lin_fast"})
 
 
 @pytest.mark.parametrize("algo", training.ALGORITHMS)
@@ -170,10 +185,15 @@ def test_short_training_on_the_batched_env_residual(tmp_path):
         out=out,
         progress=False,
         eval_freq=1024,
-        eval_episodes=1,
+        eval_episodes=3,
     )
     meta = yaml.safe_load((out / "model.yml").read_text())
     assert meta["trained_timesteps"] == 2048 and meta["vec_env"] == "batched"
+    # the learning curve: an evaluation of 3 episodes (3 worlds at once) every 1024 steps
+    curve = json.loads((out / training.CURVE_FILE).read_text())
+    assert [row["steps"] for row in curve] == [1024, 2048]
+    assert all(row["episodes"] == 3 and 0.0 <= row["success"] <= 1.0 for row in curve)
+    assert 0.0 < curve[0]["wall_s"] < curve[1]["wall_s"]
     monitor = (out / "monitor" / "batched.monitor.csv").read_text().splitlines()
     assert len(monitor) >= 2  # the header lines; episodes are 1000 steps, longer than the run
     env = gym.make(QUAD)
@@ -201,22 +221,26 @@ def test_short_training_off_policy(tmp_path, algo):
 
 
 def test_rl_zoo_trains_with_the_hyperparameter_file(tmp_path):
-    """rl_zoo3, a real client of the envs, trains PPO from scripts/hyperparams.yml."""
+    """rl_zoo3, a real client of the envs, trains PPO on the latest quadrotor from
+    scripts/hyperparams.yml (its lin_ learning-rate schedule included)."""
     # not imported here: importing rl_zoo3 patches Gymnasium's TimeLimit for the whole process
     if importlib.util.find_spec("rl_zoo3") is None:
         pytest.skip("rl_zoo3 is not installed (the 'zoo' extra)")
-    command = [sys.executable, "-m", "rl_zoo3.train", "--algo", "ppo", "--env", QUAD]
+    env_id = DEFAULT_ENV_ID
+    command = [sys.executable, "-m", "rl_zoo3.train", "--algo", "ppo", "--env", env_id]
     command += ["--gym-packages", "inertial_gym.envs", "--conf-file", "scripts/hyperparams.yml"]
     command += ["-n", "512", "--hyperparams", "n_envs:1", "n_steps:256", "batch_size:64"]
     command += ["--log-folder", str(tmp_path), "--eval-freq", "-1", "--seed", "0"]
     done = subprocess.run(command, cwd=ROOT, capture_output=True, text=True, timeout=600)
     assert done.returncode == 0, done.stdout[-2000:] + done.stderr[-2000:]
-    run = tmp_path / "ppo" / "inertial_gym-Quadrotor-v0_1"
-    model = run / "inertial_gym-Quadrotor-v0.zip"
+    name = env_id.replace("/", "-")
+    run = tmp_path / "ppo" / f"{name}_1"
+    model = run / f"{name}.zip"
     assert model.is_file(), done.stdout[-2000:]
-    config = (run / "inertial_gym-Quadrotor-v0" / "config.yml").read_text()
+    config = (run / name / "config.yml").read_text()
     assert "mismatch" in config and "log_std_init" in config  # the entry reached the run
-    env = gym.make(QUAD)
+    assert "lin_3e-4" in config
+    env = gym.make(env_id)
     policy = policies.load_policy(env, str(model))  # with the RL Zoo's VecNormalize statistics
     assert policy.obs_rms is not None and policy.obs_rms.count > 256
     assert evaluation.run_episode(env, policy, seed=0)["steps"] >= 1
@@ -314,22 +338,23 @@ def test_evaluate_writes_tables_plots_and_a_side_by_side_video(tmp_path):
 
 
 def test_ppo_learns_the_quadrotor_in_a_short_batched_run(tmp_path):
-    """CI's guard of learnability: PPO on 32 batched worlds of the latest quadrotor for a short
-    budget brings the vehicle much closer to its targets than the untrained policy does (the
-    same network before training, whose near-zero actions hover in place). A change that makes
-    the env unlearnable (a broken reward, scales, terminations) fails here.
+    """CI's guard of learnability: PPO on 64 batched worlds of the latest quadrotor for a short
+    budget (LEARN_STEPS, at the constant learning rate 3e-4: the YAML's linear decay is for full
+    runs) brings the vehicle much closer to its targets, and keeps it flying, compared with the
+    untrained policy (the same network before training). A change that makes the env
+    unlearnable (a broken reward, scales, terminations) fails here.
 
-    Margin: over 16 evaluation episodes (seeds 30000-30015, disjoint from training's), the
-    trained policy's mean position error over the episode must be below LEARNED_FRACTION = 0.75
-    of the untrained one's. Measured ratios: 0.53 after 150k steps and 0.54 after 200k
-    (untrained 4.2-5.5 m); a policy that learnt nothing scores about 1. So 0.75 sits between
-    the two, with room for the run-to-run spread (results/README.md, "CI's learnability
-    test")."""
+    Margins, over 16 evaluation episodes (seeds 30000-30015, disjoint from training's): the
+    trained policy's mean position error over the episode must be below LEARNED_FRACTION = 0.8
+    of the untrained one's, and its return above RETURN_FACTOR = 5 times the untrained one's.
+    Measured on Quadrotor-v2 (results/README.md, "CI's learnability test"): error ratios 0.68,
+    0.63 and 0.55 after 300k, 400k and 500k steps, return ratios 13-14 (the untrained network
+    crashes within about 150 steps); a policy that learnt nothing scores about 1 on both."""
     from stable_baselines3 import PPO
 
-    env_id = "inertial_gym/Quadrotor-v1"
-    overrides = {"n_timesteps": LEARN_STEPS, "n_envs": 32, "n_steps": 64, "batch_size": 512}
-    overrides["env_kwargs"] = {"mismatch": None}
+    env_id = DEFAULT_ENV_ID
+    overrides = {"n_timesteps": LEARN_STEPS, "n_envs": 64, "n_steps": 64, "batch_size": 1024}
+    overrides.update(learning_rate=3e-4, env_kwargs={"mismatch": None})
     run = training.train(
         env_id,
         overrides=overrides,
@@ -345,9 +370,11 @@ def test_ppo_learns_the_quadrotor_in_a_short_batched_run(tmp_path):
         PPO("MlpPolicy", make_sb3_vec_env(env_id, 1), seed=0, device="cpu"),
         normalizer=trained.normalizer,
     )
-    scores = {}
+    scores, returns = {}, {}
     for name, policy in (("trained", trained), ("untrained", untrained)):
         records = evaluation.run_episodes_batched(env_id, policy, seeds)
         scores[name] = np.mean([r["mean_position_error_m"] for r in records])
-    print(f"learnability: mean position error (m) {scores}")
+        returns[name] = np.mean([r["return"] for r in records])
+    print(f"learnability: mean position error (m) {scores}, return {returns}")
     assert scores["trained"] < LEARNED_FRACTION * scores["untrained"], scores
+    assert returns["trained"] > RETURN_FACTOR * returns["untrained"], returns

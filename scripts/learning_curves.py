@@ -1,0 +1,149 @@
+"""Train an env over several seeds and record its learning curves and final evaluation.
+
+    python scripts/learning_curves.py --env inertial_gym/Quadrotor-v2 --seeds 0 1 2
+    python scripts/learning_curves.py --env inertial_gym/Quadrotor-v2 --seeds 0 --timesteps 1e6
+    python scripts/learning_curves.py --no-train            # only re-read the runs, redraw
+
+Each seed is one `inertial_gym.training.train` run on the native batched env with the package's
+hyperparameters (`--set` overrides them), in RUNS/<vehicle>_<algo>_seed<k>; a run that stopped
+(a session ended) goes on from its newest checkpoint, a finished one is not run again. Its
+evaluations during training (`--eval-episodes` episodes every `--eval-freq` steps) give the
+curves. Each run's best model (the best evaluation return during training, as train.py keeps it)
+is then evaluated with the baseline and random actions on the 50 seeds of
+`inertial_gym.learning.EVALUATION_SEEDS` (nominal plant), which no training run uses.
+
+Writes, in OUT: <vehicle>_<algo>.json (the curves, their mean ± std over seeds, the final
+evaluation), <vehicle>_<algo>.png (success rate and return against env steps and wall clock),
+policies/<vehicle>_<algo>.zip (the best seed's model, with its VecNormalize statistics and
+metadata) and README.md (one table of every env's JSON in OUT).
+"""
+
+from __future__ import annotations
+
+import json
+import shutil
+import time
+from pathlib import Path
+
+import common  # first: it picks MUJOCO_GL and checks EGL
+
+from inertial_gym import learning, training
+from inertial_gym.envs import ALL_ENV_IDS, DEFAULT_ENV_ID
+from inertial_gym.plots import plot_learning_curves
+from inertial_gym.policies import policy_metadata_path, policy_stem, vecnormalize_path
+
+
+def run_seed(args, env_id: str, seed: int, run_dir: Path) -> None:
+    """Train one seed unless its run is finished; resume it if it has a checkpoint."""
+    config = training.hyperparameters(env_id, args.algo, overrides=args.overrides)
+    total = int(args.timesteps or config["n_timesteps"])
+    done = training.latest_checkpoint(run_dir)
+    if (run_dir / "model.zip").is_file() and learning.load_curve(run_dir):
+        last = learning.load_curve(run_dir)[-1]["steps"]
+        if last >= total - args.eval_freq:
+            print(f"{run_dir}: finished ({last:,} steps)")
+            return
+    started = time.perf_counter()
+    training.train(
+        env_id,
+        args.algo,
+        seed=seed,
+        overrides={**args.overrides, "n_timesteps": total},
+        vec_env="batched",
+        out=run_dir,
+        resume=done is not None,
+        eval_freq=args.eval_freq,
+        eval_episodes=args.eval_episodes,
+        checkpoint_freq=args.checkpoint_freq,
+        progress=not args.no_progress,
+        command=f"python scripts/learning_curves.py --env {env_id} --seeds {seed}",
+    )
+    print(f"{run_dir}: trained in {time.perf_counter() - started:.0f} s")
+
+
+def main() -> None:
+    parser = common.script_parser(__doc__)
+    parser.add_argument("--env", nargs="+", default=[DEFAULT_ENV_ID], choices=list(ALL_ENV_IDS))
+    parser.add_argument("--algo", default="PPO", choices=training.ALGORITHMS)
+    parser.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
+    parser.add_argument("--timesteps", type=float, help="env steps per run (default: the YAML's)")
+    parser.add_argument("--set", nargs="*", default=[], metavar="KEY=VALUE")
+    parser.add_argument("--eval-freq", type=int, default=200_000)
+    parser.add_argument("--eval-episodes", type=int, default=20)
+    parser.add_argument("--checkpoint-freq", type=int, default=500_000)
+    parser.add_argument("--runs", type=Path, default=Path("runs/learning"))
+    parser.add_argument("--out", type=Path, default=Path("results/learning"))
+    parser.add_argument("--no-train", action="store_true", help="only read the runs there are")
+    parser.add_argument("--no-progress", action="store_true")
+    args = parser.parse_args()
+    args.overrides = dict(training.parse_override(text) for text in args.set)
+    (args.out / "policies").mkdir(parents=True, exist_ok=True)
+
+    for env_id in args.env:
+        stem = policy_stem(env_id, args.algo, False)
+        runs = {f"seed {seed}": args.runs / f"{stem}_seed{seed}" for seed in args.seeds}
+        if not args.no_train:
+            for seed, run_dir in zip(args.seeds, runs.values(), strict=True):
+                run_seed(args, env_id, seed, run_dir)
+        runs = {name: path for name, path in runs.items() if (path / "model.zip").is_file()}
+        if not runs:
+            print(f"{env_id}: no finished run in {args.runs}")
+            continue
+        curves = {name: learning.load_curve(path) for name, path in runs.items()}
+        summary = learning.aggregate(list(curves.values()))
+        print(f"{env_id}: evaluating {len(runs)} best models on fresh seeds")
+        evaluation = learning.evaluate(
+            env_id, {name: str(path / "best_model.zip") for name, path in runs.items()}
+        )
+        best = max(runs, key=lambda n: (evaluation[n]["success"], evaluation[n]["return_mean"]))
+        result = {
+            "env": env_id,
+            "algo": args.algo,
+            "evaluation_seeds": [learning.EVALUATION_SEEDS[0], learning.EVALUATION_SEEDS[-1]],
+            "runs": {
+                name: {
+                    "dir": str(path),
+                    "steps": curves[name][-1]["steps"] if curves[name] else 0,
+                    "wall_s": curves[name][-1]["wall_s"] if curves[name] else 0.0,
+                }
+                for name, path in runs.items()
+            },
+            "best": best,
+            "curves": curves,
+            "mean_over_seeds": summary,
+            "evaluation": evaluation,
+        }
+        (args.out / f"{stem}.json").write_text(json.dumps(result, indent=1))
+        plot_learning_curves(
+            f"{env_id}, {args.algo}: evaluations during training ({args.eval_episodes} episodes)",
+            curves,
+            summary,
+            args.out / f"{stem}.png",
+        )
+        source = runs[best] / "best_model.zip"
+        target = args.out / "policies" / f"{stem}.zip"
+        shutil.copy(source, target)
+        shutil.copy(vecnormalize_path(source), vecnormalize_path(target))
+        shutil.copy(policy_metadata_path(source), policy_metadata_path(target))
+        for name in (*runs, "baseline"):
+            s = evaluation[name]
+            print(
+                f"  {name:9s} success {100 * s['success']:5.1f} %  score {s['score']:.2f}  "
+                f"final pos {s['final_position_median_m']:.3f} m  "
+                f"att {s['final_attitude_median_rad']:.3f} rad  failed {s['failed']}"
+            )
+    results = [json.loads(p.read_text()) for p in sorted(args.out.glob("*.json"))]
+    table = learning.summary_table(results)
+    (args.out / "README.md").write_text(
+        "# Learning curves\n\nWritten by `python scripts/learning_curves.py` (its docstring says "
+        "how); each env's figure is <vehicle>_<algo>.png. Each seed's best model (as train.py "
+        "keeps it) on the nominal plant, episodes with seeds "
+        f"{learning.EVALUATION_SEEDS[0]}–{learning.EVALUATION_SEEDS[-1]} (no training run uses "
+        "them); score: (R − R_random)/(R_baseline − R_random); steps, min: the run's, its wall "
+        "clock with its evaluations included.\n\n" + table + "\n"
+    )
+    print(f"written: {args.out}")
+
+
+if __name__ == "__main__":
+    main()
