@@ -35,7 +35,7 @@ from inertial_gym.controllers import make_baseline
 from inertial_gym.envs import ALL_ENV_IDS, DEFAULT_ENV_ID
 from inertial_gym.evaluation import markdown_table
 from inertial_gym.rendering import pyplot
-from inertial_gym.training import algo_kwargs, hyperparameters, make_envs
+from inertial_gym.training import algo_kwargs, hyperparameters, make_envs, with_schedules
 
 ROLLOUT = 2048
 """Env steps per PPO update in both runs (n_steps × n_envs)."""
@@ -77,7 +77,7 @@ def run(kind: str, n_envs: int, args: argparse.Namespace, target: float) -> dict
     config = hyperparameters(args.env, overrides={"n_envs": n_envs, "n_steps": ROLLOUT // n_envs})
     kwargs = algo_kwargs(config)
     venv = VecNormalize(make_envs(args.env, config, args.seed, n_envs, kind), gamma=kwargs["gamma"])
-    model = PPO(config["policy"], venv, seed=args.seed, device="cpu", **kwargs)
+    model = PPO(config["policy"], venv, seed=args.seed, device="cpu", **with_schedules(kwargs))
     mismatch = config["env_kwargs"].get("mismatch")
     history: list[dict[str, float]] = []
 

@@ -21,10 +21,11 @@ import pytest
 
 import inertial_gym.envs  # noqa: F401 (registers the envs)
 from inertial_gym import evaluation, policies
+from inertial_gym.envs import DEFAULT_ENV_ID
 
 ROOT = Path(__file__).resolve().parents[1]
 SCRIPTS = ROOT / "scripts"
-ENV_ID = "inertial_gym/Quadrotor-v1"
+ENV_ID = DEFAULT_ENV_ID
 SUMMARY_LABELS = ("return", "final pos. err. (m)", "mean att. err. (rad)", "success", "steps")
 
 
