@@ -57,14 +57,21 @@ def normalised_score(value: float, baseline: float, random: float) -> float:
 
 
 def evaluate(
-    env_id: str, specs: dict[str, str], seeds: Sequence[int] = EVALUATION_SEEDS
+    env_id: str,
+    specs: dict[str, str],
+    seeds: Sequence[int] = EVALUATION_SEEDS,
+    known: dict[str, dict[str, Any]] | None = None,
 ) -> dict[str, dict[str, Any]]:
     """Each policy (name -> `load_policy` spec; the baseline and random actions added) on the
     nominal plant, one batched episode per seed: success rate, return, final and mean errors,
-    how the episodes ended, and the normalised score."""
+    how the episodes ended, and the normalised score. `known`: summaries of an earlier
+    evaluation on the same seeds, taken as they are for the names they have."""
     env = gym.make(env_id)
     summaries: dict[str, dict[str, Any]] = {}
     for name, spec in {**{r: r for r in REFERENCES}, **specs}.items():
+        if known and name in known:
+            summaries[name] = dict(known[name])
+            continue
         records = run_episodes_batched(env_id, load_policy(env, spec), list(seeds))
         ends: dict[str, int] = {}
         for record in records:
@@ -88,20 +95,28 @@ def evaluate(
     return summaries
 
 
+def first_reaching(curve: Sequence[dict[str, Any]], success: float) -> dict[str, Any] | None:
+    """The first evaluation of a curve whose success rate is at least `success` (None: none)."""
+    return next((row for row in curve if (row["success"] or 0.0) >= success), None)
+
+
 def summary_rows(result: dict[str, Any]) -> list[list[str]]:
-    """Table rows of one env's result (`scripts/learning_curves.py`'s JSON): each seed's final
+    """Table rows of one env's result (`scripts/learning_curves.py`'s JSON): each seed's best
     model, then the baseline."""
     rows = []
     for name, s in result["evaluation"].items():
         if name == "random":
             continue
         run = result["runs"].get(name, {})
+        reached = run.get("first_90")
         rows.append(
             [
                 result["env"].removeprefix("inertial_gym/"),
                 name,
-                f"{run['steps']:,}" if run else "–",
-                f"{run['wall_s'] / 60:.1f}" if run else "–",
+                f"{run['best_steps'] / 1e6:.2f}M" if run else "–",
+                f"{reached['steps'] / 1e6:.2f}M, {reached['wall_s'] / 60:.1f}"
+                if reached
+                else ("never" if run else "–"),
                 f"{100 * s['success']:.0f} %",
                 f"{s['score']:.2f}",
                 f"{s['final_position_median_m']:.3f}",
@@ -109,7 +124,26 @@ def summary_rows(result: dict[str, Any]) -> list[list[str]]:
                 str(s["failed"]),
             ]
         )
+    seeds = [result["evaluation"][name] for name in result["runs"]]
+    if len(seeds) > 1:
+        rows.append(
+            [
+                result["env"].removeprefix("inertial_gym/"),
+                f"**mean ± std, {len(seeds)} seeds**",
+                "",
+                "",
+                _mean_std([100 * s["success"] for s in seeds], "{:.0f} %"),
+                _mean_std([s["score"] for s in seeds], "{:.2f}"),
+                _mean_std([s["final_position_median_m"] for s in seeds], "{:.3f}"),
+                _mean_std([s["final_attitude_median_rad"] for s in seeds], "{:.3f}"),
+                _mean_std([s["failed"] for s in seeds], "{:.1f}"),
+            ]
+        )
     return rows
+
+
+def _mean_std(values: Sequence[float], fmt: str) -> str:
+    return f"{fmt.format(np.mean(values))} ± {fmt.format(np.std(values))}"
 
 
 def summary_table(results: Sequence[dict[str, Any]]) -> str:
@@ -117,8 +151,8 @@ def summary_table(results: Sequence[dict[str, Any]]) -> str:
     headers = [
         "env",
         "policy",
-        "steps",
-        "min",
+        "best model at",
+        "first ≥ 90 % (steps, min)",
         "success",
         "score",
         "final pos. (median, m)",

@@ -26,6 +26,7 @@ import time
 from pathlib import Path
 
 import common  # first: it picks MUJOCO_GL and checks EGL
+import yaml
 
 from inertial_gym import learning, training
 from inertial_gym.envs import ALL_ENV_IDS, DEFAULT_ENV_ID
@@ -61,6 +62,22 @@ def run_seed(args, env_id: str, seed: int, run_dir: Path) -> None:
     print(f"{run_dir}: trained in {time.perf_counter() - started:.0f} s")
 
 
+def _best_steps(info: dict, name: str) -> int | None:
+    return info.get(name, {}).get("best_steps")
+
+
+def run_info(run_dir: Path, curve: list[dict]) -> dict:
+    """A run's length, its best model's steps and its first evaluation at ≥ 90 % success."""
+    best = yaml.safe_load(policy_metadata_path(run_dir / "best_model.zip").read_text())
+    return {
+        "dir": str(run_dir),
+        "steps": curve[-1]["steps"] if curve else 0,
+        "wall_s": curve[-1]["wall_s"] if curve else 0.0,
+        "best_steps": int(best["trained_timesteps"]),
+        "first_90": learning.first_reaching(curve, 0.9),
+    }
+
+
 def main() -> None:
     parser = common.script_parser(__doc__)
     parser.add_argument("--env", nargs="+", default=[DEFAULT_ENV_ID], choices=list(ALL_ENV_IDS))
@@ -91,23 +108,26 @@ def main() -> None:
             continue
         curves = {name: learning.load_curve(path) for name, path in runs.items()}
         summary = learning.aggregate(list(curves.values()))
-        print(f"{env_id}: evaluating {len(runs)} best models on fresh seeds")
+        previous_path = args.out / f"{stem}.json"
+        previous = json.loads(previous_path.read_text()) if previous_path.is_file() else {}
+        info = {name: run_info(path, curves[name]) for name, path in runs.items()}
+        known = {  # an unchanged best model keeps its evaluation (the same seeds)
+            name: summary
+            for name, summary in previous.get("evaluation", {}).items()
+            if name in learning.REFERENCES
+            or previous["runs"].get(name, {}).get("best_steps")
+            == info.get(name, {}).get("best_steps")
+        }
+        print(f"{env_id}: evaluating {len(set(runs) - set(known))} best models on fresh seeds")
         evaluation = learning.evaluate(
-            env_id, {name: str(path / "best_model.zip") for name, path in runs.items()}
+            env_id, {name: str(path / "best_model.zip") for name, path in runs.items()}, known=known
         )
         best = max(runs, key=lambda n: (evaluation[n]["success"], evaluation[n]["return_mean"]))
         result = {
             "env": env_id,
             "algo": args.algo,
             "evaluation_seeds": [learning.EVALUATION_SEEDS[0], learning.EVALUATION_SEEDS[-1]],
-            "runs": {
-                name: {
-                    "dir": str(path),
-                    "steps": curves[name][-1]["steps"] if curves[name] else 0,
-                    "wall_s": curves[name][-1]["wall_s"] if curves[name] else 0.0,
-                }
-                for name, path in runs.items()
-            },
+            "runs": info,
             "best": best,
             "curves": curves,
             "mean_over_seeds": summary,
@@ -136,11 +156,14 @@ def main() -> None:
     table = learning.summary_table(results)
     (args.out / "README.md").write_text(
         "# Learning curves\n\nWritten by `python scripts/learning_curves.py` (its docstring says "
-        "how); each env's figure is <vehicle>_<algo>.png. Each seed's best model (as train.py "
-        "keeps it) on the nominal plant, episodes with seeds "
-        f"{learning.EVALUATION_SEEDS[0]}–{learning.EVALUATION_SEEDS[-1]} (no training run uses "
-        "them); score: (R − R_random)/(R_baseline − R_random); steps, min: the run's, its wall "
-        "clock with its evaluations included.\n\n" + table + "\n"
+        "how); each env's figure is <vehicle>_<algo>.png. Each seed's best model (the best "
+        "evaluation return during training, as train.py keeps it) on the nominal plant, "
+        f"episodes with seeds {learning.EVALUATION_SEEDS[0]}–{learning.EVALUATION_SEEDS[-1]} "
+        "(no training run uses them). best model at: its env steps; first ≥ 90 %: the first "
+        "evaluation during training with at least 90 % success, in env steps and minutes of "
+        "its run (evaluations included); score: (R − R_random)/(R_baseline − R_random); failed: "
+        "episodes that crashed, left the arena or diverged, of 50. "
+        "Each run had one core of the 2-core machine, another run on the other.\n\n" + table + "\n"
     )
     print(f"written: {args.out}")
 
