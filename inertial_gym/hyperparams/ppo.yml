@@ -91,6 +91,7 @@ inertial_gym/Parallelepiped-v2:
   <<: *default_v2
 inertial_gym/RollingDisk-v2:
   <<: *default_v2
+  n_timesteps: !!float 1e6  # about 1,300 steps/s on one core: 13 minutes
 inertial_gym/Torpedo-v2:
   <<: *default_v2
 
