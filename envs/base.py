@@ -142,11 +142,20 @@ class InertialEnv(MujocoEnv, utils.EzPickle):
     """The vehicle's own defaults for some of `COMMON_ARGUMENTS`."""
     max_speed: ClassVar[float] = 1e3
     """Largest |qvel| component (m/s, rad/s) before the physics counts as diverged."""
+    reward_overrides: ClassVar[dict[int, dict[str, float]]] = {}
+    """A vehicle's own default reward weights, per version, over `REWARD_WEIGHTS` (see
+    `reward_defaults`)."""
     mismatch_keys: ClassVar[tuple[str, ...]] = MISMATCH_KEYS
     """The plant factors `mismatch` may set (a vehicle may add its own, e.g. hydrodynamics)."""
     plant_fields: ClassVar[tuple[str, ...]] = ("body_mass", "body_inertia", "actuator_gainprm")
     """The MjModel fields `_set_plant` writes (and a batched world takes per world; MuJoCo's
     mj_setConst derives the rest)."""
+
+    @classmethod
+    def reward_defaults(cls, version: int) -> dict[str, float]:
+        """The default reward weights of `version`: `REWARD_WEIGHTS[version]` with the vehicle's
+        `reward_overrides` of that version."""
+        return {**REWARD_WEIGHTS[version], **cls.reward_overrides.get(version, {})}
 
     def __init_subclass__(cls, **kwargs: Any) -> None:
         """Name the vehicle after its model module and fill the shared parts of the subclass's
@@ -222,9 +231,9 @@ class InertialEnv(MujocoEnv, utils.EzPickle):
             )
         check_display(render_mode)
         self.scenario = scenario
-        self.reward_weights = check_reward_weights(
-            reward_weights, REWARD_WEIGHTS[self.task_version]
-        )
+        self.default_reward_weights = self.reward_defaults(self.task_version)
+        """The reward weights of this version (`reward_defaults`) that `reward_weights` updates."""
+        self.reward_weights = check_reward_weights(reward_weights, self.default_reward_weights)
         self.success_position_m = check_number("success_position_m", success_position_m)
         self.success_attitude_rad = check_number("success_attitude_rad", success_attitude_rad)
         self.max_distance_m = check_number("max_distance_m", max_distance_m)

@@ -16,7 +16,7 @@ import textwrap
 from typing import Any
 
 from inertial_gym.controllers.base import OBSERVATION_DIMS
-from inertial_gym.envs.tracking import DEFAULT_REWARD_WEIGHTS, ERROR_SCALE
+from inertial_gym.envs.tracking import ERROR_SCALE
 
 WIDTH = 100
 """The line length the expanded text is wrapped to, indentation included."""
@@ -122,9 +122,9 @@ def _tail(env: type, settings: dict[str, Any]) -> str:
 
 def _sections(env: type, settings: dict[str, Any]) -> dict[str, str]:
     """The shared texts for `env`, with `settings` its constructor defaults."""
-    terms = [REWARD_TERMS[key].format(DEFAULT_REWARD_WEIGHTS[key]) for key in REWARD_TERMS]
-    scale = DEFAULT_REWARD_WEIGHTS["precision_scale"]
-    broad = DEFAULT_REWARD_WEIGHTS["broad_scale"]
+    weights = env.reward_defaults(env.version)
+    terms = [REWARD_TERMS[key].format(weights[key]) for key in REWARD_TERMS]
+    scale, broad = weights["precision_scale"], weights["broad_scale"]
     return {
         "arguments": _arguments(env, settings),
         "frames": "All observations are in the book's frames: world x north, y east, z **down**; "

@@ -197,7 +197,7 @@ class InertialVectorEnv(VectorEnv):
         at once (it is the sampler's: the worlds' next resets read it)."""
         worlds = list(worlds)
         if name == "reward_weights":
-            checked = check_reward_weights(value)
+            checked = check_reward_weights(value, self._sampler.default_reward_weights)
             for key, w in checked.items():
                 self._weights[key][worlds] = w
         elif name in TASK_LIMITS:

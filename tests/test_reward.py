@@ -19,7 +19,10 @@ def test_every_version_is_registered_with_its_weights():
         version = int(env_id.rpartition("-v")[2])
         env = gym.make(env_id).unwrapped
         assert env.task_version == version
-        assert env.reward_weights == REWARD_WEIGHTS[version]
+        assert env.reward_weights == {
+            **REWARD_WEIGHTS[version],
+            **env.reward_overrides.get(version, {}),
+        }
     with pytest.raises(ValueError, match="version"):
         gym.make("inertial_gym/Quadrotor-v1", version=7)
 
@@ -146,3 +149,17 @@ def test_v2_observation_ends_with_the_scaled_errors(env_id):
         assert np.linalg.norm(scaled) < 1.0
     baseline = make_baseline(v2)
     np.testing.assert_array_equal(baseline.act(obs), baseline.act(old))
+
+
+def test_partial_reward_weights_merge_over_their_version():
+    """Weights set on a batched env's worlds update that version's defaults (v1 here), as the
+    single env's constructor does, not the latest version's."""
+    envs = gym.make_vec(
+        "inertial_gym/Quadrotor-v1", num_envs=2, vectorization_mode="vector_entry_point"
+    )
+    envs.unwrapped.set_world_attr("reward_weights", {"success": 2.0}, [1])
+    first, second = envs.unwrapped.get_world_attr("reward_weights", [0, 1])
+    assert first == REWARD_WEIGHTS[1]
+    assert second == {**REWARD_WEIGHTS[1], "success": 2.0}
+    single = gym.make("inertial_gym/Quadrotor-v1", reward_weights={"success": 2.0}).unwrapped
+    assert single.reward_weights == second
