@@ -117,6 +117,12 @@ class TorpedoEnv(InertialEnv):
         "max_distance_m": 40.0,
     }
     mismatch_keys = (*MISMATCH_KEYS, "drag", "damping", "buoyancy")
+    reward_overrides: ClassVar[dict[int, dict[str, float]]] = {
+        2: {"precision_scale": 0.6, "broad_scale": 3.0}
+    }
+    """v2's precision kernels at 3× the multirotors' scales, as its success threshold (0.3 m):
+    with theirs (0.2, 1) PPO held the leader's heading 2.3-3.2 m beside its path, 0 % success
+    after 3M steps; with these, 60 % after 2.5M (results/README.md)."""
     plant_fields = (*InertialEnv.plant_fields, "body_gravcomp")
     default_start_offset_m = 4.0
 
@@ -130,7 +136,8 @@ class TorpedoEnv(InertialEnv):
     versions = (
         *InertialEnv.versions,
         "Torpedo-v2 also ends an episode when the vehicle touches the seabed (`crashed`); v0 "
-        "and v1 let it slide along the seabed.",
+        "and v1 let it slide along the seabed. Its precision kernels have 3× the scales "
+        "(precision_scale 0.6, broad_scale 3), as its 0.3 m success threshold.",
     )
 
     def _crashed_state(

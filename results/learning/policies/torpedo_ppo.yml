@@ -27,10 +27,12 @@ algo_kwargs:
     - 64
     - 64
     log_std_init: -0.5
-command: python scripts/learning_curves.py --env inertial_gym/Torpedo-v2 --seeds 0
+command: 'python scripts/train.py --env inertial_gym/Torpedo-v2 --out runs/exp/torpedo_scales
+  --no-progress --eval-freq 250000 --set env_kwargs={reward_weights: {precision_scale:
+  0.6, broad_scale: 3.0}}'
 versions:
   stable_baselines3: 2.9.2
   torch: 2.13.0
 trained_timesteps: 2999808
 run_timesteps: 3002368
-run_wall_clock_s: 551.0
+run_wall_clock_s: 547.5
