@@ -114,7 +114,7 @@ def test_sb3_adapter_answers_per_world_as_a_dummy_vec_env():
     from inertial_gym.envs.sb3 import make_sb3_vec_env
 
     kw = {"mismatch": {"mass": (0.5, 1.5)}}
-    ours = make_sb3_vec_env("inertial_gym/Quadrotor-v1", 4, max_episode_steps=None, **kw)
+    ours = make_sb3_vec_env(QuadrotorEnv.env_id, 4, max_episode_steps=None, **kw)  # the latest
     dummy = DummyVecEnv([lambda: QuadrotorEnv(**kw)] * 4)
     for venv in (ours, dummy):
         venv.seed(0)

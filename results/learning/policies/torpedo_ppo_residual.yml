@@ -1,0 +1,37 @@
+env: inertial_gym/Torpedo-v2
+algo: PPO
+residual_scale: 0.2
+normalize: true
+mismatch:
+  mass:
+  - 0.8
+  - 1.2
+  inertia:
+  - 0.8
+  - 1.2
+n_timesteps: 300000
+n_envs: 64
+vec_env: batched
+seed: 0
+algo_kwargs:
+  n_steps: 64
+  batch_size: 1024
+  n_epochs: 10
+  learning_rate: lin_3e-4
+  gamma: 0.99
+  gae_lambda: 0.95
+  clip_range: 0.2
+  ent_coef: 0.0
+  policy_kwargs:
+    net_arch:
+    - 64
+    - 64
+    log_std_init: -1.5
+command: python scripts/train.py --env inertial_gym/Torpedo-v2 --residual --out runs/residual/torpedo_ppo_residual
+  --no-progress --eval-freq 100000
+versions:
+  stable_baselines3: 2.9.2
+  torch: 2.13.0
+trained_timesteps: 99968
+run_timesteps: 303104
+run_wall_clock_s: 59.6
