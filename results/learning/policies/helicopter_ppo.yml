@@ -12,7 +12,7 @@ mismatch:
 n_timesteps: 3000000
 n_envs: 64
 vec_env: batched
-seed: 0
+seed: 1
 algo_kwargs:
   n_steps: 64
   batch_size: 1024
@@ -28,10 +28,10 @@ algo_kwargs:
     - 64
     log_std_init: -0.5
 command: python scripts/learning_curves.py --env inertial_gym/Helicopter-v2 --seeds
-  0
+  1
 versions:
   stable_baselines3: 2.9.2
   torch: 2.13.0
-trained_timesteps: 2999808
+trained_timesteps: 2749824
 run_timesteps: 3002368
-run_wall_clock_s: 444.9
+run_wall_clock_s: 339.5

@@ -12,7 +12,7 @@ mismatch:
 n_timesteps: 3000000
 n_envs: 64
 vec_env: batched
-seed: 0
+seed: 2
 algo_kwargs:
   n_steps: 64
   batch_size: 1024
@@ -27,12 +27,10 @@ algo_kwargs:
     - 64
     - 64
     log_std_init: -0.5
-command: 'python scripts/train.py --env inertial_gym/Torpedo-v2 --out runs/exp/torpedo_scales
-  --no-progress --eval-freq 250000 --set env_kwargs={reward_weights: {precision_scale:
-  0.6, broad_scale: 3.0}}'
+command: python scripts/learning_curves.py --env inertial_gym/Torpedo-v2 --seeds 2
 versions:
   stable_baselines3: 2.9.2
   torch: 2.13.0
 trained_timesteps: 2999808
 run_timesteps: 3002368
-run_wall_clock_s: 547.5
+run_wall_clock_s: 538.6
