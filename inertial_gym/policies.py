@@ -73,6 +73,10 @@ class ZeroPolicy:
         return np.zeros(shape, dtype=self.action_space.dtype), state
 
 
+def _zero(_progress_remaining: float) -> float:
+    return 0.0
+
+
 class RandomPolicy:
     """Uniform random actions in the action space (SB3's predict face; a batch of observations
     gets a batch of actions), from a generator that `seed` restarts."""
@@ -189,7 +193,11 @@ def load_policy(env: gym.Env, spec: str) -> Policy:
     except ImportError as error:
         raise ImportError(f"loading {path} needs stable-baselines3: {error}") from None
 
-    model = getattr(stable_baselines3, algorithm).load(path, device="cpu")
+    # for acting, the training schedules are not needed: not unpickling them lets a policy that
+    # rl_zoo3 trained with its lin_ schedules load without rl_zoo3 (whose import would patch
+    # Gymnasium's TimeLimit for the whole process)
+    unused = {"learning_rate": 0.0, "lr_schedule": _zero, "clip_range": _zero}
+    model = getattr(stable_baselines3, algorithm).load(path, device="cpu", custom_objects=unused)
     for name in ("observation_space", "action_space"):
         trained, wanted = getattr(model, name).shape, getattr(env, name).shape
         if trained != wanted:

@@ -8,7 +8,6 @@ import pytest
 from inertial_gym.controllers import make_baseline
 from inertial_gym.envs import VEHICLES
 from inertial_gym.envs.base import COMMON_ARGUMENTS
-from inertial_gym.envs.tracking import DEFAULT_REWARD_WEIGHTS
 
 SPECS = list(VEHICLES.values())
 SECTIONS = (
@@ -49,7 +48,7 @@ def test_docstring_sections_are_filled(spec):
     assert positions == sorted(positions)
     assert all(doc.count(section) == 1 for section in SECTIONS)
     flat = " ".join(doc.split())
-    for key, weight in DEFAULT_REWARD_WEIGHTS.items():
+    for key, weight in spec.env.reward_defaults(spec.env.version).items():
         assert f"{key} [{weight}]" in flat
     settings = {**COMMON_ARGUMENTS, **spec.env.defaults}
     assert f'gym.make("{spec.env_id}", scenario="{settings["scenario"]}"' in flat

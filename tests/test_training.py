@@ -144,7 +144,7 @@ def test_short_training_plain_with_subprocesses(tmp_path):
     assert meta["trained_timesteps"] == 2048 and meta["residual_scale"] is None
     assert meta["mismatch"] == {"mass": [0.8, 1.2], "inertia": [0.8, 1.2]}  # the YAML default
     assert meta["algo_kwargs"]["n_steps"] == 512 and meta["vec_env"] == "subprocess"
-    env = gym.make(QUAD)
+    env = gym.make(DEFAULT_ENV_ID)  # train.py's default env
     policy = policies.load_policy(env, str(out / "best_model.zip"))
     assert policy.obs_rms is not None and policy.residual_scale is None
     obs, _ = env.reset(seed=0)
@@ -242,6 +242,7 @@ def test_rl_zoo_trains_with_the_hyperparameter_file(tmp_path):
     assert "lin_3e-4" in config
     env = gym.make(env_id)
     policy = policies.load_policy(env, str(model))  # with the RL Zoo's VecNormalize statistics
+    assert "rl_zoo3" not in sys.modules  # its lin_ schedule was not unpickled (see load_policy)
     assert policy.obs_rms is not None and policy.obs_rms.count > 256
     assert evaluation.run_episode(env, policy, seed=0)["steps"] >= 1
 
