@@ -9,7 +9,7 @@ mismatch:
   inertia:
   - 0.8
   - 1.2
-n_timesteps: 300000
+n_timesteps: 3000000
 n_envs: 64
 vec_env: batched
 seed: 0
@@ -27,11 +27,12 @@ algo_kwargs:
     - 64
     - 64
     log_std_init: -1.5
-command: python scripts/train.py --env inertial_gym/Quadrotor-v2 --residual --out
-  runs/residual/quadrotor_ppo_residual --no-progress --eval-freq 100000
+command: python scripts/train.py --env inertial_gym/Quadrotor-v2 --residual --timesteps
+  3000000 --out runs/exp/quadrotor_residual_3M --no-progress --eval-freq 250000 --checkpoint-freq
+  500000
 versions:
   stable_baselines3: 2.9.2
   torch: 2.13.0
-trained_timesteps: 299904
-run_timesteps: 303104
-run_wall_clock_s: 58.6
+trained_timesteps: 2249856
+run_timesteps: 3002368
+run_wall_clock_s: 287.1
