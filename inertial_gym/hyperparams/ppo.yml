@@ -91,7 +91,8 @@ inertial_gym/Parallelepiped-v2:
   <<: *default_v2
 inertial_gym/RollingDisk-v2:
   <<: *default_v2
-  n_timesteps: !!float 1e6  # about 1,300 steps/s on one core: 13 minutes
+  n_timesteps: !!float 2e6  # 2,200 steps/s on one core: 15 minutes. 1M steps gave 0 %; a 3M
+                            # run passed 90 % at 1.8M (results/README.md)
 inertial_gym/Torpedo-v2:
   <<: *default_v2
 
