@@ -115,14 +115,17 @@ def precision(error: Any, scale: Any, broad_scale: Any = None) -> Any:
     return 0.5 * near + 0.5 / (1.0 + y * y)
 
 
-def scaled_errors(pos_error_body: np.ndarray, att_error_body: np.ndarray, scale: float) -> list:
-    """e/(‖e‖ + scale) of the body-frame position and attitude errors ((..., 3) each): what a
-    learner's input normalisation cannot give it from the raw errors, whose spread over training
-    (metres, up to the arena) hides the centimetres of the success criteria; the raw errors stay
-    in the observation."""
-    if pos_error_body.ndim == 1:  # one world: floats cost less than numpy's reductions
-        return [e / (_norm(e) + scale) for e in (pos_error_body, att_error_body)]
-    return [e / (_norm(e)[..., None] + scale) for e in (pos_error_body, att_error_body)]
+def scaled_errors(
+    pos_error_body: np.ndarray, att_error_body: np.ndarray, norms: tuple[Any, Any], scale: float
+) -> list:
+    """e/(‖e‖ + scale) of the body-frame position and attitude errors ((..., 3) each), given their
+    norms (`tracking`'s errors: a rotation keeps them): what a learner's input normalisation
+    cannot give it from the raw errors, whose spread over training (metres, up to the arena)
+    hides the centimetres of the success criteria; the raw errors stay in the observation."""
+    errors = zip((pos_error_body, att_error_body), norms, strict=True)
+    if pos_error_body.ndim == 1:  # one world: the norms are floats
+        return [e / (n + scale) for e, n in errors]
+    return [e / (n[..., None] + scale) for e, n in errors]
 
 
 def tracking(
@@ -166,10 +169,11 @@ def tracking(
         _rotate(target_Rt, sample.domega),
     )
     obs = pack_observation(fields)
-    if error_scale is not None:
-        scaled = scaled_errors(fields.pos_error_body, fields.att_error_body, error_scale)
-        obs = np.concatenate([obs, *scaled], axis=-1)
     position_error, attitude_error = _norm(pos_world), _norm(att_world)
+    if error_scale is not None:
+        norms = (position_error, attitude_error)
+        scaled = scaled_errors(fields.pos_error_body, fields.att_error_body, norms, error_scale)
+        obs = np.concatenate([obs, *scaled], axis=-1)
     effort = action if trim is None else action - trim
     scale, broad = weights["precision_scale"], weights["broad_scale"]
     reward = (
