@@ -112,8 +112,18 @@ class BaselinePolicy:
         return np.clip(action, low, high).astype(self.action_space.dtype), state
 
 
-def residual_action(base: np.ndarray, correction: np.ndarray, scale: float) -> np.ndarray:
+def residual_action(
+    base: np.ndarray, correction: np.ndarray, scale: float, deadband: float = 0.0
+) -> np.ndarray:
     """Residual RL's action: the baseline's `base` plus `scale` times a `correction` in [-1, 1],
     clipped to the envs' [-1, 1] actions. So the correction moves each actuator by at most
-    `scale` (in the normalised units of the action space) from what the baseline commands."""
-    return np.clip(base + scale * np.clip(correction, -1.0, 1.0), -1.0, 1.0)
+    `scale` (in the normalised units of the action space) from what the baseline commands.
+
+    With a `deadband` δ in [0, 1), each component c of the clipped correction first becomes
+    sign(c)·max(|c| − δ, 0)/(1 − δ): continuous, 0 on [−δ, δ], ±1 at ±1. A policy whose outputs
+    stay within ±δ (as SB3's initial policy, whose last layer has gain 0.01) then adds exactly
+    nothing, and keeps the baseline's precision where the baseline needs no help."""
+    c = np.clip(correction, -1.0, 1.0)
+    if deadband:
+        c = np.sign(c) * np.maximum(np.abs(c) - deadband, 0.0) / (1.0 - deadband)
+    return np.clip(base + scale * c, -1.0, 1.0)

@@ -135,13 +135,14 @@ class VecResidualAction(VecEnvWrapper):
     `scale` times the policy's correction, see `controllers.base.residual_action`), the
     baseline evaluated on all worlds' observations at once."""
 
-    def __init__(self, venv: VecEnv, scale: float) -> None:
+    def __init__(self, venv: VecEnv, scale: float, deadband: float = 0.0) -> None:
         super().__init__(venv)
         inner = venv
         while isinstance(inner, VecEnvWrapper):
             inner = inner.venv
         self.baseline = make_baseline(inner.envs)
         self.scale = scale
+        self.deadband = deadband
         self._obs: np.ndarray | None = None
 
     def reset(self) -> np.ndarray:
@@ -150,7 +151,7 @@ class VecResidualAction(VecEnvWrapper):
 
     def step_async(self, actions: np.ndarray) -> None:
         base, _ = self.baseline.predict(self._obs)
-        self.venv.step_async(residual_action(base, actions, self.scale))
+        self.venv.step_async(residual_action(base, actions, self.scale, self.deadband))
 
     def step_wait(self) -> VecEnvStepReturn:
         obs, rewards, dones, infos = self.venv.step_wait()

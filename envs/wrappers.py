@@ -19,7 +19,8 @@ class ResidualAction(gym.Wrapper):
     At every step the baseline (designed with the nominal parameters) reads the latest
     observation, and the env receives ``clip(baseline + scale * clip(a, -1, 1), -1, 1)``
     (`inertial_gym.controllers.base.residual_action`): a zero action is the baseline, and no
-    correction moves an actuator by more than `scale` in the action space's units. Observations,
+    correction moves an actuator by more than `scale` in the action space's units. With a
+    `deadband` δ, actions within ±δ add nothing (see `residual_action`). Observations,
     rewards and the action space ([-1, 1]^n) are the env's. Rejected actions (NaN, wrong shape)
     raise the env's ValueError before anything moves.
     """
@@ -29,11 +30,15 @@ class ResidualAction(gym.Wrapper):
         env: gym.Env,
         scale: float = DEFAULT_RESIDUAL_SCALE,
         baseline: BaselinePolicy | None = None,
+        deadband: float = 0.0,
     ) -> None:
         if not 0.0 < scale <= 2.0:
             raise ValueError(f"scale must be in (0, 2], got {scale}")
+        if not 0.0 <= deadband < 1.0:
+            raise ValueError(f"deadband must be in [0, 1), got {deadband}")
         super().__init__(env)
         self.scale = float(scale)
+        self.deadband = float(deadband)
         self.baseline = baseline or make_baseline(env)
         self._obs: np.ndarray | None = None
 
@@ -52,7 +57,7 @@ class ResidualAction(gym.Wrapper):
             )
         base = self.baseline.act(self._obs)
         obs, reward, terminated, truncated, info = self.env.step(
-            residual_action(base, correction, self.scale)
+            residual_action(base, correction, self.scale, self.deadband)
         )
         self._obs = obs
         return obs, reward, terminated, truncated, info

@@ -140,6 +140,7 @@ class TrainedPolicy:
         self.model, self.normalizer, self.baseline = model, normalizer, baseline
         self.metadata = metadata or {}
         self.residual_scale = self.metadata.get("residual_scale")
+        self.residual_deadband = float(self.metadata.get("residual_deadband") or 0.0)
         if self.residual_scale is not None and baseline is None:
             raise ValueError("a residual policy needs the baseline it corrects")
 
@@ -161,7 +162,9 @@ class TrainedPolicy:
         )
         if self.residual_scale is not None:
             base, _ = self.baseline.predict(observation)
-            action = residual_action(base, action, self.residual_scale).astype(np.float32)
+            action = residual_action(
+                base, action, self.residual_scale, self.residual_deadband
+            ).astype(np.float32)
         return action, state
 
 

@@ -3,7 +3,8 @@
 `train(env_id, ...)` is what `scripts/train.py` runs. Hyperparameters come from the RL Zoo's
 per-env files in `inertial_gym/hyperparams/` (`ppo.yml`, `sac.yml`, `td3.yml`; rl_zoo3 reads
 the same files with `--conf-file`), layered as: the env's entry < the file's `residual` entry
-(for a residual run) < `overrides`. Parallel envs run in SB3's SubprocVecEnv, DummyVecEnv, or
+(for a residual run; `residual_v<N>` for the envs of version N where there is one) <
+`overrides`. Parallel envs run in SB3's SubprocVecEnv, DummyVecEnv, or
 the native batched env (`vec_env="batched"`: all worlds in one process); VecNormalize
 normalises observations and rewards, EvalCallback keeps the best model, CheckpointCallback saves
 every `checkpoint_freq` steps. The run directory (default runs/{env}_{algo}[_residual]) gets
@@ -40,6 +41,8 @@ HYPERPARAMS_DIR = Path(__file__).with_name("hyperparams")
 ALGORITHMS = ("PPO", "SAC", "TD3")
 ZOO_KEYS = ("n_envs", "n_timesteps", "policy", "normalize", "env_kwargs")
 """The keys of an RL Zoo entry that are not keywords of the SB3 class."""
+RESIDUAL_KEYS = ("residual_scale", "residual_deadband")
+"""This project's keys of a residual entry: `ResidualAction`'s scale and deadband."""
 VEC_ENVS = ("subprocess", "dummy", "batched")
 CURVE_FILE = "curve.json"
 """A run's learning curve: one row per evaluation (`train`)."""
@@ -82,11 +85,13 @@ def hyperparameters(
     path: Path | None = None,
 ) -> dict[str, Any]:
     """The run's hyperparameters: the RL Zoo entry of `env_id` (or the file's `default`), then
-    the file's `residual` entry for a residual run, then `overrides`; each layer replaces whole
+    the file's residual entry for a residual run (`residual_v<N>` for an env of version N where
+    the file has one, else `residual`), then `overrides`; each layer replaces whole
     keys, as the RL Zoo's --hyperparams does, but for `env_kwargs`, merged key by key.
 
     Returns the entry's keys: the RL Zoo's own (`ZOO_KEYS`, `n_timesteps` as an int),
-    `residual_scale` (None for a plain run) and the SB3 class's keywords. Raises ValueError for
+    `residual_scale` and `residual_deadband` (None for a plain run; see
+    `controllers.base.residual_action`) and the SB3 class's keywords. Raises ValueError for
     an unknown algorithm, env entry or keyword, or a budget below 1.
     """
     if algo not in ALGORITHMS:
@@ -97,11 +102,14 @@ def hyperparameters(
     if env_id not in table and "default" not in table:
         raise ValueError(f"{path}: no entry for {env_id} and no default")
     config = dict(table.get(env_id, table.get("default")))
-    layers = [dict(table.get("residual") or {})] if residual else []
+    version = env_id.rpartition("-v")[2]
+    entry = table.get(f"residual_v{version}", table.get("residual"))
+    layers = [dict(entry or {})] if residual else []
     for layer in [*layers, dict(overrides or {})]:
         env_kwargs = {**config.get("env_kwargs", {}), **layer.pop("env_kwargs", {})}
         config.update(layer, env_kwargs=env_kwargs)
     scale = config.pop("residual_scale", DEFAULT_RESIDUAL_SCALE)
+    deadband = float(config.pop("residual_deadband", 0.0))
     import stable_baselines3
 
     accepted = set(inspect.signature(getattr(stable_baselines3, algo)).parameters)
@@ -118,12 +126,13 @@ def hyperparameters(
     config.setdefault("n_envs", 1)
     config.setdefault("policy", "MlpPolicy")
     config["residual_scale"] = scale if residual else None
+    config["residual_deadband"] = deadband if residual else None
     return config
 
 
 def algo_kwargs(config: dict[str, Any]) -> dict[str, Any]:
     """The SB3 class's keywords of a configuration (all but the RL Zoo's own keys)."""
-    return {k: v for k, v in config.items() if k not in (*ZOO_KEYS, "residual_scale")}
+    return {k: v for k, v in config.items() if k not in (*ZOO_KEYS, *RESIDUAL_KEYS)}
 
 
 class LinearSchedule:
@@ -169,7 +178,7 @@ def make_envs(
 
     if vec_env not in VEC_ENVS:
         raise ValueError(f"unknown vec_env {vec_env!r}; choose one of {VEC_ENVS}")
-    scale = config["residual_scale"]
+    scale, deadband = config["residual_scale"], config.get("residual_deadband") or 0.0
     if vec_env == "batched":
         from inertial_gym.envs.sb3 import VecResidualAction, make_sb3_vec_env
 
@@ -178,7 +187,7 @@ def make_envs(
         if monitor_dir is not None:
             monitor_dir.mkdir(parents=True, exist_ok=True)
         venv = VecMonitor(venv, str(monitor_dir / "batched") if monitor_dir else None)
-        return VecResidualAction(venv, scale) if scale is not None else venv
+        return VecResidualAction(venv, scale, deadband) if scale is not None else venv
     return make_vec_env(
         # "module:id" makes gym.make import (and so register) the envs in each subprocess
         f"inertial_gym.envs:{env_id}",
@@ -187,7 +196,7 @@ def make_envs(
         vec_env_cls=SubprocVecEnv if vec_env == "subprocess" and n_envs > 1 else DummyVecEnv,
         env_kwargs=config["env_kwargs"],
         wrapper_class=ResidualAction if scale is not None else None,
-        wrapper_kwargs={"scale": scale} if scale is not None else None,
+        wrapper_kwargs={"scale": scale, "deadband": deadband} if scale is not None else None,
         monitor_dir=str(monitor_dir) if monitor_dir is not None else None,
     )
 
@@ -288,6 +297,7 @@ def train(
         "env": env_id,
         "algo": algo,
         "residual_scale": config["residual_scale"],
+        "residual_deadband": config["residual_deadband"],
         "normalize": vec_normalize is not None,
         "mismatch": config["env_kwargs"].get("mismatch"),
         "n_timesteps": config["n_timesteps"],

@@ -20,6 +20,7 @@ import yaml
 
 from inertial_gym import evaluation, policies, training
 from inertial_gym.controllers import make_baseline
+from inertial_gym.controllers.base import residual_action
 from inertial_gym.envs import DEFAULT_ENV_ID, ENV_IDS
 from inertial_gym.envs.sb3 import make_sb3_vec_env
 from inertial_gym.envs.wrappers import ResidualAction
@@ -66,6 +67,33 @@ def test_residual_correction_is_bounded_by_its_scale():
         ResidualAction(gym.make(QUAD), scale=0.0)
 
 
+def test_residual_deadband_adds_nothing_within_it_and_is_continuous():
+    """sign(c)·max(|c| − δ, 0)/(1 − δ): 0 on [−δ, δ], the full scale at ±1, no jump at ±δ; the
+    wrapper with a deadband and small actions is the baseline exactly."""
+    base = np.array([0.3, -0.2, 0.0, 0.95])
+    c = np.array([0.1, -0.1, 0.55, 1.0])
+    out = residual_action(base, c, scale=0.2, deadband=0.1)
+    np.testing.assert_array_equal(out[:2], base[:2])  # |c| ≤ δ: exactly the baseline
+    assert out[2] == pytest.approx(0.2 * (0.55 - 0.1) / 0.9)  # halfway: half the scale
+    assert out[3] == 1.0  # the baseline plus the full scale, clipped to the action bound
+    just_outside = residual_action(base, np.full(4, 0.1 + 1e-9), 0.2, 0.1)
+    np.testing.assert_allclose(just_outside, base, atol=1e-9)  # continuous at the edge
+    np.testing.assert_array_equal(residual_action(base, c, 0.2), residual_action(base, c, 0.2, 0))
+    wrapped = ResidualAction(gym.make(QUAD), scale=0.2, deadband=0.1)
+    plain = gym.make(QUAD)
+    baseline = make_baseline(plain)
+    obs_w, _ = wrapped.reset(seed=5)
+    obs, _ = plain.reset(seed=5)
+    for k in range(100):
+        small = np.full(4, 0.09 if k % 2 else -0.09, dtype=np.float32)
+        obs_w, r_w, *_ = wrapped.step(small)
+        obs, r, *_ = plain.step(baseline.act(obs))
+        np.testing.assert_array_equal(obs_w, obs)
+        assert r_w == r
+    with pytest.raises(ValueError, match="deadband"):
+        ResidualAction(gym.make(QUAD), deadband=1.0)
+
+
 def test_config_layers_and_overrides():
     """The RL Zoo entry < the residual entry < overrides; env_kwargs merge key by key."""
     config = training.hyperparameters(
@@ -83,6 +111,12 @@ def test_config_layers_and_overrides():
     }
     assert training.algo_kwargs(config)["learning_rate"] == 1e-4
     assert "n_envs" not in training.algo_kwargs(config)
+    v2 = training.hyperparameters("inertial_gym/Torpedo-v2", residual=True)
+    assert v2["n_timesteps"] == 3_000_000  # residual_v2 replaces residual for the v2 envs
+    assert v2["residual_scale"] == 0.2 and v2["policy_kwargs"]["log_std_init"] == -1.5
+    assert v2["learning_rate"] == "lin_3e-4"  # kept from the env's entry
+    assert v2["residual_deadband"] == 0.1 and config["residual_deadband"] == 0.0
+    assert "residual_deadband" not in training.algo_kwargs(v2)
     plain = training.hyperparameters("inertial_gym/Torpedo-v0")
     assert plain["residual_scale"] is None and plain["n_timesteps"] == 600_000
     assert training.parse_override("policy_kwargs={net_arch: [32, 32]}") == (
@@ -162,6 +196,7 @@ def test_short_training_residual_and_resume(tmp_path):
     training.train(QUAD, overrides={"n_steps": 512, "n_timesteps": 2048}, resume=True, **options)
     meta = yaml.safe_load((out / "model.yml").read_text())
     assert meta["trained_timesteps"] == 2048 and meta["residual_scale"] == 0.2
+    assert meta["residual_deadband"] == 0.0  # v0's `residual` entry has none
     assert (out / "checkpoints" / "rl_model_2048_steps.zip").is_file()
     env = gym.make(QUAD)
     policy = policies.load_policy(env, str(out / "model.zip"))
@@ -180,7 +215,7 @@ def test_short_training_on_the_batched_env_residual(tmp_path):
     training.train(
         QUAD,
         residual=True,
-        overrides={"n_timesteps": 2048, "n_envs": 16, "n_steps": 64},
+        overrides={"n_timesteps": 2048, "n_envs": 16, "n_steps": 64, "residual_deadband": 0.5},
         vec_env="batched",
         out=out,
         progress=False,
@@ -200,7 +235,13 @@ def test_short_training_on_the_batched_env_residual(tmp_path):
     policy = policies.load_policy(env, str(out / "model.zip"))
     obs, _ = env.reset(seed=0)
     action, _ = policy.predict(obs)
-    assert np.all(np.abs(action - make_baseline(env).act(obs)) <= 0.2 + 1e-6)
+    base = make_baseline(env).act(obs)
+    assert np.all(np.abs(action - base) <= 0.2 + 1e-6)
+    # the deadband of the run is the loaded policy's: its correction of the network's output
+    assert meta["residual_deadband"] == 0.5 and policy.residual_deadband == 0.5
+    raw, _ = policy.model.predict(policy.normalize(obs), deterministic=True)
+    expected = residual_action(base, raw, 0.2, 0.5)
+    np.testing.assert_allclose(action, expected, atol=1e-6)
 
 
 @pytest.mark.parametrize("algo", ["SAC", "TD3"])
@@ -247,24 +288,25 @@ def test_rl_zoo_trains_with_the_hyperparameter_file(tmp_path):
     assert evaluation.run_episode(env, policy, seed=0)["steps"] >= 1
 
 
-def _committed(policy: str, plant: str) -> list[dict]:
+def _committed(policy: str, plant: str, env_id: str = DEFAULT_ENV_ID) -> list[dict]:
     records = json.loads((RESULTS / "metrics.json").read_text())
     return [
         r
         for r in records
-        if r["env"] == QUAD and r["policy"] == policy and r["plant_name"] == plant
+        if r["env"] == env_id and r["policy"] == policy and r["plant_name"] == plant
     ]
 
 
 @pytest.mark.parametrize(("policy", "plant"), [("rl", "nominal"), ("residual", "heavy")])
 def test_committed_policies_reproduce_the_committed_metrics(policy, plant):
-    """The quadrotor's committed zips, on the committed seeds: the same episodes. MuJoCo and the
-    MLP are deterministic on one machine; 1e-6 relative absorbs a BLAS that sums differently."""
+    """The latest quadrotor's committed zips, on the committed seeds: the same episodes. MuJoCo
+    and the MLP are deterministic on one machine; 1e-6 relative absorbs a BLAS that sums
+    differently."""
     from inertial_gym import comparison
 
     committed = _committed(policy, plant)[:2]
     assert committed, "results/metrics.json has no such records"
-    env = evaluation.make_env(QUAD, mismatch=comparison.PLANTS[plant] or None)
+    env = evaluation.make_env(DEFAULT_ENV_ID, mismatch=comparison.PLANTS[plant] or None)
     suffix = "_residual" if policy == "residual" else ""
     spec = str(RESULTS / "policies" / f"quadrotor_ppo{suffix}.zip")
     loaded = policies.load_policy(env, spec)
@@ -276,16 +318,19 @@ def test_committed_policies_reproduce_the_committed_metrics(policy, plant):
 
 
 def test_results_cover_every_env_and_policy():
-    """Every vehicle has results for the baseline, plain RL and residual RL (the committed
-    results may be of an older version of its env: their ids say which)."""
-    records = json.loads((RESULTS / "metrics.json").read_text())
-    from inertial_gym.envs import ENV_IDS, latest
+    """Every vehicle's latest version has results for the baseline, plain RL and residual RL on
+    every plant; so has version 0 in results/v0/, whose policies it keeps."""
+    from inertial_gym.comparison import PLANTS
+    from inertial_gym.envs import ENV_IDS, with_version
 
-    for env_id in ENV_IDS:
-        policies = {r["policy"] for r in records if latest(r["env"]) == env_id}
-        assert policies == {"baseline", "rl", "residual"}, env_id
-    for name in ("evaluation.md", "README.md"):
-        assert (RESULTS / name).is_file()
+    for folder, version in ((RESULTS, None), (RESULTS / "v0", 0)):
+        records = json.loads((folder / "metrics.json").read_text())
+        for env_id in ENV_IDS:
+            env_id = with_version(env_id, version) if version is not None else env_id
+            cases = {(r["policy"], r["plant_name"]) for r in records if r["env"] == env_id}
+            assert cases == {(p, q) for p in ("baseline", "rl", "residual") for q in PLANTS}
+        for name in ("evaluation.md", "README.md"):
+            assert (folder / name).is_file(), folder / name
 
 
 def test_evaluate_writes_tables_plots_and_a_side_by_side_video(tmp_path):
@@ -295,7 +340,7 @@ def test_evaluate_writes_tables_plots_and_a_side_by_side_video(tmp_path):
 
     from inertial_gym import comparison
 
-    env_id = "inertial_gym/Parallelepiped-v0"
+    env_id = "inertial_gym/Parallelepiped-v2"  # the version of results/policies
     result = comparison.compare(
         [env_id],
         [1000],

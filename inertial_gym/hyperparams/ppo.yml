@@ -91,14 +91,24 @@ inertial_gym/Parallelepiped-v2:
   <<: *default_v2
 inertial_gym/RollingDisk-v2:
   <<: *default_v2
-  n_timesteps: !!float 2e6  # 2,200 steps/s on one core: 15 minutes. 1M steps gave 0 %; a 3M
-                            # run passed 90 % at 1.8M (results/README.md)
+  n_timesteps: !!float 2e6  # an env step is 20 MuJoCo steps: 2,200 steps/s with both cores to
+                            # itself (15 min), about 1,000 with one core of two. 1M steps gave
+                            # 0 %; a 3M run passed 90 % at 1.8M (results/README.md)
 inertial_gym/Torpedo-v2:
   <<: *default_v2
 
 # With --residual the policy learns a correction of at most `residual_scale` per actuator on top
 # of the baseline; a small initial exploration noise keeps the first rollouts near the baseline.
-residual:
+# `residual_v<N>`, where there is one, replaces `residual` for the envs of version N.
+residual: &residual
   residual_scale: 0.2
   n_timesteps: !!float 3e5
   policy_kwargs: {net_arch: [64, 64], log_std_init: -1.5}
+# v2: 300k steps left the residual policies worse than their baseline on most envs and plants;
+# the quadrotor's with 3M steps was at least as good on the nominal, heavy, light and weak plants
+# (results/README.md). Corrections within ±0.1 (policy units) add nothing (`residual_deadband`),
+# so that the untrained policy is the baseline exactly and a trained one can keep its precision.
+residual_v2:
+  <<: *residual
+  n_timesteps: !!float 3e6
+  residual_deadband: 0.1
