@@ -1,4 +1,4 @@
-env: inertial_gym/Helicopter-v0
+env: inertial_gym/Helicopter-v2
 algo: PPO
 residual_scale: null
 normalize: true
@@ -9,14 +9,15 @@ mismatch:
   inertia:
   - 0.8
   - 1.2
-n_timesteps: 600000
-n_envs: 2
-seed: 0
+n_timesteps: 3000000
+n_envs: 64
+vec_env: batched
+seed: 1
 algo_kwargs:
-  n_steps: 1024
-  batch_size: 256
+  n_steps: 64
+  batch_size: 1024
   n_epochs: 10
-  learning_rate: 0.0003
+  learning_rate: lin_3e-4
   gamma: 0.99
   gae_lambda: 0.95
   clip_range: 0.2
@@ -26,11 +27,11 @@ algo_kwargs:
     - 64
     - 64
     log_std_init: -0.5
-command: python scripts/train.py --env inertial_gym/Helicopter-v0 --timesteps 600000
-  --no-subprocess --no-progress --seed 0 --out runs/helicopter_ppo
+command: python scripts/learning_curves.py --env inertial_gym/Helicopter-v2 --seeds
+  1
 versions:
   stable_baselines3: 2.9.2
   torch: 2.13.0
-trained_timesteps: 500000
-run_timesteps: 600064
-run_wall_clock_s: 454.1
+trained_timesteps: 2749824
+run_timesteps: 3002368
+run_wall_clock_s: 339.5

@@ -1,4 +1,4 @@
-env: inertial_gym/RollingDisk-v2
+env: inertial_gym/Torpedo-v0
 algo: PPO
 residual_scale: null
 normalize: true
@@ -9,15 +9,14 @@ mismatch:
   inertia:
   - 0.8
   - 1.2
-n_timesteps: 1000000
-n_envs: 64
-vec_env: batched
+n_timesteps: 400000
+n_envs: 2
 seed: 0
 algo_kwargs:
-  n_steps: 64
-  batch_size: 1024
+  n_steps: 1024
+  batch_size: 256
   n_epochs: 10
-  learning_rate: lin_3e-4
+  learning_rate: 0.0003
   gamma: 0.99
   gae_lambda: 0.95
   clip_range: 0.2
@@ -27,11 +26,11 @@ algo_kwargs:
     - 64
     - 64
     log_std_init: -0.5
-command: python scripts/learning_curves.py --env inertial_gym/RollingDisk-v2 --seeds
-  0
+command: python scripts/train.py --env inertial_gym/Torpedo-v0 --timesteps 400000
+  --no-subprocess --no-progress --seed 0 --out runs/torpedo_ppo
 versions:
   stable_baselines3: 2.9.2
   torch: 2.13.0
-trained_timesteps: 999680
-run_timesteps: 1003520
-run_wall_clock_s: 601.9
+trained_timesteps: 350000
+run_timesteps: 401408
+run_wall_clock_s: 408.5
