@@ -3,11 +3,12 @@
 `train(env_id, ...)` is what `scripts/train.py` runs. Hyperparameters come from the RL Zoo's
 per-env files in `inertial_gym/hyperparams/` (`ppo.yml`, `sac.yml`, `td3.yml`; rl_zoo3 reads
 the same files with `--conf-file`), layered as: the env's entry < the file's `residual` entry
-(for a residual run; `residual_v<N>` for the envs of version N where there is one) <
-`overrides`. Parallel envs run in SB3's SubprocVecEnv, DummyVecEnv, or
-the native batched env (`vec_env="batched"`: all worlds in one process); VecNormalize
-normalises observations and rewards, EvalCallback keeps the best model, CheckpointCallback saves
-every `checkpoint_freq` steps. The run directory (default runs/{env}_{algo}[_residual]) gets
+(for a residual run; `residual_v<N>` for the envs of version N where there is one, then the
+env's own in `residual_overrides`) < `overrides`. Parallel envs run in SB3's SubprocVecEnv,
+DummyVecEnv, or the native batched env (`vec_env="batched"`: all worlds in one process);
+VecNormalize normalises observations and rewards, EvalCallback keeps the best model,
+CheckpointCallback saves every `checkpoint_freq` steps. The run directory (default
+runs/{env}_{algo}[_residual]) gets
 
     model.zip, best_model.zip     the final and the best policy (SB3 zips)
     *.vecnormalize.pkl            the VecNormalize statistics of each (loaded with it)
@@ -41,8 +42,9 @@ HYPERPARAMS_DIR = Path(__file__).with_name("hyperparams")
 ALGORITHMS = ("PPO", "SAC", "TD3")
 ZOO_KEYS = ("n_envs", "n_timesteps", "policy", "normalize", "env_kwargs")
 """The keys of an RL Zoo entry that are not keywords of the SB3 class."""
-RESIDUAL_KEYS = ("residual_scale", "residual_deadband")
-"""This project's keys of a residual entry: `ResidualAction`'s scale and deadband."""
+PROJECT_KEYS = ("residual_scale", "residual_deadband", "critic_warmup")
+"""This project's keys, neither the RL Zoo's nor the SB3 class's: `ResidualAction`'s scale and
+deadband, and PPO's critic warm-up (`critic_warmup_callback`)."""
 VEC_ENVS = ("subprocess", "dummy", "batched")
 CURVE_FILE = "curve.json"
 """A run's learning curve: one row per evaluation (`train`)."""
@@ -86,7 +88,8 @@ def hyperparameters(
 ) -> dict[str, Any]:
     """The run's hyperparameters: the RL Zoo entry of `env_id` (or the file's `default`), then
     the file's residual entry for a residual run (`residual_v<N>` for an env of version N where
-    the file has one, else `residual`), then `overrides`; each layer replaces whole
+    the file has one, else `residual`) and the env's own in `residual_overrides`, then
+    `overrides`; each layer replaces whole
     keys, as the RL Zoo's --hyperparams does, but for `env_kwargs`, merged key by key.
 
     Returns the entry's keys: the RL Zoo's own (`ZOO_KEYS`, `n_timesteps` as an int),
@@ -104,12 +107,16 @@ def hyperparameters(
     config = dict(table.get(env_id, table.get("default")))
     version = env_id.rpartition("-v")[2]
     entry = table.get(f"residual_v{version}", table.get("residual"))
-    layers = [dict(entry or {})] if residual else []
+    own = (table.get("residual_overrides") or {}).get(env_id)
+    layers = [dict(entry or {}), dict(own or {})] if residual else []
     for layer in [*layers, dict(overrides or {})]:
         env_kwargs = {**config.get("env_kwargs", {}), **layer.pop("env_kwargs", {})}
         config.update(layer, env_kwargs=env_kwargs)
     scale = config.pop("residual_scale", DEFAULT_RESIDUAL_SCALE)
     deadband = float(config.pop("residual_deadband", 0.0))
+    warmup = int(float(config.pop("critic_warmup", 0)))
+    if warmup and algo != "PPO":
+        raise ValueError(f"critic_warmup is PPO's (actor and critic apart), not {algo}'s")
     import stable_baselines3
 
     accepted = set(inspect.signature(getattr(stable_baselines3, algo)).parameters)
@@ -127,12 +134,48 @@ def hyperparameters(
     config.setdefault("policy", "MlpPolicy")
     config["residual_scale"] = scale if residual else None
     config["residual_deadband"] = deadband if residual else None
+    config["critic_warmup"] = warmup
     return config
+
+
+def critic_warmup_callback(steps: int):
+    """An SB3 callback for PPO: until the run has `steps` env steps, its updates train the value
+    function alone. The actor's parameters (policy network, action head, log σ) take no
+    gradient, so the rollouts come from the initial policy (for a residual run with a deadband,
+    the baseline's actions and the exploration noise about them) while the critic learns their
+    returns; then both train as usual. Without it a residual run starts with advantages from an
+    untrained critic, and its first updates move the policy away from the baseline at random."""
+    from stable_baselines3.common.callbacks import BaseCallback
+
+    class CriticWarmup(BaseCallback):
+        def _actor(self) -> list:
+            policy = self.model.policy
+            return [
+                *policy.mlp_extractor.policy_net.parameters(),
+                *policy.action_net.parameters(),
+                policy.log_std,
+            ]
+
+        def _freeze(self) -> None:
+            frozen = self.model.num_timesteps < steps
+            for parameter in self._actor():
+                parameter.requires_grad_(not frozen)
+
+        def _on_training_start(self) -> None:
+            self._freeze()
+
+        def _on_rollout_end(self) -> None:  # before the update of this rollout
+            self._freeze()
+
+        def _on_step(self) -> bool:
+            return True
+
+    return CriticWarmup()
 
 
 def algo_kwargs(config: dict[str, Any]) -> dict[str, Any]:
     """The SB3 class's keywords of a configuration (all but the RL Zoo's own keys)."""
-    return {k: v for k, v in config.items() if k not in (*ZOO_KEYS, *RESIDUAL_KEYS)}
+    return {k: v for k, v in config.items() if k not in (*ZOO_KEYS, *PROJECT_KEYS)}
 
 
 class LinearSchedule:
@@ -298,6 +341,7 @@ def train(
         "algo": algo,
         "residual_scale": config["residual_scale"],
         "residual_deadband": config["residual_deadband"],
+        "critic_warmup": config["critic_warmup"],
         "normalize": vec_normalize is not None,
         "mismatch": config["env_kwargs"].get("mismatch"),
         "n_timesteps": config["n_timesteps"],
@@ -363,8 +407,10 @@ def train(
             tensorboard_log=str(run_dir / "tensorboard") if tensorboard else None,
             **with_schedules(kwargs),
         )
+    warmup = [critic_warmup_callback(config["critic_warmup"])] if config["critic_warmup"] else []
     callbacks = CallbackList(
         [
+            *warmup,
             EvalCallback(
                 eval_env,
                 n_eval_episodes=int(eval_episodes),

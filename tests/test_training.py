@@ -111,12 +111,15 @@ def test_config_layers_and_overrides():
     }
     assert training.algo_kwargs(config)["learning_rate"] == 1e-4
     assert "n_envs" not in training.algo_kwargs(config)
-    v2 = training.hyperparameters("inertial_gym/Torpedo-v2", residual=True)
+    v2 = training.hyperparameters("inertial_gym/Hexarotor-v2", residual=True)
     assert v2["n_timesteps"] == 3_000_000  # residual_v2 replaces residual for the v2 envs
     assert v2["residual_scale"] == 0.2 and v2["policy_kwargs"]["log_std_init"] == -1.5
     assert v2["learning_rate"] == "lin_3e-4"  # kept from the env's entry
     assert v2["residual_deadband"] == 0.1 and config["residual_deadband"] == 0.0
     assert "residual_deadband" not in training.algo_kwargs(v2)
+    torpedo = training.hyperparameters("inertial_gym/Torpedo-v2", residual=True)  # its own layer
+    assert torpedo["policy_kwargs"]["log_std_init"] == -3.0 and torpedo["n_timesteps"] == 10**6
+    assert torpedo["residual_deadband"] == 0.1  # from residual_v2, under the env's own layer
     plain = training.hyperparameters("inertial_gym/Torpedo-v0")
     assert plain["residual_scale"] is None and plain["n_timesteps"] == 600_000
     assert training.parse_override("policy_kwargs={net_arch: [32, 32]}") == (
@@ -424,3 +427,38 @@ def test_ppo_learns_the_quadrotor_in_a_short_batched_run(tmp_path):
     print(f"learnability: mean position error (m) {scores}, return {returns}")
     assert scores["trained"] < LEARNED_FRACTION * scores["untrained"], scores
     assert returns["trained"] > RETURN_FACTOR * returns["untrained"], returns
+
+
+def test_critic_warmup_trains_the_value_function_alone_until_its_steps():
+    """During the warm-up PPO's updates leave the actor (policy net, action head, log σ) exactly
+    as it was and train the critic; after it both train. SAC and TD3 have no such split."""
+    import torch
+    from stable_baselines3 import PPO
+
+    def run(warmup: int) -> tuple[bool, bool]:
+        venv = make_sb3_vec_env(DEFAULT_ENV_ID, 4)
+        venv.seed(0)
+        model = PPO("MlpPolicy", venv, n_steps=128, batch_size=256, n_epochs=2, seed=0)
+        policy = model.policy
+        actor = lambda: [  # noqa: E731
+            *policy.mlp_extractor.policy_net.parameters(),
+            *policy.action_net.parameters(),
+            policy.log_std,
+        ]
+        critic = lambda: [*policy.mlp_extractor.value_net.parameters()]  # noqa: E731
+        before = [p.detach().clone() for p in actor()], [p.detach().clone() for p in critic()]
+        model.learn(1024, callback=training.critic_warmup_callback(warmup))
+        same = [
+            all(torch.equal(a, b) for a, b in zip(old, new(), strict=True))
+            for old, new in zip(before, (actor, critic), strict=True)
+        ]
+        venv.close()
+        return same[0], same[1]
+
+    assert run(10**9) == (True, False)  # the actor kept, the critic trained
+    assert run(512) == (False, False)  # after 512 of 1024 steps, both train
+    config = training.hyperparameters(QUAD, overrides={"critic_warmup": 2e5})
+    assert config["critic_warmup"] == 200_000
+    assert "critic_warmup" not in training.algo_kwargs(config)
+    with pytest.raises(ValueError, match="critic_warmup"):
+        training.hyperparameters(QUAD, "SAC", overrides={"critic_warmup": 1000})

@@ -112,3 +112,20 @@ residual_v2:
   <<: *residual
   n_timesteps: !!float 3e6
   residual_deadband: 0.1
+# Per env, over the residual entry: where the baseline needs no help on the mass and inertia it
+# is trained on (the parallelepiped's error dynamics do not depend on the inertia; the torpedo's
+# buoyancy follows its mass), an exploration noise below the deadband (log σ = -3: σ = 0.05)
+# keeps the rollouts at the baseline. With log σ = -1.5 the first 200k steps took the
+# parallelepiped's evaluations from the baseline's 100 % to 15 % and the torpedo's to 10 %
+# (results/README.md).
+residual_overrides:
+  inertial_gym/Parallelepiped-v2: &quiet
+    n_timesteps: !!float 1e6
+    policy_kwargs: {net_arch: [64, 64], log_std_init: -3.0}
+  inertial_gym/Torpedo-v2: *quiet
+  # the rolling disk's residual runs moved it off its baseline (70 % success, 0.21 m, with
+  # log σ = -1.5 or -3) until the critic learnt first: 300k steps with the actor frozen
+  inertial_gym/RollingDisk-v2:
+    n_timesteps: !!float 6e5
+    policy_kwargs: {net_arch: [64, 64], log_std_init: -3.0}
+    critic_warmup: !!float 3e5
