@@ -160,3 +160,184 @@ def summary_table(results: Sequence[dict[str, Any]]) -> str:
         "failed",
     ]
     return markdown_table(headers, [row for result in results for row in summary_rows(result)])
+
+
+# -- the READMEs' summary -------------------------------------------------------------------------
+RESIDUAL_RTOL = 0.05
+"""How much larger than the baseline's a residual policy's mean final error may be and still
+count as "at least as good" in the summary: the two digits the tables show (a residual policy
+that adds almost nothing ends within 0.1-1.3 % of its baseline)."""
+SUMMARY_BEGIN = "<!-- summary: written by scripts/summarize_results.py -->"
+SUMMARY_END = "<!-- end of summary -->"
+"""The markers of the block that `scripts/summarize_results.py` rewrites in README.md and
+results/README.md."""
+
+
+def _error(value: float) -> str:
+    if value < 0.1:
+        return f"{100 * value:.2g} cm"
+    return f"{value:.2g} m"
+
+
+def learning_summary(results: Sequence[dict[str, Any]]) -> str:
+    """One row per env of `scripts/learning_curves.py`'s results: success and normalised score
+    over the seeds (mean ± std, and the best seed's), where the seeds' evaluations first reached
+    ≥ 90 % (median of the seeds that did), and the best seed's final errors."""
+    headers = [
+        "env",
+        "seeds",
+        "success (mean ± std)",
+        "score (mean ± std)",
+        "best seed: success, score",
+        "first ≥ 90 % (median: steps, min)",
+        "best seed: final pos., att. (median)",
+    ]
+    rows = []
+    for result in results:
+        seeds = [result["evaluation"][name] for name in result["runs"]]
+        best = result["evaluation"][result["best"]]
+        reached = [run["first_90"] for run in result["runs"].values() if run["first_90"]]
+        first = (
+            f"{np.median([r['steps'] for r in reached]) / 1e6:.2f}M, "
+            f"{np.median([r['wall_s'] for r in reached]) / 60:.1f} "
+            f"({len(reached)} of {len(seeds)})"
+            if reached
+            else "never"
+        )
+        rows.append(
+            [
+                result["env"].removeprefix("inertial_gym/"),
+                str(len(seeds)),
+                _mean_std([100 * s["success"] for s in seeds], "{:.0f} %"),
+                _mean_std([s["score"] for s in seeds], "{:.2f}"),
+                f"{100 * best['success']:.0f} %, {best['score']:.2f}",
+                first,
+                f"{_error(best['final_position_median_m'])}, "
+                f"{best['final_attitude_median_rad']:.2g} rad",
+            ]
+        )
+    return markdown_table(headers, rows)
+
+
+def robustness_summary(records: Sequence[dict[str, Any]], plants: Sequence[str]) -> str:
+    """One row per env and policy of scripts/evaluate.py's records (results/metrics.json): on
+    each plant the success rate, the mean final error (position; attitude where the env has no
+    position task) and the failed episodes (crashed, out of the arena, diverged)."""
+    from inertial_gym.comparison import POLICY_LABELS
+
+    groups: dict[tuple[str, str, str], list[dict[str, Any]]] = {}
+    for r in records:
+        groups.setdefault((r["env"], r["policy"], r["plant_name"]), []).append(r)
+    headers = ["env", "policy", *plants]
+    rows = []
+    for env_id in dict.fromkeys(r["env"] for r in records):
+        mine = [r for r in records if r["env"] == env_id]
+        attitude_only = all(r["final_position_error_m"] == 0.0 for r in mine)
+        for policy in POLICY_LABELS:
+            line = [env_id.removeprefix("inertial_gym/"), POLICY_LABELS[policy]]
+            for plant in plants:
+                runs = groups.get((env_id, policy, plant))
+                if not runs:
+                    line.append("–")
+                    continue
+                if attitude_only:
+                    error = f"{np.mean([r['final_attitude_error_rad'] for r in runs]):.2g} rad"
+                else:
+                    error = _error(float(np.mean([r["final_position_error_m"] for r in runs])))
+                failed = sum(r["failed"] for r in runs)
+                line.append(
+                    f"{100 * np.mean([r['success'] for r in runs]):.0f} %, {error}"
+                    + (f", {failed}/{len(runs)} failed" if failed else "")
+                )
+            if len(line) > 2 and any(cell != "–" for cell in line[2:]):
+                rows.append(line)
+    return markdown_table(headers, rows)
+
+
+def residual_against_baseline(
+    records: Sequence[dict[str, Any]], plants: Sequence[str], rtol: float = 0.0
+) -> list[tuple[str, str, bool]]:
+    """(env, plant, ok) for each env and plant of scripts/evaluate.py's records: ok when residual
+    RL is at least as good as the baseline it corrects, that is its mean final position error
+    (attitude where the env has no position task) is at most the baseline's × (1 + rtol) and it
+    has no more failed episodes."""
+    out = []
+    for env_id in dict.fromkeys(r["env"] for r in records):
+        mine = [r for r in records if r["env"] == env_id]
+        key = (
+            "final_attitude_error_rad"
+            if all(r["final_position_error_m"] == 0.0 for r in mine)
+            else "final_position_error_m"
+        )
+        for plant in plants:
+            runs = {
+                policy: [r for r in mine if r["policy"] == policy and r["plant_name"] == plant]
+                for policy in ("baseline", "residual")
+            }
+            if not runs["baseline"] or not runs["residual"]:
+                continue
+            error = {k: float(np.mean([r[key] for r in v])) for k, v in runs.items()}
+            failed = {k: sum(r["failed"] for r in v) for k, v in runs.items()}
+            ok = (
+                error["residual"] <= error["baseline"] * (1.0 + rtol)
+                and failed["residual"] <= failed["baseline"]
+            )
+            out.append((env_id, plant, ok))
+    return out
+
+
+def replace_summary(text: str, summary: str) -> str:
+    """`text` with the block between SUMMARY_BEGIN and SUMMARY_END replaced by `summary`."""
+    head, begin, rest = text.partition(SUMMARY_BEGIN)
+    _, end, tail = rest.partition(SUMMARY_END)
+    if not begin or not end:
+        raise ValueError(f"no {SUMMARY_BEGIN} ... {SUMMARY_END} block")
+    return f"{head}{SUMMARY_BEGIN}\n{summary.strip()}\n{SUMMARY_END}{tail}"
+
+
+def results_summary(results_dir: Path) -> str:
+    """The READMEs' summary of `results_dir` (results/): the learning table of learning/*.json
+    and the robustness table of metrics.json, with the lines that say where they come from."""
+    from inertial_gym.comparison import PLANTS
+    from inertial_gym.envs import ENV_IDS
+
+    results_dir = Path(results_dir)
+    learned = {
+        (r := json.loads(path.read_text()))["env"]: r
+        for path in (results_dir / "learning").glob("*.json")
+    }
+    ordered = [learned[env_id] for env_id in ENV_IDS if env_id in learned]
+    records = json.loads((results_dir / "metrics.json").read_text())
+    first, last = EVALUATION_SEEDS[0], EVALUATION_SEEDS[-1]
+    seeds = sorted({r["seed"] for r in records})
+    return "\n".join(
+        [
+            f"PPO over training seeds (`scripts/learning_curves.py`; each seed's best model on "
+            f"the 50 episodes {first}–{last}, nominal plant; score: (R − R_random)/(R_baseline "
+            "− R_random); first ≥ 90 %: the evaluations during training, in env steps and "
+            "minutes of a run on one core):",
+            "",
+            learning_summary(ordered),
+            "",
+            f"The baseline, plain PPO and residual PPO (`results/policies`, `scripts/evaluate.py`) "
+            f"on the same {len(seeds)} episodes (seeds {seeds[0]}–{seeds[-1]}) per plant: "
+            "success, mean final error (position; attitude for the parallelepiped), failed "
+            "episodes (crashed, left the arena, diverged). heavy: mass and inertia × 1.2; light: "
+            "× 0.8; weak: actuator gains × 0.8.",
+            "",
+            robustness_summary(records, list(PLANTS)),
+            "",
+            _residual_line(records, [p for p in PLANTS if p != "nominal"]),
+        ]
+    )
+
+
+def _residual_line(records: Sequence[dict[str, Any]], plants: Sequence[str]) -> str:
+    cases = residual_against_baseline(records, plants, rtol=RESIDUAL_RTOL)
+    worse = [f"{e.removeprefix('inertial_gym/')} {p}" for e, p, ok in cases if not ok]
+    return (
+        f"Residual PPO is at least as good as the baseline it corrects (mean final error at most "
+        f"{100 * RESIDUAL_RTOL:.0f} % above the baseline's, no more failed episodes) in "
+        f"{sum(ok for *_, ok in cases)} of the {len(cases)} (env, plant) cases of the "
+        f"{', '.join(plants)} plants" + (f"; not in: {', '.join(worse)}." if worse else ".")
+    )

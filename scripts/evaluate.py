@@ -1,6 +1,7 @@
 """Compare the book's baseline, a trained RL policy and a residual RL policy on the same episodes.
 
     python scripts/evaluate.py                                # every env, results/policies, 10 ep.
+    python scripts/evaluate.py --env-version 0 --policies results/v0/policies --out results/v0
     python scripts/evaluate.py --env inertial_gym/Quadrotor-v2 --episodes 20 --video
     python scripts/evaluate.py --plants nominal heavy --out /tmp/eval
 
@@ -9,7 +10,7 @@ one and perturbed ones (`--plants`, see PLANTS), where the env's `mismatch` chan
 vehicle while the baseline, and the baseline inside the residual policy, keep the nominal
 parameters. Written to `--out` (default results/):
 
-    metrics.json         one record per episode (what tests/test_results.py reproduces)
+    metrics.json         one record per episode (tests/test_training.py reproduces some)
     evaluation.md        per env, a table of the metrics per policy and plant
     plots/ENV_errors.png      position and attitude error against time (median, quartiles)
     plots/ENV_trajectory.png  the path of each policy and the target's, one episode
@@ -42,9 +43,9 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     parser.add_argument(
         "--env-version",
         type=int,
-        default=0,
-        help="with --env all: the envs' version (default 0, that of the committed policies and "
-        f"results; the latest is {LATEST_VERSION})",
+        default=LATEST_VERSION,
+        help=f"with --env all: the envs' version (default {LATEST_VERSION}, the latest, that of "
+        "results/policies; results/v0/ holds version 0's policies and results)",
     )
     parser.add_argument("--episodes", type=int, default=10, help="per policy and plant")
     parser.add_argument("--seed", type=int, default=1000, help="first seed (default: 1000)")

@@ -13,9 +13,10 @@ is then evaluated with the baseline and random actions on the 50 seeds of
 `inertial_gym.learning.EVALUATION_SEEDS` (nominal plant), which no training run uses.
 
 Writes, in OUT: <vehicle>_<algo>.json (the curves, their mean ± std over seeds, the final
-evaluation), <vehicle>_<algo>.png (success rate and return against env steps and wall clock),
-policies/<vehicle>_<algo>.zip (the best seed's model, with its VecNormalize statistics and
-metadata) and README.md (one table of every env's JSON in OUT).
+evaluation), <vehicle>_<algo>.png (success rate and return against env steps and wall clock) and
+README.md (one table of every env's JSON in OUT); in POLICIES (default results/policies, where
+scripts/evaluate.py reads them): <vehicle>_<algo>.zip, the best seed's model, with its
+VecNormalize statistics and metadata.
 """
 
 from __future__ import annotations
@@ -90,11 +91,13 @@ def main() -> None:
     parser.add_argument("--checkpoint-freq", type=int, default=500_000)
     parser.add_argument("--runs", type=Path, default=Path("runs/learning"))
     parser.add_argument("--out", type=Path, default=Path("results/learning"))
+    parser.add_argument("--policies", type=Path, default=Path("results/policies"))
     parser.add_argument("--no-train", action="store_true", help="only read the runs there are")
     parser.add_argument("--no-progress", action="store_true")
     args = parser.parse_args()
     args.overrides = dict(training.parse_override(text) for text in args.set)
-    (args.out / "policies").mkdir(parents=True, exist_ok=True)
+    args.out.mkdir(parents=True, exist_ok=True)
+    args.policies.mkdir(parents=True, exist_ok=True)
 
     for env_id in args.env:
         stem = policy_stem(env_id, args.algo, False)
@@ -141,7 +144,7 @@ def main() -> None:
             args.out / f"{stem}.png",
         )
         source = runs[best] / "best_model.zip"
-        target = args.out / "policies" / f"{stem}.zip"
+        target = args.policies / f"{stem}.zip"
         shutil.copy(source, target)
         shutil.copy(vecnormalize_path(source), vecnormalize_path(target))
         shutil.copy(policy_metadata_path(source), policy_metadata_path(target))

@@ -15,7 +15,7 @@ step's five terms are recomputed from the step's info (the errors), its observat
 the action the env applied (clipped to [-1, 1]); their sum is the env's reward (the test checks
 it to 1e-9). Policies: the book's baseline, zero action, uniform random actions, the committed
 plain PPO (deterministic, and sampled from its Gaussian as in training) and residual PPO
-(results/policies/<vehicle>_ppo.zip and _ppo_residual.zip with their VecNormalize statistics).
+(results/v0/policies/<vehicle>_ppo.zip and _ppo_residual.zip with their VecNormalize statistics).
 
 Measured per env and policy:
 
@@ -426,7 +426,7 @@ def analyse_env(
     seed: int = DEFAULT_SEED,
     near_m: float = 0.3,
     max_steps: int | None = None,
-    policy_dir: Path = Path("results/policies"),
+    policy_dir: Path = Path("results/v0/policies"),
     env_kwargs: dict[str, Any] | None = None,
     progress: Callable[[str], None] | None = None,
     keep_steps: bool = False,
@@ -1217,7 +1217,7 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     parser.add_argument(
         "--policies", nargs="+", default=list(POLICIES), choices=list(POLICIES), help="default: all"
     )
-    parser.add_argument("--policy-dir", type=Path, default=Path("results/policies"))
+    parser.add_argument("--policy-dir", type=Path, default=Path("results/v0/policies"))
     parser.add_argument("--out", type=Path, default=Path("results"))
     args = parser.parse_args(argv)
     if args.episodes < 1:

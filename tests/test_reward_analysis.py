@@ -54,7 +54,7 @@ def analysis(script: ModuleType, policies: tuple[str, ...]) -> dict[str, Any]:
         episodes=1,
         max_steps=MAX_STEPS,
         near_m=NEAR_M,
-        policy_dir=ROOT / "results" / "policies",
+        policy_dir=ROOT / "results" / "v0" / "policies",
         keep_steps=True,
     )
 

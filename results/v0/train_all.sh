@@ -1,17 +1,17 @@
 #!/usr/bin/env bash
-# The training runs behind results/: plain PPO and residual PPO on every env, in two lanes of
+# The training runs behind results/v0/ (the -v0 envs): plain PPO and residual PPO on every env, in two lanes of
 # sequential runs (this machine has 2 cores; one process per core, DummyVecEnv with 2 envs each,
-# which measured faster than SubprocVecEnv here), then the best models copied to results/policies.
-#     bash results/train_all.sh            # about 55 minutes on a 2-core machine
+# which measured faster than SubprocVecEnv here), then the best models copied to results/v0/policies.
+#     bash results/v0/train_all.sh            # about 55 minutes on a 2-core machine
 set -euo pipefail
-cd "$(dirname "$0")/.."
-mkdir -p runs/logs results/policies
+cd "$(dirname "$0")/../.."
+mkdir -p runs/logs results/v0/policies
 train() {  # NAME ENV TIMESTEPS [--residual]
   local name=$1 env=$2 steps=$3; shift 3
   python3 scripts/train.py --env "$env" --timesteps "$steps" --no-subprocess --no-progress \
     --seed 0 --out "runs/$name" "$@" > "runs/logs/$name.log" 2>&1
   for ext in zip vecnormalize.pkl yml; do
-    cp "runs/$name/best_model.$ext" "results/policies/$name.$ext"
+    cp "runs/$name/best_model.$ext" "results/v0/policies/$name.$ext"
   done
   echo "$(date +%T) done $name: $(tail -n 1 "runs/logs/$name.log")"
 }
@@ -33,7 +33,7 @@ train() {  # NAME ENV TIMESTEPS [--residual]
 ) &
 wait
 # Seed check of the quadrotor's residual policy (results/README.md, "Seeds"): two more seeds.
-mkdir -p results/seeds/seed1 results/seeds/seed2
+mkdir -p results/v0/seeds/seed1 results/v0/seeds/seed2
 for seed in 1 2; do
   python3 scripts/train.py --env inertial_gym/Quadrotor-v0 --timesteps 600000 --no-subprocess \
     --no-progress --seed "$seed" --out "runs/quadrotor_ppo_residual_seed$seed" --residual \
@@ -43,6 +43,6 @@ wait
 for seed in 1 2; do
   for ext in zip vecnormalize.pkl yml; do
     cp "runs/quadrotor_ppo_residual_seed$seed/best_model.$ext" \
-      "results/seeds/seed$seed/quadrotor_ppo_residual.$ext"
+      "results/v0/seeds/seed$seed/quadrotor_ppo_residual.$ext"
   done
 done

@@ -1,0 +1,38 @@
+env: inertial_gym/Quadrotor-v2
+algo: PPO
+residual_scale: 0.2
+residual_deadband: 0.1
+normalize: true
+mismatch:
+  mass:
+  - 0.8
+  - 1.2
+  inertia:
+  - 0.8
+  - 1.2
+n_timesteps: 3000000
+n_envs: 64
+vec_env: batched
+seed: 0
+algo_kwargs:
+  n_steps: 64
+  batch_size: 1024
+  n_epochs: 10
+  learning_rate: lin_3e-4
+  gamma: 0.99
+  gae_lambda: 0.95
+  clip_range: 0.2
+  ent_coef: 0.0
+  policy_kwargs:
+    net_arch:
+    - 64
+    - 64
+    log_std_init: -1.5
+command: python scripts/train.py --residual --no-progress --checkpoint-freq 500000
+  --env inertial_gym/Quadrotor-v2 --out runs/residual/quadrotor_ppo_residual
+versions:
+  stable_baselines3: 2.9.2
+  torch: 2.13.0
+trained_timesteps: 2600000
+run_timesteps: 3002368
+run_wall_clock_s: 1106.5

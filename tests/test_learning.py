@@ -1,0 +1,208 @@
+"""Learning curves over seeds and the final evaluation (`inertial_gym.learning`), and the command
+line that writes results/learning/ (scripts/learning_curves.py) on a run of a few thousand steps."""
+
+from __future__ import annotations
+
+import json
+import os
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+pytest.importorskip("stable_baselines3")
+
+from inertial_gym import learning
+
+ROOT = Path(__file__).resolve().parents[1]
+BOX = "inertial_gym/Parallelepiped-v2"  # the fastest env: its baseline and random episodes
+
+
+def _curve(successes, returns, step=100, wall=10.0):
+    return [
+        {"steps": step * (i + 1), "wall_s": wall * (i + 1), "success": s, "return_mean": r}
+        for i, (s, r) in enumerate(zip(successes, returns, strict=True))
+    ]
+
+
+def test_aggregate_takes_mean_and_std_over_seeds_at_the_common_steps():
+    a = _curve([0.0, 0.5, 1.0], [1.0, 2.0, 3.0])
+    b = _curve([0.5, None], [3.0, 4.0])  # a shorter run; None: no success reported
+    out = learning.aggregate([a, b])
+    assert out["steps"] == [100, 200]  # the steps both runs evaluated
+    assert out["success_mean"] == pytest.approx([0.25, 0.25])
+    assert out["success_std"] == pytest.approx([0.25, 0.25])
+    assert out["return_mean"] == pytest.approx([2.0, 3.0])
+    assert out["return_std"] == pytest.approx([1.0, 1.0])
+    assert out["wall_s_mean"] == pytest.approx([10.0, 20.0])
+    assert learning.aggregate([]) == {"steps": []}
+
+
+def test_first_reaching_and_the_normalised_score():
+    curve = _curve([0.2, 0.95, 0.8, 1.0], [0, 0, 0, 0])
+    assert learning.first_reaching(curve, 0.9)["steps"] == 200
+    assert learning.first_reaching(curve, 1.0)["steps"] == 400
+    assert learning.first_reaching(_curve([None], [0]), 0.5) is None
+    assert learning.normalised_score(900.0, baseline=900.0, random=100.0) == 1.0
+    assert learning.normalised_score(100.0, baseline=900.0, random=100.0) == 0.0
+    assert learning.normalised_score(500.0, baseline=900.0, random=100.0) == 0.5
+
+
+def test_evaluation_seeds_are_disjoint_from_training_and_its_evaluations():
+    """A run with seed k < 100 seeds its 64 worlds k..k+63 and its evaluation worlds 10000 + k..."""
+    seeds = set(learning.EVALUATION_SEEDS)
+    assert len(seeds) == 50
+    assert not seeds & set(range(0, 100 + 64))
+    assert not seeds & set(range(10_000, 10_000 + 100 + 64))
+
+
+def test_evaluate_scores_the_references_and_reuses_known_summaries():
+    seeds = learning.EVALUATION_SEEDS[:3]
+    out = learning.evaluate(BOX, {}, seeds=seeds)
+    assert set(out) == {"baseline", "random"}
+    base, rand = out["baseline"], out["random"]
+    assert base["score"] == pytest.approx(1.0) and rand["score"] == pytest.approx(0.0)
+    assert base["episodes"] == 3 and base["success"] == 1.0  # the book's law holds the attitude
+    assert base["return_mean"] > rand["return_mean"]
+    assert sum(base["ends"].values()) == 3
+    # a known summary is taken as it is (only the score is recomputed)
+    known = {"baseline": dict(base), "random": dict(rand, return_mean=0.0)}
+    again = learning.evaluate(BOX, {}, seeds=seeds, known=known)
+    assert again["baseline"]["final_position_median_m"] == base["final_position_median_m"]
+    assert again["random"]["score"] == pytest.approx(0.0)
+
+
+def test_summary_table_has_a_row_per_seed_the_mean_and_the_baseline():
+    def summary(success, score):
+        return {
+            "success": success,
+            "score": score,
+            "final_position_median_m": 0.01,
+            "final_attitude_median_rad": 0.02,
+            "failed": 0,
+            "return_mean": 0.0,
+        }
+
+    result = {
+        "env": BOX,
+        "runs": {
+            "seed 0": {"best_steps": 1_500_000, "first_90": {"steps": 1_000_000, "wall_s": 120}},
+            "seed 1": {"best_steps": 2_000_000, "first_90": None},
+        },
+        "evaluation": {
+            "baseline": summary(1.0, 1.0),
+            "random": summary(0.0, 0.0),
+            "seed 0": summary(1.0, 1.1),
+            "seed 1": summary(0.5, 0.7),
+        },
+    }
+    table = learning.summary_table([result])
+    lines = table.splitlines()
+    assert len(lines) == 2 + 4  # header, rule; baseline, two seeds, their mean (no random)
+    table = re.sub(" +", " ", table)
+    assert "| seed 0 | 1.50M | 1.00M, 2.0 | 100 % | 1.10 |" in table
+    assert "never" in table and "random" not in table
+    assert "75 % ± 25 %" in table and "0.90 ± 0.20" in table
+
+
+def test_learning_curves_script_trains_evaluates_and_writes_its_results(tmp_path):
+    """One seed of a 8,192-step run (two PPO updates of the YAML's 64 worlds × 64 steps), in its
+    own process as a user runs it: the run, its curve, the JSON, the figure, the README table and
+    the best policy; run again, the finished seed is not trained again."""
+    command = [
+        sys.executable,
+        str(ROOT / "scripts" / "learning_curves.py"),
+        "--env",
+        BOX,
+        "--seeds",
+        "3",
+        "--timesteps",
+        "8192",
+        "--eval-freq",
+        "4096",
+        "--eval-episodes",
+        "2",
+        "--runs",
+        str(tmp_path / "runs"),
+        "--out",
+        str(tmp_path / "out"),
+        "--policies",
+        str(tmp_path / "policies"),
+        "--no-progress",
+    ]
+    env = {**os.environ, "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl")}
+    done = subprocess.run(command, capture_output=True, text=True, env=env, timeout=600)
+    assert done.returncode == 0, done.stderr[-3000:]
+    result = json.loads((tmp_path / "out" / "parallelepiped_ppo.json").read_text())
+    assert result["env"] == BOX and result["best"] == "seed 3"
+    assert [row["steps"] for row in result["curves"]["seed 3"]] == [4096, 8192]
+    assert result["evaluation_seeds"] == [20_000, 20_049]
+    assert set(result["evaluation"]) == {"baseline", "random", "seed 3"}
+    assert result["evaluation"]["seed 3"]["episodes"] == 50
+    assert np.isfinite(result["evaluation"]["seed 3"]["score"])
+    assert (tmp_path / "out" / "parallelepiped_ppo.png").stat().st_size > 10_000
+    readme = re.sub(" +", " ", (tmp_path / "out" / "README.md").read_text())
+    assert "| Parallelepiped-v2 | seed 3 |" in readme
+    for name in ("parallelepiped_ppo.zip", "parallelepiped_ppo.vecnormalize.pkl"):
+        assert (tmp_path / "policies" / name).is_file()
+    again = subprocess.run(command, capture_output=True, text=True, env=env, timeout=600)
+    assert again.returncode == 0, again.stderr[-3000:]
+    assert "finished (8,192 steps)" in again.stdout
+    assert "evaluating 0 best models" in again.stdout  # the unchanged best model's evaluation
+
+
+def test_replace_summary_rewrites_only_the_marked_block():
+    text = f"head\n{learning.SUMMARY_BEGIN}\nold\n{learning.SUMMARY_END}\ntail\n"
+    new = learning.replace_summary(text, "new table\n")
+    assert new == f"head\n{learning.SUMMARY_BEGIN}\nnew table\n{learning.SUMMARY_END}\ntail\n"
+    assert learning.replace_summary(new, "new table") == new
+    with pytest.raises(ValueError, match="block"):
+        learning.replace_summary("no markers", "x")
+
+
+@pytest.mark.parametrize("readme", ["README.md", "results/README.md"])
+def test_the_readmes_summary_is_that_of_the_committed_results(readme):
+    """README.md's and results/README.md's summary tables are what scripts/summarize_results.py
+    makes of results/learning/*.json and results/metrics.json: they cannot drift apart."""
+    text = (ROOT / readme).read_text()
+    summary = learning.results_summary(ROOT / "results")
+    assert learning.replace_summary(text, summary) == text, (
+        f"{readme} is out of date: python scripts/summarize_results.py"
+    )
+    for env_id in ("Quadrotor-v2", "RollingDisk-v2"):
+        assert f"| {env_id} " in text
+
+
+def test_residual_against_baseline_compares_final_errors_and_failures():
+    def record(env, policy, plant, position, attitude=0.01, failed=False):
+        return {
+            "env": env,
+            "policy": policy,
+            "plant_name": plant,
+            "final_position_error_m": position,
+            "final_attitude_error_rad": attitude,
+            "failed": failed,
+        }
+
+    quad, box = "inertial_gym/Quadrotor-v2", BOX
+    records = [
+        record(quad, "baseline", "heavy", 2.0, failed=True),
+        record(quad, "residual", "heavy", 0.02),  # better: smaller error, no failure
+        record(quad, "baseline", "weak", 0.01),
+        record(quad, "residual", "weak", 0.005, failed=True),  # smaller error, but it failed
+        record(box, "baseline", "heavy", 0.0, attitude=1e-6),  # no position task: the attitude
+        record(box, "residual", "heavy", 0.0, attitude=2e-6),
+        record(box, "baseline", "light", 0.0, attitude=1e-6),
+        record(box, "residual", "light", 0.0, attitude=1e-6),
+    ]
+    cases = learning.residual_against_baseline(records, ["heavy", "light", "weak"])
+    assert cases == [
+        (quad, "heavy", True),
+        (quad, "weak", False),
+        (box, "heavy", False),
+        (box, "light", True),
+    ]
+    assert (box, "heavy", True) in learning.residual_against_baseline(records, ["heavy"], 1.0)
