@@ -219,6 +219,14 @@ def learning_summary(results: Sequence[dict[str, Any]]) -> str:
     return markdown_table(headers, rows)
 
 
+def _final_error_key(records: Sequence[dict[str, Any]]) -> str:
+    """The record key of an env's final error: the position's, or the attitude's where the env
+    has no position task (every final position error 0, the parallelepiped)."""
+    if all(r["final_position_error_m"] == 0.0 for r in records):
+        return "final_attitude_error_rad"
+    return "final_position_error_m"
+
+
 def robustness_summary(records: Sequence[dict[str, Any]], plants: Sequence[str]) -> str:
     """One row per env and policy of scripts/evaluate.py's records (results/metrics.json): on
     each plant the success rate, the mean final error (position; attitude where the env has no
@@ -231,8 +239,7 @@ def robustness_summary(records: Sequence[dict[str, Any]], plants: Sequence[str])
     headers = ["env", "policy", *plants]
     rows = []
     for env_id in dict.fromkeys(r["env"] for r in records):
-        mine = [r for r in records if r["env"] == env_id]
-        attitude_only = all(r["final_position_error_m"] == 0.0 for r in mine)
+        key = _final_error_key([r for r in records if r["env"] == env_id])
         for policy in POLICY_LABELS:
             line = [env_id.removeprefix("inertial_gym/"), POLICY_LABELS[policy]]
             for plant in plants:
@@ -240,10 +247,8 @@ def robustness_summary(records: Sequence[dict[str, Any]], plants: Sequence[str])
                 if not runs:
                     line.append("–")
                     continue
-                if attitude_only:
-                    error = f"{np.mean([r['final_attitude_error_rad'] for r in runs]):.2g} rad"
-                else:
-                    error = _error(float(np.mean([r["final_position_error_m"] for r in runs])))
+                mean = float(np.mean([r[key] for r in runs]))
+                error = f"{mean:.2g} rad" if key == "final_attitude_error_rad" else _error(mean)
                 failed = sum(r["failed"] for r in runs)
                 line.append(
                     f"{100 * np.mean([r['success'] for r in runs]):.0f} %, {error}"
@@ -264,11 +269,7 @@ def residual_against_baseline(
     out = []
     for env_id in dict.fromkeys(r["env"] for r in records):
         mine = [r for r in records if r["env"] == env_id]
-        key = (
-            "final_attitude_error_rad"
-            if all(r["final_position_error_m"] == 0.0 for r in mine)
-            else "final_position_error_m"
-        )
+        key = _final_error_key(mine)
         for plant in plants:
             runs = {
                 policy: [r for r in mine if r["policy"] == policy and r["plant_name"] == plant]
