@@ -12,6 +12,7 @@ subclass gives its model, its action-to-control map and its tasks (`_action_to_c
 
 from __future__ import annotations
 
+import copy
 from pathlib import Path
 from types import ModuleType
 from typing import Any, ClassVar
@@ -33,6 +34,13 @@ from inertial_gym.envs.checks import (
     check_reward_weights,
 )
 from inertial_gym.envs.docs import expand
+from inertial_gym.envs.perturbations import (
+    AIR_DENSITY,
+    PERTURBATION_ARGUMENTS,
+    Disturbances,
+    check_perturbations,
+    drag_force,
+)
 from inertial_gym.envs.physics import DIVERGENCE_WARNINGS, FULLPHYSICS, get_state
 from inertial_gym.envs.targets import TargetSample, TargetTrack
 from inertial_gym.envs.tracking import (
@@ -73,9 +81,19 @@ COMMON_ARGUMENTS: dict[str, Any] = {
     "max_distance_m": 30.0,
     "mismatch": None,
     "version": None,
+    **PERTURBATION_ARGUMENTS,
 }
 """Constructor keywords every env takes, with their defaults (a vehicle may change a default in
-its `defaults`); each env's docstring lists them under Arguments."""
+its `defaults`); each env's docstring lists them under Arguments. The perturbations'
+(`inertial_gym.envs.perturbations`) are all off by default."""
+
+WIND_DRAG_AREA_M2 = 0.5
+"""C_D·A (m²) of the book's 10 kg rotorcraft (1 m arms) in the wind's drag law: an assumption
+(the book models no aerodynamic drag), the order of a large multirotor's frontal area with
+C_D ≈ 1. A 5 m/s wind then pushes with ½·1.225·0.5·5² ≈ 7.7 N, 8 % of the weight."""
+
+ALL_WORLDS = slice(None)
+"""The single env's one world, as `Disturbances` selects worlds."""
 
 
 class InertialEnv(MujocoEnv, utils.EzPickle):
@@ -148,6 +166,12 @@ class InertialEnv(MujocoEnv, utils.EzPickle):
     mismatch_keys: ClassVar[tuple[str, ...]] = MISMATCH_KEYS
     """The plant factors `mismatch` may set (a vehicle may add its own, e.g. hydrodynamics)."""
     plant_fields: ClassVar[tuple[str, ...]] = ("body_mass", "body_inertia", "actuator_gainprm")
+    medium: ClassVar[str | None] = None
+    """The flow the vehicle moves in: ``"wind"`` (its keyword `wind`, acting through
+    `drag_force` with `drag_area_m2`), ``"current"`` (the torpedo: the water's velocity in its
+    hull model) or None (neither keyword applies)."""
+    drag_area_m2: ClassVar[float] = 0.0
+    """C_D·A (m²) of the wind's drag law (`inertial_gym.envs.perturbations.drag_force`)."""
     """The MjModel fields `_set_plant` writes (and a batched world takes per world; MuJoCo's
     mj_setConst derives the rest)."""
 
@@ -211,6 +235,7 @@ class InertialEnv(MujocoEnv, utils.EzPickle):
         max_distance_m: float,
         mismatch: dict[str, float | tuple[float, float]] | None,
         version: int | None,
+        **perturbation: Any,
     ) -> None:
         self._check_scenario(scenario)
         self.task_version = (
@@ -286,6 +311,20 @@ class InertialEnv(MujocoEnv, utils.EzPickle):
         }
         self.plant = dict.fromkeys(self.mismatch_keys, 1.0)
         """The factors of the plant simulated now (1.0: nominal); see `mismatch`."""
+        self.perturbations = check_perturbations(
+            perturbation, self.medium, self.dt, self.model.opt.timestep, self.frame_skip
+        )
+        """The checked perturbation keywords (`inertial_gym.envs.perturbations`); None: off."""
+        self._disturbance = (
+            None
+            if self.perturbations is None
+            else Disturbances(self.perturbations, 1, self.model.nu, self.observation_dim)
+        )
+        self._step_wrench: np.ndarray | None = None  # this env step's disturbance (MuJoCo frame)
+        self._step_flow: np.ndarray | None = None  # this env step's wind or current (MuJoCo)
+        self._vehicle_body = body
+        self.perturbation: dict[str, Any] = {}
+        """This episode's drawn perturbation values (see `Perturbations.draw`)."""
 
     # -- MujocoEnv hooks ------------------------------------------------------------------------
     def _initialize_simulation(self) -> tuple[mujoco.MjModel, mujoco.MjData]:
@@ -295,9 +334,18 @@ class InertialEnv(MujocoEnv, utils.EzPickle):
         return model, mujoco.MjData(model)
 
     def _step_mujoco_simulation(self, ctrl: np.ndarray, n_frames: int) -> None:
-        # Unlike MujocoEnv's, no mj_rnePostConstraint: nothing here reads cacc/cfrc.
-        self.data.ctrl[:] = ctrl
-        mujoco.mj_step(self.model, self.data, nstep=n_frames)
+        """n_frames mj_steps with `ctrl` (nu,) held, or one row of `ctrl` (n_frames, nu) per
+        step (a lagged actuator), and this env step's disturbance wrench held.
+        Unlike MujocoEnv's, no mj_rnePostConstraint: nothing here reads cacc/cfrc."""
+        if self._step_wrench is not None:
+            self.data.xfrc_applied[self._vehicle_body] = self._step_wrench
+        if ctrl.ndim == 1:
+            self.data.ctrl[:] = ctrl
+            mujoco.mj_step(self.model, self.data, nstep=n_frames)
+            return
+        for row in ctrl:
+            self.data.ctrl[:] = row
+            mujoco.mj_step(self.model, self.data)
 
     # -- subclass hooks -------------------------------------------------------------------------
     def _action_to_ctrl(self, action: np.ndarray) -> np.ndarray:
@@ -314,6 +362,25 @@ class InertialEnv(MujocoEnv, utils.EzPickle):
 
     def _apply_plant(self, factors: dict[str, float]) -> None:
         """Write the vehicle-specific factors (beyond `MISMATCH_KEYS`) into the simulation."""
+
+    def _disturbance_wrench(
+        self, velocity: np.ndarray, flow: np.ndarray | None, push: np.ndarray | None
+    ) -> np.ndarray | None:
+        """The force and torque (m, 6) on the vehicle's centre of mass in MuJoCo's world frame
+        (its xfrc_applied) for one env step of m worlds: the wind's drag at their velocities
+        `velocity` (m, 3; MuJoCo's world frame: the free joint's qvel) and the push (book
+        frame, (m, 6)); None if neither. A vehicle whose flow acts otherwise (the torpedo's
+        current) overrides this."""
+        if flow is None and push is None:
+            return None
+        wrench = np.zeros((len(velocity), 6))
+        if flow is not None and self.medium == "wind":
+            k = 0.5 * AIR_DENSITY * self.drag_area_m2
+            wrench[:, :3] = drag_force(flip_vector(flow), velocity, k)
+        if push is not None:
+            wrench[:, :3] += flip_vector(push[:, :3])
+            wrench[:, 3:] += flip_vector(push[:, 3:])
+        return wrench
 
     def _crashed_state(
         self, qpos: np.ndarray, qvel: np.ndarray, sensordata: np.ndarray
@@ -355,7 +422,7 @@ class InertialEnv(MujocoEnv, utils.EzPickle):
         self._check_scenario(options.get("scenario", self.scenario))
 
     def reset_model(self) -> np.ndarray:
-        start, self._target, plant = self._draw_episode(self._episode_scenario)
+        start, self._target, plant, self.perturbation = self._draw_episode(self._episode_scenario)
         self._set_plant(plant)
         qpos, qvel = self._start_qpos_qvel(stack_states([start]))
         self.set_state(qpos[0], qvel[0])
@@ -363,29 +430,43 @@ class InertialEnv(MujocoEnv, utils.EzPickle):
         self._track = TargetTrack(self._target, self.model.opt.timestep, self.frame_skip)
         self._steps = 0
         sample = self._target_sample()
-        self._trim = self._trim_actions(TargetSample(*(x[None] for x in sample)))[0]
-        obs, _ = self._observe(sample)
+        first = TargetSample(*(x[None] for x in sample))
+        hover = self._hover_actions(first)
+        self._trim = hover[0] if self.task_version >= 1 else np.zeros(self.model.nu)
+        if self._disturbance is not None:
+            self._disturbance.reset([0], [self.perturbation], hover)
+        obs, _ = self._observe(sample, reset=True)
         return obs
 
-    def _draw_episode(self, scenario: str) -> tuple[RigidState, Any, dict[str, float]]:
+    def _draw_episode(
+        self, scenario: str
+    ) -> tuple[RigidState, Any, dict[str, float], dict[str, Any]]:
         """An episode's draws from `np_random`, in order: the start and the target
         (`_sample_task`), then the plant's factors (after the task: the same seed, the same
-        task). The batched env draws each world's with the world's generator."""
+        task), then the perturbations' (`Perturbations.draw`; {} when off). The batched env
+        draws each world's with the world's generator."""
         self._task_rng_state = self.np_random.bit_generator.state  # a copy: see __getstate__
         start, target = self._sample_task(scenario)
-        return start, target, self._sample_plant()
+        plant = self._sample_plant()
+        config = self.perturbations
+        return start, target, plant, {} if config is None else config.draw(self.np_random)
 
-    def _trim_actions(self, samples: TargetSample) -> np.ndarray:
+    def _hover_actions(self, samples: TargetSample) -> np.ndarray:
         """The trim actions (W, nu) of W episodes (samples: their targets at step 0, a leading
         world axis): what the baseline, designed with `params`, commands on the target and
-        moving with it (`on_target`). From v1 on, the effort penalty counts from it (the hover
-        or cruise action is not a = 0 on every vehicle); v0 counts from 0."""
-        n = len(samples.p)
-        if self.task_version < 1:
-            return np.zeros((n, self.model.nu))
-        no_action = np.zeros((n, self.model.nu))
+        moving with it (`on_target`): the hover or cruise action, which is not a = 0 on
+        every vehicle. The effort penalty counts from it from v1 on (`_trim_actions`); a
+        lagged or delayed actuator starts from it."""
+        no_action = np.zeros((len(samples.p), self.model.nu))
         obs, *_ = tracking(on_target(samples), samples, no_action, self.reward_weights)
         return np.clip(self._trim_policy.act(obs), -1.0, 1.0)
+
+    def _trim_actions(self, samples: TargetSample) -> np.ndarray:
+        """The actions (W, nu) the effort penalty counts from: `_hover_actions` from v1 on; v0
+        counts from 0."""
+        if self.task_version < 1:
+            return np.zeros((len(samples.p), self.model.nu))
+        return self._hover_actions(samples)
 
     def _start_qpos_qvel(self, starts: RigidState) -> tuple[np.ndarray, np.ndarray]:
         """The full MuJoCo (qpos, qvel), (W, nq) and (W, nv), of W start states (leading world
@@ -397,7 +478,10 @@ class InertialEnv(MujocoEnv, utils.EzPickle):
         return full_qpos, full_qvel
 
     def _get_reset_info(self) -> dict[str, Any]:
-        return {**self._info(diverged=False, crashed=False, far=False), "plant": dict(self.plant)}
+        info = {**self._info(diverged=False, crashed=False, far=False), "plant": dict(self.plant)}
+        if self.perturbations is not None:
+            info["perturbation"] = {k: v for k, v in self.perturbation.items() if k != "noise_seed"}
+        return info
 
     def step(self, action: np.ndarray):
         if self._track is None:
@@ -405,7 +489,19 @@ class InertialEnv(MujocoEnv, utils.EzPickle):
         action = check_actions(action, self.action_space.shape)
         # MujocoEnv.do_simulation only re-checks the control's shape, which check_actions and
         # _action_to_ctrl already fix
-        self._step_mujoco_simulation(self._action_to_ctrl(action), self.frame_skip)
+        disturbance = self._disturbance
+        if disturbance is None:
+            self._step_mujoco_simulation(self._action_to_ctrl(action), self.frame_skip)
+        else:  # the formulas of the batched env's, on one world
+            applied = disturbance.actuate(action[None], ALL_WORLDS)[0]
+            flow = disturbance.flow(ALL_WORLDS)
+            wrench = self._disturbance_wrench(
+                self.data.qvel[None, :3], flow, disturbance.push_wrench(ALL_WORLDS)
+            )
+            self._step_wrench = None if wrench is None else wrench[0]
+            self._step_flow = None if flow is None else flip_vector(flow[0])
+            self._step_mujoco_simulation(self._action_to_ctrl(applied), self.frame_skip)
+            disturbance.advance(ALL_WORLDS, np.zeros(1, dtype=np.int64))
         self._steps += 1
         diverged = self._diverged()
         if diverged:  # keep the last sane observation and errors; the flag tells the story
@@ -438,6 +534,8 @@ class InertialEnv(MujocoEnv, utils.EzPickle):
                 "trim": self._trim.copy(),
                 "errors": self._errors,
                 "last_obs": self._last_obs.copy(),
+                "perturbation": dict(self.perturbation),
+                "disturbance": copy.deepcopy(self._disturbance),
             }
         return state
 
@@ -461,7 +559,10 @@ class InertialEnv(MujocoEnv, utils.EzPickle):
         self._track = TargetTrack(self._target, self.model.opt.timestep, self.frame_skip)
         self._steps = episode["steps"]
         self._trim = episode["trim"]
-        self._observe(self._target_sample())  # the target marker
+        self.perturbation = episode["perturbation"]
+        self._disturbance = episode["disturbance"]
+        data = self.data  # the target marker, as `_observe` shows it
+        self._show_target(self._target_for_state(self._target_sample(), data.qpos, data.qvel))
         self._errors, self._last_obs = episode["errors"], episode["last_obs"]
 
     # -- model mismatch -------------------------------------------------------------------------
@@ -497,14 +598,19 @@ class InertialEnv(MujocoEnv, utils.EzPickle):
         """The vehicle's state in the book's frames (see `inertial_gym.models.frames`)."""
         return state_from_mujoco(self.data.qpos[:7], self.data.qvel[:6])
 
-    def _observe(self, sample: TargetSample, action: np.ndarray | None = None):
+    def _observe(
+        self, sample: TargetSample, action: np.ndarray | None = None, *, reset: bool = False
+    ):
         """Observation (book frames) and reward (`tracking`, as the batched env's); records the
-        errors and moves the target marker."""
+        errors and moves the target marker. With perturbations, the observation reads the
+        sensed state and leaves the delay line (`Disturbances`); the reward and the errors
+        read the true state. `reset`: the episode's first observation fills the delay line."""
         data = self.data
         sample = self._target_for_state(sample, data.qpos, data.qvel)
         action = self._no_action if action is None else action
+        true_state = self.rigid_state()
         obs, reward, position_error, attitude_error = tracking(
-            self.rigid_state(),
+            true_state,
             sample,
             action,
             self.reward_weights,
@@ -512,10 +618,28 @@ class InertialEnv(MujocoEnv, utils.EzPickle):
             (self.success_position_m, self.success_attitude_rad),
             self._error_scale,
         )
+        disturbance = self._disturbance
+        if disturbance is not None:
+            if disturbance.config.senses:
+                batch = RigidState(*(x[None] for x in true_state))
+                sensed = RigidState(*(x[0] for x in disturbance.sense(batch, ALL_WORLDS)))
+                obs = self._observation_of(sensed, sample)
+            if reset:
+                disturbance.fill_observations(ALL_WORLDS, obs[None])
+            else:
+                obs = disturbance.delay_observation(obs[None], ALL_WORLDS)[0]
         self._errors = (position_error, attitude_error)
         self._show_target(sample)
         self._last_obs = obs
         return obs, float(reward)
+
+    def _observation_of(self, s: RigidState, sample: TargetSample) -> np.ndarray:
+        """The observation of state `s` (one world or a batch): `tracking`'s, reward aside."""
+        no_action = np.zeros(s.p.shape[:-1] + (self.model.nu,))
+        obs, *_ = tracking(
+            s, sample, no_action, self.reward_weights, None, (0.1, 0.1), self._error_scale
+        )
+        return obs
 
     def _show_target(self, sample: TargetSample) -> None:
         """Move the target marker (the mocap body ``target``) to the sample's pose."""

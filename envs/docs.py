@@ -60,11 +60,18 @@ def _arguments(env: type, settings: dict[str, Any]) -> str:
     own = [
         f"{name}={_literal(parameter.default)}"
         for name, parameter in inspect.signature(env.__init__).parameters.items()
-        if parameter.default is not inspect.Parameter.empty and not name.startswith("_")
+        if parameter.default is not inspect.Parameter.empty
+        and not name.startswith("_")
+        and name != "start_offset_m"  # its default is the class's, below
     ]
     if env.default_start_offset_m is not None:
         own.append(f"start_offset_m={env.default_start_offset_m!r}")
-    common = [f"{name}={_literal(v)}" for name, v in settings.items() if name != "scenario"]
+    flows = {"wind", "current"} - {env.medium}  # the flow keyword the vehicle does not take
+    common = [
+        f"{name}={_literal(v)}"
+        for name, v in settings.items()
+        if name != "scenario" and name not in flows
+    ]
     call = ", ".join([f'"{env.env_id}"', f'scenario="{settings["scenario"]}"', *own, *common])
     return (
         f"`gym.make({call})`. `params` (`{env.params_class.__name__}`) changes the "
@@ -109,12 +116,42 @@ def _tail(env: type, settings: dict[str, Any]) -> str:
         "the episode are in the reset info's `plant` and in `env.unwrapped.plant`."
     )
     versions = "\n".join(f"* {line}" for line in env.versions)
+    if env.medium == "wind":
+        flow = (
+            '`wind={"speed": m/s or (low, high), "direction": rad or None, "gust": σ m/s, '
+            '"gust_time": T s}`: a steady horizontal wind (towards `direction` from north; '
+            "None: drawn at each reset) plus Ornstein–Uhlenbeck gusts on each axis, acting "
+            f"through the drag ½ρC_DA‖w − v‖(w − v) with C_DA = {env.drag_area_m2:g} m² "
+            "(`WIND_DRAG_AREA_M2`), evaluated at the start of each env step. "
+        )
+    elif env.medium == "current":
+        flow = (
+            '`current={"speed": m/s or (low, high), "direction": rad or None, "gust": σ m/s, '
+            '"gust_time": T s}`: a steady horizontal current plus Ornstein–Uhlenbeck gusts, the '
+            "water's velocity in the hull model (the hull and fins see v − c). "
+        )
+    else:
+        flow = "No wind or current applies to this vehicle. "
+    perturbations = (
+        "Every keyword is off by default; a number is held for every episode, a (low, high) "
+        "range drawn at each reset, and the episode's draws are in the reset info's "
+        "`perturbation` (`inertial_gym.envs.perturbations` has the formulas). "
+        + flow
+        + '`push={"force": N, "torque": N m, "rate": 1/s, "duration": s}`: random pushes at the '
+        "centre of mass along uniform directions. `actuator_lag=τ` (s): a first-order lag of "
+        "each action component, exact at every MuJoCo step, starting at the trim action. "
+        "`action_delay=k`, `observation_delay=d` (env steps). `sensor_noise`, `sensor_bias`, "
+        "`bias_walk`: {group: σ} for the groups position (m), attitude (rad), velocity (m/s) "
+        "and rate (rad/s): white noise, a bias drawn per episode, a bias random walk (σ per "
+        "√s) on the state the observation reads; the reward and the info read the true state."
+    )
     return "\n\n".join(
         [
             "## Episode End\n" + " ".join(filter(None, [end, info, env.episode_end_doc])),
             "## Arguments\n"
             + " ".join(filter(None, [_arguments(env, settings), env.arguments_doc])),
             "## Model mismatch\n" + mismatch,
+            "## Perturbations\n" + perturbations,
             "## Version History\n" + versions,
         ]
     )

@@ -7,7 +7,7 @@ from typing import Any
 import numpy as np
 
 from inertial_gym.controllers.hexarotor import HexarotorBaseline
-from inertial_gym.envs.base import InertialEnv
+from inertial_gym.envs.base import WIND_DRAG_AREA_M2, InertialEnv
 from inertial_gym.envs.spec import VehicleSpec
 from inertial_gym.envs.targets import (
     TrajectoryTarget,
@@ -76,6 +76,8 @@ class HexarotorEnv(InertialEnv):
     params_class = HexarotorParams
     model_module = hexarotor_model
     baseline_class = HexarotorBaseline
+    medium = "wind"
+    drag_area_m2 = WIND_DRAG_AREA_M2
     actuator_gain_doc = "the six rotor forces fᵢ and their limit"
 
     def _action_to_ctrl(self, action: np.ndarray) -> np.ndarray:

@@ -125,6 +125,7 @@ class TorpedoEnv(InertialEnv):
     after 3M steps; with these, 60 % after 2.5M (results/README.md)."""
     plant_fields = (*InertialEnv.plant_fields, "body_gravcomp")
     default_start_offset_m = 4.0
+    medium = "current"
 
     def __init__(self, params: TorpedoParams | None = None, **kwargs: Any) -> None:
         super().__init__(params, **kwargs)
@@ -155,17 +156,45 @@ class TorpedoEnv(InertialEnv):
         return action * np.array([p.propeller_max, p.fin_max_rad, p.fin_max_rad, p.fin_max_rad])
 
     def _step_mujoco_simulation(self, ctrl: np.ndarray, n_frames: int) -> None:
-        # The fin controls and the hull's xfrc_applied are refreshed before every mj_step.
-        step_mujoco(self.model, self.data, ctrl, self.params, n_frames, self._hull_factors)
+        # The fin controls and the hull's xfrc_applied are refreshed before every mj_step; a
+        # current and a push enter there (`_step_flow`, `_step_wrench`).
+        rows = [ctrl] if ctrl.ndim == 1 else list(ctrl)
+        nstep = n_frames if ctrl.ndim == 1 else 1
+        for u in rows:
+            step_mujoco(
+                self.model,
+                self.data,
+                u,
+                self.params,
+                nstep,
+                self._hull_factors,
+                self._step_flow,
+                self._step_wrench,
+            )
+
+    def _disturbance_wrench(
+        self, velocity: np.ndarray, flow: np.ndarray | None, push: np.ndarray | None
+    ) -> np.ndarray | None:
+        """The push alone: the current acts through the hull model (`_step_flow`)."""
+        return super()._disturbance_wrench(velocity, None, push)
 
     def _substep_controls(
-        self, qpos: np.ndarray, qvel: np.ndarray, u: np.ndarray, plants: np.ndarray
+        self,
+        qpos: np.ndarray,
+        qvel: np.ndarray,
+        u: np.ndarray,
+        plants: np.ndarray,
+        flow: np.ndarray | None = None,
+        wrench: np.ndarray | None = None,
     ) -> tuple[np.ndarray, int]:
         """The batched env's inputs of the next mj_step: ctrl then xfrc_applied (the hull's, as
-        `step_mujoco` writes them) for n worlds; `plants` columns follow `mismatch_keys`."""
+        `step_mujoco` writes them) for n worlds; `plants` columns follow `mismatch_keys`;
+        `flow` (n, 3): the current (MuJoCo frame), `wrench` (n, 6): a push, as `step_mujoco`
+        takes them."""
+        v = qvel[:, 0:3] if flow is None else qvel[:, 0:3] - flow
         ctrl, xfrc = substep_components(
             qpos[:, 3:7].T,
-            qvel[:, 0:3].T,
+            v.T,
             qvel[:, 3:6].T,
             u[:, 0],
             np.sin(u[:, 1:4]).T,
@@ -177,7 +206,8 @@ class TorpedoEnv(InertialEnv):
         control = np.zeros((len(qpos), self.model.nu + 6 * self.model.nbody))
         control[:, :4] = np.stack(ctrl, axis=-1)
         start = self._xfrc_column
-        control[:, start : start + 6] = np.stack(xfrc, axis=-1)
+        hull = np.stack(xfrc, axis=-1)
+        control[:, start : start + 6] = hull if wrench is None else hull + wrench
         return control, CTRL | XFRC_APPLIED
 
     def _apply_plant(self, factors: dict[str, float]) -> None:

@@ -46,8 +46,10 @@ from inertial_gym.envs.checks import (
     check_number,
     check_reward_weights,
 )
+from inertial_gym.envs.perturbations import Disturbances
 from inertial_gym.envs.physics import (
     CTRL,
+    XFRC_APPLIED,
     BatchBackend,
     get_state,
     state_slices,
@@ -59,7 +61,7 @@ from inertial_gym.envs.targets import (
     unpack_samples,
 )
 from inertial_gym.envs.tracking import INFO_KEYS, is_success, sane_state, tracking
-from inertial_gym.models.frames import stack_states, state_from_mujoco
+from inertial_gym.models.frames import flip_vector, stack_states, state_from_mujoco
 
 BACKENDS = ("cpu", "warp")
 TASK_LIMITS = ("success_position_m", "success_attitude_rad", "max_distance_m")
@@ -129,6 +131,9 @@ class InertialVectorEnv(VectorEnv):
         self._slices = state_slices(model)
         self._frame_skip = sampler.frame_skip
         self._timestep = model.opt.timestep
+        # a CTRL | XFRC_APPLIED control vector: ctrl, then every body's xfrc_applied
+        self._ncontrol = model.nu + 6 * model.nbody
+        self._xfrc_start = model.nu + 6 * int(model.body("vehicle").id)
         self._per_world_plant = bool(sampler.mismatch)
         self.backend = _make_backend(backend, model, n, nthread, device)
         self._state = np.zeros((n, self.backend.nstate))
@@ -153,6 +158,12 @@ class InertialVectorEnv(VectorEnv):
         self._weights = {key: np.full(n, w) for key, w in sampler.reward_weights.items()}
         self._limits = {name: np.full(n, getattr(sampler, name)) for name in TASK_LIMITS}
         self._all_true = np.ones(n, dtype=bool)
+        config = sampler.perturbations
+        self._disturbance = (
+            None
+            if config is None
+            else Disturbances(config, n, model.nu, self.single_observation_space.shape[0])
+        )
 
     # -- the single env's face --------------------------------------------------------------
     @property
@@ -323,19 +334,29 @@ class InertialVectorEnv(VectorEnv):
         expected_time = before[:, self._slices["time"]][:, 0].copy()
         for _ in range(self._frame_skip):  # MuJoCo adds the timestep once per mj_step
             expected_time += self._timestep
-        state, sensordata, reset = self._physics(
-            before, self._sampler._action_to_ctrl(action), stepped
-        )
+        disturbance, sampler = self._disturbance, self._sampler
+        if disturbance is None:
+            ctrl, wrench, flow = sampler._action_to_ctrl(action), None, None
+        else:  # the single env's formulas (`InertialEnv.step`) on the stepped worlds
+            ctrl = sampler._action_to_ctrl(disturbance.actuate(action, sel))
+            flow = disturbance.flow(sel)
+            wrench = sampler._disturbance_wrench(
+                before[:, self._slices["qvel"]][:, :3], flow, disturbance.push_wrench(sel)
+            )
+            flow = None if flow is None else flip_vector(flow)
+        state, sensordata, reset = self._physics(before, ctrl, stepped, wrench, flow)
+        if disturbance is not None:
+            disturbance.advance(sel, self._world_index[sel])
         self._state[sel] = state
         self._sensordata[sel] = sensordata
         self._steps[sel] += 1
         t, qpos, qvel = (state[:, self._slices[key]] for key in ("time", "qpos", "qvel"))
         diverged = self._diverged(reset | (t[:, 0] != expected_time), qpos, qvel)
-        sampler = self._sampler
         rows = self._target_rows(sel)
         sample = sampler._target_for_state(unpack_samples(rows), qpos, qvel)
+        true_state = state_from_mujoco(qpos[:, :7], qvel[:, :6])
         obs, reward, *errors = tracking(
-            state_from_mujoco(qpos[:, :7], qvel[:, :6]),
+            true_state,
             sample,
             action,
             {key: w[sel] for key, w in self._weights.items()},
@@ -344,6 +365,10 @@ class InertialVectorEnv(VectorEnv):
             sampler._error_scale,
         )
         errors = np.stack(errors, axis=-1)
+        if disturbance is not None:
+            if disturbance.config.senses:
+                obs = sampler._observation_of(disturbance.sense(true_state, sel), sample)
+            obs = disturbance.delay_observation(obs, sel)
         crashed = sampler._crashed_state(qpos, qvel, sensordata)
         far = errors[:, 0] > self._limits["max_distance_m"][sel]
         if diverged.any():  # keep the last sane observation and errors, as the single env
@@ -363,20 +388,36 @@ class InertialVectorEnv(VectorEnv):
         info_arrays["diverged"][sel] = diverged
 
     def _physics(
-        self, state: np.ndarray, ctrl: np.ndarray, worlds: np.ndarray | None
+        self,
+        state: np.ndarray,
+        ctrl: np.ndarray,
+        worlds: np.ndarray | None,
+        wrench: np.ndarray | None = None,
+        flow: np.ndarray | None = None,
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """frame_skip steps of the worlds with `ctrl` held (a vehicle with state-dependent
-        forces refreshes them every step instead: `InertialEnv._substep_controls`); returns
-        the states, the sensor data and whether MuJoCo reset a world in a step."""
+        """frame_skip steps of the worlds with `ctrl` (n, nu) held, or (n, frame_skip, nu) one
+        row per step (a lagged actuator), and the disturbance `wrench` (n, 6; MuJoCo frame,
+        the vehicle's xfrc_applied) held (a vehicle with state-dependent forces refreshes them
+        every step instead: `InertialEnv._substep_controls`, which also takes the `flow`);
+        returns the states, the sensor data and whether MuJoCo reset a world in a step."""
         hook = self._sampler._substep_controls
         if hook is None:
-            control = np.repeat(ctrl[:, None, :], self._frame_skip, axis=1)
-            return self.backend.step(state, control, CTRL, worlds)
+            if ctrl.ndim == 2:
+                ctrl = np.repeat(ctrl[:, None, :], self._frame_skip, axis=1)
+            if wrench is None:
+                return self.backend.step(state, ctrl, CTRL, worlds)
+            control = np.zeros(ctrl.shape[:2] + (self._ncontrol,))
+            control[..., : ctrl.shape[-1]] = ctrl
+            start = self._xfrc_start
+            control[..., start : start + 6] = wrench[:, None, :]
+            return self.backend.step(state, control, CTRL | XFRC_APPLIED, worlds)
         reset = np.zeros(len(state), dtype=bool)
-        for _ in range(self._frame_skip):
+        for j in range(self._frame_skip):
             qpos, qvel = state[:, self._slices["qpos"]], state[:, self._slices["qvel"]]
             plants = self._plant_arrays if worlds is None else self._plant_arrays[worlds]
-            control, spec = hook(qpos, qvel, ctrl, plants)
+            control, spec = hook(
+                qpos, qvel, ctrl if ctrl.ndim == 2 else ctrl[:, j], plants, flow, wrench
+            )
             state, sensordata, reset_now = self.backend.step(
                 state, control[:, None, :], spec, worlds
             )
@@ -428,12 +469,13 @@ class InertialVectorEnv(VectorEnv):
             return infos
         sampler = self._sampler
         scenario = options.get("scenario", sampler.scenario)
-        starts, plants = [], []
+        starts, plants, draws = [], [], []
         for i, seed in zip(worlds.tolist(), seeds, strict=True):
             if seed is not None or self._rngs[i] is None:
                 self._rngs[i], _ = seeding.np_random(seed)
             sampler._np_random = self._rngs[i]
-            start, target, plant = sampler._draw_episode(scenario)
+            start, target, plant, perturbation = sampler._draw_episode(scenario)
+            draws.append(perturbation)
             self._task_rng_states[i] = sampler._task_rng_state
             self._set_track(i, TargetTrack(target, self._timestep, self._frame_skip))
             self._set_world_plant(i, plant)
@@ -442,7 +484,11 @@ class InertialVectorEnv(VectorEnv):
         qpos, qvel = sampler._start_qpos_qvel(stack_states(starts))
         self._steps[worlds] = 0
         first = unpack_samples(self._target_rows(worlds))
-        self._trims[worlds] = sampler._trim_actions(first)
+        hover = sampler._hover_actions(first)
+        self._trims[worlds] = hover if sampler.task_version >= 1 else 0.0
+        disturbance = self._disturbance
+        if disturbance is not None:
+            disturbance.reset(worlds.tolist(), draws, hover)
         sample = sampler._target_for_state(first, qpos, qvel)
         state = np.repeat(self._reset_state[None], len(worlds), axis=0)
         state[:, self._slices["qpos"]] = qpos
@@ -454,8 +500,9 @@ class InertialVectorEnv(VectorEnv):
             self._limits["success_position_m"][worlds],
             self._limits["success_attitude_rad"][worlds],
         )
+        true_state = state_from_mujoco(qpos[:, :7], qvel[:, :6])
         obs, _, *errors = tracking(
-            state_from_mujoco(qpos[:, :7], qvel[:, :6]),
+            true_state,
             sample,
             no_action,
             weights,
@@ -463,6 +510,10 @@ class InertialVectorEnv(VectorEnv):
             limits,
             sampler._error_scale,
         )
+        if disturbance is not None:
+            if disturbance.config.senses:
+                obs = sampler._observation_of(disturbance.sense(true_state, worlds), sample)
+            disturbance.fill_observations(worlds, obs)
         self._obs[worlds] = obs
         self._errors[worlds] = np.stack(errors, axis=-1)
         position_error, attitude_error = self._errors[worlds].T
@@ -482,6 +533,8 @@ class InertialVectorEnv(VectorEnv):
             "diverged": never,
             "plant": {key: np.array([p[key] for p in plants]) for key in sampler.mismatch_keys},
         }
+        if disturbance is not None:
+            values["perturbation"] = disturbance.infos(worlds.tolist())
         return self._add_infos(infos, values, worlds)
 
     def _add_infos(
@@ -533,6 +586,8 @@ class InertialVectorEnv(VectorEnv):
         self._task_rng_states[i] = sampler._task_rng_state
         self._set_track(i, sampler._track)
         self._set_world_plant(i, sampler.plant)
+        if self._disturbance is not None:
+            self._disturbance.put(i, sampler._disturbance)
 
     def _load_world(self, i: int) -> None:
         """The sampler takes world i's episode, as if it had run it (see `call_world`)."""
@@ -549,6 +604,9 @@ class InertialVectorEnv(VectorEnv):
         sampler._trim = self._trims[i].copy()
         sampler._errors = tuple(self._errors[i].tolist())
         sampler._last_obs = self._obs[i].copy()
+        if self._disturbance is not None:
+            sampler._disturbance = self._disturbance.take(i)
+            sampler.perturbation = dict(self._disturbance.draws[i])
         sampler.reward_weights = self.get_world_attr("reward_weights", [i])[0]
         for name in TASK_LIMITS:
             setattr(sampler, name, float(self._limits[name][i]))

@@ -401,22 +401,27 @@ def step_mujoco(
     params: TorpedoParams,
     nstep: int,
     hull_factors: tuple[float, float] = (1.0, 1.0),
+    water_velocity: np.ndarray | None = None,
+    extra_wrench: np.ndarray | None = None,
 ) -> None:
     """nstep mj_steps with inputs u = (u0, u1, u2, u3) (rad) held, forces updated every step.
 
     Before each step the fins' controls and the hull forces are refreshed
     (`substep_components`). MuJoCo holds both over the step (its RK4 stages included), so these
     state-dependent forces are integrated at first order in the timestep. `hull_factors` (drag,
-    damping) scale the hull's gains (a mismatched plant).
+    damping) scale the hull's gains (a mismatched plant). `water_velocity` (3,): a current
+    (MuJoCo's world frame): the hull and the fins see the velocity relative to the water,
+    v − c. `extra_wrench` (6,): a force and torque added to the hull's (world frame).
     """
     body = model.body("vehicle").id
     u = np.asarray(u, dtype=float)
     sin_fins = np.sin(u[None, 1:4])[0].tolist()  # as the batched env's np.sin(u[:, 1:4])
     gains, u0 = hull_gains(params), float(u[0])
     for _ in range(nstep):
+        v = data.qvel[0:3] if water_velocity is None else data.qvel[0:3] - water_velocity
         ctrl, xfrc = substep_components(
             data.qpos[3:7].tolist(),
-            data.qvel[0:3].tolist(),
+            v.tolist(),
             data.qvel[3:6].tolist(),
             u0,
             sin_fins,
@@ -425,7 +430,7 @@ def step_mujoco(
             math.sqrt,
         )
         data.ctrl[:4] = ctrl
-        data.xfrc_applied[body] = xfrc
+        data.xfrc_applied[body] = xfrc if extra_wrench is None else np.asarray(xfrc) + extra_wrench
         mujoco.mj_step(model, data)
 
 

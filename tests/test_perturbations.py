@@ -1,0 +1,328 @@
+"""Perturbations (`inertial_gym.envs.perturbations`): each effect pinned to a closed form or an
+invariant, the batched env identical to its single envs with every perturbation on, bad keywords
+refused.
+
+Tolerances: closed forms that the code computes in a different order are compared to 1e-12
+(relative; a few ulps of values of order 1); statistics over N samples to 4 standard errors
+(σ/√N for a mean, σ/√(2N) for a standard deviation), which a correct draw misses with
+probability ~6e-5 and a wrong σ (×1.1 or more with N ≥ 5000) fails."""
+
+from __future__ import annotations
+
+import copy
+import math
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from gymnasium.vector import AutoresetMode
+from test_vector import _pair, _run_side_by_side
+
+import inertial_gym.envs  # noqa: F401  (registers the envs)
+from inertial_gym.controllers import make_baseline
+from inertial_gym.envs import ENV_IDS
+from inertial_gym.envs.base import WIND_DRAG_AREA_M2
+from inertial_gym.envs.perturbations import (
+    AIR_DENSITY,
+    Disturbances,
+    check_perturbations,
+)
+from inertial_gym.envs.physics import get_state
+
+SENSING = {
+    "sensor_noise": {"position": 0.02, "attitude": 0.01, "velocity": 0.05, "rate": 0.02},
+    "sensor_bias": {"position": 0.01, "rate": 0.005},
+    "bias_walk": {"rate": 0.002},
+}
+ACTUATION = {"actuator_lag": (0.02, 0.1), "action_delay": (0, 2), "observation_delay": (0, 2)}
+
+
+def everything(env_id: str) -> dict:
+    """Every perturbation the env takes, with ranges where a keyword has them."""
+    vehicle = gym.spec(env_id).entry_point
+    kwargs = {**SENSING, **ACTUATION}
+    if "Torpedo" in env_id:
+        kwargs["current"] = {"speed": (0.1, 0.4), "gust": 0.05, "gust_time": 5.0}
+        kwargs["push"] = {"force": 2e3, "torque": 1e3, "rate": 0.5, "duration": 0.5}
+    elif any(name in vehicle for name in ("quadrotor", "hexarotor", "helicopter")):
+        kwargs["wind"] = {"speed": (0.0, 6.0), "gust": 1.5, "gust_time": 1.0}
+        kwargs["push"] = {"force": 10.0, "torque": 2.0, "rate": 1.0, "duration": 0.2}
+    else:
+        kwargs["push"] = {"force": 0.5, "torque": 0.05, "rate": 1.0, "duration": 0.2}
+    return kwargs
+
+
+@pytest.mark.parametrize("env_id", [e for e in ENV_IDS if e.endswith("-v2")])
+def test_batched_env_is_n_single_envs_with_every_perturbation(env_id):
+    """Bit-identical physics states, observations and rewards to 1e-10 (test_vector's
+    tolerances), auto-resets included, with every perturbation on and drawn per world."""
+    batched, sync = _pair(
+        env_id, 3, AutoresetMode.SAME_STEP, max_episode_steps=25, **everything(env_id)
+    )
+    ended = _run_side_by_side(batched, sync, steps=60, seed=3, scale=0.3)
+    assert ended >= 6
+    draws = [env.unwrapped.perturbation for env in sync.envs]
+    assert len({d["actuator_lag"] for d in draws}) == 3  # each world drew its own
+
+
+def test_same_seed_same_episode_and_copies_go_on_alike():
+    kwargs = everything("inertial_gym/Quadrotor-v2")
+    a = gym.make("inertial_gym/Quadrotor-v2", **kwargs)
+    b = gym.make("inertial_gym/Quadrotor-v2", **kwargs)
+    obs_a, info_a = a.reset(seed=11)
+    obs_b, info_b = b.reset(seed=11)
+    assert info_a["perturbation"] == info_b["perturbation"]
+    np.testing.assert_array_equal(obs_a, obs_b)
+    action = np.full(4, 0.3)
+    for _ in range(30):
+        obs_a, *_ = a.step(action)
+        obs_b, *_ = b.step(action)
+    np.testing.assert_array_equal(obs_a, obs_b)
+    c = copy.deepcopy(a.unwrapped)  # mid-episode: the gust, the delay lines, the noise table
+    for _ in range(30):
+        obs_a, r_a, *_ = a.step(action)
+        obs_c, r_c, *_ = c.step(action)
+        np.testing.assert_array_equal(obs_a, obs_c)
+        assert r_a == r_c
+    other = gym.make("inertial_gym/Quadrotor-v2", **kwargs)
+    assert other.reset(seed=12)[1]["perturbation"] != info_a["perturbation"]
+
+
+def test_steady_wind_drag_is_the_stated_law():
+    """A steady wind (no gust): the force held over an env step is ½ρC_DA‖w − v‖(w − v) at
+    the step's starting velocity; on a vehicle at rest in a 5 m/s wind, 7.65625 N along it."""
+    env = gym.make("inertial_gym/Quadrotor-v2", wind={"speed": 5.0, "direction": 0.3}).unwrapped
+    env.reset(seed=0)
+    qpos = env.data.qpos.copy()
+    env.set_state(qpos, np.zeros(env.model.nv))
+    env.step(env._trim)
+    body = env.model.body("vehicle").id
+    w_mujoco = 5.0 * np.array([math.cos(0.3), -math.sin(0.3), 0.0])  # book (x, y, z) -> (x, -y, -z)
+    expected = 0.5 * AIR_DENSITY * WIND_DRAG_AREA_M2 * 5.0 * w_mujoco
+    np.testing.assert_allclose(env.data.xfrc_applied[body, :3], expected, rtol=1e-12)
+    assert np.linalg.norm(expected) == pytest.approx(7.65625, rel=1e-12)
+    np.testing.assert_array_equal(env.data.xfrc_applied[body, 3:], 0.0)
+    for _ in range(20):  # later steps: the law at each step's starting velocity
+        v = env.data.qvel[:3].copy()
+        env.step(env._trim)
+        d = w_mujoco - v
+        law = 0.5 * AIR_DENSITY * WIND_DRAG_AREA_M2 * np.linalg.norm(d) * d
+        np.testing.assert_allclose(env.data.xfrc_applied[body, :3], law, rtol=1e-12, atol=1e-15)
+
+
+def test_current_is_the_water_velocity_of_the_hull_model():
+    """A level torpedo drifting with the current, propeller and fins at zero, moves with the
+    water: the hull and fins feel no force (their inputs are the velocity relative to it),
+    its velocity stays the current's; without the current the same drift is braked."""
+    c_book = np.array([0.3, 0.2, 0.0])
+    current = {"speed": float(np.linalg.norm(c_book)), "direction": math.atan2(0.2, 0.3)}
+    c_mujoco = c_book * (1.0, -1.0, -1.0)
+    for kwargs, moves_with_water in (({"current": current}, True), ({}, False)):
+        env = gym.make("inertial_gym/Torpedo-v2", **kwargs).unwrapped
+        env.reset(seed=0)
+        qpos, qvel = env.data.qpos.copy(), np.zeros(env.model.nv)
+        qpos[3:7], qvel[:3] = (1.0, 0.0, 0.0, 0.0), c_mujoco
+        env.set_state(qpos, qvel)
+        env.step(np.zeros(4))
+        body = env.model.body("vehicle").id
+        if moves_with_water:
+            np.testing.assert_allclose(env.data.qvel[:3], c_mujoco, atol=1e-12)
+            np.testing.assert_allclose(env.data.xfrc_applied[body], 0.0, atol=1e-9)
+        else:
+            assert np.linalg.norm(env.data.qvel[:3]) < np.linalg.norm(c_mujoco) - 1e-4
+
+
+def test_lag_step_response_is_the_first_order_closed_form():
+    """A step of the action from 0 to 1 through τ = 0.1 s: u(t) = 1 − e^{−t/τ} at every MuJoCo
+    step (1 − 1/e at t = τ), and the parallelepiped (no gravity, a principal axis from rest: no
+    gyroscopic term, RK4 exact for a constant torque) spins up to ω = (T/I)·h·Σ_j u(jh)."""
+    tau = 0.1
+    env = gym.make("inertial_gym/Parallelepiped-v2", actuator_lag=tau).unwrapped
+    env.reset(seed=0)
+    env.set_state(env.data.qpos.copy(), np.zeros(env.model.nv))
+    h = env.model.opt.timestep
+    inertia = env.model.body_inertia[env.model.body("vehicle").id, 0]
+    steps = 10  # env steps of frame_skip = 2 MuJoCo steps: 0.2 s
+    for _ in range(steps):
+        env.step(np.array([1.0, 0.0, 0.0]))
+    t = h * np.arange(steps * env.frame_skip)
+    u = 1.0 - np.exp(-t / tau)
+    torque_max = env.model.actuator_gear[0, 3]
+    assert env.data.qvel[3] == pytest.approx(torque_max * h * u.sum() / inertia, rel=1e-12)
+    np.testing.assert_allclose(env.data.qvel[4:6], 0.0, atol=1e-15)
+    d = env._disturbance  # the lag's state at t = τ (10 MuJoCo steps = 5 env steps)
+    fresh = Disturbances(d.config, 1, 3, env.observation_dim)
+    fresh.reset([0], [{"actuator_lag": tau}], np.zeros((1, 3)))
+    for _ in range(5):
+        applied = fresh.actuate(np.ones((1, 3)), slice(None))
+    assert fresh.lag_u[0, 0] == pytest.approx(1.0 - math.exp(-1.0), rel=1e-12)
+    assert applied[0, -1, 0] == pytest.approx(1.0 - math.exp(-9 * h / tau), rel=1e-12)
+
+
+@pytest.mark.parametrize("k", [1, 3])
+def test_action_delay_shifts_the_applied_actions_by_k_steps(k):
+    """The delayed env given a_0, a_1, ... runs bit for bit as the undelayed env given the
+    trim action k times and then a_0, a_1, ..."""
+    delayed = gym.make("inertial_gym/Hexarotor-v2", action_delay=k).unwrapped
+    plain = gym.make("inertial_gym/Hexarotor-v2").unwrapped
+    delayed.reset(seed=5)
+    plain.reset(seed=5)
+    trim = plain._trim.copy()
+    rng = np.random.default_rng(0)
+    actions = np.clip(trim + 0.2 * rng.standard_normal((30, 6)), -1, 1)
+    for a in [trim] * k + list(actions[: 30 - k]):
+        plain.step(a)
+    for a in actions:
+        delayed.step(a)
+    np.testing.assert_array_equal(
+        get_state(delayed.model, delayed.data), get_state(plain.model, plain.data)
+    )
+
+
+def test_observation_delay_shows_the_observation_of_d_steps_ago():
+    d = 2
+    delayed = gym.make("inertial_gym/Helicopter-v2", observation_delay=d)
+    plain = gym.make("inertial_gym/Helicopter-v2")
+    seen = [delayed.reset(seed=4)[0]]
+    truth = [plain.reset(seed=4)[0]]
+    action = np.zeros(4)
+    for _ in range(10):
+        seen.append(delayed.step(action)[0])
+        truth.append(plain.step(action)[0])
+    for t in range(len(seen)):
+        np.testing.assert_array_equal(seen[t], truth[max(t - d, 0)])
+
+
+def _noise_samples(n_worlds: int, steps: int, **kwargs) -> tuple[np.ndarray, np.ndarray]:
+    """The position noise seen by the batched quadrotor with `kwargs`: obs minus the true obs
+    of the same worlds without sensing, rotated back to the world frame, (steps+1, n, 3), and
+    the worlds' biases."""
+    noisy = gym.make_vec(
+        "inertial_gym/Quadrotor-v2",
+        num_envs=n_worlds,
+        vectorization_mode="vector_entry_point",
+        **kwargs,
+    )
+    clean = gym.make_vec(
+        "inertial_gym/Quadrotor-v2", num_envs=n_worlds, vectorization_mode="vector_entry_point"
+    )
+    obs_n, _ = noisy.reset(seed=100)
+    obs_c, _ = clean.reset(seed=100)
+    samples = []
+    baseline = make_baseline(clean)  # on the true observations: no crash, no reset
+    for _ in range(steps + 1):
+        R = obs_c[:, 3:12].reshape(-1, 3, 3)
+        samples.append(-np.einsum("nij,nj->ni", R, obs_n[:, 0:3] - obs_c[:, 0:3]))
+        action = baseline.predict(obs_c)[0]
+        obs_n, *_ = noisy.step(action)
+        obs_c, _, terminated, truncated, _ = clean.step(action)
+        assert not (terminated | truncated).any()
+    return np.array(samples), noisy.unwrapped._disturbance.bias[:, :3].copy()
+
+
+def test_sensor_noise_has_the_stated_mean_and_standard_deviation():
+    sigma = 0.02
+    x, _ = _noise_samples(50, 40, sensor_noise={"position": sigma})
+    x = x.reshape(-1)
+    n = len(x)  # 50 worlds × 41 observations × 3 axes
+    assert abs(x.mean()) < 4 * sigma / math.sqrt(n)
+    assert abs(x.std() - sigma) < 4 * sigma / math.sqrt(2 * n)
+    lag1 = np.corrcoef(x.reshape(41, -1)[:-1].ravel(), x.reshape(41, -1)[1:].ravel())[0, 1]
+    assert abs(lag1) < 4 / math.sqrt(n)  # white
+
+
+def test_bias_is_drawn_per_episode_and_walks_with_the_stated_spread():
+    """The initial bias: N(0, σ_b²) across worlds; its walk after k steps: variance σ_w²·k·Δt."""
+    sigma_b, sigma_w, steps = 0.05, 0.1, 50
+    x, _ = _noise_samples(400, 0, sensor_bias={"position": sigma_b})
+    b0 = x[0].ravel()
+    assert abs(b0.std() - sigma_b) < 4 * sigma_b / math.sqrt(2 * b0.size)
+    x, _ = _noise_samples(100, steps, bias_walk={"position": sigma_w})
+    walked = (x[-1] - x[0]).ravel()
+    spread = sigma_w * math.sqrt(steps * 0.02)
+    assert abs(walked.std() - spread) < 4 * spread / math.sqrt(2 * walked.size)
+    assert abs(walked.mean()) < 4 * spread / math.sqrt(walked.size)
+
+
+def test_gust_is_an_ornstein_uhlenbeck_process():
+    """Stationary σ from the first step on, lag-1 autocorrelation e^{−Δt/T}."""
+    sigma, T = 1.5, 0.5
+    config = check_perturbations({"wind": {"gust": sigma, "gust_time": T}}, "wind", 0.02, 0.01, 2)
+    n, steps = 200, 100
+    d = Disturbances(config, n, 4, 39)
+    d.reset(
+        list(range(n)), [config.draw(np.random.default_rng(i)) for i in range(n)], np.zeros((n, 4))
+    )
+    gusts = [d.gust.copy()]
+    worlds = np.arange(n)
+    for _ in range(steps):
+        d.advance(slice(None), worlds)
+        gusts.append(d.gust.copy())
+    g = np.array(gusts)  # (steps + 1, n, 3)
+    m = g.size
+    assert abs(g[0].std() - sigma) < 4 * sigma / math.sqrt(2 * g[0].size)  # stationary at once
+    assert abs(g.std() - sigma) < 0.05 * sigma  # correlated samples: a looser bound
+    a = math.exp(-0.02 / T)
+    lag1 = (g[1:] * g[:-1]).mean() / (g * g).mean()
+    assert lag1 == pytest.approx(a, abs=8 / math.sqrt(m))
+
+
+def test_pushes_have_the_stated_size_duration_and_rate():
+    rate, duration, dt = 2.0, 0.1, 0.02
+    push = {"force": 3.0, "torque": 0.5, "rate": rate, "duration": duration}
+    config = check_perturbations({"push": push}, "wind", dt, 0.01, 2)
+    n, steps = 100, 500
+    d = Disturbances(config, n, 4, 39)
+    d.reset(
+        list(range(n)), [config.draw(np.random.default_rng(i)) for i in range(n)], np.zeros((n, 4))
+    )
+    worlds, starts, idle, pushed = np.arange(n), 0, 0, []
+    for _ in range(steps):
+        was_idle = d.push_left <= 1
+        before = d.push_left.copy()
+        d.advance(slice(None), worlds)
+        started = d.push_left > np.maximum(before - 1, 0)
+        starts += int(started.sum())
+        idle += int(was_idle.sum())
+        active = d.push_left > 0
+        pushed.append(active)
+        np.testing.assert_allclose(np.linalg.norm(d.push[active, :3], axis=1), 3.0, rtol=1e-12)
+        np.testing.assert_allclose(np.linalg.norm(d.push[active, 3:], axis=1), 0.5, rtol=1e-12)
+        np.testing.assert_array_equal(d.push[~active], 0.0)
+    p = rate * dt  # a start per idle step, binomial
+    assert abs(starts / idle - p) < 4 * math.sqrt(p * (1 - p) / idle)
+    active = np.array(pushed).T  # (n, steps)
+    for world in active:  # a push that ends in the window lasted 5 steps (10, 15: back to back)
+        edges = np.diff(np.concatenate([[0], world.astype(int), [0]]))
+        begins, ends = np.flatnonzero(edges == 1), np.flatnonzero(edges == -1)
+        lengths = (ends - begins)[ends < steps]
+        assert np.all(lengths % 5 == 0) and np.all(lengths > 0)
+
+
+@pytest.mark.parametrize(
+    "env_id, kwargs, message",
+    [
+        ("inertial_gym/Parallelepiped-v2", {"wind": {"speed": 1.0}}, "no wind or current"),
+        ("inertial_gym/Quadrotor-v2", {"current": {"speed": 1.0}}, "it takes 'wind'"),
+        ("inertial_gym/Quadrotor-v2", {"wind": {"sped": 1.0}}, "unknown wind keys"),
+        ("inertial_gym/Quadrotor-v2", {"wind": {"speed": -1.0}}, "speed"),
+        ("inertial_gym/Quadrotor-v2", {"actuator_lag": (0.2, 0.1)}, "low <= high"),
+        ("inertial_gym/Quadrotor-v2", {"action_delay": 1.5}, "integer"),
+        ("inertial_gym/Quadrotor-v2", {"sensor_noise": {"gps": 1.0}}, "unknown sensor_noise"),
+        ("inertial_gym/Quadrotor-v2", {"push": {"force": 1.0, "rate": 100.0}}, "below 1/dt"),
+        ("inertial_gym/Quadrotor-v2", {"observation_delay": float("nan")}, "integer"),
+    ],
+)
+def test_bad_perturbations_are_refused(env_id, kwargs, message):
+    with pytest.raises((ValueError, TypeError), match=message):
+        gym.make(env_id, **kwargs)
+
+
+def test_off_by_default_and_reported_when_on():
+    env = gym.make("inertial_gym/Quadrotor-v2")
+    _, info = env.reset(seed=0)
+    assert env.unwrapped.perturbations is None and "perturbation" not in info
+    env = gym.make("inertial_gym/Quadrotor-v2", wind={"speed": (1.0, 2.0)}, action_delay=2)
+    _, info = env.reset(seed=0)
+    assert set(info["perturbation"]) == {"wind_speed", "wind_direction", "action_delay"}
+    assert 1.0 <= info["perturbation"]["wind_speed"] <= 2.0
