@@ -36,6 +36,7 @@ from inertial_gym.envs.checks import (
 from inertial_gym.envs.docs import expand
 from inertial_gym.envs.perturbations import (
     AIR_DENSITY,
+    IMU_DIM,
     PERTURBATION_ARGUMENTS,
     Disturbances,
     check_perturbations,
@@ -268,6 +269,13 @@ class InertialEnv(MujocoEnv, utils.EzPickle):
         # from v2 on the observation ends with the scaled errors (`tracking`, `ERROR_SCALE`)
         self._error_scale = ERROR_SCALE if self.task_version >= 2 else None
         self.observation_dim = OBSERVATION_DIMS[self.task_version >= 2]
+        timestep = model.opt.timestep
+        self.perturbations = check_perturbations(
+            perturbation, self.medium, timestep * frame_skip, timestep, frame_skip
+        )
+        """The checked perturbation keywords (`inertial_gym.envs.perturbations`); None: off."""
+        if self.perturbations is not None and self.perturbations.imu:
+            self.observation_dim += IMU_DIM
         observation_space = spaces.Box(-np.inf, np.inf, (self.observation_dim,), np.float64)
         if camera_name is not None:
             if not isinstance(camera_name, str):
@@ -311,10 +319,11 @@ class InertialEnv(MujocoEnv, utils.EzPickle):
         }
         self.plant = dict.fromkeys(self.mismatch_keys, 1.0)
         """The factors of the plant simulated now (1.0: nominal); see `mismatch`."""
-        self.perturbations = check_perturbations(
-            perturbation, self.medium, self.dt, self.model.opt.timestep, self.frame_skip
+        self._imu_columns = tuple(  # the gyro's and the accelerometer's in sensordata
+            slice(int(self.model.sensor(name).adr[0]), int(self.model.sensor(name).adr[0]) + 3)
+            for name in ("gyro", "accelerometer")
         )
-        """The checked perturbation keywords (`inertial_gym.envs.perturbations`); None: off."""
+        self._gravity = float(-self.model.opt.gravity[2])
         self._disturbance = (
             None
             if self.perturbations is None
@@ -622,8 +631,9 @@ class InertialEnv(MujocoEnv, utils.EzPickle):
         if disturbance is not None:
             if disturbance.config.senses:
                 batch = RigidState(*(x[None] for x in true_state))
-                sensed = RigidState(*(x[0] for x in disturbance.sense(batch, ALL_WORLDS)))
-                obs = self._observation_of(sensed, sample)
+                sensordata = None if reset else data.sensordata[None]
+                samples = TargetSample(*(x[None] for x in sample))
+                obs = self._sensed_observation(batch, samples, sensordata, ALL_WORLDS)[0]
             if reset:
                 disturbance.fill_observations(ALL_WORLDS, obs[None])
             else:
@@ -632,6 +642,30 @@ class InertialEnv(MujocoEnv, utils.EzPickle):
         self._show_target(sample)
         self._last_obs = obs
         return obs, float(reward)
+
+    def _sensed_observation(
+        self,
+        s: RigidState,
+        sample: TargetSample,
+        sensordata: np.ndarray | None,
+        sel: Any,
+        disturbance: Disturbances | None = None,
+    ) -> np.ndarray:
+        """The observations (m, dim) of m worlds of true states `s` (batched) as the sensors
+        see them (`Disturbances.sense`): with `imu`, the gyro's rate and the accelerometer's
+        reading from MuJoCo's `sensordata` (m, nsensordata) (None, at a reset: ω_r and −Rᵀg,
+        see `inertial_gym.envs.perturbations`), appended to the observation."""
+        disturbance = self._disturbance if disturbance is None else disturbance
+        imu = None
+        if disturbance.config.imu:
+            if sensordata is None:
+                imu = (s.omega_r, -self._gravity * s.R[:, 2, :])  # R^T g, g = (0, 0, g)
+            else:
+                gyro, accelerometer = (sensordata[:, c] for c in self._imu_columns)
+                imu = (flip_vector(gyro), flip_vector(accelerometer))
+        sensed, acceleration = disturbance.sense(s, sel, imu)
+        obs = self._observation_of(sensed, sample)
+        return obs if acceleration is None else np.concatenate([obs, acceleration], axis=-1)
 
     def _observation_of(self, s: RigidState, sample: TargetSample) -> np.ndarray:
         """The observation of state `s` (one world or a batch): `tracking`'s, reward aside."""

@@ -143,7 +143,10 @@ def _tail(env: type, settings: dict[str, Any]) -> str:
         "`action_delay=k`, `observation_delay=d` (env steps). `sensor_noise`, `sensor_bias`, "
         "`bias_walk`: {group: σ} for the groups position (m), attitude (rad), velocity (m/s) "
         "and rate (rad/s): white noise, a bias drawn per episode, a bias random walk (σ per "
-        "√s) on the state the observation reads; the reward and the info read the true state."
+        "√s) on the state the observation reads; the reward and the info read the true state. "
+        "`imu=True`: the rate is MuJoCo's gyro and the accelerometer's specific force "
+        "Rᵀ(p̈ − g) (3.3) is appended to the observation (3 more values), with the group "
+        "acceleration (m/s²) for its noise: the inputs of the book's chapter-3 inertial unit."
     )
     return "\n\n".join(
         [

@@ -36,6 +36,13 @@ The keywords (`PERTURBATION_ARGUMENTS`; `check_perturbations` validates them):
   reward, the success and the info's errors read the true state.
 - ``observation_delay``: d env steps (or (low, high)): the policy sees the observation of
   d steps ago (the reset's observation until then).
+- ``imu=True``: the rate part of the observation is MuJoCo's gyro (site ``imu`` at the centre
+  of mass) and the accelerometer's specific force a_r^mes = Rᵀ(p̈ − g) (the book's (3.3), body
+  frame, `IMU_DIM` values) is appended to the observation, with the ``rate`` and
+  ``acceleration`` groups' noise, bias and walk: the inputs of the book's chapter-3 inertial
+  unit. MuJoCo computes sensors before integrating, so the IMU's sample is that of the last
+  MuJoCo step (h = one timestep old); at a reset, before any sample, the gyro reads ω_r and the
+  accelerometer −Rᵀg (an unaccelerated body).
 
 Per world, the draws of an episode come in a fixed order from the env's generator at reset,
 after the task and the plant (`Perturbations.draw`): the drawn values, then, if anything is
@@ -61,8 +68,11 @@ from inertial_gym.models.frames import RigidState
 AIR_DENSITY = 1.225
 """ρ of air at sea level and 15 °C (kg/m³, the ISA standard atmosphere)."""
 
-SENSOR_GROUPS = ("position", "attitude", "velocity", "rate")
-"""The state's parts that `sensor_noise`, `sensor_bias` and `bias_walk` take a σ for."""
+SENSOR_GROUPS = ("position", "attitude", "velocity", "rate", "acceleration")
+"""The state's parts that `sensor_noise`, `sensor_bias` and `bias_walk` take a σ for
+(``acceleration``: the accelerometer's, with `imu`)."""
+IMU_DIM = 3
+"""The values `imu=True` appends to the observation: the accelerometer's reading."""
 
 FLOW_KEYS = {"speed": 0.0, "direction": None, "gust": 0.0, "gust_time": 2.0}
 """The keys of `wind` and `current`, with their defaults."""
@@ -79,6 +89,7 @@ PERTURBATION_ARGUMENTS: dict[str, Any] = {
     "sensor_bias": None,
     "bias_walk": None,
     "observation_delay": None,
+    "imu": False,
 }
 """The perturbation keywords every env takes (all off by default); ``wind`` only on the aerial
 vehicles, ``current`` only on the torpedo (`InertialEnv.medium`)."""
@@ -87,9 +98,9 @@ vehicles, ``current`` only on the torpedo (`InertialEnv.medium`)."""
 _GUST = slice(0, 3)
 _ARRIVAL = 3
 _PUSH_DIRECTIONS = slice(4, 10)
-_SENSOR = slice(10, 22)
-_WALK = slice(22, 34)
-ROW_SIZE = 34
+_SENSOR = slice(10, 25)
+_WALK = slice(25, 40)
+ROW_SIZE = 40
 TABLE_STEPS = 128
 """Rows a `NoiseTable` draws at once."""
 
@@ -138,7 +149,7 @@ def _settings(name: str, value: Any, defaults: dict[str, Any]) -> dict[str, Any]
 
 
 def _sigmas(name: str, value: Any) -> np.ndarray | None:
-    """{group: σ} as 12 per-component σ's (SENSOR_GROUPS' order, 3 each); None if all 0."""
+    """{group: σ} as 15 per-component σ's (SENSOR_GROUPS' order, 3 each); None if all 0."""
     settings = _settings(name, value, dict.fromkeys(SENSOR_GROUPS, 0.0))
     if settings is None:
         return None
@@ -160,6 +171,7 @@ class Perturbations:
     bias: np.ndarray | None
     walk: np.ndarray | None
     observation_delay: Any
+    imu: bool
     dt: float
     substep: float
     frame_skip: int
@@ -172,8 +184,8 @@ class Perturbations:
 
     @property
     def senses(self) -> bool:
-        """The observation reads a sensed state (noise or bias), not the true one."""
-        return any(x is not None for x in (self.noise, self.bias, self.walk))
+        """The observation reads a sensed state (noise, bias or the IMU), not the true one."""
+        return self.imu or any(x is not None for x in (self.noise, self.bias, self.walk))
 
     @property
     def max_action_delay(self) -> int:
@@ -245,6 +257,9 @@ def check_perturbations(
     lag = arguments.get("actuator_lag")
     delay = arguments.get("action_delay")
     observation_delay = arguments.get("observation_delay")
+    imu = arguments.get("imu", False)
+    if not isinstance(imu, bool):
+        raise TypeError(f"imu must be True or False, got {imu!r}")
     config = Perturbations(
         medium=medium,
         flow=flow,
@@ -259,13 +274,22 @@ def check_perturbations(
         observation_delay=None
         if observation_delay is None
         else _value_or_range("observation_delay", observation_delay, integer=True),
+        imu=imu,
         dt=dt,
         substep=substep,
         frame_skip=frame_skip,
     )
     fields = (config.flow, config.push, config.actuator_lag, config.action_delay)
     more = (config.noise, config.bias, config.walk, config.observation_delay)
-    return None if all(x is None for x in (*fields, *more)) else config
+    if not imu:
+        for name, sigmas in zip(("sensor_noise", "sensor_bias", "bias_walk"), more, strict=False):
+            if sigmas is not None and sigmas[12:].any():
+                raise ValueError(
+                    f"{name}['acceleration'] is the accelerometer's: it needs imu=True"
+                )
+    if all(x is None for x in (*fields, *more)) and not imu:
+        return None
+    return config
 
 
 class NoiseTable:
@@ -305,8 +329,8 @@ class Disturbances:
         self.gust = np.zeros((n, 3))
         self.push = np.zeros((n, 6))
         self.push_left = np.zeros(n, dtype=np.int64)
-        self.bias = np.zeros((n, 12))
-        self.sensor_noise = np.zeros((n, 12))
+        self.bias = np.zeros((n, 15))
+        self.sensor_noise = np.zeros((n, 15))
         self.lag_u = np.zeros((n, nu))
         self.lag_factors = np.ones((n, f + 1))  # e^{-j h/τ}, j = 0..frame_skip
         self.lagged = np.zeros(n, dtype=bool)
@@ -460,13 +484,19 @@ class Disturbances:
         if config.noise is not None:
             self.sensor_noise[sel] = config.noise * rows[:, _SENSOR]
 
-    def sense(self, s: RigidState, sel: Any) -> RigidState:
+    def sense(
+        self, s: RigidState, sel: Any, imu: tuple[np.ndarray, np.ndarray] | None = None
+    ) -> tuple[RigidState, np.ndarray | None]:
         """The state the observation reads: the true one (m worlds) with the sensor noise of
-        this step and the biases added (attitude: R Exp(n_a + b_a), body frame)."""
+        this step and the biases added (attitude: R Exp(n_a + b_a), body frame), and with `imu`
+        (the gyro's and the accelerometer's readings, (m, 3) each, book body frame) the gyro
+        for the rate; returns it and the accelerometer's noisy reading (None without `imu`)."""
         e = self.sensor_noise[sel] + self.bias[sel]
-        return RigidState(
-            s.p + e[:, 0:3], s.R @ so3.exp(e[:, 3:6]), s.v_r + e[:, 6:9], s.omega_r + e[:, 9:12]
+        rate = s.omega_r if imu is None else imu[0]
+        sensed = RigidState(
+            s.p + e[:, 0:3], s.R @ so3.exp(e[:, 3:6]), s.v_r + e[:, 6:9], rate + e[:, 9:12]
         )
+        return sensed, None if imu is None else imu[1] + e[:, 12:15]
 
     def delay_observation(self, obs: np.ndarray, sel: Any) -> np.ndarray:
         """The observation the policy sees: `obs` (m, dim) of this step enters the delay line,

@@ -367,7 +367,7 @@ class InertialVectorEnv(VectorEnv):
         errors = np.stack(errors, axis=-1)
         if disturbance is not None:
             if disturbance.config.senses:
-                obs = sampler._observation_of(disturbance.sense(true_state, sel), sample)
+                obs = sampler._sensed_observation(true_state, sample, sensordata, sel, disturbance)
             obs = disturbance.delay_observation(obs, sel)
         crashed = sampler._crashed_state(qpos, qvel, sensordata)
         far = errors[:, 0] > self._limits["max_distance_m"][sel]
@@ -512,7 +512,7 @@ class InertialVectorEnv(VectorEnv):
         )
         if disturbance is not None:
             if disturbance.config.senses:
-                obs = sampler._observation_of(disturbance.sense(true_state, worlds), sample)
+                obs = sampler._sensed_observation(true_state, sample, None, worlds, disturbance)
             disturbance.fill_observations(worlds, obs)
         self._obs[worlds] = obs
         self._errors[worlds] = np.stack(errors, axis=-1)

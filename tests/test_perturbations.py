@@ -13,6 +13,7 @@ import copy
 import math
 
 import gymnasium as gym
+import mujoco
 import numpy as np
 import pytest
 from gymnasium.vector import AutoresetMode
@@ -30,9 +31,16 @@ from inertial_gym.envs.perturbations import (
 from inertial_gym.envs.physics import get_state
 
 SENSING = {
-    "sensor_noise": {"position": 0.02, "attitude": 0.01, "velocity": 0.05, "rate": 0.02},
-    "sensor_bias": {"position": 0.01, "rate": 0.005},
-    "bias_walk": {"rate": 0.002},
+    "sensor_noise": {
+        "position": 0.02,
+        "attitude": 0.01,
+        "velocity": 0.05,
+        "rate": 0.02,
+        "acceleration": 0.1,
+    },
+    "sensor_bias": {"position": 0.01, "rate": 0.005, "acceleration": 0.05},
+    "bias_walk": {"rate": 0.002, "acceleration": 0.01},
+    "imu": True,
 }
 ACTUATION = {"actuator_lag": (0.02, 0.1), "action_delay": (0, 2), "observation_delay": (0, 2)}
 
@@ -311,6 +319,8 @@ def test_pushes_have_the_stated_size_duration_and_rate():
         ("inertial_gym/Quadrotor-v2", {"sensor_noise": {"gps": 1.0}}, "unknown sensor_noise"),
         ("inertial_gym/Quadrotor-v2", {"push": {"force": 1.0, "rate": 100.0}}, "below 1/dt"),
         ("inertial_gym/Quadrotor-v2", {"observation_delay": float("nan")}, "integer"),
+        ("inertial_gym/Quadrotor-v2", {"sensor_noise": {"acceleration": 0.1}}, "imu=True"),
+        ("inertial_gym/Quadrotor-v2", {"imu": 1}, "True or False"),
     ],
 )
 def test_bad_perturbations_are_refused(env_id, kwargs, message):
@@ -326,3 +336,32 @@ def test_off_by_default_and_reported_when_on():
     _, info = env.reset(seed=0)
     assert set(info["perturbation"]) == {"wind_speed", "wind_direction", "action_delay"}
     assert 1.0 <= info["perturbation"]["wind_speed"] <= 2.0
+
+
+def test_imu_reads_the_specific_force_and_the_last_steps_rate():
+    """The accelerometer reads a_r^mes = Rᵀ(p̈ − g) ((3.3)): 0 in free fall (no thrust), and
+    −4βω²/m along the body's z with four rotors at speed ω; the gyro reads the rate of the
+    last MuJoCo step (the sensors are computed before it integrates)."""
+    env = gym.make("inertial_gym/Quadrotor-v2", imu=True).unwrapped
+    assert env.observation_space.shape == (42,)
+    obs, _ = env.reset(seed=0)
+    g = 9.81
+    R = obs[3:12].reshape(3, 3)
+    np.testing.assert_allclose(obs[39:42], -g * R[2], rtol=1e-12)  # at the reset: −Rᵀg
+    for _ in range(3):
+        obs, *_ = env.step(-np.ones(4))  # rotors stopped: free fall
+    np.testing.assert_allclose(obs[39:42], 0.0, atol=1e-9)
+    p = env.params
+    for a in (0.0, 0.5):
+        for _ in range(3):
+            obs, *_ = env.step(np.full(4, a))
+        omega = p.omega_max * (a + 1.0) / 2.0
+        expected = np.array([0.0, 0.0, -4.0 * p.beta * omega**2 / p.mass])
+        np.testing.assert_allclose(obs[39:42], expected, rtol=1e-9, atol=1e-9)
+    qvel = env.data.qvel[3:6].copy()
+    first = copy.deepcopy(env.data)
+    obs, *_ = env.step(np.full(4, 0.5))
+    mujoco.mj_step(env.model, first)  # the env step's first of its 2 MuJoCo steps
+    rate = first.qvel[3:6] * (1.0, -1.0, -1.0)
+    np.testing.assert_allclose(obs[15:18], rate, rtol=1e-12, atol=1e-15)
+    assert not np.allclose(obs[15:18], qvel * (1.0, -1.0, -1.0), rtol=0, atol=1e-9)
