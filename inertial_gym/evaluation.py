@@ -161,11 +161,13 @@ def run_episodes_batched(
     *,
     scenario: str | None = None,
     backend: str = "cpu",
+    **env_kwargs: Any,
 ) -> list[dict[str, Any]]:
     """`run_episode` of every seed at once: one world per seed in the env's native batched env
     (world i is reset with seed i, so each world is the single env's episode of that seed) and
-    one batched `predict` per step. The same metrics as `run_episode`, episode by episode."""
-    kwargs = {} if scenario is None else {"scenario": scenario}
+    one batched `predict` per step. The same metrics as `run_episode`, episode by episode.
+    `env_kwargs` go to the env (`mismatch`, perturbations, ...)."""
+    kwargs = dict(env_kwargs) if scenario is None else {**env_kwargs, "scenario": scenario}
     envs = gym.make_vec(
         env_id,
         num_envs=len(seeds),
