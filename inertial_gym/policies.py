@@ -169,7 +169,8 @@ class TrainedPolicy:
 
 
 def load_policy(env: gym.Env, spec: str) -> Policy:
-    """The env's baseline for spec "baseline", zero actions for "zero" (the passive dynamics,
+    """The env's baseline for spec "baseline" (the book's law; "integral": with integral action,
+    `make_baseline(env, integral=True)`), zero actions for "zero" (the passive dynamics,
     e.g. the parallelepiped's flips), uniform random actions for "random" (`RandomPolicy`, the
     floor of the normalised score), else the stable-baselines3 model saved at `spec`, with
     the VecNormalize statistics and the metadata that train.py saved next to it (a residual
@@ -181,6 +182,8 @@ def load_policy(env: gym.Env, spec: str) -> Policy:
     """
     if spec == "baseline":
         return make_baseline(env)
+    if spec == "integral":
+        return make_baseline(env, integral=True)
     if spec == "zero":
         return ZeroPolicy(env.action_space)
     if spec == "random":

@@ -344,6 +344,7 @@ def train(
         "critic_warmup": config["critic_warmup"],
         "normalize": vec_normalize is not None,
         "mismatch": config["env_kwargs"].get("mismatch"),
+        "env_kwargs": config["env_kwargs"],
         "n_timesteps": config["n_timesteps"],
         "n_envs": n_envs,
         "vec_env": vec_env,

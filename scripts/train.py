@@ -20,8 +20,10 @@ from pathlib import Path
 import common  # first: it picks MUJOCO_GL and checks EGL
 import yaml
 
-from inertial_gym import training
-from inertial_gym.envs import ALL_ENV_IDS, DEFAULT_ENV_ID
+from inertial_gym import robustness, training
+from inertial_gym.envs import ALL_ENV_IDS, DEFAULT_ENV_ID, VEHICLES, with_version
+from inertial_gym.envs.tracking import LATEST_VERSION
+from inertial_gym.policies import policy_stem
 
 
 def parse_args(argv: list[str] | None = None):
@@ -40,6 +42,14 @@ def parse_args(argv: list[str] | None = None):
         metavar="KEY=LOW:HIGH",
         help="plant randomisation while training, e.g. mass=0.8:1.2 inertia=0.9:1.1, or none "
         "(default: the YAML's env_kwargs)",
+    )
+    parser.add_argument(
+        "--perturbed",
+        action="store_true",
+        help="train with every perturbation randomised per episode (wind or current or pushes, "
+        "sensor noise, actuator lag, action delay, plant ±25 %%: "
+        "inertial_gym.robustness.training_perturbations); default run directory "
+        "runs/ENV_ALGO[_residual]_robust",
     )
     parser.add_argument(
         "--set",
@@ -92,8 +102,12 @@ def overrides(args) -> dict:
         values["n_timesteps"] = args.timesteps
     if args.n_envs is not None:
         values["n_envs"] = args.n_envs
+    if args.perturbed:
+        vehicle = VEHICLES[with_version(args.env, LATEST_VERSION)]
+        values["env_kwargs"] = robustness.training_perturbations(vehicle.name)
     if args.mismatch is not None:
-        values["env_kwargs"] = {"mismatch": training.parse_mismatch(args.mismatch)}
+        mismatch = training.parse_mismatch(args.mismatch)
+        values["env_kwargs"] = {**values.get("env_kwargs", {}), "mismatch": mismatch}
     return values
 
 
@@ -108,7 +122,9 @@ def main(argv: list[str] | None = None) -> Path:
             overrides=overrides(args),
             hyperparams=args.hyperparams,
             vec_env=args.vec_env,
-            out=args.out,
+            out=args.out
+            if args.out is not None or not args.perturbed
+            else Path("runs") / f"{policy_stem(args.env, args.algo, args.residual)}_robust",
             resume=args.resume,
             eval_freq=args.eval_freq,
             eval_episodes=args.eval_episodes,

@@ -1,0 +1,47 @@
+"""The robustness table's conditions build on every env, the perturbed training's keywords too,
+and a short table run gives the numbers its records say."""
+
+from __future__ import annotations
+
+import gymnasium as gym
+import pytest
+
+import inertial_gym.envs  # noqa: F401  (registers the envs)
+from inertial_gym import robustness
+from inertial_gym.envs import VEHICLES
+
+
+@pytest.mark.parametrize("env_id", list(VEHICLES))
+def test_every_condition_and_the_training_perturbations_make_the_env(env_id):
+    vehicle = VEHICLES[env_id].name
+    for name, kwargs in robustness.conditions(vehicle).items():
+        env = gym.make(env_id, **kwargs)
+        _, info = env.reset(seed=0)
+        if name in ("flow", "noise", "lag", "delay", "all"):
+            assert env.unwrapped.perturbations is not None, name
+        env.close()
+    env = gym.make(env_id, **robustness.training_perturbations(vehicle))
+    _, info = env.reset(seed=0)
+    assert 0.0 <= info["perturbation"]["actuator_lag"]
+    assert info["perturbation"]["action_delay"] in (0, 1)
+    env.close()
+
+
+def test_a_short_table_reports_its_records(tmp_path):
+    env_id = "inertial_gym/Hexarotor-v2"
+    records = robustness.evaluate_env(
+        env_id, "hexarotor", {"baseline": "baseline"}, [1000, 1001], ("nominal", "weak")
+    )
+    assert len(records) == 4
+    cells = robustness.summary(records)
+    weak = [r for r in records if r["condition"] == "weak"]
+    expected = sum(r["final_position_error_m"] for r in weak) / 2
+    assert cells["weak", "baseline"]["final_error"] == pytest.approx(expected, rel=1e-12)
+    # the book's baseline sags under weak actuators (no integral action) and not on the nominal
+    assert (
+        cells["weak", "baseline"]["final_error"] > 10 * cells["nominal", "baseline"]["final_error"]
+    )
+    table = robustness.markdown(env_id, records)
+    assert "| nominal" in table and "| weak" in table and "book baseline" in table
+    robustness.plot(env_id, records, tmp_path / "bars.png")
+    assert (tmp_path / "bars.png").stat().st_size > 1000
