@@ -29,6 +29,7 @@ from hypothesis.extra import numpy as hnp
 
 import inertial_gym.envs
 from inertial_gym.envs.base import COMMON_ARGUMENTS, MISMATCH_KEYS
+from inertial_gym.envs.perturbations import FLOW_KEYS, PUSH_KEYS, SENSOR_GROUPS
 from inertial_gym.envs.tracking import DEFAULT_REWARD_WEIGHTS
 
 settings.register_profile(
@@ -74,6 +75,39 @@ ARGUMENT_VALUES = {
         st.sampled_from([1.2, "mass", [1.2]]),
     ),
     "version": st.sampled_from([None, 0, 1, 2, -1, True, 1.0, "1"]),
+}
+flows = st.one_of(
+    st.none(),
+    st.dictionaries(
+        st.sampled_from([*FLOW_KEYS, "bogus"]), st.one_of(lengths, factors), max_size=3
+    ),
+    st.sampled_from([1.0, "wind"]),
+)
+delays = st.one_of(
+    st.none(),
+    st.integers(-1, 3),
+    st.tuples(st.integers(0, 2), st.integers(0, 3)),
+    st.sampled_from([1.5, True, (2, 1), (0, 1, 2), "1"]),
+)
+sigmas = st.one_of(
+    st.none(),
+    st.dictionaries(st.sampled_from([*SENSOR_GROUPS, "bogus"]), lengths, max_size=2),
+    st.sampled_from([0.1, [0.1]]),
+)
+ARGUMENT_VALUES |= {
+    "wind": flows,
+    "current": flows,
+    "push": st.one_of(
+        st.none(),
+        st.dictionaries(st.sampled_from([*PUSH_KEYS, "bogus"]), lengths, max_size=3),
+    ),
+    "actuator_lag": st.one_of(st.none(), lengths, factors),
+    "action_delay": delays,
+    "observation_delay": delays,
+    "sensor_noise": sigmas,
+    "sensor_bias": sigmas,
+    "bias_walk": sigmas,
+    "imu": st.sampled_from([False, True, None, 1]),
 }
 # a KeyError here: a new common argument needs its strategy (render_mode="human" needs a display)
 CONSTRUCTOR_ARGUMENTS = {
