@@ -16,12 +16,27 @@ def make_baseline(env: gym.Env, **kwargs: Any) -> BaselinePolicy:
 
     It reads only observations and writes only actions of `env`'s spaces, like an RL policy, and
     is designed with the vehicle's nominal parameters (pass `params=` to design with others).
+    Every other keyword is a setting of the class (its `default_gains`). `integral=True` adds
+    integral action on the vehicle's outer loop (each class's docstring says which loop, frame
+    and gains), so that a constant mass or gain error or a steady disturbance leaves no steady
+    error; the policy then keeps one integral per world in `predict`'s recurrent `state`
+    (reset where `episode_start` is true), integrated over the env's control period `dt`,
+    which this passes (`control_period`). The book's law, the default, is memoryless.
     """
     unwrapped = getattr(env, "unwrapped", None)
     baseline = getattr(unwrapped, "baseline_class", None)
     if not (isinstance(baseline, type) and issubclass(baseline, BaselinePolicy)):
         raise ValueError(f"no baseline for {env!r}: not an inertial_gym env")
+    if kwargs.get("dt") is None:
+        kwargs["dt"] = control_period(env)
     return baseline(getattr(env, "single_action_space", env.action_space), **kwargs)
 
 
-__all__ = ["BaselinePolicy", "make_baseline"]
+def control_period(env: gym.Env) -> float:
+    """The env step (s) of an inertial_gym env, single (`dt`) or batched (its sampler's)."""
+    unwrapped = env.unwrapped
+    sampler = getattr(unwrapped, "sampler", unwrapped)
+    return float(sampler.dt)
+
+
+__all__ = ["BaselinePolicy", "control_period", "make_baseline"]

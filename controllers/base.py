@@ -67,8 +67,14 @@ def unpack_observation(obs: np.ndarray) -> TrackingObservation:
 class BaselinePolicy:
     """An analytic controller with stable-baselines3's policy face.
 
-    Subclasses implement `act(obs) -> action` on batched arrays (..., obs_dim) -> (..., act_dim);
-    `predict` accepts one observation or a batch (as from a VecEnv) and clips to the action space.
+    Subclasses implement `act(obs, integral=None) -> action` on batched arrays (..., obs_dim) ->
+    (..., act_dim); `predict` accepts one observation or a batch (as from a VecEnv) and clips
+    to the action space. The book's law is memoryless. With the setting `integral=True` (a
+    vehicle's `default_gains` lists it and the gains it brings) the controller adds integral
+    action on its outer loop: it then keeps, per world, the integral of an error
+    (`integral_error`, `integral_size` components), which `predict` carries in SB3's recurrent
+    `state` and zeroes where `episode_start` is true; it needs the control period `dt` (s),
+    which `make_baseline` takes from the env.
     """
 
     params_class: ClassVar[type | None] = None
@@ -76,9 +82,15 @@ class BaselinePolicy:
     default_gains: ClassVar[Mapping[str, Any]] = MappingProxyType({})
     """The controller's settings and their defaults: each is a keyword of the constructor and an
     attribute of the instance."""
+    integral_size: ClassVar[int] = 0
+    """Components of the integral state that `integral=True` keeps per world."""
 
     def __init__(
-        self, action_space: gym.spaces.Box, params: Any | None = None, **gains: Any
+        self,
+        action_space: gym.spaces.Box,
+        params: Any | None = None,
+        dt: float | None = None,
+        **gains: Any,
     ) -> None:
         unknown = sorted(set(gains) - set(self.default_gains))
         if unknown:
@@ -92,22 +104,82 @@ class BaselinePolicy:
         self.params = params
         for name, default in self.default_gains.items():
             setattr(self, name, gains.get(name, default))
+        self.integral = bool(getattr(self, "integral", False))
+        if self.needs_dt() and not (dt is not None and dt > 0.0):
+            raise ValueError(
+                f"{type(self).__name__} with these settings needs the control period dt > 0 "
+                f"(s), got {dt!r}; make_baseline(env, ...) takes it from the env"
+            )
+        self.dt = dt
+        """The control period (s): the env step, over which `predict` integrates."""
 
-    def act(self, obs: np.ndarray) -> np.ndarray:
+    def needs_dt(self) -> bool:
+        """Whether the settings need the control period `dt`: `integral=True` does."""
+        return self.integral
+
+    def act(self, obs: np.ndarray, integral: np.ndarray | None = None) -> np.ndarray:
+        """Actions (unclipped) for observations (..., obs_dim) and, with `integral=True`, the
+        integral states (..., integral_size) (None: zero; the book's law ignores it)."""
         raise NotImplementedError
+
+    def integral_error(self, obs: np.ndarray) -> np.ndarray:
+        """The error (..., integral_size) whose integral over time the integral state holds."""
+        raise NotImplementedError
+
+    def integral_bound(self) -> np.ndarray:
+        """The largest |component| (integral_size,) of the integral state: the anti-windup
+        clamp. By default `integral_limit` (the largest contribution, in the units of the
+        quantity it adds to) over the integral gain, the last of `integral_gains`."""
+        return np.broadcast_to(
+            np.asarray(self.integral_limit, dtype=float) / self.integral_gains[-1],
+            (self.integral_size,),
+        )
+
+    def initial_integral(
+        self, batch_shape: tuple[int, ...], state: Any, episode_start: Any
+    ) -> np.ndarray:
+        """The integral state (batch_shape + (integral_size,)) to act with: `state` (None:
+        zero), zeroed where `episode_start` (one flag per observation, or one for all) is
+        true."""
+        shape = (*batch_shape, self.integral_size)
+        integral = np.zeros(shape) if state is None else np.array(state, dtype=float)
+        if integral.shape != shape:
+            raise ValueError(
+                f"{type(self).__name__}'s integral state must have shape {shape} for these "
+                f"observations, got {integral.shape}"
+            )
+        if episode_start is not None:
+            start = np.asarray(episode_start, dtype=bool)
+            start = start.reshape(batch_shape) if start.size > 1 else start.reshape(())
+            integral = np.where(start[..., None], 0.0, integral)
+        return integral
 
     def predict(
         self,
         observation: np.ndarray,
-        state: tuple | None = None,
+        state: Any = None,
         episode_start: np.ndarray | None = None,
         deterministic: bool = True,
-    ) -> tuple[np.ndarray, tuple | None]:
+    ) -> tuple[np.ndarray, Any]:
         """Return (action, state) like `stable_baselines3.common.base_class.BaseAlgorithm.predict`.
 
-        The controller is memoryless: `state` is passed through and `episode_start` ignored.
+        The book's law is memoryless: `state` is passed through and `episode_start` ignored.
+        With `integral=True`, `state` is the integral (one row per observation; None: zero,
+        as where `episode_start` is true); the action uses it, and the state returned adds
+        dt times this step's `integral_error` clipped to ±`integral_error_max`, the sum
+        clamped to ±`integral_bound` (anti-windup). So an episode's first action has no
+        integral term, and each world keeps its own.
         """
-        action = self.act(np.asarray(observation, dtype=float))
+        obs = np.asarray(observation, dtype=float)
+        if self.integral:
+            integral = self.initial_integral(obs.shape[:-1], state, episode_start)
+            action = self.act(obs, integral)
+            clip = np.asarray(self.integral_error_max, dtype=float)
+            error = np.clip(self.integral_error(obs), -clip, clip)
+            bound = self.integral_bound()
+            state = np.clip(integral + self.dt * error, -bound, bound)
+        else:
+            action = self.act(obs)
         low, high = self.action_space.low, self.action_space.high
         return np.clip(action, low, high).astype(self.action_space.dtype), state
 

@@ -4,6 +4,7 @@ Every function accepts a leading batch axis (vectors (..., 3), matrices (..., 3,
 `acceleration_control` (5.1) turns wanted accelerations into a wrench using m and I only; the
 `positioner` (5.2) and the `orientator` (5.3) choose those accelerations so that the tracking
 errors obey e'' + alpha1 e' + alpha0 e = 0 on the resulting kinematic model.
+`IntegralPositioner` adds integral action to the positioner (the baselines' `integral=True`).
 """
 
 from __future__ import annotations
@@ -12,6 +13,7 @@ from typing import Any
 
 import numpy as np
 
+from inertial_gym.controllers.base import unpack_observation
 from inertial_gym.models import so3
 
 
@@ -74,6 +76,96 @@ def positioner_for(o: Any, alpha0: float, alpha1: float) -> np.ndarray:
         alpha0,
         alpha1,
     )
+
+
+class IntegralPositioner:
+    """Integral action on the positioner of §5.2, for a `BaselinePolicy` whose outer loop it is
+    (settings `position_gains`, `integral`, `integral_gains`, `integral_limit`,
+    `integral_error_max`, optionally `vertical_integral_gains`). The book does not number the
+    positioner's formula (its (5.2) is d/dt log R, in §5.3); "(5.2)" in this package's
+    comments names the section's formula, `positioner`.
+
+    With `integral=True` the wanted acceleration adds alpha_i times xi = ∫e dt, the integral of
+    the world-frame position error e = p_d - p (`integral_error`), with gains per world axis
+    (`integral_axis_gains`, `wanted_acceleration`):
+
+        v_r'^d = R^T p_d'' - omega_r ^ v_r + R^T (alpha1 e' + alpha0 e + alpha_i xi).
+
+    On (5.1)'s kinematic model, p'' = R (v_r' + omega_r ^ v_r) (as in 5.2's derivation), each
+    axis's error then obeys e'' + alpha1 e' + alpha0 e + alpha_i xi = 0, that is
+    xi''' + alpha1 xi'' + alpha0 xi' + alpha_i xi = 0, of characteristic polynomial
+    s^3 + alpha1 s^2 + alpha0 s + alpha_i (Hurwitz iff all three are positive and
+    alpha1 alpha0 > alpha_i). The baselines take (s + λ)^3, alpha1 = 3λ, alpha0 = 3λ^2,
+    alpha_i = λ^3; each vehicle's class says which λ and why (an attitude loop in series with
+    the position loop bounds it).
+
+    A plant whose acceleration is k (a_d - g) + g instead of a_d (its mass m̂/k, or its
+    actuators k times as strong) adds (1 - k)(p_d'' - g) to the error equation and scales the
+    gains: xi''' + k alpha1 xi'' + k alpha0 xi' + k alpha_i xi = (1 - k)(p_d'' - g). On a
+    steady target the error then tends to 0 (the book's law keeps e = (1 - k) g / (k alpha0),
+    its sag) for any k > alpha_i / (alpha1 alpha0) = 1/9, at the rate of that polynomial's
+    slowest root; a steady force F (wind) adds F/m and goes the same way.
+
+    Frame: the world's. What a mass or gain error and a steady wind leave is constant in the
+    world frame (the unmet part of the weight is vertical); in the body frame it turns with
+    the vehicle (the hexarotor turns with its platform, the helicopter loops), and an integral
+    held there would be wrong after each turn.
+
+    Anti-windup, two parts (`BaselinePolicy.predict`): the integrand is e clipped to
+    ±integral_error_max per axis, and xi is clamped so that |alpha_i xi| <= integral_limit.
+    The clip is what matters: the episodes start 2-3.5 m from the target, where the law is far
+    from its linear regime (tilt cone, rotor limits, the heading's rate limit), and the
+    integral of that offset alone (even the linear (s + λ)^3 overshoots an initial offset by
+    25 %) drove the quadrotor into the floor; clipped, the integral grows by at most
+    integral_error_max per second there, and within ±integral_error_max per axis (where a
+    steady error lives) the loop is the linear design above. The clamp bounds what a long
+    disturbance can leave, at a value that still covers a 20 % thrust deficit. Conditional
+    integration on actuator saturation would not do: the rotors saturate only in the first
+    second, while the offset is integrated for several.
+    """
+
+    integral_size = 3
+
+    def integral_error(self, obs: np.ndarray) -> np.ndarray:
+        """e = p_d - p = R e_r (m, world frame, the book's z down)."""
+        o = unpack_observation(obs)
+        return np.einsum("...ij,...j->...i", o.R, o.pos_error_body)
+
+    def integral_axis_gains(self) -> np.ndarray:
+        """(3, 3): rows alpha0, alpha1, alpha_i, columns the world axes x, y, z:
+        `integral_gains` on every axis, except z where the class has a
+        `vertical_integral_gains` setting that is not None."""
+        gains = np.repeat(np.asarray(self.integral_gains, dtype=float)[:, None], 3, axis=1)
+        vertical = getattr(self, "vertical_integral_gains", None)
+        if vertical is not None:
+            gains[:, 2] = vertical
+        return gains
+
+    def integral_bound(self) -> np.ndarray:
+        """|xi| per world axis at most `integral_limit` / alpha_i: the clamp of the integral's
+        contribution alpha_i xi (m/s²), the anti-windup."""
+        return np.asarray(self.integral_limit, dtype=float) / self.integral_axis_gains()[2]
+
+    def wanted_acceleration(self, o: Any, integral: np.ndarray | None) -> np.ndarray:
+        """The positioner's v_r'^d (m/s², body) on observation fields `o`: (5.2) with
+        `position_gains`, or, with `integral=True`, (5.2) with its feedback written in the
+        world frame, where each axis has its own `integral_axis_gains` (one set: the book's
+        formula with alpha0, alpha1) and the integral term, on the integral states
+        `integral` (m s, world frame; None: zero):
+
+            v_r'^d = R^T p_d'' - omega_r ^ v_r + R^T (alpha1 e' + alpha0 e + alpha_i xi),
+
+        e = R e_r, e' = R (R^T p_d' - v_r) (5.2's e_r' rotated)."""
+        if not self.integral:
+            return positioner_for(o, *self.position_gains)  # (5.2)
+        alpha0, alpha1, alpha_i = self.integral_axis_gains()
+        R = o.R
+        e = np.einsum("...ij,...j->...i", R, o.pos_error_body)
+        de = np.einsum("...ij,...j->...i", R, o.target_vel_body - o.v_body)
+        feedback = alpha1 * de + alpha0 * e
+        if integral is not None:
+            feedback = feedback + alpha_i * integral
+        return o.target_acc_body - so3.cross(o.omega_body, o.v_body) + _rt(R, feedback)  # (5.2)
 
 
 def orientator_body(
