@@ -25,7 +25,11 @@ from types import MappingProxyType
 import numpy as np
 
 from inertial_gym.controllers.base import BaselinePolicy, unpack_observation
-from inertial_gym.controllers.inertial import acceleration_control, orientator_body, positioner
+from inertial_gym.controllers.inertial import (
+    IntegralPositioner,
+    acceleration_control,
+    orientator_body,
+)
 from inertial_gym.models import so3
 from inertial_gym.models.helicopter import HelicopterParams
 
@@ -87,25 +91,22 @@ def path_tracking_control(
     R: np.ndarray,
     v_r: np.ndarray,
     omega_r: np.ndarray,
-    e_r: np.ndarray,
-    dp_d_r: np.ndarray,
-    ddp_d_r: np.ndarray,
+    dv_d: np.ndarray,
     lateral_world: np.ndarray,
     omega_d_rd: np.ndarray,
     domega_d_rd: np.ndarray,
-    position_gains: tuple[float, float],
     attitude_gains: tuple[float, float],
 ) -> np.ndarray:
     """(25.2) Inputs u (..., 4) that make the helicopter follow a path p_d(t) (e.g. a loop).
 
-    Body-frame inputs as in the positioner (5.2): e_r = R^T (p_d - p) (m), dp_d_r = R^T p_d'
-    (m/s), ddp_d_r = R^T p_d'' (m/s^2); lateral_world: the path's lateral axis (world); omega_d_rd,
-    domega_d_rd: the reference orientation's rates in its own frame, fed forward (exact on the
-    path, where the commanded orientation is the reference's; elsewhere the orientator's
-    feedback takes up the difference).
+    dv_d = v_r'^d (m/s², body): the positioner's (5.2) wanted acceleration for the path;
+    (5.1) gives the wanted force, its part along -z the thrust, and `lateral_attitude` and
+    `attitude_thrust_control` (25.1) the inputs. lateral_world: the path's lateral axis
+    (world); omega_d_rd, domega_d_rd: the reference orientation's rates in its own frame, fed
+    forward (exact on the path, where the commanded orientation is the reference's; elsewhere
+    the orientator's feedback takes up the difference).
     """
     zero = np.zeros_like(omega_r)
-    dv_d = positioner(e_r, v_r, omega_r, dp_d_r, ddp_d_r, *position_gains)  # (5.2)
     f_d, _ = acceleration_control(
         params.mass, params.rigid.inertia, params.rigid.g_world, R, v_r, omega_r, dv_d, zero
     )  # (5.1)
@@ -229,7 +230,7 @@ class LoopPath:
         return p, np.stack([np.stack(row, -1) for row in rows], -2)
 
 
-class HelicopterBaseline(BaselinePolicy):
+class HelicopterBaseline(IntegralPositioner, BaselinePolicy):
     """Path tracking (25.2) for `inertial_gym/Helicopter-v0`, from observations only.
 
     The path's lateral axis is the y axis of the target orientation, rebuilt from the observed
@@ -238,14 +239,33 @@ class HelicopterBaseline(BaselinePolicy):
     (s + 6)^2, so that the orientation settles before the position needs it (time-scale
     separation); the reference's rates are fed forward, so on the path neither loop lags. Uses
     only the nominal parameters (m, I, the input matrix and its limits).
+
+    `integral=True` (`make_baseline(env, integral=True)`) adds integral action on the
+    positioner (`IntegralPositioner`: the world-frame position error's integral), so that a
+    mass or thrust error or a steady wind leaves no steady error on the level legs:
+    integral_gains (alpha0, alpha1, alpha_i) = (3, 3, 1), the error polynomial (s + 1)^3,
+    λ two thirds of the book loop's 1.5 because the attitude loop is in series: with it as
+    36/(s + 6)^2 (its feedforward aside), a channel normal to the thrust has the polynomial
+    s^3 (s + 6)^2 + 36 (alpha1 s^2 + alpha0 s + alpha_i), whose least damped pair has ζ = 0.26
+    (the book's PD: 0.29), where (s + 1.5)^3 would leave ζ = 0.05 (the quadrotor's horizontal
+    gains are these scaled to its 1.5 times slower attitude loop). integral_limit (m/s²) is
+    the largest |alpha_i ∫e| per world axis and integral_error_max (m) the largest error
+    integrated (anti-windup, see `IntegralPositioner`).
     """
 
     params_class = HelicopterParams
     default_gains = MappingProxyType(
-        {"position_gains": (2.25, 3.0), "attitude_gains": (36.0, 12.0)}
+        {
+            "position_gains": (2.25, 3.0),
+            "attitude_gains": (36.0, 12.0),
+            "integral": False,
+            "integral_gains": (3.0, 3.0, 1.0),
+            "integral_limit": 4.0,
+            "integral_error_max": 0.5,
+        }
     )
 
-    def act(self, obs: np.ndarray) -> np.ndarray:
+    def act(self, obs: np.ndarray, integral: np.ndarray | None = None) -> np.ndarray:
         o = unpack_observation(obs)
         R = o.R
         R_target = so3.exp(np.einsum("...ij,...j->...i", R, o.att_error_body)) @ R
@@ -254,13 +274,10 @@ class HelicopterBaseline(BaselinePolicy):
             R,
             o.v_body,
             o.omega_body,
-            o.pos_error_body,
-            o.target_vel_body,
-            o.target_acc_body,
+            self.wanted_acceleration(o, integral),  # (5.2), with integral action if asked
             R_target[..., :, 1],
             o.target_omega,
             o.target_domega,
-            self.position_gains,
             self.attitude_gains,
         )
         low, high = np.asarray(self.params.u_low), np.asarray(self.params.u_high)

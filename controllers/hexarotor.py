@@ -14,11 +14,16 @@ from types import MappingProxyType
 import numpy as np
 
 from inertial_gym.controllers.base import BaselinePolicy, unpack_observation
-from inertial_gym.controllers.inertial import acceleration_control, orientator_body, positioner_for
+from inertial_gym.controllers.inertial import (
+    IntegralPositioner,
+    acceleration_control,
+    orientator_body,
+)
+from inertial_gym.models import so3
 from inertial_gym.models.hexarotor import HexarotorParams, forces_for
 
 
-class HexarotorBaseline(BaselinePolicy):
+class HexarotorBaseline(IntegralPositioner, BaselinePolicy):
     """Pose tracking for `inertial_gym/Hexarotor-v0`, the book's answer to ex. 26.2.
 
     Gains: the positioner's error polynomial (s + 1)^2 (alpha0 = 1, alpha1 = 2, as the quadrotor
@@ -33,24 +38,58 @@ class HexarotorBaseline(BaselinePolicy):
     saturate for a few steps at the start, and the clipped wrench still converges
     (test_baseline_solves_default_task in tests/test_envs.py flies it from those starts).
     Uses only the nominal parameters m, I, the rotor table and f_max.
+
+    `integral=True` (`make_baseline(env, integral=True)`) adds integral action on the
+    positioner (`IntegralPositioner`: the world-frame position error's integral), so that a
+    mass or rotor-gain error or a steady wind leaves no steady error: integral_gains
+    (alpha0, alpha1, alpha_i) = (6.75, 4.5, 3.375), the error polynomial (s + 1.5)^3. Unlike
+    the quadrotor's and the helicopter's, this position loop has no attitude loop in series
+    (every wrench is reachable), so it can be faster than the book's (s + 1)^2; a faster
+    loop also follows what a mass error leaves on the moving platform, (1 - k) p_d'', more
+    closely. integral_limit (m/s²) is the largest |alpha_i ∫e| per world axis and
+    integral_error_max (m) the largest error integrated (anti-windup, see
+    `IntegralPositioner`).
+
+    `hold_compensation=True` (needs `dt`, which `make_baseline` passes) corrects the body force
+    for the zero-order hold: the rotors hold f_r over the env step while the body turns with
+    the platform, R(t + τ) = R Exp(τ omega_r) by (1.8), so the world force's mean over the
+    step is R Exp(omega_r dt/2) f_r to second order; the baseline sends Exp(-omega_r dt/2) f_r
+    instead of f_r. Without it this rotating force error, not a model error, is what limits
+    the book's law on the turning platform (results/integral_baseline.md).
     """
 
     params_class = HexarotorParams
-    default_gains = MappingProxyType({"position_gains": (1.0, 2.0), "attitude_gains": (9.0, 6.0)})
+    default_gains = MappingProxyType(
+        {
+            "position_gains": (1.0, 2.0),
+            "attitude_gains": (9.0, 6.0),
+            "integral": False,
+            "integral_gains": (6.75, 4.5, 3.375),
+            "integral_limit": 4.0,
+            "integral_error_max": 0.5,
+            "hold_compensation": False,
+        }
+    )
 
-    def rotor_forces(self, obs: np.ndarray) -> np.ndarray:
-        """Rotor forces f_1..f_6 (N, unclipped) for observations (..., obs_dim), book frames."""
+    def needs_dt(self) -> bool:
+        return self.integral or bool(self.hold_compensation)
+
+    def rotor_forces(self, obs: np.ndarray, integral: np.ndarray | None = None) -> np.ndarray:
+        """Rotor forces f_1..f_6 (N, unclipped) for observations (..., obs_dim), book frames,
+        and integral states (see `act`)."""
         o = unpack_observation(obs)
         p, w = self.params, o.omega_body
-        dv_d = positioner_for(o, *self.position_gains)  # (5.2)
+        dv_d = self.wanted_acceleration(o, integral)  # (5.2), with integral action if asked
         dw_d = orientator_body(
             o.att_error_body, w, o.target_omega, o.target_domega, *self.attitude_gains
         )  # (5.3)
         f_r, tau_r = acceleration_control(
             p.mass, p.rigid.inertia, p.rigid.g_world, o.R, o.v_body, w, dv_d, dw_d
         )  # (5.1)
+        if self.hold_compensation:  # f_r's mean over the held step, by (1.8): see the class
+            f_r = np.einsum("...ji,...j->...i", so3.exp(0.5 * self.dt * w), f_r)
         return forces_for(f_r, tau_r, p)  # (4.3) inverted
 
-    def act(self, obs: np.ndarray) -> np.ndarray:
+    def act(self, obs: np.ndarray, integral: np.ndarray | None = None) -> np.ndarray:
         f_max = self.params.f_max
-        return np.clip(self.rotor_forces(obs), -f_max, f_max) / f_max
+        return np.clip(self.rotor_forces(obs, integral), -f_max, f_max) / f_max

@@ -14,7 +14,11 @@ from types import MappingProxyType
 import numpy as np
 
 from inertial_gym.controllers.base import BaselinePolicy, unpack_observation
-from inertial_gym.controllers.inertial import acceleration_control, orientator_body, positioner_for
+from inertial_gym.controllers.inertial import (
+    IntegralPositioner,
+    acceleration_control,
+    orientator_body,
+)
 from inertial_gym.models import so3
 from inertial_gym.models.quadrotor import QuadrotorParams
 
@@ -52,7 +56,7 @@ def limit_tilt(f_world: np.ndarray, weight: float, max_tilt: float, min_lift: fl
     return np.concatenate([horizontal, -up[..., None]], axis=-1)
 
 
-class QuadrotorBaseline(BaselinePolicy):
+class QuadrotorBaseline(IntegralPositioner, BaselinePolicy):
     """Position and heading tracking for `inertial_gym/Quadrotor-v0`.
 
     Gains: the positioner's error polynomial (s + 1)^2 (alpha0 = 1, alpha1 = 2, the book's §5.3
@@ -62,6 +66,21 @@ class QuadrotorBaseline(BaselinePolicy):
     does not hold: the wanted force stays in a cone of `max_tilt` about the vertical (see
     `limit_tilt`) and the heading command moves at most `max_heading_step` ahead of the current
     heading. Uses only the nominal parameters m, I, beta, delta, l, omega_max.
+
+    `integral=True` (`make_baseline(env, integral=True)`) adds integral action on the
+    positioner (`IntegralPositioner`: the world-frame position error's integral), so that a
+    mass or thrust error or a steady wind leaves no steady error (the book's law sags by
+    (1 - k) g / (k alpha0), about 2 m for ±20 %). Each world axis has its polynomial:
+    horizontally the thrust acts through the attitude loop, 16/(s + 4)^2 in series (its
+    feedforward neglected, as above), so a horizontal channel's polynomial is
+    s^3 (s + 4)^2 + 16 (alpha1 s^2 + alpha0 s + alpha_i); integral_gains (alpha0, alpha1,
+    alpha_i) = (4/3, 2, 8/27), (s + 2/3)^3 on its own, keep its least damped pair at ζ = 0.26
+    (the book's PD: 0.29), where (s + 1)^3 would leave ζ = 0.05. Vertically the thrust acts
+    at once, and vertical_integral_gains (3, 3, 1), (s + 1)^3, hold the sag's peak to a
+    quarter of the book's steady sag, far from the floor. integral_limit (m/s²) is the
+    largest |alpha_i ∫e| per world axis (4 m/s² covers the 2.45 m/s² that rotors 20 % too
+    weak need) and integral_error_max (m) the largest error integrated (anti-windup, see
+    `IntegralPositioner`).
     """
 
     params_class = QuadrotorParams
@@ -72,6 +91,11 @@ class QuadrotorBaseline(BaselinePolicy):
             "max_tilt": 0.8,
             "min_lift": 0.3,
             "max_heading_step": 0.5,
+            "integral": False,
+            "integral_gains": (4.0 / 3.0, 2.0, 8.0 / 27.0),
+            "vertical_integral_gains": (3.0, 3.0, 1.0),
+            "integral_limit": 4.0,
+            "integral_error_max": 0.5,
         }
     )
 
@@ -85,11 +109,11 @@ class QuadrotorBaseline(BaselinePolicy):
         step = np.angle(np.exp(1j * (wanted - heading)))  # wrapped to (-pi, pi]
         return heading + np.clip(step, -self.max_heading_step, self.max_heading_step)
 
-    def act(self, obs: np.ndarray) -> np.ndarray:
+    def act(self, obs: np.ndarray, integral: np.ndarray | None = None) -> np.ndarray:
         o = unpack_observation(obs)
         p, R, w = self.params, o.R, o.omega_body
         zero = np.zeros_like(w)
-        dv_d = positioner_for(o, *self.position_gains)  # (5.2)
+        dv_d = self.wanted_acceleration(o, integral)  # (5.2), with integral action if asked
         f_d, _ = acceleration_control(
             p.mass, p.rigid.inertia, p.rigid.g_world, R, o.v_body, w, dv_d, zero
         )  # (5.1)
