@@ -12,6 +12,9 @@ Outer loop: the positioner (5.2) asks for the body-frame acceleration A = Rᵀ·
 with the error polynomial (s + a)². Without side slip p̈ = R·(a_rx, v·ω_z, −v·ω_y) (from (23.1):
 ṗ = R·(v, 0, 0)), so ā_rx = A_x, ω̄_z = A_y / v and ω̄_y = −A_z / v (the dynamic extension of
 the unicycle); ω̄_x levels the roll. Reads observations only; batched.
+
+With `integral=True` the positioner adds integral action on the error in the leader's frame
+(`TorpedoBaseline`).
 """
 
 from __future__ import annotations
@@ -56,6 +59,20 @@ class TorpedoBaseline(BaselinePolicy):
     below (speed_gain (1/s) pushes it back), since a torpedo steers only while moving.
     max_rate (rad/s) and max_accel (m/s²) bound the wanted ω̄_r and ā_rx far from the target.
     Uses only the nominal parameters p1..p4, B and the input limits.
+
+    `integral=True` (`make_baseline(env, integral=True)`) adds integral action on the
+    positioner, A = Rᵀp̈_d + α1 ė_r + α0 e_r + α_i Rᵀ R_d ξ, ξ = ∫ R_dᵀ e dt (e = p_d − p): the
+    error's integral in the leader's frame R_d (rebuilt from the attitude error as
+    Exp(R e_att) R). That is where what a model error leaves is constant: a weaker propeller
+    (gain κ) cruises at the leader's speed v only with ā_rx = (1 − κ) p2 v|v| / κ more, along
+    the path's tangent, which turns with the leader on its arc, and a buoyancy error pushes
+    along the vertical, the level path frame's z; the book's law keeps the along-track lag
+    (1 − κ) p2 v² / (κ α0) (1.6 m at κ = 0.8, v = 1 m/s). A mass error leaves none: the
+    propeller and the hull's drag are forces, so the cruise balance does not involve m.
+    integral_gains (α0, α1, α_i) = (0.48, 1.2, 0.064), the error polynomial (s + 0.4)^3 with
+    the book loop's a; integral_limit (m/s²) bounds |α_i ξ| per axis and integral_error_max
+    (m) the error integrated (anti-windup: the episodes start 2-6 m behind the leader, see
+    `inertial.IntegralPositioner`).
     """
 
     params_class = TorpedoParams
@@ -67,14 +84,40 @@ class TorpedoBaseline(BaselinePolicy):
             "speed_gain": 1.0,
             "max_rate": 0.3,
             "max_accel": 1.0,
+            "integral": False,
+            "integral_gains": (0.48, 1.2, 0.064),
+            "integral_limit": 0.5,
+            "integral_error_max": 1.0,
         }
     )
+    integral_size = 3
 
-    def wanted_rates(self, obs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Outer loop: ω̄_r (..., 3) rad/s and ā_rx (...) m/s² from observations."""
+    @staticmethod
+    def _leader_attitude(o) -> np.ndarray:
+        """R_d = Exp(R e_att) R, inverting §5.3 step 3's e_att = Rᵀ Log(R_d Rᵀ)."""
+        return so3.exp(np.einsum("...ij,...j->...i", o.R, o.att_error_body)) @ o.R
+
+    def integral_error(self, obs: np.ndarray) -> np.ndarray:
+        """R_dᵀ e = R_dᵀ R e_r (m), the position error in the leader's frame."""
+        o = unpack_observation(obs)
+        error_world = np.einsum("...ij,...j->...i", o.R, o.pos_error_body)
+        return np.einsum("...ji,...j->...i", self._leader_attitude(o), error_world)
+
+    def wanted_rates(
+        self, obs: np.ndarray, integral: np.ndarray | None = None
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Outer loop: ω̄_r (..., 3) rad/s and ā_rx (...) m/s² from observations and, with
+        `integral=True`, the integral states ξ (..., 3) (m s, leader's frame; None: zero)."""
         o = unpack_observation(obs)
         w, v_r = o.omega_body, o.v_body
-        dv_d = positioner_for(o, *self.position_gains)  # (5.2)
+        if self.integral:
+            alpha0, alpha1, alpha_i = self.integral_gains
+            dv_d = positioner_for(o, alpha0, alpha1)  # (5.2)
+            if integral is not None:  # α_i Rᵀ R_d ξ
+                pull = np.einsum("...ij,...j->...i", self._leader_attitude(o), alpha_i * integral)
+                dv_d = dv_d + np.einsum("...ji,...j->...i", o.R, pull)
+        else:
+            dv_d = positioner_for(o, *self.position_gains)  # (5.2)
         accel = dv_d + so3.cross(w, v_r)  # A = Rᵀ p̈*, since v̇_r + ω ∧ v_r = Rᵀ p̈
         v = v_r[..., 0]
         v_eff = np.maximum(v, self.v_min)
@@ -88,8 +131,8 @@ class TorpedoBaseline(BaselinePolicy):
             np.clip(a_rx, -self.max_accel, self.max_accel),
         )
 
-    def act(self, obs: np.ndarray) -> np.ndarray:
-        omega, a_rx = self.wanted_rates(obs)
+    def act(self, obs: np.ndarray, integral: np.ndarray | None = None) -> np.ndarray:
+        omega, a_rx = self.wanted_rates(obs, integral)
         v = unpack_observation(obs).v_body[..., 0]
         u = closed_loop_inputs(v, omega, a_rx, self.params, self.v_min)  # (23.3)
         p = self.params
