@@ -78,8 +78,11 @@ def run_episode(
     if recorder is not None:
         recorder.capture(0.0)
     total_reward, effort, steps, end = 0.0, 0.0, 0, ""
+    state = None  # a recurrent policy's (the integral baseline's); None stays None otherwise
     while not end:
-        action, _ = policy.predict(obs, deterministic=True)
+        action, state = policy.predict(
+            obs, state=state, episode_start=np.array([steps == 0]), deterministic=True
+        )
         obs, reward, terminated, truncated, info = env.step(action)
         applied = np.clip(np.asarray(action, dtype=float), -1.0, 1.0)
         steps += 1
@@ -185,8 +188,12 @@ def run_episodes_batched(
     pos_sum, att_sum = np.zeros(n), np.zeros(n)
     ends = [""] * n
     final: dict[str, np.ndarray] = {}
+    state, episode_start = None, np.ones(n, dtype=bool)  # no autoreset: one episode per world
     while running.any():
-        action, _ = policy.predict(obs, deterministic=True)
+        action, state = policy.predict(
+            obs, state=state, episode_start=episode_start, deterministic=True
+        )
+        episode_start = np.zeros(n, dtype=bool)
         obs, reward, terminated, truncated, info = envs.step(action)
         applied = np.clip(np.asarray(action, dtype=float), -1.0, 1.0)
         steps += running

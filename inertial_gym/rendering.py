@@ -173,9 +173,11 @@ def side_by_side_video(
         policy = load_policy(env, spec)
         fps, dt = min(fps, env.metadata["render_fps"]), env.unwrapped.dt
         obs, _ = env.reset(seed=seed)
-        frames, steps, done = [env.render()], 0, False
+        frames, steps, done, state = [env.render()], 0, False, None
         while not done and steps * dt < seconds:
-            action, _ = policy.predict(obs, deterministic=True)
+            action, state = policy.predict(
+                obs, state=state, episode_start=np.array([steps == 0]), deterministic=True
+            )
             obs, _, terminated, truncated, _ = env.step(action)
             steps += 1
             done = terminated or truncated

@@ -192,10 +192,15 @@ def run_episode(
         torch.manual_seed(seed)
     initial = (float(info["position_error"]), float(info["attitude_error"]))
     seen, actions, rewards, terms, pos_err, att_err = [], [], [], [], [], []
-    end = ""
+    end, state = "", None
     while not end:
         seen.append(obs)
-        action, _ = policy.predict(obs, deterministic=deterministic)
+        action, state = policy.predict(
+            obs,
+            state=state,
+            episode_start=np.array([not rewards]),
+            deterministic=deterministic,
+        )
         applied = np.clip(np.asarray(action, dtype=np.float64), -1.0, 1.0)  # as the env does
         obs, reward, terminated, truncated, info = env.step(action)
         actions.append(applied)
