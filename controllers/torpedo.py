@@ -23,7 +23,7 @@ from types import MappingProxyType
 
 import numpy as np
 
-from inertial_gym.controllers.base import BaselinePolicy, unpack_observation
+from inertial_gym.controllers.base import BaselinePolicy, TrackingObservation, unpack_observation
 from inertial_gym.controllers.inertial import positioner_for
 from inertial_gym.models import so3
 from inertial_gym.models.torpedo import TorpedoParams
@@ -93,7 +93,7 @@ class TorpedoBaseline(BaselinePolicy):
     integral_size = 3
 
     @staticmethod
-    def _leader_attitude(o) -> np.ndarray:
+    def _leader_attitude(o: TrackingObservation) -> np.ndarray:
         """R_d = Exp(R e_att) R, inverting §5.3 step 3's e_att = Rᵀ Log(R_d Rᵀ)."""
         return so3.exp(np.einsum("...ij,...j->...i", o.R, o.att_error_body)) @ o.R
 
