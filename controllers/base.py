@@ -43,6 +43,10 @@ e/(‖e‖ + s) (`inertial_gym.envs.tracking.scaled_errors`), for learners; the 
 first OBSERVATION_DIM values only."""
 OBSERVATION_DIMS = (OBSERVATION_DIM, OBSERVATION_DIM + SCALED_ERRORS_DIM)
 """The sizes of the envs' observations: v0 and v1's, v2's."""
+ACCELEROMETER_DIM = 3
+"""With the env's `imu=True`, the observation ends with the accelerometer's reading (3 more
+values, `inertial_gym.envs.perturbations`); the baselines do not read it."""
+_READABLE_DIMS = (*OBSERVATION_DIMS, *(d + ACCELEROMETER_DIM for d in OBSERVATION_DIMS))
 _ENDS = np.cumsum(OBSERVATION_SIZES).tolist()
 _SLICES = tuple(slice(a, b) for a, b in zip([0, *_ENDS[:-1]], _ENDS, strict=True))
 
@@ -55,10 +59,11 @@ def pack_observation(obs: TrackingObservation) -> np.ndarray:
 
 def unpack_observation(obs: np.ndarray) -> TrackingObservation:
     """Split a (..., OBSERVATION_DIM) observation, or a v2 one (the scaled errors after it, left
-    out), into its fields (views, R as (..., 3, 3))."""
+    out), or either with an accelerometer's reading after it (`imu=True`, left out), into its
+    fields (views, R as (..., 3, 3))."""
     obs = np.asarray(obs, dtype=float)
-    if obs.shape[-1] not in OBSERVATION_DIMS:
-        raise ValueError(f"expected observations of size {OBSERVATION_DIMS}, got shape {obs.shape}")
+    if obs.shape[-1] not in _READABLE_DIMS:
+        raise ValueError(f"expected observations of size {_READABLE_DIMS}, got shape {obs.shape}")
     parts = [obs[..., part] for part in _SLICES]  # views; np.split costs ~10x more
     parts[1] = parts[1].reshape(obs.shape[:-1] + (3, 3))
     return TrackingObservation(*parts)

@@ -61,6 +61,7 @@ from typing import Any
 
 import numpy as np
 
+from inertial_gym.controllers.base import ACCELEROMETER_DIM
 from inertial_gym.envs.checks import check_integer, check_number
 from inertial_gym.models import so3
 from inertial_gym.models.frames import RigidState
@@ -71,7 +72,7 @@ AIR_DENSITY = 1.225
 SENSOR_GROUPS = ("position", "attitude", "velocity", "rate", "acceleration")
 """The state's parts that `sensor_noise`, `sensor_bias` and `bias_walk` take a σ for
 (``acceleration``: the accelerometer's, with `imu`)."""
-IMU_DIM = 3
+IMU_DIM = ACCELEROMETER_DIM
 """The values `imu=True` appends to the observation: the accelerometer's reading."""
 
 FLOW_KEYS = {"speed": 0.0, "direction": None, "gust": 0.0, "gust_time": 2.0}

@@ -365,3 +365,16 @@ def test_imu_reads_the_specific_force_and_the_last_steps_rate():
     rate = first.qvel[3:6] * (1.0, -1.0, -1.0)
     np.testing.assert_allclose(obs[15:18], rate, rtol=1e-12, atol=1e-15)
     assert not np.allclose(obs[15:18], qvel * (1.0, -1.0, -1.0), rtol=0, atol=1e-9)
+
+
+def test_the_baselines_fly_on_the_imu_observation():
+    """The baseline reads its 33 values of the 42 (the accelerometer's after them): with a
+    perfect IMU it holds the nominal precision (its rate one MuJoCo step old)."""
+    env = gym.make("inertial_gym/Quadrotor-v2", imu=True)
+    baseline = make_baseline(env)
+    obs, _ = env.reset(seed=1000)
+    truncated = False
+    while not truncated:  # the 1000 steps of the time limit
+        obs, _, terminated, truncated, info = env.step(baseline.predict(obs)[0])
+        assert not terminated
+    assert info["position_error"] < 1e-3  # 4e-5 m after 16 s; the ideal sensors' 2e-5 m
