@@ -45,3 +45,33 @@ def test_a_short_table_reports_its_records(tmp_path):
     assert "| nominal" in table and "| weak" in table and "book baseline" in table
     robustness.plot(env_id, records, tmp_path / "bars.png")
     assert (tmp_path / "bars.png").stat().st_size > 1000
+
+
+def test_a_perturbed_training_run_keeps_its_perturbations(tmp_path):
+    """train.py --perturbed's keywords reach the batched training env and the policy's
+    metadata; the robustness table finds the policy under its ``_robust`` name."""
+    import shutil
+
+    import yaml
+
+    from inertial_gym import training
+
+    out = tmp_path / "run"
+    kwargs = robustness.training_perturbations("quadrotor")
+    training.train(
+        "inertial_gym/Quadrotor-v2",
+        overrides={"n_timesteps": 1024, "n_envs": 16, "n_steps": 64, "env_kwargs": kwargs},
+        vec_env="batched",
+        out=out,
+        progress=False,
+        eval_freq=100_000,
+    )
+    meta = yaml.safe_load((out / "model.yml").read_text())
+    assert meta["env_kwargs"]["wind"]["speed"] == [0.0, 6.0]
+    assert meta["env_kwargs"]["action_delay"] == [0, 1]
+    policies = tmp_path / "policies"
+    policies.mkdir()
+    for ext in ("zip", "vecnormalize.pkl", "yml"):
+        shutil.copy(out / f"model.{ext}", policies / f"quadrotor_ppo_robust.{ext}")
+    specs = robustness.policy_specs("inertial_gym/Quadrotor-v2", policies)
+    assert set(specs) == {"baseline", "integral", "rl_robust"}
