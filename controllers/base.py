@@ -79,7 +79,9 @@ class BaselinePolicy:
     action on its outer loop: it then keeps, per world, the integral of an error
     (`integral_error`, `integral_size` components), which `predict` carries in SB3's recurrent
     `state` and zeroes where `episode_start` is true; it needs the control period `dt` (s),
-    which `make_baseline` takes from the env.
+    which `make_baseline` takes from the env. A setting may also keep a memory of past
+    observations (`memory_size` components per world, `next_memory`), carried after the
+    integral in the same state and zeroed with it.
     """
 
     params_class: ClassVar[type | None] = None
@@ -122,6 +124,21 @@ class BaselinePolicy:
         """Whether the settings need the control period `dt`: `integral=True` does."""
         return self.integral
 
+    def memory_size(self) -> int:
+        """Components of memory that the settings keep per world besides the integral: none
+        unless a vehicle's setting asks for it. With some, `predict` passes the memory (zero at
+        an episode's start) to `act` as `memory=` and keeps `next_memory`'s."""
+        return 0
+
+    def next_memory(self, obs: np.ndarray, memory: np.ndarray) -> np.ndarray:
+        """The memory (..., memory_size) for the next step, after observations `obs`."""
+        raise NotImplementedError
+
+    def state_size(self) -> int:
+        """Components of `predict`'s state per world: the integral's (with `integral=True`),
+        then the memory's."""
+        return (self.integral_size if self.integral else 0) + self.memory_size()
+
     def act(self, obs: np.ndarray, integral: np.ndarray | None = None) -> np.ndarray:
         """Actions (unclipped) for observations (..., obs_dim) and, with `integral=True`, the
         integral states (..., integral_size) (None: zero; the book's law ignores it)."""
@@ -140,24 +157,23 @@ class BaselinePolicy:
             (self.integral_size,),
         )
 
-    def initial_integral(
+    def initial_state(
         self, batch_shape: tuple[int, ...], state: Any, episode_start: Any
     ) -> np.ndarray:
-        """The integral state (batch_shape + (integral_size,)) to act with: `state` (None:
-        zero), zeroed where `episode_start` (one flag per observation, or one for all) is
-        true."""
-        shape = (*batch_shape, self.integral_size)
-        integral = np.zeros(shape) if state is None else np.array(state, dtype=float)
-        if integral.shape != shape:
+        """The state (batch_shape + (state_size,)) to act with: `state` (None: zero), zeroed
+        where `episode_start` (one flag per observation, or one for all) is true."""
+        shape = (*batch_shape, self.state_size())
+        initial = np.zeros(shape) if state is None else np.array(state, dtype=float)
+        if initial.shape != shape:
             raise ValueError(
-                f"{type(self).__name__}'s integral state must have shape {shape} for these "
-                f"observations, got {integral.shape}"
+                f"{type(self).__name__}'s state must have shape {shape} for these "
+                f"observations, got {initial.shape}"
             )
         if episode_start is not None:
             start = np.asarray(episode_start, dtype=bool)
             start = start.reshape(batch_shape) if start.size > 1 else start.reshape(())
-            integral = np.where(start[..., None], 0.0, integral)
-        return integral
+            initial = np.where(start[..., None], 0.0, initial)
+        return initial
 
     def predict(
         self,
@@ -173,20 +189,36 @@ class BaselinePolicy:
         as where `episode_start` is true); the action uses it, and the state returned adds
         dt times this step's `integral_error` clipped to ±`integral_error_max`, the sum
         clamped to ±`integral_bound` (anti-windup). So an episode's first action has no
-        integral term, and each world keeps its own.
+        integral term, and each world keeps its own. A setting with a memory (`memory_size`)
+        appends it to each row, after the integral: the action uses it and the state returned
+        holds `next_memory`'s.
         """
         obs = np.asarray(observation, dtype=float)
-        if self.integral:
-            integral = self.initial_integral(obs.shape[:-1], state, episode_start)
-            action = self.act(obs, integral)
-            clip = np.asarray(self.integral_error_max, dtype=float)
-            error = np.clip(self.integral_error(obs), -clip, clip)
-            bound = self.integral_bound()
-            state = np.clip(integral + self.dt * error, -bound, bound)
+        if self.state_size():
+            action, state = self._recurrent_step(obs, state, episode_start)
         else:
             action = self.act(obs)
         low, high = self.action_space.low, self.action_space.high
         return np.clip(action, low, high).astype(self.action_space.dtype), state
+
+    def _recurrent_step(
+        self, obs: np.ndarray, state: Any, episode_start: Any
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """`predict`'s action (unclipped) and next state where the settings keep a state."""
+        initial = self.initial_state(obs.shape[:-1], state, episode_start)
+        n = self.integral_size if self.integral else 0
+        integral, memory = initial[..., :n], initial[..., n:]
+        if self.memory_size():
+            action = self.act(obs, integral if self.integral else None, memory=memory)
+            memory = self.next_memory(obs, memory)
+        else:
+            action = self.act(obs, integral)
+        if self.integral:
+            clip = np.asarray(self.integral_error_max, dtype=float)
+            error = np.clip(self.integral_error(obs), -clip, clip)
+            bound = self.integral_bound()
+            integral = np.clip(integral + self.dt * error, -bound, bound)
+        return action, np.concatenate([integral, memory], axis=-1)
 
 
 def residual_action(
