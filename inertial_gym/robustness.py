@@ -232,3 +232,7 @@ def plot(env_id: str, records: Sequence[dict[str, Any]], path: Path) -> None:
 
 def save(records: Sequence[dict[str, Any]], path: Path) -> None:
     path.write_text(json.dumps(list(records), indent=1) + "\n")
+
+
+def load(path: Path) -> list[dict[str, Any]]:
+    return json.loads(Path(path).read_text())

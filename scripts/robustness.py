@@ -62,23 +62,30 @@ def main(argv: list[str] | None = None) -> list[dict]:
     plan = {env_id: robustness.policy_specs(env_id, args.policies) for env_id in args.env}
     total = sum(len(specs) for specs in plan.values()) * len(args.conditions)
     args.out.mkdir(parents=True, exist_ok=True)
-    records, tables = [], []
+    saved = args.out / "records.json"
+    # the other envs' records of an earlier run stay: one env can be evaluated again alone
+    records = [r for r in robustness.load(saved) if r["env"] not in plan] if saved.is_file() else []
     with tqdm(total=total, unit="policy×condition", disable=args.no_progress) as bar:
         for env_id, specs in plan.items():
             vehicle = names[env_id.rpartition("-v")[0]]
             bar.set_description(env_id)
             found = robustness.evaluate_env(env_id, vehicle, specs, seeds, args.conditions, bar)
             records += found
-            tables.append(robustness.markdown(env_id, found))
             robustness.plot(env_id, found, args.out / f"{env_id.split('/')[-1]}.png")
-            print(tables[-1], flush=True)
-    robustness.save(records, args.out / "records.json")
+            print(robustness.markdown(env_id, found), flush=True)
+    robustness.save(records, saved)
+    by_env = {}
+    for r in records:
+        by_env.setdefault(r["env"], []).append(r)
+    order = [env_id for env_id in VEHICLES if env_id in by_env]
+    tables = [robustness.markdown(env_id, by_env[env_id]) for env_id in order]
     (args.out / "README.md").write_text(
         "# Robustness\n\n"
         f"Written by `{command}`: mean final error (the position's; the box's attitude), "
-        f"success rate and failed episodes (crashed, out of arena, diverged) over {len(seeds)} "
-        f"episodes (seeds {seeds[0]}-{seeds[-1]}) per policy and condition; the conditions are "
-        "in `inertial_gym.robustness`.\n\n" + "\n\n".join(tables) + "\n"
+        "success rate and failed episodes (crashed, out of arena, diverged) over the episodes "
+        f"of seeds {seeds[0]}-{seeds[-1]} per policy and condition (one run may evaluate some "
+        "envs only: the others' records stay); the conditions are in "
+        "`inertial_gym.robustness`.\n\n" + "\n\n".join(tables) + "\n"
     )
     return records
 
