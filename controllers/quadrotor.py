@@ -195,7 +195,7 @@ class QuadrotorBaseline(IntegralPositioner, BaselinePolicy):
         self, f_world_wanted: np.ndarray, R: np.ndarray, R_target: np.ndarray
     ) -> np.ndarray:
         """R_d for a wanted world force (N, book frame, before `limit_tilt`), the vehicle's
-        attitude R and the target's R_target, as `act` builds it."""
+        attitude R and the target's R_target, as `attitude_reference` builds it."""
         p = self.params
         f_world = limit_tilt(f_world_wanted, p.mass * p.gravity, self.max_tilt, self.min_lift)
         return thrust_attitude(f_world, self._heading_command(R, R_target))
@@ -251,7 +251,7 @@ class QuadrotorBaseline(IntegralPositioner, BaselinePolicy):
         f_world_wanted = np.einsum("...ij,...j->...i", R, f_d)
         f_world = limit_tilt(f_world_wanted, p.mass * p.gravity, self.max_tilt, self.min_lift)
         thrust = np.maximum(-np.einsum("...ji,...j->...i", R, f_world)[..., 2], 0.0)  # along -z_b
-        R_target = so3.exp(np.einsum("...ij,...j->...i", R, o.att_error_body)) @ R  # 5.3 step 3
+        R_target = so3.exp(np.einsum("...ij,...j->...i", R, o.att_error_body)) @ R  # inverts step 3
         R_d = thrust_attitude(f_world, self._heading_command(R, R_target))
         if not self.feed_forward:  # the book's law: R_d' and R_d'' neglected
             return thrust, R_d, zero, zero
