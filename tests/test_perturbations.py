@@ -73,6 +73,35 @@ def test_batched_env_is_n_single_envs_with_every_perturbation(env_id):
     assert len({d["actuator_lag"] for d in draws}) == 3  # each world drew its own
 
 
+def test_next_step_autoreset_with_every_perturbation():
+    """NEXT_STEP (Gymnasium's default): the ended worlds reset while the others step."""
+    env_id = "inertial_gym/Torpedo-v2"
+    batched, sync = _pair(env_id, 3, max_episode_steps=20, **everything(env_id))
+    assert _run_side_by_side(batched, sync, steps=50, seed=5, scale=0.3) >= 6
+
+
+def test_a_call_on_one_world_keeps_every_worlds_perturbation_state():
+    """call_world loads a world into the sampler and stores it back (`Disturbances.take`,
+    `put`): the batched env then goes on as its single envs."""
+    env_id = "inertial_gym/Quadrotor-v2"
+    batched, sync = _pair(env_id, 3, max_episode_steps=30, **everything(env_id))
+    batched.reset(seed=9)
+    sync.reset(seed=9)
+    rng = np.random.default_rng(0)
+    for _ in range(10):
+        actions = np.clip(0.3 * rng.standard_normal((3, 4)), -1, 1)
+        batched.step(actions)
+        sync.step(actions)
+    batched.unwrapped.call_world("rigid_state", [0, 1, 2])
+    for k in range(15):
+        actions = np.clip(0.3 * rng.standard_normal((3, 4)), -1, 1)
+        out_b, out_s = batched.step(actions), sync.step(actions)
+        for i, env in enumerate(sync.envs):
+            e = env.unwrapped
+            np.testing.assert_array_equal(batched.unwrapped._state[i], get_state(e.model, e.data))
+        np.testing.assert_allclose(out_b[0], out_s[0], rtol=0, atol=1e-10, err_msg=f"obs {k}")
+
+
 def test_same_seed_same_episode_and_copies_go_on_alike():
     kwargs = everything("inertial_gym/Quadrotor-v2")
     a = gym.make("inertial_gym/Quadrotor-v2", **kwargs)
