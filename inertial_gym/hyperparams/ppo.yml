@@ -96,6 +96,9 @@ inertial_gym/RollingDisk-v2:
                             # 0 %; a 3M run passed 90 % at 1.8M (results/README.md)
 inertial_gym/Torpedo-v2:
   <<: *default_v2
+  n_timesteps: !!float 5e6  # 3M steps left seed 1 at 44 % (its curve still rising) and the
+                            # seeds' score at 0.85; 5M: 100 % on all 3 seeds, score 0.97
+                            # (results/README.md); about 12 min with both cores
 
 # With --residual the policy learns a correction of at most `residual_scale` per actuator on top
 # of the baseline; a small initial exploration noise keeps the first rollouts near the baseline.

@@ -1,6 +1,8 @@
 env: inertial_gym/Torpedo-v2
 algo: PPO
 residual_scale: null
+residual_deadband: null
+critic_warmup: 0
 normalize: true
 mismatch:
   mass:
@@ -9,10 +11,10 @@ mismatch:
   inertia:
   - 0.8
   - 1.2
-n_timesteps: 3000000
+n_timesteps: 5000000
 n_envs: 64
 vec_env: batched
-seed: 2
+seed: 1
 algo_kwargs:
   n_steps: 64
   batch_size: 1024
@@ -27,10 +29,10 @@ algo_kwargs:
     - 64
     - 64
     log_std_init: -0.5
-command: python scripts/learning_curves.py --env inertial_gym/Torpedo-v2 --seeds 2
+command: python scripts/learning_curves.py --env inertial_gym/Torpedo-v2 --seeds 1
 versions:
   stable_baselines3: 2.9.2
   torch: 2.13.0
-trained_timesteps: 2999808
-run_timesteps: 3002368
-run_wall_clock_s: 538.6
+trained_timesteps: 4600000
+run_timesteps: 5001216
+run_wall_clock_s: 3888.7
