@@ -1,11 +1,12 @@
 #!/usr/bin/env bash
 # The training runs behind results/ (the latest envs): plain PPO with 3 seeds per env and
 # residual PPO with one, each with the package's hyperparameters (inertial_gym/hyperparams/ppo.yml:
-# 3M steps, 2M for the rolling disk; `residual_v2` for the residual runs), then the evaluation
-# and the READMEs' summary. Two lanes of sequential runs, one per core of a 2-core machine; a run
+# 3M steps, 2M for the rolling disk, 5M for the torpedo; `residual_v2` for the residual runs),
+# the rotorcraft's perturbed training, then the evaluation, the robustness table and the
+# READMEs' summary. Two lanes of sequential runs, one per core of a 2-core machine; a run
 # that a stop interrupted goes on from its newest checkpoint when this is run again, and a
 # finished one is not run again.
-#     bash results/train_all.sh         # about 3 hours on a 2-core machine
+#     bash results/train_all.sh         # about 4 hours on a 2-core machine
 set -euo pipefail
 cd "$(dirname "$0")/.."
 export MUJOCO_GL="${MUJOCO_GL:-egl}"
@@ -46,7 +47,20 @@ residual() {  # ENV [ARGS]: the residual run; its best model to results/policies
   residual Quadrotor
 ) &
 wait
+# the rotorcraft trained with every perturbation randomised (train.py --perturbed), for the
+# robustness table: results/policies/<vehicle>_ppo_robust
+for env in Quadrotor Hexarotor Helicopter; do
+  name="$(echo "$env" | tr '[:upper:]' '[:lower:]')_ppo"
+  if [[ ! -f "runs/${name}_robust/model.zip" ]]; then
+    python3 scripts/train.py --env "inertial_gym/$env-v2" --perturbed --no-progress \
+      --checkpoint-freq 500000 > "runs/logs/${name}_robust.log" 2>&1
+  fi
+  for ext in zip vecnormalize.pkl yml; do
+    cp "runs/${name}_robust/best_model.$ext" "results/policies/${name}_robust.$ext"
+  done
+done
 # every env's seeds together: the curves, the table, the best seed's policy into results/policies
 python3 scripts/learning_curves.py --env $(printf 'inertial_gym/%s-v2 ' "${ENVS[@]}") --no-train
 python3 scripts/evaluate.py --episodes 10
+python3 scripts/robustness.py --episodes 10 --no-progress
 python3 scripts/summarize_results.py

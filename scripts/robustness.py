@@ -74,20 +74,27 @@ def main(argv: list[str] | None = None) -> list[dict]:
             robustness.plot(env_id, found, args.out / f"{env_id.split('/')[-1]}.png")
             print(robustness.markdown(env_id, found), flush=True)
     robustness.save(records, saved)
-    by_env = {}
+    write_readme(args.out, records, command)
+    return records
+
+
+def write_readme(out: Path, records: list[dict], command: str) -> None:
+    """README.md: one table per env of `records`, in the declarations' order."""
+    by_env: dict[str, list[dict]] = {}
     for r in records:
         by_env.setdefault(r["env"], []).append(r)
     order = [env_id for env_id in VEHICLES if env_id in by_env]
     tables = [robustness.markdown(env_id, by_env[env_id]) for env_id in order]
-    (args.out / "README.md").write_text(
+    seeds = sorted({r["seed"] for r in records})
+    (out / "README.md").write_text(
         "# Robustness\n\n"
-        f"Written by `{command}`: mean final error (the position's; the box's attitude), "
-        "success rate and failed episodes (crashed, out of arena, diverged) over the episodes "
-        f"of seeds {seeds[0]}-{seeds[-1]} per policy and condition (one run may evaluate some "
-        "envs only: the others' records stay); the conditions are in "
-        "`inertial_gym.robustness`.\n\n" + "\n\n".join(tables) + "\n"
+        f"Written by `python scripts/robustness.py` (its docstring says how; the last run: "
+        f"`{command}`, which keeps the records of the envs it did not evaluate): mean final "
+        "error (the position's; the box's attitude), success rate and failed episodes (crashed, "
+        f"out of arena, diverged) over the episodes of seeds {seeds[0]}-{seeds[-1]} per policy "
+        "and condition; the conditions are in `inertial_gym.robustness`, the discussion in "
+        "[../README.md](../README.md).\n\n" + "\n\n".join(tables) + "\n"
     )
-    return records
 
 
 if __name__ == "__main__":
