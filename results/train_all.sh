@@ -59,6 +59,14 @@ for env in Quadrotor Hexarotor Helicopter; do
     cp "runs/${name}_robust/best_model.$ext" "results/policies/${name}_robust.$ext"
   done
 done
+if [[ ! -f runs/quadrotor_ppo_residual_robust/model.zip ]]; then
+  python3 scripts/train.py --env inertial_gym/Quadrotor-v2 --residual --perturbed --no-progress \
+    --checkpoint-freq 500000 > runs/logs/quadrotor_ppo_residual_robust.log 2>&1
+fi
+for ext in zip vecnormalize.pkl yml; do
+  cp "runs/quadrotor_ppo_residual_robust/best_model.$ext" \
+    "results/policies/quadrotor_ppo_residual_robust.$ext"
+done
 # every env's seeds together: the curves, the table, the best seed's policy into results/policies
 python3 scripts/learning_curves.py --env $(printf 'inertial_gym/%s-v2 ' "${ENVS[@]}") --no-train
 python3 scripts/evaluate.py --episodes 10
