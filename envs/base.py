@@ -332,6 +332,9 @@ class InertialEnv(MujocoEnv, utils.EzPickle):
         self._step_wrench: np.ndarray | None = None  # this env step's disturbance (MuJoCo frame)
         self._step_flow: np.ndarray | None = None  # this env step's wind or current (MuJoCo)
         self._vehicle_body = body
+        # where the vehicle's xfrc_applied starts in a CTRL | XFRC_APPLIED control vector (ctrl,
+        # then every body's xfrc_applied): the batched env's disturbance and the torpedo's hull
+        self._xfrc_column = self.model.nu + 6 * int(body)
         self.perturbation: dict[str, Any] = {}
         """This episode's drawn perturbation values (see `Perturbations.draw`)."""
 
@@ -371,6 +374,19 @@ class InertialEnv(MujocoEnv, utils.EzPickle):
 
     def _apply_plant(self, factors: dict[str, float]) -> None:
         """Write the vehicle-specific factors (beyond `MISMATCH_KEYS`) into the simulation."""
+
+    def _disturbed_inputs(
+        self, disturbance: Disturbances, actions: np.ndarray, velocity: np.ndarray, sel: Any
+    ) -> tuple[np.ndarray, np.ndarray | None, np.ndarray | None]:
+        """One env step's inputs of the m worlds `sel` under perturbations, for the single and
+        the batched env alike: the actions (m, nu) as they reach the actuators in each MuJoCo
+        step (m, frame_skip, nu; `Disturbances.actuate`), the disturbance wrench (m, 6) at the
+        velocities `velocity` (`_disturbance_wrench`) and the wind's or current's velocity
+        (m, 3), both in MuJoCo's world frame (None where off)."""
+        applied = disturbance.actuate(actions, sel)
+        flow = disturbance.flow(sel)
+        wrench = self._disturbance_wrench(velocity, flow, disturbance.push_wrench(sel))
+        return applied, wrench, None if flow is None else flip_vector(flow)
 
     def _disturbance_wrench(
         self, velocity: np.ndarray, flow: np.ndarray | None, push: np.ndarray | None
@@ -501,15 +517,13 @@ class InertialEnv(MujocoEnv, utils.EzPickle):
         disturbance = self._disturbance
         if disturbance is None:
             self._step_mujoco_simulation(self._action_to_ctrl(action), self.frame_skip)
-        else:  # the formulas of the batched env's, on one world
-            applied = disturbance.actuate(action[None], ALL_WORLDS)[0]
-            flow = disturbance.flow(ALL_WORLDS)
-            wrench = self._disturbance_wrench(
-                self.data.qvel[None, :3], flow, disturbance.push_wrench(ALL_WORLDS)
+        else:  # the batched env's formulas, on one world
+            applied, wrench, flow = self._disturbed_inputs(
+                disturbance, action[None], self.data.qvel[None, :3], ALL_WORLDS
             )
             self._step_wrench = None if wrench is None else wrench[0]
-            self._step_flow = None if flow is None else flip_vector(flow[0])
-            self._step_mujoco_simulation(self._action_to_ctrl(applied), self.frame_skip)
+            self._step_flow = None if flow is None else flow[0]
+            self._step_mujoco_simulation(self._action_to_ctrl(applied[0]), self.frame_skip)
             disturbance.advance(ALL_WORLDS, np.zeros(1, dtype=np.int64))
         self._steps += 1
         diverged = self._diverged()

@@ -131,8 +131,6 @@ class TorpedoEnv(InertialEnv):
         super().__init__(params, **kwargs)
         self._hull_factors = (1.0, 1.0)
         self._hull_gains = hull_gains(self.params)
-        # where the vehicle's xfrc_applied starts in a CTRL | XFRC_APPLIED control vector
-        self._xfrc_column = self.model.nu + 6 * int(self.model.body("vehicle").id)
 
     versions = (
         *InertialEnv.versions,

@@ -61,7 +61,7 @@ from inertial_gym.envs.targets import (
     unpack_samples,
 )
 from inertial_gym.envs.tracking import INFO_KEYS, is_success, sane_state, tracking
-from inertial_gym.models.frames import flip_vector, stack_states, state_from_mujoco
+from inertial_gym.models.frames import stack_states, state_from_mujoco
 
 BACKENDS = ("cpu", "warp")
 TASK_LIMITS = ("success_position_m", "success_attitude_rad", "max_distance_m")
@@ -133,7 +133,6 @@ class InertialVectorEnv(VectorEnv):
         self._timestep = model.opt.timestep
         # a CTRL | XFRC_APPLIED control vector: ctrl, then every body's xfrc_applied
         self._ncontrol = model.nu + 6 * model.nbody
-        self._xfrc_start = model.nu + 6 * int(model.body("vehicle").id)
         self._per_world_plant = bool(sampler.mismatch)
         self.backend = _make_backend(backend, model, n, nthread, device)
         self._state = np.zeros((n, self.backend.nstate))
@@ -338,12 +337,10 @@ class InertialVectorEnv(VectorEnv):
         if disturbance is None:
             ctrl, wrench, flow = sampler._action_to_ctrl(action), None, None
         else:  # the single env's formulas (`InertialEnv.step`) on the stepped worlds
-            ctrl = sampler._action_to_ctrl(disturbance.actuate(action, sel))
-            flow = disturbance.flow(sel)
-            wrench = sampler._disturbance_wrench(
-                before[:, self._slices["qvel"]][:, :3], flow, disturbance.push_wrench(sel)
+            applied, wrench, flow = sampler._disturbed_inputs(
+                disturbance, action, before[:, self._slices["qvel"]][:, :3], sel
             )
-            flow = None if flow is None else flip_vector(flow)
+            ctrl = sampler._action_to_ctrl(applied)
         state, sensordata, reset = self._physics(before, ctrl, stepped, wrench, flow)
         if disturbance is not None:
             disturbance.advance(sel, self._world_index[sel])
@@ -408,7 +405,7 @@ class InertialVectorEnv(VectorEnv):
                 return self.backend.step(state, ctrl, CTRL, worlds)
             control = np.zeros(ctrl.shape[:2] + (self._ncontrol,))
             control[..., : ctrl.shape[-1]] = ctrl
-            start = self._xfrc_start
+            start = self._sampler._xfrc_column
             control[..., start : start + 6] = wrench[:, None, :]
             return self.backend.step(state, control, CTRL | XFRC_APPLIED, worlds)
         reset = np.zeros(len(state), dtype=bool)

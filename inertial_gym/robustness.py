@@ -26,19 +26,16 @@ from inertial_gym.policies import load_policy, policy_stem
 NOISE = {"position": 0.01, "attitude": 0.005, "velocity": 0.02, "rate": 0.01}
 """σ of the "noise" condition (m, rad, m/s, rad/s): motion capture and a MEMS gyro."""
 
+ROTORCRAFT: dict[str, dict[str, Any]] = {
+    "flow": {"wind": {"speed": 4.0, "gust": 1.0, "gust_time": 2.0}},
+    "lag": {"actuator_lag": 0.05},
+}
+"""The three rotorcraft's conditions: the same 10 kg vehicles in the same wind."""
+
 MAGNITUDES: dict[str, dict[str, dict[str, Any]]] = {
-    "quadrotor": {
-        "flow": {"wind": {"speed": 4.0, "gust": 1.0, "gust_time": 2.0}},
-        "lag": {"actuator_lag": 0.05},
-    },
-    "hexarotor": {
-        "flow": {"wind": {"speed": 4.0, "gust": 1.0, "gust_time": 2.0}},
-        "lag": {"actuator_lag": 0.05},
-    },
-    "helicopter": {
-        "flow": {"wind": {"speed": 4.0, "gust": 1.0, "gust_time": 2.0}},
-        "lag": {"actuator_lag": 0.05},
-    },
+    "quadrotor": ROTORCRAFT,
+    "hexarotor": ROTORCRAFT,
+    "helicopter": ROTORCRAFT,
     "torpedo": {
         "flow": {"current": {"speed": 0.2, "gust": 0.05, "gust_time": 10.0}},
         "lag": {"actuator_lag": 0.2},
