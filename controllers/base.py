@@ -232,7 +232,19 @@ def residual_action(
     sign(c)·max(|c| − δ, 0)/(1 − δ): continuous, 0 on [−δ, δ], ±1 at ±1. A policy whose outputs
     stay within ±δ (as SB3's initial policy, whose last layer has gain 0.01) then adds exactly
     nothing, and keeps the baseline's precision where the baseline needs no help."""
+    return np.clip(base + scale * effective_correction(correction, deadband), -1.0, 1.0)
+
+
+def effective_correction(correction: np.ndarray, deadband: float = 0.0) -> np.ndarray:
+    """The correction in [-1, 1] that `residual_action` scales and adds: `correction` clipped
+    to [-1, 1], then through the deadband δ (0 within ±δ, continuous, ±1 at ±1)."""
     c = np.clip(correction, -1.0, 1.0)
     if deadband:
         c = np.sign(c) * np.maximum(np.abs(c) - deadband, 0.0) / (1.0 - deadband)
-    return np.clip(base + scale * c, -1.0, 1.0)
+    return c
+
+
+def correction_cost(correction: np.ndarray, deadband: float = 0.0) -> np.ndarray:
+    """The mean square (over the last axis) of the `effective_correction`: what a residual
+    run's `penalty` weighs (0 for a correction within the deadband, 1 at full scale)."""
+    return np.mean(effective_correction(correction, deadband) ** 2, axis=-1)

@@ -122,7 +122,8 @@ def _tail(env: type, settings: dict[str, Any]) -> str:
             '"gust_time": T s}`: a steady horizontal wind (towards `direction` from north; '
             "None: drawn at each reset) plus Ornstein–Uhlenbeck gusts on each axis, acting "
             f"through the drag ½ρC_DA‖w − v‖(w − v) with C_DA = {env.drag_area_m2:g} m² "
-            "(`WIND_DRAG_AREA_M2`), evaluated at the start of each env step. "
+            "(the class's `drag_area_m2`; v is the vehicle's velocity, so a vehicle flying "
+            "fast feels its own airspeed's drag), evaluated at the start of each env step. "
         )
     elif env.medium == "current":
         flow = (

@@ -7,7 +7,7 @@ from typing import Any, ClassVar
 import numpy as np
 
 from inertial_gym.controllers.helicopter import HelicopterBaseline, LoopPath
-from inertial_gym.envs.base import WIND_DRAG_AREA_M2, InertialEnv
+from inertial_gym.envs.base import InertialEnv
 from inertial_gym.envs.checks import check_integer
 from inertial_gym.envs.spec import VehicleSpec
 from inertial_gym.envs.targets import TrajectoryTarget
@@ -27,6 +27,13 @@ BOOK_START = RigidState(
 """The course's initial state of ex. 25: 10 m up, R_euler(0.4, 0.2, 0.4), v_r = (13, 0, 0)."""
 BOOK_LEAD_M = 4.0
 """In the book scenario the reference starts this far ahead of the vehicle on its heading."""
+HELICOPTER_DRAG_AREA_M2 = 0.05
+"""C_D·A (m²) of the helicopter in the wind's drag law: an assumption (the book models no
+drag), a streamlined fuselage of about 0.1 m² frontal area with C_D ≈ 0.5. The drag law sees
+the air's velocity relative to the vehicle, so on the helicopter's 13 m/s loop its own airspeed
+dominates: ½·1.225·0.05·13² ≈ 5.2 N, 5 % of the weight, as a 4 m/s wind on the multirotors
+(`WIND_DRAG_AREA_M2`). The multirotors' 0.5 m² would put 52 N, half the weight, on it at cruise:
+with it no policy, the integral baseline included, held the loop in a 2 m/s wind."""
 
 
 class HelicopterEnv(InertialEnv):
@@ -85,7 +92,7 @@ class HelicopterEnv(InertialEnv):
     model_module = helicopter_model
     baseline_class = HelicopterBaseline
     medium = "wind"
-    drag_area_m2 = WIND_DRAG_AREA_M2
+    drag_area_m2 = HELICOPTER_DRAG_AREA_M2
     episode_end_doc = "With the default single loop, the last 11-13.5 s are level flight."
     arguments_doc = (
         "`n_loops` loops follow each other (pass a larger `max_episode_steps` to `gym.make` for "

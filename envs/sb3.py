@@ -28,7 +28,7 @@ from stable_baselines3.common.vec_env.base_vec_env import (
 )
 
 from inertial_gym.controllers import make_baseline
-from inertial_gym.controllers.base import residual_action
+from inertial_gym.controllers.base import correction_cost, residual_action
 from inertial_gym.envs.tracking import INFO_KEYS
 from inertial_gym.envs.vector import InertialVectorEnv
 
@@ -133,29 +133,46 @@ class SB3VecEnv(VecEnv):
 class VecResidualAction(VecEnvWrapper):
     """Residual RL on a batched env: the batched `ResidualAction` (the baseline's action plus
     `scale` times the policy's correction, see `controllers.base.residual_action`), the
-    baseline evaluated on all worlds' observations at once."""
+    baseline evaluated on all worlds' observations at once. `baseline_settings` are
+    `make_baseline`'s keywords (e.g. ``{"integral": True}``); a stateful baseline's state is
+    kept per world and zeroed where an episode starts. `penalty` as `ResidualAction`'s."""
 
-    def __init__(self, venv: VecEnv, scale: float, deadband: float = 0.0) -> None:
+    def __init__(
+        self,
+        venv: VecEnv,
+        scale: float,
+        deadband: float = 0.0,
+        baseline_settings: dict[str, Any] | None = None,
+        penalty: float = 0.0,
+    ) -> None:
         super().__init__(venv)
+        self.penalty = float(penalty)
+        self._cost: np.ndarray | None = None
         inner = venv
         while isinstance(inner, VecEnvWrapper):
             inner = inner.venv
-        self.baseline = make_baseline(inner.envs)
+        self.baseline = make_baseline(inner.envs, **(baseline_settings or {}))
         self.scale = scale
         self.deadband = deadband
         self._obs: np.ndarray | None = None
+        self._state: Any = None
+        self._starts = np.ones(self.num_envs, dtype=bool)
 
     def reset(self) -> np.ndarray:
         self._obs = self.venv.reset()
+        self._state, self._starts = None, np.ones(self.num_envs, dtype=bool)
         return self._obs
 
     def step_async(self, actions: np.ndarray) -> None:
-        base, _ = self.baseline.predict(self._obs)
+        base, self._state = self.baseline.predict(self._obs, self._state, self._starts)
+        self._cost = correction_cost(actions, self.deadband) if self.penalty else None
         self.venv.step_async(residual_action(base, actions, self.scale, self.deadband))
 
     def step_wait(self) -> VecEnvStepReturn:
         obs, rewards, dones, infos = self.venv.step_wait()
-        self._obs = obs
+        self._obs, self._starts = obs, np.asarray(dones, dtype=bool)  # autoreset: new episodes
+        if self._cost is not None:
+            rewards = (rewards - self.penalty * self._cost).astype(rewards.dtype)
         return obs, rewards, dones, infos
 
 

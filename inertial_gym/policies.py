@@ -77,6 +77,12 @@ def _zero(_progress_remaining: float) -> float:
     return 0.0
 
 
+ACTING_ONLY = {"learning_rate": 0.0, "lr_schedule": _zero, "clip_range": _zero}
+"""SB3 `load`'s custom objects for acting: the training schedules are not needed, and not
+unpickling them lets a policy that rl_zoo3 trained with its lin_ schedules load without rl_zoo3
+(whose import would patch Gymnasium's TimeLimit for the whole process)."""
+
+
 class RandomPolicy:
     """Uniform random actions in the action space (SB3's predict face; a batch of observations
     gets a batch of actions), from a generator that `seed` restarts."""
@@ -156,16 +162,20 @@ class TrainedPolicy:
         return self.normalizer.normalize_obs(observation)
 
     def predict(self, observation, state=None, episode_start=None, deterministic=True):
+        """SB3's predict on raw observations. For a residual policy on a stateful baseline
+        (`residual_baseline` settings such as integral action) the state is the baseline's
+        (the MLP policy has none), zeroed where `episode_start` is true."""
         observation = np.asarray(observation, dtype=np.float64)
-        action, state = self.model.predict(
-            self.normalize(observation), state, episode_start, deterministic
+        state_size = getattr(self.baseline, "state_size", int)
+        stateful = self.residual_scale is not None and state_size() > 0
+        action, model_state = self.model.predict(
+            self.normalize(observation), None if stateful else state, episode_start, deterministic
         )
-        if self.residual_scale is not None:
-            base, _ = self.baseline.predict(observation)
-            action = residual_action(
-                base, action, self.residual_scale, self.residual_deadband
-            ).astype(np.float32)
-        return action, state
+        if self.residual_scale is None:
+            return action, model_state
+        base, base_state = self.baseline.predict(observation, state, episode_start)
+        action = residual_action(base, action, self.residual_scale, self.residual_deadband)
+        return action.astype(np.float32), base_state if stateful else model_state
 
 
 def load_policy(env: gym.Env, spec: str) -> Policy:
@@ -199,11 +209,9 @@ def load_policy(env: gym.Env, spec: str) -> Policy:
     except ImportError as error:
         raise ImportError(f"loading {path} needs stable-baselines3: {error}") from None
 
-    # for acting, the training schedules are not needed: not unpickling them lets a policy that
-    # rl_zoo3 trained with its lin_ schedules load without rl_zoo3 (whose import would patch
-    # Gymnasium's TimeLimit for the whole process)
-    unused = {"learning_rate": 0.0, "lr_schedule": _zero, "clip_range": _zero}
-    model = getattr(stable_baselines3, algorithm).load(path, device="cpu", custom_objects=unused)
+    model = getattr(stable_baselines3, algorithm).load(
+        path, device="cpu", custom_objects=ACTING_ONLY
+    )
     for name in ("observation_space", "action_space"):
         trained, wanted = getattr(model, name).shape, getattr(env, name).shape
         if trained != wanted:
@@ -230,7 +238,11 @@ def load_policy(env: gym.Env, spec: str) -> Policy:
     return TrainedPolicy(
         model,
         normalizer=normalizer,
-        baseline=make_baseline(env) if metadata.get("residual_scale") is not None else None,
+        baseline=(
+            make_baseline(env, **(metadata.get("residual_baseline") or {}))
+            if metadata.get("residual_scale") is not None
+            else None
+        ),
         metadata=metadata,
     )
 

@@ -52,7 +52,15 @@ MAGNITUDES: dict[str, dict[str, dict[str, Any]]] = {
 """Per vehicle: its "flow" condition (wind, current or pushes) and its actuator lag."""
 
 CONDITION_NAMES = ("nominal", "heavy", "light", "weak", "flow", "noise", "lag", "delay", "all")
-POLICY_NAMES = ("baseline", "integral", "rl", "residual", "rl_robust", "residual_robust")
+POLICY_NAMES = (
+    "baseline",
+    "integral",
+    "rl",
+    "residual",
+    "rl_robust",
+    "residual_robust",
+    "residual_integral_robust",
+)
 POLICY_LABELS = {
     "baseline": "book baseline",
     "integral": "integral baseline",
@@ -60,7 +68,15 @@ POLICY_LABELS = {
     "residual": "residual RL",
     "rl_robust": "RL (perturbed training)",
     "residual_robust": "residual RL (perturbed training)",
+    "residual_integral_robust": "residual RL on the integral baseline (perturbed training)",
 }
+POLICY_SUFFIXES = {
+    "rl_robust": "_robust",
+    "residual_robust": "_robust",
+    "residual_integral_robust": "_integral_robust",
+}
+"""What a policy's file adds to its `policy_stem`: train.py's --perturbed and --baseline
+integral run directories' names."""
 
 
 def conditions(vehicle: str) -> dict[str, dict[str, Any]]:
@@ -105,14 +121,12 @@ def training_perturbations(vehicle: str) -> dict[str, Any]:
 
 
 def policy_specs(env_id: str, policies_dir: Path, algo: str = "ppo") -> dict[str, str]:
-    """{name: spec} for the baselines and the policies in `policies_dir` (`policy_stem`; the
-    perturbed-training ones with the suffix ``_robust``) that exist."""
+    """{name: spec} for the baselines and the policies in `policies_dir` (`policy_stem`, then
+    the perturbed-training ones' `POLICY_SUFFIXES`) that exist."""
     specs = {"baseline": "baseline", "integral": "integral"}
     for name in POLICY_NAMES[2:]:
         stem = policy_stem(env_id, algo, name.startswith("residual"))
-        if name.endswith("_robust"):
-            stem += "_robust"
-        path = Path(policies_dir) / f"{stem}.zip"
+        path = Path(policies_dir) / f"{stem}{POLICY_SUFFIXES.get(name, '')}.zip"
         if path.is_file():
             specs[name] = str(path)
     return specs

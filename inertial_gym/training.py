@@ -36,15 +36,29 @@ import numpy as np
 import yaml
 
 from inertial_gym.envs.wrappers import DEFAULT_RESIDUAL_SCALE, ResidualAction
-from inertial_gym.policies import policy_metadata_path, policy_stem, vecnormalize_path
+from inertial_gym.policies import (
+    ACTING_ONLY,
+    policy_metadata_path,
+    policy_stem,
+    sb3_algorithm,
+    vecnormalize_path,
+)
 
 HYPERPARAMS_DIR = Path(__file__).with_name("hyperparams")
 ALGORITHMS = ("PPO", "SAC", "TD3")
 ZOO_KEYS = ("n_envs", "n_timesteps", "policy", "normalize", "env_kwargs")
 """The keys of an RL Zoo entry that are not keywords of the SB3 class."""
-PROJECT_KEYS = ("residual_scale", "residual_deadband", "critic_warmup")
-"""This project's keys, neither the RL Zoo's nor the SB3 class's: `ResidualAction`'s scale and
-deadband, and PPO's critic warm-up (`critic_warmup_callback`)."""
+PROJECT_KEYS = (
+    "residual_scale",
+    "residual_deadband",
+    "residual_penalty",
+    "residual_baseline",
+    "critic_warmup",
+)
+"""This project's keys, neither the RL Zoo's nor the SB3 class's: `ResidualAction`'s scale,
+deadband, penalty on the correction and baseline settings (`make_baseline`'s keywords, e.g.
+``{integral: true}``: the correction is then learnt on the baseline with integral action), and
+PPO's critic warm-up (`critic_warmup_callback`)."""
 VEC_ENVS = ("subprocess", "dummy", "batched")
 CURVE_FILE = "curve.json"
 """A run's learning curve: one row per evaluation (`train`)."""
@@ -93,8 +107,10 @@ def hyperparameters(
     keys, as the RL Zoo's --hyperparams does, but for `env_kwargs`, merged key by key.
 
     Returns the entry's keys: the RL Zoo's own (`ZOO_KEYS`, `n_timesteps` as an int),
-    `residual_scale` and `residual_deadband` (None for a plain run; see
-    `controllers.base.residual_action`) and the SB3 class's keywords. Raises ValueError for
+    `residual_scale`, `residual_deadband`, `residual_penalty` and `residual_baseline` (None for
+    a plain run; see
+    `controllers.base.residual_action`, `envs.wrappers.ResidualAction`) and the SB3 class's
+    keywords. Raises ValueError for
     an unknown algorithm, env entry or keyword, or a budget below 1.
     """
     if algo not in ALGORITHMS:
@@ -114,6 +130,12 @@ def hyperparameters(
         config.update(layer, env_kwargs=env_kwargs)
     scale = config.pop("residual_scale", DEFAULT_RESIDUAL_SCALE)
     deadband = float(config.pop("residual_deadband", 0.0))
+    penalty = float(config.pop("residual_penalty", 0.0))
+    settings = config.pop("residual_baseline", None) or {}
+    if not isinstance(settings, dict):
+        raise ValueError(f"residual_baseline takes make_baseline's settings, got {settings!r}")
+    if (settings or penalty) and not residual:
+        raise ValueError("residual_baseline and residual_penalty are a residual run's (--residual)")
     warmup = int(float(config.pop("critic_warmup", 0)))
     if warmup and algo != "PPO":
         raise ValueError(f"critic_warmup is PPO's (actor and critic apart), not {algo}'s")
@@ -134,6 +156,8 @@ def hyperparameters(
     config.setdefault("policy", "MlpPolicy")
     config["residual_scale"] = scale if residual else None
     config["residual_deadband"] = deadband if residual else None
+    config["residual_baseline"] = dict(settings) if residual else None
+    config["residual_penalty"] = penalty if residual else None
     config["critic_warmup"] = warmup
     return config
 
@@ -222,6 +246,8 @@ def make_envs(
     if vec_env not in VEC_ENVS:
         raise ValueError(f"unknown vec_env {vec_env!r}; choose one of {VEC_ENVS}")
     scale, deadband = config["residual_scale"], config.get("residual_deadband") or 0.0
+    settings = config.get("residual_baseline") or {}
+    penalty = config.get("residual_penalty") or 0.0
     if vec_env == "batched":
         from inertial_gym.envs.sb3 import VecResidualAction, make_sb3_vec_env
 
@@ -230,7 +256,9 @@ def make_envs(
         if monitor_dir is not None:
             monitor_dir.mkdir(parents=True, exist_ok=True)
         venv = VecMonitor(venv, str(monitor_dir / "batched") if monitor_dir else None)
-        return VecResidualAction(venv, scale, deadband) if scale is not None else venv
+        if scale is None:
+            return venv
+        return VecResidualAction(venv, scale, deadband, settings, penalty)
     return make_vec_env(
         # "module:id" makes gym.make import (and so register) the envs in each subprocess
         f"inertial_gym.envs:{env_id}",
@@ -239,7 +267,16 @@ def make_envs(
         vec_env_cls=SubprocVecEnv if vec_env == "subprocess" and n_envs > 1 else DummyVecEnv,
         env_kwargs=config["env_kwargs"],
         wrapper_class=ResidualAction if scale is not None else None,
-        wrapper_kwargs={"scale": scale, "deadband": deadband} if scale is not None else None,
+        wrapper_kwargs=(
+            {
+                "scale": scale,
+                "deadband": deadband,
+                "baseline_settings": settings,
+                "penalty": penalty,
+            }
+            if scale is not None
+            else None
+        ),
         monitor_dir=str(monitor_dir) if monitor_dir is not None else None,
     )
 
@@ -281,6 +318,7 @@ def train(
     vec_env: str = "subprocess",
     out: Path | None = None,
     resume: bool = False,
+    init_from: Path | None = None,
     eval_freq: int = 200_000,
     eval_episodes: int = 20,
     checkpoint_freq: int = 100_000,
@@ -290,7 +328,10 @@ def train(
 ) -> Path:
     """Train `algo` on `env_id` with `hyperparameters(env_id, algo, residual, overrides,
     hyperparams)`; returns the run directory. `eval_freq` and `checkpoint_freq` count env steps
-    summed over the parallel envs; `resume` goes on from the newest checkpoint of `out`."""
+    summed over the parallel envs; `resume` goes on from the newest checkpoint of `out`;
+    `init_from` (a policy zip that train saved, of the same env's spaces and algorithm) starts
+    a new run from its network weights and its VecNormalize statistics, with this run's
+    hyperparameters: staged training, e.g. a nominal policy fine-tuned under perturbations."""
     import stable_baselines3
     import torch
     from stable_baselines3.common.callbacks import (
@@ -312,9 +353,28 @@ def train(
     checkpoint = latest_checkpoint(run_dir) if resume else None
     if resume and checkpoint is None:
         raise ValueError(f"resume: no checkpoint in {run_dir / 'checkpoints'}")
+    if init_from is not None:
+        init_from = Path(init_from)
+        if not init_from.is_file():
+            raise ValueError(f"init_from: no policy file {init_from}")
+        trained_by = sb3_algorithm(init_from)
+        if trained_by != algo:
+            raise ValueError(f"init_from: {init_from} is {trained_by}'s, not {algo}'s")
     run_dir.mkdir(parents=True, exist_ok=True)
     n_envs = int(config["n_envs"])
     venv = make_envs(env_id, config, seed, n_envs, vec_env, run_dir / "monitor")
+    source = None
+    if init_from is not None and checkpoint is None:
+        source = getattr(stable_baselines3, algo).load(
+            init_from, device="cpu", custom_objects=ACTING_ONLY
+        )
+        for name in ("observation_space", "action_space"):
+            if getattr(source, name).shape != getattr(venv, name).shape:
+                venv.close()
+                raise ValueError(
+                    f"init_from: {init_from}'s {name} has the shape {getattr(source, name).shape}"
+                    f", {env_id}'s with these env_kwargs {getattr(venv, name).shape}"
+                )
     # SB3 syncs the normalisation through matching wrapper stacks: evaluate on the same kind;
     # batched, one world per evaluation episode (they run at once)
     batched = vec_env == "batched"
@@ -330,6 +390,9 @@ def train(
         if checkpoint is not None:
             stats = run_dir / "checkpoints" / f"rl_model_vecnormalize_{checkpoint[1]}_steps.pkl"
             venv = VecNormalize.load(str(stats), venv)
+        elif source is not None and vecnormalize_path(init_from).is_file():
+            venv = VecNormalize.load(str(vecnormalize_path(init_from)), venv)
+            venv.training, venv.norm_reward = True, True
         else:
             gamma = float(kwargs.get("gamma", 0.99))
             venv = VecNormalize(venv, norm_obs=True, norm_reward=True, gamma=gamma)
@@ -341,6 +404,8 @@ def train(
         "algo": algo,
         "residual_scale": config["residual_scale"],
         "residual_deadband": config["residual_deadband"],
+        "residual_baseline": config["residual_baseline"],
+        "residual_penalty": config["residual_penalty"],
         "critic_warmup": config["critic_warmup"],
         "normalize": vec_normalize is not None,
         "mismatch": config["env_kwargs"].get("mismatch"),
@@ -349,6 +414,7 @@ def train(
         "n_envs": n_envs,
         "vec_env": vec_env,
         "seed": seed,
+        "init_from": str(init_from) if init_from is not None else None,
         "algo_kwargs": kwargs,
         "command": command or " ".join(["python", "scripts/train.py", *sys.argv[1:]]),
         "versions": {
@@ -408,6 +474,9 @@ def train(
             tensorboard_log=str(run_dir / "tensorboard") if tensorboard else None,
             **with_schedules(kwargs),
         )
+        if source is not None:  # the weights only: optimiser and schedules are this run's
+            model.policy.load_state_dict(source.policy.state_dict())
+            print(f"starting {run_dir} from the weights of {init_from}")
     warmup = [critic_warmup_callback(config["critic_warmup"])] if config["critic_warmup"] else []
     callbacks = CallbackList(
         [

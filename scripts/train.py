@@ -33,6 +33,21 @@ def parse_args(argv: list[str] | None = None):
     parser.add_argument(
         "--residual", action="store_true", help="learn a bounded correction to the baseline"
     )
+    parser.add_argument(
+        "--baseline",
+        choices=("book", "integral"),
+        default="book",
+        help="the baseline a residual run corrects: the book's law (default) or the baseline "
+        "with integral action (make_baseline(env, integral=True)); default run directory "
+        "runs/ENV_ALGO_residual_integral[_robust]",
+    )
+    parser.add_argument(
+        "--init-from",
+        type=Path,
+        metavar="ZIP",
+        help="start from this trained policy's weights and observation statistics (same env "
+        "and algorithm), e.g. a nominal policy fine-tuned under --perturbed",
+    )
     parser.add_argument("--timesteps", type=int, help="total env steps (default: the YAML's)")
     parser.add_argument("--n-envs", type=int, help="parallel envs (default: the YAML's)")
     parser.add_argument("--seed", type=int, default=0, help="default: 0")
@@ -90,6 +105,8 @@ def parse_args(argv: list[str] | None = None):
         "--torch-threads", type=int, default=1, help="torch threads in the learner (default: 1)"
     )
     args = parser.parse_args(argv)
+    if args.baseline != "book" and not args.residual:
+        parser.error("--baseline is the baseline a residual run corrects: add --residual")
     if args.no_subprocess:
         args.vec_env = "dummy"
     return args
@@ -102,6 +119,8 @@ def overrides(args) -> dict:
         values["n_timesteps"] = args.timesteps
     if args.n_envs is not None:
         values["n_envs"] = args.n_envs
+    if args.baseline == "integral":
+        values["residual_baseline"] = {"integral": True}
     if args.perturbed:
         vehicle = VEHICLES[with_version(args.env, LATEST_VERSION)]
         values["env_kwargs"] = robustness.training_perturbations(vehicle.name)
@@ -109,6 +128,16 @@ def overrides(args) -> dict:
         mismatch = training.parse_mismatch(args.mismatch)
         values["env_kwargs"] = {**values.get("env_kwargs", {}), "mismatch": mismatch}
     return values
+
+
+def default_out(args) -> Path | None:
+    """runs/ENV_ALGO[_residual][_integral][_robust] where it differs from train()'s default."""
+    if args.out is not None:
+        return args.out
+    suffix = ("_integral" if args.baseline == "integral" else "") + (
+        "_robust" if args.perturbed else ""
+    )
+    return Path("runs") / f"{policy_stem(args.env, args.algo, args.residual)}{suffix}"
 
 
 def main(argv: list[str] | None = None) -> Path:
@@ -122,10 +151,9 @@ def main(argv: list[str] | None = None) -> Path:
             overrides=overrides(args),
             hyperparams=args.hyperparams,
             vec_env=args.vec_env,
-            out=args.out
-            if args.out is not None or not args.perturbed
-            else Path("runs") / f"{policy_stem(args.env, args.algo, args.residual)}_robust",
+            out=default_out(args),
             resume=args.resume,
+            init_from=args.init_from,
             eval_freq=args.eval_freq,
             eval_episodes=args.eval_episodes,
             checkpoint_freq=args.checkpoint_freq,

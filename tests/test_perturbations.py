@@ -147,6 +147,25 @@ def test_steady_wind_drag_is_the_stated_law():
         np.testing.assert_allclose(env.data.xfrc_applied[body, :3], law, rtol=1e-12, atol=1e-15)
 
 
+def test_the_helicopters_cruise_drag_is_a_twentieth_of_its_weight():
+    """The drag law sees the air relative to the vehicle: the helicopter flying its loop's
+    13 m/s through still air (a wind of speed 0) feels ½ρC_DA·13² against its velocity,
+    5.17 N with its C_DA of 0.05 m², about 5 % of its weight (as a 4 m/s wind on the resting
+    multirotors, whose 0.5 m² would put half its weight on it)."""
+    env = gym.make("inertial_gym/Helicopter-v2", wind={"speed": 0.0}).unwrapped
+    env.reset(seed=0)
+    qvel = np.zeros(env.model.nv)
+    qvel[:3] = (13.0, 0.0, 0.0)
+    env.set_state(env.data.qpos.copy(), qvel)
+    env.step(env._trim)
+    force = env.data.xfrc_applied[env.model.body("vehicle").id, :3]
+    expected = 0.5 * AIR_DENSITY * 0.05 * 13.0**2
+    np.testing.assert_allclose(force, [-expected, 0.0, 0.0], rtol=1e-12, atol=1e-12)
+    assert expected == pytest.approx(5.175, abs=1e-3)
+    weight = env.params.mass * env.params.gravity
+    assert 0.04 < expected / weight < 0.06
+
+
 def test_current_is_the_water_velocity_of_the_hull_model():
     """A level torpedo drifting with the current, propeller and fins at zero, moves with the
     water: the hull and fins feel no force (their inputs are the velocity relative to it),

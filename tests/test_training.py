@@ -38,6 +38,9 @@ RETURN_FACTOR = 5.0
 
 
 def test_residual_wrapper_with_zero_correction_is_the_baseline():
+    """Zero corrections: the wrapped env runs the baseline's episode as the baseline alone runs
+    it (its `predict`, in the action space's dtype, as the batched wrapper and a loaded
+    residual policy take it)."""
     wrapped = ResidualAction(gym.make(QUAD), scale=0.2)
     plain = gym.make(QUAD)
     baseline = make_baseline(plain)
@@ -45,7 +48,7 @@ def test_residual_wrapper_with_zero_correction_is_the_baseline():
     obs, _ = plain.reset(seed=4)
     for _ in range(200):
         obs_w, r_w, *_ = wrapped.step(np.zeros(4, dtype=np.float32))
-        obs, r, *_ = plain.step(baseline.act(obs))
+        obs, r, *_ = plain.step(baseline.predict(obs)[0])
         np.testing.assert_array_equal(obs_w, obs)
         assert r_w == r
 
@@ -57,7 +60,7 @@ def test_residual_correction_is_bounded_by_its_scale():
     inner_step = env.env.step
     env.env.step = lambda a: (sent.append(a), inner_step(a))[1]  # spy on what the env receives
     for correction in (np.ones(4), -np.ones(4), 50 * np.ones(4)):
-        base = env.baseline.act(obs)
+        base = env.baseline.predict(obs)[0]
         obs, *_ = env.step(correction.astype(np.float32))
         assert np.all(np.abs(sent[-1] - base) <= 0.1 + 1e-12)
         assert np.all(np.abs(sent[-1]) <= 1.0)
@@ -87,7 +90,7 @@ def test_residual_deadband_adds_nothing_within_it_and_is_continuous():
     for k in range(100):
         small = np.full(4, 0.09 if k % 2 else -0.09, dtype=np.float32)
         obs_w, r_w, *_ = wrapped.step(small)
-        obs, r, *_ = plain.step(baseline.act(obs))
+        obs, r, *_ = plain.step(baseline.predict(obs)[0])
         np.testing.assert_array_equal(obs_w, obs)
         assert r_w == r
     with pytest.raises(ValueError, match="deadband"):
