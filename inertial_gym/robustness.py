@@ -51,6 +51,8 @@ MAGNITUDES: dict[str, dict[str, dict[str, Any]]] = {
 }
 """Per vehicle: its "flow" condition (wind, current or pushes) and its actuator lag."""
 
+TRAINING_STAGES = ("full", "hard")
+"""`training_perturbations`' stages: the full ranges, and their harder end."""
 CONDITION_NAMES = ("nominal", "heavy", "light", "weak", "flow", "noise", "lag", "delay", "all")
 POLICY_NAMES = (
     "baseline",
@@ -102,21 +104,38 @@ def conditions(vehicle: str) -> dict[str, dict[str, Any]]:
     return named
 
 
-def training_perturbations(vehicle: str) -> dict[str, Any]:
+def training_perturbations(vehicle: str, stage: str = "full") -> dict[str, Any]:
     """The env keywords of a perturbed training run: every condition's perturbation drawn per
-    episode from 0 to beyond the table's magnitude (ranges), the plant within ±25 %."""
+    episode from 0 to beyond the table's magnitude (ranges), the plant within ±25 %.
+
+    `stage` "hard" (a curriculum's second stage, train.py --perturbed hard) keeps the harder
+    end of each range: the heavy and weak side of the plant (mass and inertia ×1–1.25,
+    actuators ×0.75–0.95), the upper two thirds of the flow's speed, the upper half of the
+    lag, and the full action delay, each episode. Under the full ranges an episode at least
+    as hard as the table's "all" in every one of them (mass and inertia ≥ 1.2, actuators
+    ≤ 0.9, the flow's and the lag's magnitudes, the delay) is drawn about once in 4,000
+    (0.1 · 0.1 · 0.43 · ⅓ · ⅓ · ½ for the rotorcraft)."""
+    if stage not in TRAINING_STAGES:
+        raise ValueError(f"unknown stage {stage!r}; choose one of {TRAINING_STAGES}")
     own = MAGNITUDES[vehicle]
     flow_key, flow = next(iter(own["flow"].items()))
     flow = dict(flow)
+    hard = stage == "hard"
     if flow_key in ("wind", "current"):
-        flow["speed"] = [0.0, 1.5 * flow["speed"]]
-    lag = own["lag"]["actuator_lag"]
+        top = 1.5 * flow["speed"]
+        flow["speed"] = [top / 3 if hard else 0.0, top]
+    lag = 1.5 * own["lag"]["actuator_lag"]
+    plant = [1.0, 1.25] if hard else [0.75, 1.25]
     return {
-        "mismatch": {"mass": [0.75, 1.25], "inertia": [0.75, 1.25], "actuator_gain": [0.75, 1.1]},
+        "mismatch": {
+            "mass": plant,
+            "inertia": list(plant),
+            "actuator_gain": [0.75, 0.95] if hard else [0.75, 1.1],
+        },
         flow_key: flow,
         "sensor_noise": dict(NOISE),
-        "actuator_lag": [0.0, 1.5 * lag],
-        "action_delay": [0, 1],
+        "actuator_lag": [lag / 2 if hard else 0.0, lag],
+        "action_delay": [1, 1] if hard else [0, 1],
     }
 
 

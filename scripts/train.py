@@ -60,10 +60,13 @@ def parse_args(argv: list[str] | None = None):
     )
     parser.add_argument(
         "--perturbed",
-        action="store_true",
+        nargs="?",
+        const="full",
+        choices=robustness.TRAINING_STAGES,
         help="train with every perturbation randomised per episode (wind or current or pushes, "
         "sensor noise, actuator lag, action delay, plant ±25 %%: "
-        "inertial_gym.robustness.training_perturbations); default run directory "
+        "inertial_gym.robustness.training_perturbations); 'hard': the harder end of each "
+        "range (a curriculum's second stage, with --init-from); default run directory "
         "runs/ENV_ALGO[_residual]_robust",
     )
     parser.add_argument(
@@ -123,7 +126,7 @@ def overrides(args) -> dict:
         values["residual_baseline"] = {"integral": True}
     if args.perturbed:
         vehicle = VEHICLES[with_version(args.env, LATEST_VERSION)]
-        values["env_kwargs"] = robustness.training_perturbations(vehicle.name)
+        values["env_kwargs"] = robustness.training_perturbations(vehicle.name, args.perturbed)
     if args.mismatch is not None:
         mismatch = training.parse_mismatch(args.mismatch)
         values["env_kwargs"] = {**values.get("env_kwargs", {}), "mismatch": mismatch}

@@ -27,6 +27,36 @@ def test_every_condition_and_the_training_perturbations_make_the_env(env_id):
     env.close()
 
 
+@pytest.mark.parametrize("vehicle", ["quadrotor", "torpedo", "rolling_disk"])
+def test_the_hard_stage_keeps_the_harder_end_of_each_training_range(vehicle):
+    """Each range of the "hard" stage lies inside the full stage's, at its harder end (heavier,
+    weaker, faster flow, longer lag, the delay always), and its episodes draw within it."""
+    full = robustness.training_perturbations(vehicle)
+    hard = robustness.training_perturbations(vehicle, "hard")
+    for key in ("mass", "inertia"):
+        assert full["mismatch"][key][0] < hard["mismatch"][key][0] == 1.0
+        assert hard["mismatch"][key][1] == full["mismatch"][key][1]
+    gain = hard["mismatch"]["actuator_gain"]
+    assert gain[0] == full["mismatch"]["actuator_gain"][0] and gain[1] < 1.0
+    assert hard["actuator_lag"] == pytest.approx(
+        [full["actuator_lag"][1] / 2, full["actuator_lag"][1]]
+    )
+    assert hard["action_delay"] == [1, 1]
+    flow = next(k for k in ("wind", "current") if k in full) if vehicle != "rolling_disk" else None
+    if flow:
+        top = full[flow]["speed"][1]
+        assert hard[flow]["speed"] == pytest.approx([top / 3, top])
+    env_id = next(e for e, v in VEHICLES.items() if v.name == vehicle)
+    env = gym.make(env_id, **hard)
+    for seed in range(5):
+        _, info = env.reset(seed=seed)
+        assert info["plant"]["mass"] >= 1.0 and info["plant"]["actuator_gain"] <= 0.95
+        assert info["perturbation"]["action_delay"] == 1
+        assert hard["actuator_lag"][0] <= info["perturbation"]["actuator_lag"]
+    with pytest.raises(ValueError, match="stage"):
+        robustness.training_perturbations(vehicle, "easy")
+
+
 def test_a_short_table_reports_its_records(tmp_path):
     env_id = "inertial_gym/Hexarotor-v2"
     records = robustness.evaluate_env(

@@ -2,6 +2,7 @@ env: inertial_gym/Helicopter-v2
 algo: PPO
 residual_scale: null
 residual_deadband: null
+residual_baseline: null
 critic_warmup: 0
 normalize: true
 mismatch: &id001
@@ -37,6 +38,7 @@ n_timesteps: 3000000
 n_envs: 64
 vec_env: batched
 seed: 0
+init_from: results/policies/helicopter_ppo.zip
 algo_kwargs:
   n_steps: 64
   batch_size: 1024
@@ -51,11 +53,12 @@ algo_kwargs:
     - 64
     - 64
     log_std_init: -0.5
-command: python scripts/train.py --env inertial_gym/Helicopter-v2 --perturbed --no-progress
+command: python scripts/train.py --env inertial_gym/Helicopter-v2 --perturbed --init-from
+  results/policies/helicopter_ppo.zip --out runs/helicopter_ppo_robust_staged --no-progress
   --checkpoint-freq 500000
 versions:
   stable_baselines3: 2.9.2
   torch: 2.13.0
-trained_timesteps: 2400000
+trained_timesteps: 3000000
 run_timesteps: 3002368
-run_wall_clock_s: 804.8
+run_wall_clock_s: 675.6
