@@ -122,7 +122,9 @@ def test_config_layers_and_overrides():
     assert "residual_deadband" not in training.algo_kwargs(v2)
     torpedo = training.hyperparameters("inertial_gym/Torpedo-v2", residual=True)  # its own layer
     assert torpedo["policy_kwargs"]["log_std_init"] == -3.0 and torpedo["n_timesteps"] == 10**6
-    assert torpedo["residual_deadband"] == 0.1  # from residual_v2, under the env's own layer
+    assert torpedo["residual_deadband"] == 0.25  # the env's own layer over residual_v2's 0.1
+    box = training.hyperparameters("inertial_gym/Parallelepiped-v2", residual=True)
+    assert box["residual_deadband"] == 0.1 and box["policy_kwargs"]["log_std_init"] == -3.0
     plain = training.hyperparameters("inertial_gym/Torpedo-v0")
     assert plain["residual_scale"] is None and plain["n_timesteps"] == 600_000
     assert training.parse_override("policy_kwargs={net_arch: [32, 32]}") == (

@@ -125,7 +125,13 @@ residual_overrides:
   inertial_gym/Parallelepiped-v2: &quiet
     n_timesteps: !!float 1e6
     policy_kwargs: {net_arch: [64, 64], log_std_init: -3.0}
-  inertial_gym/Torpedo-v2: *quiet
+  # the torpedo's residual policies, with a deadband of 0.1 (with or without a 300k-step critic
+  # warm-up or a penalty of 1 on the correction's mean square), put 0.16 on the fourth actuator
+  # and held 0.8-2.7 cm where the baseline holds 0.1-0.3 mm; returns 5,491 against its 5,494,
+  # a difference no evaluation resolves. With 0.25 it adds nothing: the baseline exactly
+  inertial_gym/Torpedo-v2:
+    <<: *quiet
+    residual_deadband: 0.25
   # the rolling disk's residual runs moved it off its baseline (70 % success, 0.21 m, with
   # log σ = -1.5 or -3) until the critic learnt first: 300k steps with the actor frozen
   inertial_gym/RollingDisk-v2:
