@@ -60,6 +60,7 @@ POLICY_NAMES = (
     "rl",
     "residual",
     "rl_robust",
+    "rl_robust_hard",
     "residual_robust",
     "residual_integral_robust",
 )
@@ -69,16 +70,19 @@ POLICY_LABELS = {
     "rl": "RL",
     "residual": "residual RL",
     "rl_robust": "RL (perturbed training)",
+    "rl_robust_hard": "RL (perturbed, then its hard stage)",
     "residual_robust": "residual RL (perturbed training)",
     "residual_integral_robust": "residual RL on the integral baseline (perturbed training)",
 }
 POLICY_SUFFIXES = {
     "rl_robust": "_robust",
+    "rl_robust_hard": "_robust_hard",
     "residual_robust": "_robust",
     "residual_integral_robust": "_integral_robust",
 }
 """What a policy's file adds to its `policy_stem`: train.py's --perturbed and --baseline
-integral run directories' names."""
+integral run directories' names; ``_robust_hard``: a perturbed policy's second stage on the
+harder end of the ranges (--perturbed hard --init-from NAME_ppo_robust.zip)."""
 
 
 def conditions(vehicle: str) -> dict[str, dict[str, Any]]:

@@ -2,7 +2,7 @@
 # The training runs behind results/ (the latest envs): plain PPO with 3 seeds per env and
 # residual PPO with one, each with the package's hyperparameters (inertial_gym/hyperparams/ppo.yml:
 # 3M steps, 2M for the rolling disk, 5M for the torpedo; `residual_v2` for the residual runs),
-# the rotorcraft's perturbed training, then the evaluation, the robustness table and the
+# the perturbed training, then the evaluation, the robustness table and the
 # READMEs' summary. Two lanes of sequential runs, one per core of a 2-core machine; a run
 # that a stop interrupted goes on from its newest checkpoint when this is run again, and a
 # finished one is not run again.
@@ -47,26 +47,46 @@ residual() {  # ENV [ARGS]: the residual run; its best model to results/policies
   residual Quadrotor
 ) &
 wait
-# the rotorcraft trained with every perturbation randomised (train.py --perturbed), for the
-# robustness table: results/policies/<vehicle>_ppo_robust
-for env in Quadrotor Hexarotor Helicopter; do
-  name="$(echo "$env" | tr '[:upper:]' '[:lower:]')_ppo"
-  if [[ ! -f "runs/${name}_robust/model.zip" ]]; then
-    python3 scripts/train.py --env "inertial_gym/$env-v2" --perturbed --no-progress \
-      --checkpoint-freq 500000 > "runs/logs/${name}_robust.log" 2>&1
+# trained with every perturbation randomised (train.py --perturbed), for the robustness table:
+# results/policies/<vehicle>_ppo[_residual[_integral]]_robust. The multirotors from scratch;
+# the helicopter, the torpedo, the box and the disk staged from their nominal policy
+# (--init-from: from scratch the helicopter learnt nothing in 3M steps); the quadrotor's
+# second stage on the harder end of the ranges (--perturbed hard)
+robust() {  # NAME ARGS: a run into runs/NAME (unless done) and its best model to results/policies
+  local name=$1
+  shift
+  if [[ ! -f "runs/$name/model.zip" ]]; then
+    python3 scripts/train.py --no-progress --checkpoint-freq 500000 --out "runs/$name" "$@" \
+      > "runs/logs/$name.log" 2>&1
   fi
   for ext in zip vecnormalize.pkl yml; do
-    cp "runs/${name}_robust/best_model.$ext" "results/policies/${name}_robust.$ext"
+    cp "runs/$name/best_model.$ext" "results/policies/$name.$ext"
   done
-done
-if [[ ! -f runs/quadrotor_ppo_residual_robust/model.zip ]]; then
-  python3 scripts/train.py --env inertial_gym/Quadrotor-v2 --residual --perturbed --no-progress \
-    --checkpoint-freq 500000 > runs/logs/quadrotor_ppo_residual_robust.log 2>&1
-fi
-for ext in zip vecnormalize.pkl yml; do
-  cp "runs/quadrotor_ppo_residual_robust/best_model.$ext" \
-    "results/policies/quadrotor_ppo_residual_robust.$ext"
-done
+  echo "$(date +%T) done $name"
+}
+(
+  robust quadrotor_ppo_robust --env inertial_gym/Quadrotor-v2 --perturbed
+  robust quadrotor_ppo_robust_hard --env inertial_gym/Quadrotor-v2 --perturbed hard \
+    --init-from results/policies/quadrotor_ppo_robust.zip --timesteps 2000000 \
+    --set learning_rate=lin_1e-4
+  robust hexarotor_ppo_robust --env inertial_gym/Hexarotor-v2 --perturbed
+  robust quadrotor_ppo_residual_robust --env inertial_gym/Quadrotor-v2 --residual --perturbed
+  robust parallelepiped_ppo_robust --env inertial_gym/Parallelepiped-v2 --perturbed \
+    --init-from results/policies/parallelepiped_ppo.zip --timesteps 2000000
+) &
+(
+  robust helicopter_ppo_robust --env inertial_gym/Helicopter-v2 --perturbed \
+    --init-from results/policies/helicopter_ppo.zip
+  robust torpedo_ppo_robust --env inertial_gym/Torpedo-v2 --perturbed \
+    --init-from results/policies/torpedo_ppo.zip --timesteps 2000000
+  robust quadrotor_ppo_residual_integral_robust --env inertial_gym/Quadrotor-v2 --residual \
+    --baseline integral --perturbed
+  robust hexarotor_ppo_residual_integral_robust --env inertial_gym/Hexarotor-v2 --residual \
+    --baseline integral --perturbed --timesteps 2000000
+  robust rollingdisk_ppo_robust --env inertial_gym/RollingDisk-v2 --perturbed \
+    --init-from results/policies/rollingdisk_ppo.zip --timesteps 1000000
+) &
+wait
 # every env's seeds together: the curves, the table, the best seed's policy into results/policies
 python3 scripts/learning_curves.py --env $(printf 'inertial_gym/%s-v2 ' "${ENVS[@]}") --no-train
 python3 scripts/evaluate.py --episodes 10

@@ -13,10 +13,11 @@ delay); all (every perturbation with the heavy plant and 10 % weaker actuators).
 
 Policies: "baseline" (the book's law), "integral" (`make_baseline(env, integral=True)`), and the
 SB3 zips in `--policies` that exist: NAME_ppo.zip (RL trained on the nominal plant),
-NAME_ppo_residual.zip, and NAME_ppo_robust.zip, NAME_ppo_residual_robust.zip,
-NAME_ppo_residual_integral_robust.zip (trained with the perturbations randomised,
-`inertial_gym.robustness.training_perturbations`; the last a residual on the integral
-baseline, train.py --residual --baseline integral). Written to
+NAME_ppo_residual.zip, and NAME_ppo_robust.zip, NAME_ppo_robust_hard.zip,
+NAME_ppo_residual_robust.zip, NAME_ppo_residual_integral_robust.zip (trained with the
+perturbations randomised, `inertial_gym.robustness.training_perturbations`; _hard: a second
+stage on the harder end of the ranges, train.py --perturbed hard --init-from; the last a
+residual on the integral baseline, train.py --residual --baseline integral). Written to
 `--out` (default results/robustness): records.json (one record per episode), README.md (one
 table per env) and ENV.png (bars of the final errors per condition and policy).
 """

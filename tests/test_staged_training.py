@@ -178,3 +178,43 @@ def test_a_residual_penalty_takes_the_corrections_mean_square_from_the_reward():
     np.testing.assert_allclose(rewards[1], rewards[0] - 2.0 * np.array(expected_cost), atol=1e-5)
     with pytest.raises(ValueError, match="penalty"):
         ResidualAction(gym.make(QUAD), penalty=-1.0)
+
+
+def _train_script():
+    """scripts/train.py as a module (it imports scripts/common.py)."""
+    import importlib.util
+    import sys
+    from pathlib import Path
+
+    script = Path(__file__).resolve().parents[1] / "scripts" / "train.py"
+    sys.path.insert(0, str(script.parent))
+    try:
+        spec = importlib.util.spec_from_file_location("train_script", script)
+        module = importlib.util.module_from_spec(spec)
+        spec.loader.exec_module(module)
+    finally:
+        sys.path.remove(str(script.parent))
+    return module
+
+
+def test_the_command_line_names_the_staged_and_integral_runs():
+    """train.py: --baseline integral sets the residual's baseline and its run directory,
+    --perturbed hard the hard stage's keywords; --baseline without --residual is refused."""
+    from pathlib import Path
+
+    from inertial_gym import robustness
+
+    train = _train_script()
+    args = train.parse_args(["--env", QUAD, "--residual", "--baseline", "integral", "--perturbed"])
+    values = train.overrides(args)
+    assert values["residual_baseline"] == {"integral": True}
+    assert values["env_kwargs"] == robustness.training_perturbations("quadrotor")
+    assert train.default_out(args) == Path("runs/quadrotor_ppo_residual_integral_robust")
+    args = train.parse_args(["--env", QUAD, "--perturbed", "hard", "--init-from", "x.zip"])
+    assert train.overrides(args)["env_kwargs"] == robustness.training_perturbations(
+        "quadrotor", "hard"
+    )
+    assert args.init_from == Path("x.zip")
+    assert train.default_out(train.parse_args(["--env", QUAD])) == Path("runs/quadrotor_ppo")
+    with pytest.raises(SystemExit):
+        train.parse_args(["--env", QUAD, "--baseline", "integral"])
