@@ -9,13 +9,13 @@ from __future__ import annotations
 
 import importlib.util
 import json
-import sys
 from pathlib import Path
 from types import ModuleType, SimpleNamespace
 from typing import Any
 
 import numpy as np
 import pytest
+from conftest import load_script
 
 from inertial_gym.controllers.base import OBSERVATION_DIM, TrackingObservation, pack_observation
 
@@ -29,14 +29,7 @@ pytestmark = pytest.mark.filterwarnings("ignore:.*is out of date")  # -v0: the r
 
 @pytest.fixture(scope="module")
 def script() -> ModuleType:
-    sys.path.insert(0, str(SCRIPT.parent))  # the script imports scripts/common.py
-    try:
-        spec = importlib.util.spec_from_file_location("reward_analysis", SCRIPT)
-        module = importlib.util.module_from_spec(spec)
-        spec.loader.exec_module(module)
-    finally:
-        sys.path.remove(str(SCRIPT.parent))
-    return module
+    return load_script(SCRIPT.stem)
 
 
 @pytest.fixture(scope="module")

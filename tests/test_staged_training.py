@@ -13,6 +13,7 @@ import gymnasium as gym
 import numpy as np
 import pytest
 import yaml
+from conftest import load_script
 
 from inertial_gym import evaluation, policies, training
 from inertial_gym.controllers import make_baseline
@@ -180,23 +181,6 @@ def test_a_residual_penalty_takes_the_corrections_mean_square_from_the_reward():
         ResidualAction(gym.make(QUAD), penalty=-1.0)
 
 
-def _train_script():
-    """scripts/train.py as a module (it imports scripts/common.py)."""
-    import importlib.util
-    import sys
-    from pathlib import Path
-
-    script = Path(__file__).resolve().parents[1] / "scripts" / "train.py"
-    sys.path.insert(0, str(script.parent))
-    try:
-        spec = importlib.util.spec_from_file_location("train_script", script)
-        module = importlib.util.module_from_spec(spec)
-        spec.loader.exec_module(module)
-    finally:
-        sys.path.remove(str(script.parent))
-    return module
-
-
 def test_the_command_line_names_the_staged_and_integral_runs():
     """train.py: --baseline integral sets the residual's baseline and its run directory,
     --perturbed hard the hard stage's keywords; --baseline without --residual is refused."""
@@ -204,7 +188,7 @@ def test_the_command_line_names_the_staged_and_integral_runs():
 
     from inertial_gym import robustness
 
-    train = _train_script()
+    train = load_script("train")
     args = train.parse_args(["--env", QUAD, "--residual", "--baseline", "integral", "--perturbed"])
     values = train.overrides(args)
     assert values["residual_baseline"] == {"integral": True}
