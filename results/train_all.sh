@@ -73,6 +73,12 @@ robust() {  # NAME ARGS: a run into runs/NAME (unless done) and its best model t
   robust quadrotor_ppo_residual_robust --env inertial_gym/Quadrotor-v2 --residual --perturbed
   robust parallelepiped_ppo_robust --env inertial_gym/Parallelepiped-v2 --perturbed \
     --init-from results/policies/parallelepiped_ppo.zip --timesteps 2000000
+  for env in Torpedo Parallelepiped; do
+    robust "$(echo "$env" | tr '[:upper:]' '[:lower:]')_ppo_residual_integral_robust" \
+      --env "inertial_gym/$env-v2" --residual --baseline integral --perturbed
+  done
+  robust helicopter_ppo_residual_integral_robust --env inertial_gym/Helicopter-v2 --residual \
+    --baseline integral --perturbed --timesteps 1500000
 ) &
 (
   robust helicopter_ppo_robust --env inertial_gym/Helicopter-v2 --perturbed \
@@ -85,6 +91,8 @@ robust() {  # NAME ARGS: a run into runs/NAME (unless done) and its best model t
     --baseline integral --perturbed --timesteps 2000000
   robust rollingdisk_ppo_robust --env inertial_gym/RollingDisk-v2 --perturbed \
     --init-from results/policies/rollingdisk_ppo.zip --timesteps 1000000
+  robust rollingdisk_ppo_residual_integral_robust --env inertial_gym/RollingDisk-v2 --residual \
+    --baseline integral --perturbed
 ) &
 wait
 # every env's seeds together: the curves, the table, the best seed's policy into results/policies

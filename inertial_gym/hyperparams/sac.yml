@@ -58,17 +58,19 @@ inertial_gym/Torpedo-v1:
 
 # v2: the reward of REWARD_WEIGHTS[2] (see the envs' Version History), on the native batched
 # env (train.py's default): 64 worlds, 4 gradient steps per env step of the 64 worlds, buffer 1e6,
-# MLP 256x256.
-# Measured on the quadrotor (results/sweeps/quadrotor.json, trial I): 740 steps/s on this 2-core
-# machine, against PPO's 7,000-8,400, so the 15-minute budget is 6e5 steps; at 400k steps its
-# evaluation return was 740, PPO's 1,362 at the same steps (PPO, not SAC, is the chosen algorithm)
+# MLP 64x64, a 15-minute budget on one core of this 2-core machine. The sweep on the quadrotor
+# (results/sweeps/quadrotor_sac.json): with 256x256 (trial I) 740 steps/s, 0.6M steps in the
+# budget, return 740 at 0.4M; with 64x64 (S1) 2,030 steps/s, 1.8M steps, return 1,896 on the 50
+# fresh episodes; with 64x64 and 16 gradient steps (S2) 590 steps/s, return 1,375 at 0.4M steps
+# but 0.5M in the budget (1,515). None succeeds in an episode within 15 minutes, where PPO passes
+# 90 % in 3 (PPO, not SAC, is the chosen algorithm).
 default_v2: &default_v2
   <<: *default
   n_envs: 64
-  n_timesteps: !!float 6e5
+  n_timesteps: !!float 1.8e6
   buffer_size: 1000000
   gradient_steps: 4
-  policy_kwargs: {net_arch: [256, 256]}
+  policy_kwargs: {net_arch: [64, 64]}
 inertial_gym/Quadrotor-v2:
   <<: *default_v2
 inertial_gym/Hexarotor-v2:
@@ -79,7 +81,7 @@ inertial_gym/Parallelepiped-v2:
   <<: *default_v2
 inertial_gym/RollingDisk-v2:
   <<: *default_v2
-  n_timesteps: !!float 4e5  # its env steps cost 20 MuJoCo steps each
+  n_timesteps: !!float 4e5  # its env steps cost 20 MuJoCo steps each (not measured with 64x64)
 inertial_gym/Torpedo-v2:
   <<: *default_v2
 
