@@ -22,14 +22,13 @@ class ResidualAction(gym.Wrapper):
     clipped to the action space): a zero action is the baseline, and no correction moves an
     actuator by more than `scale` in the action space's units. With a `deadband` δ, actions
     within ±δ add nothing (see `residual_action`). With a `penalty` λ the reward loses
-    λ·`correction_cost` (the mean square of the correction after the deadband): where the
-    correction earns nothing, this pulls it back to the baseline instead of letting it drift
-    (the reward's precision terms have no slope left at the baseline's sub-millimetre errors).
-    `baseline_settings` are `make_baseline`'s
-    keywords, e.g. ``{"integral": True}`` to correct the baseline with integral action, whose
-    state the wrapper keeps (zeroed at each reset). Observations, rewards and the action space
-    ([-1, 1]^n) are the env's. Rejected actions (NaN, wrong shape) raise the env's ValueError
-    before anything moves.
+    λ·`correction_cost` (the mean square of the correction after the deadband), a slope back
+    to the baseline where the reward has none left (at sub-millimetre errors); λ = 1 did not
+    move the torpedo's residual, a wider deadband did (results/README.md). `baseline_settings`
+    are `make_baseline`'s keywords, e.g. ``{"integral": True}`` to correct the baseline with
+    integral action, whose state the wrapper keeps (zeroed at each reset). Observations, the
+    action space ([-1, 1]^n) and, without a penalty, rewards are the env's. Rejected actions
+    (NaN, wrong shape) raise the env's ValueError before anything moves.
     """
 
     def __init__(
