@@ -149,6 +149,10 @@ class TrainedPolicy:
         self.residual_deadband = float(self.metadata.get("residual_deadband") or 0.0)
         if self.residual_scale is not None and baseline is None:
             raise ValueError("a residual policy needs the baseline it corrects")
+        self._baseline_state = self.residual_scale is not None and (
+            getattr(baseline, "state_size", int)() > 0
+        )
+        """Whether `predict`'s state is the corrected baseline's (integral action)."""
 
     @property
     def obs_rms(self) -> Any:
@@ -166,8 +170,7 @@ class TrainedPolicy:
         (`residual_baseline` settings such as integral action) the state is the baseline's
         (the MLP policy has none), zeroed where `episode_start` is true."""
         observation = np.asarray(observation, dtype=np.float64)
-        state_size = getattr(self.baseline, "state_size", int)
-        stateful = self.residual_scale is not None and state_size() > 0
+        stateful = self._baseline_state
         action, model_state = self.model.predict(
             self.normalize(observation), None if stateful else state, episode_start, deterministic
         )
@@ -176,6 +179,18 @@ class TrainedPolicy:
         base, base_state = self.baseline.predict(observation, state, episode_start)
         action = residual_action(base, action, self.residual_scale, self.residual_deadband)
         return action.astype(np.float32), base_state if stateful else model_state
+
+
+def check_spaces(model: Any, env: Any, path: Path, env_id: str) -> None:
+    """ValueError unless the SB3 `model` saved at `path` has the observation and action spaces'
+    shapes of `env` (a gym env or an SB3 VecEnv of `env_id`)."""
+    for name in ("observation_space", "action_space"):
+        trained, wanted = getattr(model, name).shape, getattr(env, name).shape
+        if trained != wanted:
+            raise ValueError(
+                f"{path} ({type(model).__name__}) was trained with an {name} of shape "
+                f"{trained}, but {env_id} has {wanted}"
+            )
 
 
 def load_policy(env: gym.Env, spec: str) -> Policy:
@@ -212,13 +227,7 @@ def load_policy(env: gym.Env, spec: str) -> Policy:
     model = getattr(stable_baselines3, algorithm).load(
         path, device="cpu", custom_objects=ACTING_ONLY
     )
-    for name in ("observation_space", "action_space"):
-        trained, wanted = getattr(model, name).shape, getattr(env, name).shape
-        if trained != wanted:
-            raise ValueError(
-                f"{path} ({algorithm}) was trained with an {name} of shape {trained}, "
-                f"but {env.spec.id} has {wanted}"
-            )
+    check_spaces(model, env, path, env.spec.id)
     metadata: dict[str, Any] = {}
     if policy_metadata_path(path).is_file():
         import yaml

@@ -54,16 +54,6 @@ MAGNITUDES: dict[str, dict[str, dict[str, Any]]] = {
 TRAINING_STAGES = ("full", "hard")
 """`training_perturbations`' stages: the full ranges, and their harder end."""
 CONDITION_NAMES = ("nominal", "heavy", "light", "weak", "flow", "noise", "lag", "delay", "all")
-POLICY_NAMES = (
-    "baseline",
-    "integral",
-    "rl",
-    "residual",
-    "rl_robust",
-    "rl_robust_hard",
-    "residual_robust",
-    "residual_integral_robust",
-)
 POLICY_LABELS = {
     "baseline": "book baseline",
     "integral": "integral baseline",
@@ -74,6 +64,8 @@ POLICY_LABELS = {
     "residual_robust": "residual RL (perturbed training)",
     "residual_integral_robust": "residual RL on the integral baseline (perturbed training)",
 }
+POLICY_NAMES = tuple(POLICY_LABELS)
+"""The table's policies, in its columns' order."""
 POLICY_SUFFIXES = {
     "rl_robust": "_robust",
     "rl_robust_hard": "_robust_hard",

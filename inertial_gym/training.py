@@ -38,6 +38,7 @@ import yaml
 from inertial_gym.envs.wrappers import DEFAULT_RESIDUAL_SCALE, ResidualAction
 from inertial_gym.policies import (
     ACTING_ONLY,
+    check_spaces,
     policy_metadata_path,
     policy_stem,
     sb3_algorithm,
@@ -108,10 +109,9 @@ def hyperparameters(
 
     Returns the entry's keys: the RL Zoo's own (`ZOO_KEYS`, `n_timesteps` as an int),
     `residual_scale`, `residual_deadband`, `residual_penalty` and `residual_baseline` (None for
-    a plain run; see
-    `controllers.base.residual_action`, `envs.wrappers.ResidualAction`) and the SB3 class's
-    keywords. Raises ValueError for
-    an unknown algorithm, env entry or keyword, or a budget below 1.
+    a plain run; see `controllers.base.residual_action`, `envs.wrappers.ResidualAction`) and
+    the SB3 class's keywords. Raises ValueError for an unknown algorithm, env entry or keyword,
+    or a budget below 1.
     """
     if algo not in ALGORITHMS:
         raise ValueError(f"unknown algorithm {algo!r}; choose one of {ALGORITHMS}")
@@ -368,13 +368,11 @@ def train(
         source = getattr(stable_baselines3, algo).load(
             init_from, device="cpu", custom_objects=ACTING_ONLY
         )
-        for name in ("observation_space", "action_space"):
-            if getattr(source, name).shape != getattr(venv, name).shape:
-                venv.close()
-                raise ValueError(
-                    f"init_from: {init_from}'s {name} has the shape {getattr(source, name).shape}"
-                    f", {env_id}'s with these env_kwargs {getattr(venv, name).shape}"
-                )
+        try:
+            check_spaces(source, venv, init_from, f"{env_id} with these env_kwargs")
+        except ValueError as error:
+            venv.close()
+            raise ValueError(f"init_from: {error}") from None
     # SB3 syncs the normalisation through matching wrapper stacks: evaluate on the same kind;
     # batched, one world per evaluation episode (they run at once)
     batched = vec_env == "batched"

@@ -133,12 +133,14 @@ def overrides(args) -> dict:
     return values
 
 
-def default_out(args) -> Path | None:
-    """runs/ENV_ALGO[_residual][_integral][_robust] where it differs from train()'s default."""
+def default_out(args) -> Path:
+    """The run directory: --out, else runs/ENV_ALGO[_residual][_integral][_robust[_hard]]
+    (the names `inertial_gym.robustness.POLICY_SUFFIXES` reads), so that a hard stage does not
+    write into the run it starts from."""
     if args.out is not None:
         return args.out
     suffix = ("_integral" if args.baseline == "integral" else "") + (
-        "_robust" if args.perturbed else ""
+        {None: "", "full": "_robust", "hard": "_robust_hard"}[args.perturbed]
     )
     return Path("runs") / f"{policy_stem(args.env, args.algo, args.residual)}{suffix}"
 

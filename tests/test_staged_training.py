@@ -199,6 +199,7 @@ def test_the_command_line_names_the_staged_and_integral_runs():
         "quadrotor", "hard"
     )
     assert args.init_from == Path("x.zip")
+    assert train.default_out(args) == Path("runs/quadrotor_ppo_robust_hard")
     assert train.default_out(train.parse_args(["--env", QUAD])) == Path("runs/quadrotor_ppo")
     with pytest.raises(SystemExit):
         train.parse_args(["--env", QUAD, "--baseline", "integral"])
