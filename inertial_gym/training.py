@@ -47,19 +47,27 @@ from inertial_gym.policies import (
 
 HYPERPARAMS_DIR = Path(__file__).with_name("hyperparams")
 ALGORITHMS = ("PPO", "SAC", "TD3")
-ZOO_KEYS = ("n_envs", "n_timesteps", "policy", "normalize", "env_kwargs")
-"""The keys of an RL Zoo entry that are not keywords of the SB3 class."""
+ZOO_KEYS = ("n_envs", "n_timesteps", "policy", "normalize", "env_kwargs", "noise_type", "noise_std")
+"""The keys of an RL Zoo entry that are not keywords of the SB3 class (`noise_type`, `noise_std`:
+the off-policy algorithms' exploration noise on the action, `action_noise`)."""
+NOISE_TYPES = ("normal", "ornstein-uhlenbeck")
+"""The RL Zoo's `noise_type`s: Gaussian or Ornstein-Uhlenbeck noise of σ `noise_std` per
+actuator, added to a deterministic actor's action (TD3's exploration)."""
 PROJECT_KEYS = (
     "residual_scale",
     "residual_deadband",
     "residual_penalty",
     "residual_baseline",
     "critic_warmup",
+    "normalize_until",
 )
 """This project's keys, neither the RL Zoo's nor the SB3 class's: `ResidualAction`'s scale,
 deadband, penalty on the correction and baseline settings (`make_baseline`'s keywords, e.g.
-``{integral: true}``: the correction is then learnt on the baseline with integral action), and
-PPO's critic warm-up (`critic_warmup_callback`)."""
+``{integral: true}``: the correction is then learnt on the baseline with integral action),
+PPO's critic warm-up (`critic_warmup_callback`), and the fraction of the run after which the
+VecNormalize statistics stay fixed (`normalize_until`, `freeze_normalization_callback`). The
+RL Zoo passes an env entry's keys to the SB3 class: a plain run's project keys live in the
+file's `plain_overrides`, a residual run's in its residual entries."""
 VEC_ENVS = ("subprocess", "dummy", "batched")
 CURVE_FILE = "curve.json"
 """A run's learning curve: one row per evaluation (`train`)."""
@@ -77,7 +85,10 @@ def parse_override(text: str) -> tuple[str, Any]:
     key, sep, value = text.partition("=")
     if not sep or not re.fullmatch(r"\w+", key):
         raise ValueError(f"an override is KEY=VALUE, got {text!r}")
-    return key, yaml.safe_load(value)
+    parsed = yaml.safe_load(value)
+    if isinstance(parsed, str) and re.fullmatch(r"[-+]?\d+(\.\d*)?[eE][-+]?\d+", parsed):
+        return key, float(parsed)  # YAML 1.1 reads 1e-4 (no dot) as a string
+    return key, parsed
 
 
 def parse_mismatch(texts: list[str]) -> dict[str, Any] | None:
@@ -103,8 +114,8 @@ def hyperparameters(
 ) -> dict[str, Any]:
     """The run's hyperparameters: the RL Zoo entry of `env_id` (or the file's `default`), then
     the file's residual entry for a residual run (`residual_v<N>` for an env of version N where
-    the file has one, else `residual`) and the env's own in `residual_overrides`, then
-    `overrides`; each layer replaces whole
+    the file has one, else `residual`) and the env's own in `residual_overrides` (a plain run:
+    the env's own in `plain_overrides`), then `overrides`; each layer replaces whole
     keys, as the RL Zoo's --hyperparams does, but for `env_kwargs`, merged key by key.
 
     Returns the entry's keys: the RL Zoo's own (`ZOO_KEYS`, `n_timesteps` as an int),
@@ -124,7 +135,8 @@ def hyperparameters(
     version = env_id.rpartition("-v")[2]
     entry = table.get(f"residual_v{version}", table.get("residual"))
     own = (table.get("residual_overrides") or {}).get(env_id)
-    layers = [dict(entry or {}), dict(own or {})] if residual else []
+    plain = (table.get("plain_overrides") or {}).get(env_id)
+    layers = [dict(entry or {}), dict(own or {})] if residual else [dict(plain or {})]
     for layer in [*layers, dict(overrides or {})]:
         env_kwargs = {**config.get("env_kwargs", {}), **layer.pop("env_kwargs", {})}
         config.update(layer, env_kwargs=env_kwargs)
@@ -136,6 +148,9 @@ def hyperparameters(
         raise ValueError(f"residual_baseline takes make_baseline's settings, got {settings!r}")
     if (settings or penalty) and not residual:
         raise ValueError("residual_baseline and residual_penalty are a residual run's (--residual)")
+    until = config.pop("normalize_until", None)
+    if until is not None and not 0.0 < float(until) <= 1.0:
+        raise ValueError(f"normalize_until is a fraction of the run in (0, 1], got {until}")
     warmup = int(float(config.pop("critic_warmup", 0)))
     if warmup and algo != "PPO":
         raise ValueError(f"critic_warmup is PPO's (actor and critic apart), not {algo}'s")
@@ -148,6 +163,12 @@ def hyperparameters(
             f"unknown hyperparameters {sorted(unknown)}: neither the RL Zoo's {list(ZOO_KEYS)} "
             f"nor keywords of stable_baselines3.{algo}"
         )
+    if "noise_type" in config and config["noise_type"] not in NOISE_TYPES:
+        raise ValueError(f"noise_type is one of {NOISE_TYPES}, got {config['noise_type']!r}")
+    if "noise_std" in config and "noise_type" not in config:
+        raise ValueError("noise_std needs a noise_type (normal or ornstein-uhlenbeck)")
+    if "noise_type" in config and algo == "PPO":
+        raise ValueError("noise_type is an off-policy algorithm's (SAC, TD3), not PPO's")
     config["n_timesteps"] = int(config.get("n_timesteps", 0))
     for key in ("n_envs", "n_timesteps"):
         if int(config.get(key, 1)) < 1:
@@ -159,7 +180,27 @@ def hyperparameters(
     config["residual_baseline"] = dict(settings) if residual else None
     config["residual_penalty"] = penalty if residual else None
     config["critic_warmup"] = warmup
+    config["normalize_until"] = None if until is None else float(until)
     return config
+
+
+def freeze_normalization_callback(vec_normalize: Any, steps: int):
+    """An SB3 callback: once the run has `steps` env steps, the VecNormalize statistics of
+    observations and returns stop updating (`training = False`) and stay as they are for the
+    rest of the run, its checkpoints and its saved models. A running mean and variance over all
+    of training keep moving as the policy changes the states it visits (the quadrotor's
+    position errors narrow as it learns to reach the target, its body rates widen); with a
+    learning rate decaying to 0 the network stops following them, and a policy that was at
+    100 % declines (results/README.md, "Late decline")."""
+    from stable_baselines3.common.callbacks import BaseCallback
+
+    class FreezeNormalization(BaseCallback):
+        def _on_step(self) -> bool:
+            if vec_normalize.training and self.model.num_timesteps >= steps:
+                vec_normalize.training = False
+            return True
+
+    return FreezeNormalization()
 
 
 def critic_warmup_callback(steps: int):
@@ -200,6 +241,24 @@ def critic_warmup_callback(steps: int):
 def algo_kwargs(config: dict[str, Any]) -> dict[str, Any]:
     """The SB3 class's keywords of a configuration (all but the RL Zoo's own keys)."""
     return {k: v for k, v in config.items() if k not in (*ZOO_KEYS, *PROJECT_KEYS)}
+
+
+def action_noise(config: dict[str, Any], n_actions: int, n_envs: int) -> Any:
+    """SB3's `action_noise` of the RL Zoo's `noise_type` and `noise_std` (None without them):
+    independent noise per parallel env (`VectorizedActionNoise`), as the RL Zoo builds it."""
+    kind = config.get("noise_type")
+    if kind is None:
+        return None
+    from stable_baselines3.common.noise import (
+        NormalActionNoise,
+        OrnsteinUhlenbeckActionNoise,
+        VectorizedActionNoise,
+    )
+
+    noise_class = NormalActionNoise if kind == "normal" else OrnsteinUhlenbeckActionNoise
+    sigma = float(config.get("noise_std", 0.1)) * np.ones(n_actions)
+    noise = noise_class(mean=np.zeros(n_actions), sigma=sigma)
+    return VectorizedActionNoise(noise, n_envs) if n_envs > 1 else noise
 
 
 class LinearSchedule:
@@ -384,6 +443,7 @@ def train(
         "batched" if batched else "dummy",
     )
     kwargs = algo_kwargs(config)
+    noise = action_noise(config, int(np.prod(venv.action_space.shape)), venv.num_envs)
     if config.get("normalize", True):
         if checkpoint is not None:
             stats = run_dir / "checkpoints" / f"rl_model_vecnormalize_{checkpoint[1]}_steps.pkl"
@@ -406,6 +466,7 @@ def train(
         "residual_penalty": config["residual_penalty"],
         "critic_warmup": config["critic_warmup"],
         "normalize": vec_normalize is not None,
+        "normalize_until": config["normalize_until"],
         "mismatch": config["env_kwargs"].get("mismatch"),
         "env_kwargs": config["env_kwargs"],
         "n_timesteps": config["n_timesteps"],
@@ -414,6 +475,7 @@ def train(
         "seed": seed,
         "init_from": str(init_from) if init_from is not None else None,
         "algo_kwargs": kwargs,
+        "action_noise": {k: config[k] for k in ("noise_type", "noise_std") if k in config} or None,
         "command": command or " ".join(["python", "scripts/train.py", *sys.argv[1:]]),
         "versions": {
             "stable_baselines3": stable_baselines3.__version__,
@@ -461,6 +523,8 @@ def train(
     algo_class = getattr(stable_baselines3, algo)
     if checkpoint is not None:
         model = algo_class.load(checkpoint[0], env=venv, device="cpu")
+        if noise is not None:  # SB3 does not save the noise process with the model
+            model.action_noise = noise
         print(f"resuming {run_dir} from {checkpoint[0].name} ({checkpoint[1]} steps)")
     else:
         model = algo_class(
@@ -471,11 +535,15 @@ def train(
             verbose=0,
             tensorboard_log=str(run_dir / "tensorboard") if tensorboard else None,
             **with_schedules(kwargs),
+            **({} if noise is None else {"action_noise": noise}),
         )
         if source is not None:  # the weights only: optimiser and schedules are this run's
             model.policy.load_state_dict(source.policy.state_dict())
             print(f"starting {run_dir} from the weights of {init_from}")
     warmup = [critic_warmup_callback(config["critic_warmup"])] if config["critic_warmup"] else []
+    if config["normalize_until"] is not None and vec_normalize is not None:
+        freeze_at = int(config["normalize_until"] * config["n_timesteps"])
+        warmup.append(freeze_normalization_callback(vec_normalize, freeze_at))
     callbacks = CallbackList(
         [
             *warmup,

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import importlib.util
 import json
+import pickle
 import subprocess
 import sys
 from pathlib import Path
@@ -125,8 +126,13 @@ def test_config_layers_and_overrides():
     assert torpedo["residual_deadband"] == 0.25  # the env's own layer over residual_v2's 0.1
     box = training.hyperparameters("inertial_gym/Parallelepiped-v2", residual=True)
     assert box["residual_deadband"] == 0.1 and box["policy_kwargs"]["log_std_init"] == -3.0
+    quad = training.hyperparameters("inertial_gym/Quadrotor-v2")  # plain_overrides' layer
+    assert quad["normalize_until"] == 0.5 and "normalize_until" not in training.algo_kwargs(quad)
+    assert v2["normalize_until"] is None  # plain_overrides are a plain run's
     plain = training.hyperparameters("inertial_gym/Torpedo-v0")
     assert plain["residual_scale"] is None and plain["n_timesteps"] == 600_000
+    assert training.parse_override("learning_rate=1e-4") == ("learning_rate", 1e-4)
+    assert training.parse_override("learning_rate=lin_3e-4") == ("learning_rate", "lin_3e-4")
     assert training.parse_override("policy_kwargs={net_arch: [32, 32]}") == (
         "policy_kwargs",
         {"net_arch": [32, 32]},
@@ -252,13 +258,38 @@ def test_short_training_on_the_batched_env_residual(tmp_path):
     np.testing.assert_allclose(action, expected, atol=1e-6)
 
 
+def test_normalize_until_freezes_the_statistics_from_that_fraction_of_the_run(tmp_path):
+    """normalize_until 0.5: the VecNormalize statistics saved with the final model are those of
+    the run's first half (each of the 16 worlds' steps counts once; the reset adds 16), a best
+    model saved before the freeze has fewer, and the fraction must lie in (0, 1]."""
+    out = tmp_path / "frozen"
+    training.train(
+        QUAD,
+        overrides={"n_timesteps": 4096, "n_envs": 16, "n_steps": 64, "normalize_until": 0.5},
+        vec_env="batched",
+        out=out,
+        progress=False,
+        eval_freq=1024,
+        eval_episodes=2,
+    )
+    meta = yaml.safe_load((out / "model.yml").read_text())
+    assert meta["normalize_until"] == 0.5 and meta["trained_timesteps"] == 4096
+    with open(out / "model.vecnormalize.pkl", "rb") as file:
+        final = pickle.load(file)
+    assert final.obs_rms.count == pytest.approx(16 + 2048, abs=1e-3)  # frozen at 2,048 steps
+    assert final.ret_rms.count == pytest.approx(2048, abs=1e-3)
+    for bad in (0.0, 1.5):
+        with pytest.raises(ValueError, match="normalize_until"):
+            training.hyperparameters(QUAD, overrides={"normalize_until": bad})
+
+
 @pytest.mark.parametrize("algo", ["SAC", "TD3"])
 def test_short_training_off_policy(tmp_path, algo):
     out = tmp_path / algo
     training.train(
         QUAD,
         algo,
-        overrides={"n_timesteps": 300, "learning_starts": 100},
+        overrides={"n_timesteps": 300, "learning_starts": 100, "noise_type": "normal"},
         vec_env="dummy",
         out=out,
         progress=False,
@@ -267,6 +298,30 @@ def test_short_training_off_policy(tmp_path, algo):
     policy = policies.load_policy(gym.make(QUAD), str(out / "model.zip"))
     assert type(policy.model).__name__ == algo
     assert yaml.safe_load((out / "model.yml").read_text())["algo"] == algo
+
+
+def test_rl_zoo_action_noise_keys():
+    """noise_type / noise_std (the RL Zoo's keys) give each parallel env its own noise of that
+    σ; PPO, an unknown type and a σ without a type are refused."""
+    config = training.hyperparameters(
+        "inertial_gym/Quadrotor-v2", "TD3", overrides={"noise_type": "normal", "noise_std": 0.2}
+    )
+    assert "noise_type" not in training.algo_kwargs(config)
+    noise = training.action_noise(config, n_actions=4, n_envs=8)
+    draws = np.array([noise() for _ in range(2000)])  # (draws, envs, actuators)
+    assert draws.shape == (2000, 8, 4)
+    # σ within 5 % (the standard error of a σ estimated from 16,000 draws is 0.6 %)
+    assert abs(draws.std() - 0.2) < 0.01 and abs(draws.mean()) < 0.01
+    assert np.abs(np.corrcoef(draws[:, 0, 0], draws[:, 1, 0])[0, 1]) < 0.1  # envs apart
+    assert training.action_noise(training.hyperparameters(QUAD, "TD3"), 4, 8) is None
+    for overrides, match in (
+        ({"noise_type": "pink"}, "noise_type"),
+        ({"noise_std": 0.1}, "noise_type"),
+    ):
+        with pytest.raises(ValueError, match=match):
+            training.hyperparameters(QUAD, "TD3", overrides=overrides)
+    with pytest.raises(ValueError, match="PPO"):
+        training.hyperparameters(QUAD, "PPO", overrides={"noise_type": "normal"})
 
 
 def test_rl_zoo_trains_with_the_hyperparameter_file(tmp_path):
