@@ -72,22 +72,7 @@ def evaluate(
         if known and name in known:
             summaries[name] = dict(known[name])
             continue
-        records = run_episodes_batched(env_id, load_policy(env, spec), list(seeds))
-        ends: dict[str, int] = {}
-        for record in records:
-            ends[record["end"]] = ends.get(record["end"], 0) + 1
-        final_p = [r["final_position_error_m"] for r in records]
-        final_a = [r["final_attitude_error_rad"] for r in records]
-        summaries[name] = {
-            "episodes": len(records),
-            "success": float(np.mean([r["success"] for r in records])),
-            "return_mean": float(np.mean([r["return"] for r in records])),
-            "final_position_median_m": float(np.median(final_p)),
-            "final_attitude_median_rad": float(np.median(final_a)),
-            "mean_position_error_m": float(np.mean([r["mean_position_error_m"] for r in records])),
-            "failed": int(sum(r["failed"] for r in records)),
-            "ends": ends,
-        }
+        summaries[name] = evaluate_policy(env_id, load_policy(env, spec), seeds)
     env.close()
     base, rand = (summaries[r]["return_mean"] for r in REFERENCES)
     for summary in summaries.values():
@@ -342,3 +327,75 @@ def _residual_line(records: Sequence[dict[str, Any]], plants: Sequence[str]) -> 
         f"{sum(ok for *_, ok in cases)} of the {len(cases)} (env, plant) cases of the "
         f"{', '.join(plants)} plants" + (f"; not in: {', '.join(worse)}." if worse else ".")
     )
+
+
+def run_checkpoints(run_dir: Path) -> list[tuple[int, Path, Path]]:
+    """Each checkpoint of a `training.train` run: (env steps, its SB3 zip, its VecNormalize
+    statistics), oldest first; checkpoints without statistics are left out."""
+    found = []
+    for path in (Path(run_dir) / "checkpoints").glob("rl_model_*_steps.zip"):
+        steps = int(path.stem.split("_")[2])
+        statistics = path.parent / f"rl_model_vecnormalize_{steps}_steps.pkl"
+        if statistics.is_file():
+            found.append((steps, path, statistics))
+    return sorted(found)
+
+
+def with_statistics(env: gym.Env, model: Path, statistics: Path) -> Any:
+    """The trained policy `model` (an SB3 zip) acting with the VecNormalize `statistics` of
+    another file: e.g. a late checkpoint's network with an earlier checkpoint's statistics."""
+    import pickle
+
+    policy = load_policy(env, str(model))
+    with open(statistics, "rb") as file:
+        policy.normalizer = pickle.load(file)
+    return policy
+
+
+def statistics_drift(statistics: Path, reference: Path) -> dict[str, float]:
+    """How far the VecNormalize statistics in `statistics` are from those in `reference`:
+    the shift of each observation's mean in units of the reference's standard deviation
+    (median and largest over the observation), the ratio of the standard deviations
+    (smallest, median, largest) and of the return's standard deviation (the reward scale)."""
+    import pickle
+
+    with open(statistics, "rb") as file:
+        late = pickle.load(file)
+    with open(reference, "rb") as file:
+        early = pickle.load(file)
+    eps = late.epsilon
+    early_std = np.sqrt(early.obs_rms.var + eps)
+    shift = np.abs(late.obs_rms.mean - early.obs_rms.mean) / early_std
+    ratio = np.sqrt(late.obs_rms.var + eps) / early_std
+    return {
+        "mean_shift_median": float(np.median(shift)),
+        "mean_shift_max": float(np.max(shift)),
+        "std_ratio_min": float(np.min(ratio)),
+        "std_ratio_median": float(np.median(ratio)),
+        "std_ratio_max": float(np.max(ratio)),
+        "return_std_ratio": float(np.sqrt(late.ret_rms.var / early.ret_rms.var)),
+    }
+
+
+def evaluate_policy(
+    env_id: str, policy: Any, seeds: Sequence[int] = EVALUATION_SEEDS
+) -> dict[str, Any]:
+    """One policy on the nominal plant, one batched episode per seed: success rate, return,
+    final and mean errors, how many episodes failed (crash, arena, divergence) and how each
+    ended."""
+    records = run_episodes_batched(env_id, policy, list(seeds))
+    ends: dict[str, int] = {}
+    for record in records:
+        ends[record["end"]] = ends.get(record["end"], 0) + 1
+    final_p = [r["final_position_error_m"] for r in records]
+    final_a = [r["final_attitude_error_rad"] for r in records]
+    return {
+        "episodes": len(records),
+        "success": float(np.mean([r["success"] for r in records])),
+        "return_mean": float(np.mean([r["return"] for r in records])),
+        "final_position_median_m": float(np.median(final_p)),
+        "final_attitude_median_rad": float(np.median(final_a)),
+        "mean_position_error_m": float(np.mean([r["mean_position_error_m"] for r in records])),
+        "failed": int(sum(r["failed"] for r in records)),
+        "ends": ends,
+    }

@@ -5,11 +5,13 @@ from __future__ import annotations
 
 import json
 import os
+import pickle
 import re
 import subprocess
 import sys
 from pathlib import Path
 
+import gymnasium as gym
 import numpy as np
 import pytest
 
@@ -206,3 +208,97 @@ def test_residual_against_baseline_compares_final_errors_and_failures():
         (box, "light", True),
     ]
     assert (box, "heavy", True) in learning.residual_against_baseline(records, ["heavy"], 1.0)
+
+
+def test_statistics_drift_is_measured_in_the_references_units(tmp_path):
+    """Means shifted by one reference σ in one observation, twice the σ in another, the return's
+    σ halved: the figures say so, and a file against itself drifts by nothing."""
+    from stable_baselines3.common.running_mean_std import RunningMeanStd
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    def saved(name, mean, var, ret_var):
+        stats = VecNormalize.__new__(VecNormalize)  # the pickled fields, without an env
+        stats.obs_rms, stats.ret_rms = RunningMeanStd(shape=(3,)), RunningMeanStd(shape=())
+        stats.obs_rms.mean, stats.obs_rms.var = np.array(mean), np.array(var)
+        stats.ret_rms.var, stats.epsilon = np.array(ret_var), 1e-8
+        stats.venv, stats.class_attributes, stats.returns = None, {}, np.zeros(1)
+        stats.observation_space = gym.spaces.Box(-np.inf, np.inf, (3,))
+        path = tmp_path / name
+        with open(path, "wb") as file:
+            pickle.dump(stats, file)
+        return path
+
+    reference = saved("a.pkl", [0.0, 0.0, 1.0], [4.0, 1.0, 1.0], 16.0)
+    late = saved("b.pkl", [2.0, 0.0, 1.0], [4.0, 4.0, 1.0], 4.0)
+    drift = learning.statistics_drift(late, reference)
+    assert drift["mean_shift_max"] == pytest.approx(1.0) and drift["mean_shift_median"] == 0.0
+    assert drift["std_ratio_max"] == pytest.approx(2.0) and drift["std_ratio_min"] == 1.0
+    assert drift["return_std_ratio"] == pytest.approx(0.5)
+    same = learning.statistics_drift(reference, reference)
+    assert same["mean_shift_max"] == 0.0 and same["std_ratio_max"] == pytest.approx(1.0)
+
+
+@pytest.fixture(scope="module")
+def short_run(tmp_path_factory):
+    """A 8,192-step PPO run on the box with a checkpoint every 4,096 steps."""
+    from inertial_gym import training
+
+    out = tmp_path_factory.mktemp("run") / "box"
+    training.train(
+        BOX,
+        overrides={"n_timesteps": 8192},
+        vec_env="batched",
+        out=out,
+        progress=False,
+        eval_freq=4096,
+        eval_episodes=2,
+        checkpoint_freq=4096,
+    )
+    return out
+
+
+def _script(name, *args):
+    env = {**os.environ, "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl")}
+    command = [sys.executable, str(ROOT / "scripts" / name), *map(str, args)]
+    done = subprocess.run(command, capture_output=True, text=True, env=env, timeout=600)
+    assert done.returncode == 0, done.stderr[-3000:]
+    return done.stdout
+
+
+def test_checkpoint_drift_evaluates_each_checkpoint_three_ways(short_run, tmp_path):
+    """Each checkpoint with its own statistics, with the reference's, and the reference's
+    network with its statistics; the reference checkpoint against itself is all three at once
+    (the same episodes: the same summaries) with no drift."""
+    assert [steps for steps, _, _ in learning.run_checkpoints(short_run)] == [4096, 8192]
+    _script(
+        "checkpoint_drift.py", short_run, "--reference", 4096, "--episodes", 2, "--out", tmp_path
+    )
+    result = json.loads((tmp_path / "box.json").read_text())
+    assert result["env"] == BOX and result["reference"]["steps"] == 4096
+    first, second = result["rows"]
+    assert first["own"] == first["reference_statistics"] == first["reference_network"]
+    assert first["parameter_distance"] == 0.0 and first["statistics_drift"]["mean_shift_max"] == 0
+    assert second["parameter_distance"] > 0.0 and second["statistics_drift"]["mean_shift_max"] > 0
+    assert second["own"]["episodes"] == 2
+    assert (tmp_path / "box.png").stat().st_size > 10_000
+
+
+def test_sweep_table_evaluates_each_run_once(short_run, tmp_path):
+    """A run's settings, speed, curve and its best model on the 50 fresh episodes; written
+    again with the best model unchanged, its evaluation is kept, not recomputed."""
+    out = tmp_path / "sweep.json"
+    printed = _script("sweep_table.py", short_run, "--out", out, "--about", "a test")
+    result = json.loads(out.read_text())
+    (run,) = result["runs"]
+    assert run["algo"] == "PPO" and run["steps"] == 8192 and run["steps_per_s"] > 0
+    assert [row[0] for row in run["curve"]] == [4096, 8192]
+    assert run["evaluation"]["episodes"] == 50 and set(result["references"]) == {
+        "baseline",
+        "random",
+    }
+    assert "| box " in re.sub(" +", " ", printed) and "| baseline " in re.sub(" +", " ", printed)
+    run["evaluation"]["return_mean"] = 12345.0  # a marker: kept if not recomputed
+    out.write_text(json.dumps(result))
+    _script("sweep_table.py", short_run, "--out", out)
+    again = json.loads(out.read_text())
+    assert again["runs"][0]["evaluation"]["return_mean"] == 12345.0 and again["about"] == "a test"

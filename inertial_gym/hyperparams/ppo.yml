@@ -100,6 +100,17 @@ inertial_gym/Torpedo-v2:
                             # seeds' score at 0.85; 5M: 100 % on all 3 seeds, score 0.97
                             # (results/README.md); about 12 min with both cores
 
+# This project's keys for a plain run (train.py and learning_curves.py read them; the RL Zoo
+# reads only the env entries above, whose keys all go to the SB3 class). normalize_until: the
+# fraction of the run after which the VecNormalize statistics stay fixed. Two of the
+# quadrotor's seeds declined from 100 % to 80 % (evaluations during training) between 2M and
+# 3M steps: the best model's network kept its level under the statistics of later
+# checkpoints but not the other way round; the statistics drift while the learning rate
+# decays to 0 (results/README.md, "Late decline", results/learning/drift/).
+plain_overrides:
+  inertial_gym/Quadrotor-v2:
+    normalize_until: 0.5
+
 # With --residual the policy learns a correction of at most `residual_scale` per actuator on top
 # of the baseline; a small initial exploration noise keeps the first rollouts near the baseline.
 # `residual_v<N>`, where there is one, replaces `residual` for the envs of version N.
