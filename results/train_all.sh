@@ -65,10 +65,12 @@ robust() {  # NAME ARGS: a run into runs/NAME (unless done) and its best model t
   echo "$(date +%T) done $name"
 }
 (
-  robust quadrotor_ppo_robust --env inertial_gym/Quadrotor-v2 --perturbed
+  # (normalize_until=null: these two were trained before ppo.yml's plain_overrides froze the
+  # quadrotor's statistics at half the run; with it they would not be the committed runs)
+  robust quadrotor_ppo_robust --env inertial_gym/Quadrotor-v2 --perturbed --set normalize_until=null
   robust quadrotor_ppo_robust_hard --env inertial_gym/Quadrotor-v2 --perturbed hard \
     --init-from results/policies/quadrotor_ppo_robust.zip --timesteps 2000000 \
-    --set learning_rate=lin_1e-4
+    --set learning_rate=lin_1e-4 normalize_until=null
   robust hexarotor_ppo_robust --env inertial_gym/Hexarotor-v2 --perturbed
   robust quadrotor_ppo_residual_robust --env inertial_gym/Quadrotor-v2 --residual --perturbed
   robust parallelepiped_ppo_robust --env inertial_gym/Parallelepiped-v2 --perturbed \

@@ -126,7 +126,7 @@ def test_a_run_started_from_a_policy_starts_from_its_weights_and_statistics(tmp_
     from the policy's; a policy of another algorithm or of other spaces is refused."""
     source = tmp_path / "source"
     options = {"vec_env": "batched", "progress": False, "eval_freq": 100_000, "eval_episodes": 2}
-    small = {"n_timesteps": 1024, "n_envs": 8, "n_steps": 128}
+    small = {"n_timesteps": 1024, "n_envs": 8, "n_steps": 128, "normalize_until": None}
     training.train(QUAD, overrides=small, out=source, **options)
     staged = tmp_path / "staged"
     training.train(

@@ -463,7 +463,8 @@ def test_ppo_learns_the_quadrotor_in_a_short_batched_run(tmp_path):
 
     env_id = DEFAULT_ENV_ID
     overrides = {"n_timesteps": LEARN_STEPS, "n_envs": 64, "n_steps": 64, "batch_size": 1024}
-    overrides.update(learning_rate=3e-4, env_kwargs={"mismatch": None})
+    # the statistics update throughout, as measured (normalize_until is for full runs)
+    overrides.update(learning_rate=3e-4, env_kwargs={"mismatch": None}, normalize_until=None)
     run = training.train(
         env_id,
         overrides=overrides,

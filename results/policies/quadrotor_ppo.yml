@@ -1,18 +1,26 @@
 env: inertial_gym/Quadrotor-v2
 algo: PPO
 residual_scale: null
+residual_deadband: null
+residual_baseline: null
+residual_penalty: null
+critic_warmup: 0
 normalize: true
-mismatch:
+normalize_until: 0.5
+mismatch: &id001
   mass:
   - 0.8
   - 1.2
   inertia:
   - 0.8
   - 1.2
+env_kwargs:
+  mismatch: *id001
 n_timesteps: 3000000
 n_envs: 64
 vec_env: batched
 seed: 1
+init_from: null
 algo_kwargs:
   n_steps: 64
   batch_size: 1024
@@ -27,11 +35,12 @@ algo_kwargs:
     - 64
     - 64
     log_std_init: -0.5
+action_noise: null
 command: python scripts/learning_curves.py --env inertial_gym/Quadrotor-v2 --seeds
   1
 versions:
   stable_baselines3: 2.9.2
   torch: 2.13.0
-trained_timesteps: 2999808
+trained_timesteps: 2249856
 run_timesteps: 3002368
-run_wall_clock_s: 517.0
+run_wall_clock_s: 749.9
