@@ -4,6 +4,9 @@
 #   python -m rl_zoo3.train --algo td3 --env inertial_gym/Torpedo-v0 \
 #       --gym-packages inertial_gym.envs --conf-file inertial_gym/hyperparams/td3.yml
 #   python scripts/train.py --env inertial_gym/Torpedo-v0 --algo TD3
+#
+# noise_type / noise_std: the RL Zoo's exploration noise on TD3's deterministic action
+# (normal or ornstein-uhlenbeck, σ per actuator in action units, drawn apart for each world).
 
 default: &default
   n_envs: 2
@@ -55,23 +58,36 @@ inertial_gym/Torpedo-v1:
   <<: *default
   n_timesteps: !!float 6e5
 
-# v2: the reward of REWARD_WEIGHTS[2] (see the envs' Version History)
+# v2: the reward of REWARD_WEIGHTS[2] (see the envs' Version History), on the native batched
+# env (train.py's default): 64 worlds, 8 gradient steps per env step of the 64 worlds, buffer
+# 1e6, learning rate 1e-3, Gaussian exploration noise of σ 0.1 per world and actuator (the RL
+# Zoo's noise_type/noise_std; without them SB3's TD3 explores with none), MLP 64x64, about what
+# 15 minutes of one core of this 2-core machine runs. On the quadrotor
+# (results/sweeps/quadrotor_offpolicy.json, trial T2): 1,030 steps/s, return 2,218 (score
+# 0.49) on the 50 fresh episodes after 0.7M steps in 11 minutes, the best off-policy result in
+# the budget (SAC's best 1,896 in 15 minutes; 4 gradient steps, T1: 2,091 at 1.0M), no success:
+# PPO passes 90 % in 3 minutes and stays the chosen algorithm.
+default_v2: &default_v2
+  <<: *default
+  n_envs: 64
+  n_timesteps: !!float 9e5
+  buffer_size: 1000000
+  gradient_steps: 8
+  noise_type: normal
+  noise_std: 0.1
 inertial_gym/Quadrotor-v2:
-  <<: *default
+  <<: *default_v2
 inertial_gym/Hexarotor-v2:
-  <<: *default
-  n_timesteps: !!float 8e5
+  <<: *default_v2
 inertial_gym/Helicopter-v2:
-  <<: *default
-  n_timesteps: !!float 8e5
+  <<: *default_v2
 inertial_gym/Parallelepiped-v2:
-  <<: *default
+  <<: *default_v2
 inertial_gym/RollingDisk-v2:
-  <<: *default
-  n_timesteps: !!float 4e5
+  <<: *default_v2
+  n_timesteps: !!float 4e5  # its env steps cost 20 MuJoCo steps each
 inertial_gym/Torpedo-v2:
-  <<: *default
-  n_timesteps: !!float 6e5
+  <<: *default_v2
 
 residual:
   residual_scale: 0.2
