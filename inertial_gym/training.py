@@ -245,7 +245,8 @@ def algo_kwargs(config: dict[str, Any]) -> dict[str, Any]:
 
 def action_noise(config: dict[str, Any], n_actions: int, n_envs: int) -> Any:
     """SB3's `action_noise` of the RL Zoo's `noise_type` and `noise_std` (None without them):
-    independent noise per parallel env (`VectorizedActionNoise`), as the RL Zoo builds it."""
+    independent noise per parallel env (`VectorizedActionNoise`: one process of shape
+    (n_actions,) would add the same draw to every world of a step)."""
     kind = config.get("noise_type")
     if kind is None:
         return None
