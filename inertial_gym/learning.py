@@ -341,39 +341,31 @@ def run_checkpoints(run_dir: Path) -> list[tuple[int, Path, Path]]:
     return sorted(found)
 
 
-def with_statistics(env: gym.Env, model: Path, statistics: Path) -> Any:
-    """The trained policy `model` (an SB3 zip) acting with the VecNormalize `statistics` of
-    another file: e.g. a late checkpoint's network with an earlier checkpoint's statistics."""
-    import pickle
-
+def with_statistics(env: gym.Env, model: Path, statistics: Any) -> Any:
+    """The trained policy `model` (an SB3 zip) acting with other VecNormalize `statistics`
+    (`load_statistics` of another file): e.g. a late checkpoint's network with an earlier
+    checkpoint's statistics."""
     policy = load_policy(env, str(model))
-    with open(statistics, "rb") as file:
-        policy.normalizer = pickle.load(file)
+    policy.normalizer = statistics
     return policy
 
 
-def statistics_drift(statistics: Path, reference: Path) -> dict[str, float]:
-    """How far the VecNormalize statistics in `statistics` are from those in `reference`:
+def statistics_drift(statistics: Any, reference: Any) -> dict[str, float]:
+    """How far the VecNormalize `statistics` are from the `reference` ones (`load_statistics`):
     the shift of each observation's mean in units of the reference's standard deviation
     (median and largest over the observation), the ratio of the standard deviations
     (smallest, median, largest) and of the return's standard deviation (the reward scale)."""
-    import pickle
-
-    with open(statistics, "rb") as file:
-        late = pickle.load(file)
-    with open(reference, "rb") as file:
-        early = pickle.load(file)
-    eps = late.epsilon
-    early_std = np.sqrt(early.obs_rms.var + eps)
-    shift = np.abs(late.obs_rms.mean - early.obs_rms.mean) / early_std
-    ratio = np.sqrt(late.obs_rms.var + eps) / early_std
+    eps = statistics.epsilon
+    reference_std = np.sqrt(reference.obs_rms.var + eps)
+    shift = np.abs(statistics.obs_rms.mean - reference.obs_rms.mean) / reference_std
+    ratio = np.sqrt(statistics.obs_rms.var + eps) / reference_std
     return {
         "mean_shift_median": float(np.median(shift)),
         "mean_shift_max": float(np.max(shift)),
         "std_ratio_min": float(np.min(ratio)),
         "std_ratio_median": float(np.median(ratio)),
         "std_ratio_max": float(np.max(ratio)),
-        "return_std_ratio": float(np.sqrt(late.ret_rms.var / early.ret_rms.var)),
+        "return_std_ratio": float(np.sqrt(statistics.ret_rms.var / reference.ret_rms.var)),
     }
 
 

@@ -124,6 +124,13 @@ def find_vecnormalize(policy: Path) -> Path | None:
     return found[0] if found else None
 
 
+def load_statistics(path: Path) -> Any:
+    """The VecNormalize statistics saved at `path` (SB3's VecNormalize, pickled without its
+    envs: its `normalize_obs` works, stepping does not)."""
+    with open(path, "rb") as file:
+        return pickle.load(file)
+
+
 def policy_metadata_path(policy: Path) -> Path:
     """Where train.py writes how the SB3 zip `policy` was trained: NAME.yml."""
     return Path(policy).with_suffix(".yml")
@@ -239,14 +246,10 @@ def load_policy(env: gym.Env, spec: str) -> Policy:
         if trained_on and with_version(trained_on, 0) != with_version(env.spec.id, 0):
             # another version of the same env has the same spaces: its policy runs there
             raise ValueError(f"{path} was trained on {trained_on}, not on {env.spec.id}")
-    normalizer = None
     statistics = find_vecnormalize(path)
-    if statistics is not None:
-        with open(statistics, "rb") as file:
-            normalizer = pickle.load(file)  # SB3's VecNormalize, pickled without its envs
     return TrainedPolicy(
         model,
-        normalizer=normalizer,
+        normalizer=None if statistics is None else load_statistics(statistics),
         baseline=(
             make_baseline(env, **(metadata.get("residual_baseline") or {}))
             if metadata.get("residual_scale") is not None

@@ -34,7 +34,7 @@ import yaml
 from tqdm import tqdm
 
 from inertial_gym import learning
-from inertial_gym.policies import policy_metadata_path, vecnormalize_path
+from inertial_gym.policies import load_statistics, policy_metadata_path, vecnormalize_path
 from inertial_gym.rendering import pyplot
 
 
@@ -67,9 +67,13 @@ def diagnose(run_dir: Path, reference_steps: int | None, episodes: int) -> dict:
         reference = matches[0]
     seeds = learning.EVALUATION_SEEDS[:episodes]
     env = gym.make(env_id)
-    reference_parameters = parameters(learning.with_statistics(env, reference[1], reference[2]))
+    reference_statistics = load_statistics(reference[2])
+    reference_parameters = parameters(
+        learning.with_statistics(env, reference[1], reference_statistics)
+    )
     rows = []
-    for steps, model, statistics in tqdm(checkpoints, desc=run_dir.name, unit="checkpoint"):
+    for steps, model, statistics_path in tqdm(checkpoints, desc=run_dir.name, unit="checkpoint"):
+        statistics = load_statistics(statistics_path)
         own = learning.with_statistics(env, model, statistics)
         theta = parameters(own)
         rows.append(
@@ -77,12 +81,12 @@ def diagnose(run_dir: Path, reference_steps: int | None, episodes: int) -> dict:
                 "steps": steps,
                 "own": learning.evaluate_policy(env_id, own, seeds),
                 "reference_statistics": learning.evaluate_policy(
-                    env_id, learning.with_statistics(env, model, reference[2]), seeds
+                    env_id, learning.with_statistics(env, model, reference_statistics), seeds
                 ),
                 "reference_network": learning.evaluate_policy(
                     env_id, learning.with_statistics(env, reference[1], statistics), seeds
                 ),
-                "statistics_drift": learning.statistics_drift(statistics, reference[2]),
+                "statistics_drift": learning.statistics_drift(statistics, reference_statistics),
                 "parameter_distance": float(
                     np.linalg.norm(theta - reference_parameters)
                     / np.linalg.norm(reference_parameters)

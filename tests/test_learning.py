@@ -18,6 +18,7 @@ import pytest
 pytest.importorskip("stable_baselines3")
 
 from inertial_gym import learning
+from inertial_gym.policies import load_statistics
 
 ROOT = Path(__file__).resolve().parents[1]
 BOX = "inertial_gym/Parallelepiped-v2"  # the fastest env: its baseline and random episodes
@@ -212,7 +213,8 @@ def test_residual_against_baseline_compares_final_errors_and_failures():
 
 def test_statistics_drift_is_measured_in_the_references_units(tmp_path):
     """Means shifted by one reference σ in one observation, twice the σ in another, the return's
-    σ halved: the figures say so, and a file against itself drifts by nothing."""
+    σ halved (statistics saved and read back with `load_statistics`): the figures say so, and
+    statistics against themselves drift by nothing."""
     from stable_baselines3.common.running_mean_std import RunningMeanStd
     from stable_baselines3.common.vec_env import VecNormalize
 
@@ -226,7 +228,7 @@ def test_statistics_drift_is_measured_in_the_references_units(tmp_path):
         path = tmp_path / name
         with open(path, "wb") as file:
             pickle.dump(stats, file)
-        return path
+        return load_statistics(path)
 
     reference = saved("a.pkl", [0.0, 0.0, 1.0], [4.0, 1.0, 1.0], 16.0)
     late = saved("b.pkl", [2.0, 0.0, 1.0], [4.0, 4.0, 1.0], 4.0)
