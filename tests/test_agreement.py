@@ -10,12 +10,10 @@ between platforms; each tolerance says what it was measured at.
 
 from __future__ import annotations
 
-import importlib.util
-from pathlib import Path
-
 import mujoco
 import numpy as np
 import pytest
+from conftest import load_script
 
 from inertial_gym.models import frames, quadrotor, rigid_body, so3
 from inertial_gym.models import verification as ag
@@ -260,11 +258,7 @@ def test_mechanization_is_exact_for_constant_inputs():
 
 
 def _script():
-    path = Path(__file__).resolve().parents[1] / "scripts" / "agreement.py"
-    spec = importlib.util.spec_from_file_location("agreement_script", path)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    return load_script("agreement")
 
 
 def test_script_runs(capsys):

@@ -1,12 +1,12 @@
 """The rolling disk of ex. 20: derivation, the book's printed formulas, MJCF, MuJoCo vs (20.5)."""
 
-import importlib.util
 from pathlib import Path
 
 import gymnasium as gym
 import mujoco
 import numpy as np
 import pytest
+from conftest import load_script
 
 import inertial_gym.envs  # noqa: F401
 from inertial_gym.controllers import make_baseline
@@ -33,10 +33,7 @@ SCRIPT = Path(__file__).resolve().parents[1] / "scripts" / "derive_rolling_disk.
 
 @pytest.fixture(scope="module")
 def derivation():
-    spec = importlib.util.spec_from_file_location("derive_rolling_disk", SCRIPT)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    return load_script(SCRIPT.stem)
 
 
 def test_generated_equations_are_in_sync(derivation):
