@@ -65,20 +65,23 @@ BOOK_ERROR_AT_200 = 1.2641326581954342
 
 
 def test_option_off_is_the_books_law():
-    """The option off (the default, or named) gives the recorded actions of the book's law,
-    to the last bits (rtol 1e-12: the record comes from one machine; against eb84625's
-    module the actions were equal bit for bit over whole episodes); on a still target the
-    option on feeds forward exact zeros, so its actions equal the book's bit for bit."""
+    """The option off (the default, or named) gives the recorded actions of the book's law
+    (against eb84625's module they were equal bit for bit over whole episodes, on one machine);
+    on a still target the option on feeds forward exact zeros, so its actions equal the book's
+    bit for bit (one process). The record comes from one machine and build: another CPU's or
+    numpy's rounding (1e-16 a step, kept small by the stable loop) may move it, so the record
+    holds to 1e-9 of an action in [-1, 1] and of the 1.26 m error: a million times a step's
+    rounding, and still far finer than any change of a gain or a formula."""
     env = gym.make(QUAD, scenario="book")
     book, named = make_baseline(env), make_baseline(env, feed_forward=False)
     obs, _ = env.reset(seed=0)
     for step in range(200):
         if step in BOOK_ACTIONS:
-            np.testing.assert_allclose(book.act(obs), BOOK_ACTIONS[step], rtol=1e-12, atol=0)
+            np.testing.assert_allclose(book.act(obs), BOOK_ACTIONS[step], rtol=0, atol=1e-9)
         action, _ = book.predict(obs)
         np.testing.assert_array_equal(named.predict(obs)[0], action)
         obs, _, _, _, info = env.step(action)
-    assert info["position_error"] == pytest.approx(BOOK_ERROR_AT_200, rel=1e-12)
+    assert info["position_error"] == pytest.approx(BOOK_ERROR_AT_200, rel=1e-9)
     env = gym.make(QUAD)  # the default scenario: a still target
     fed = make_baseline(env, feed_forward=True)
     obs, _ = env.reset(seed=1000)

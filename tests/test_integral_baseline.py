@@ -243,7 +243,13 @@ def test_episode_start_resets_the_integral_and_shapes():
     fresh, state = policy.predict(obs)
     assert state.shape == (3,)
     e, _ = _world_errors(obs)
-    np.testing.assert_allclose(state, policy.dt * np.clip(e, -0.5, 0.5), rtol=1e-12)
+    # atol: the errors are differences of positions of a few metres, so each holds rounding of
+    # ~1e-15 m, and the horizontal ones are that rounding alone here (1e-39 to 1e-20 by machine
+    # and build): 1e-12 m of error, dt times, is a thousand times that and far below any real
+    # integral (the vertical term is 6.6e-6 here)
+    np.testing.assert_allclose(
+        state, policy.dt * np.clip(e, -0.5, 0.5), rtol=1e-12, atol=1e-12 * policy.dt
+    )
     wound = np.array([0.5, -0.5, 0.3])
     restarted, _ = policy.predict(obs, wound, np.array([True]))
     carried, _ = policy.predict(obs, wound, np.array([False]))
