@@ -32,6 +32,10 @@ from inertial_gym.controllers.base import correction_cost, residual_action
 from inertial_gym.envs.tracking import INFO_KEYS
 from inertial_gym.envs.vector import InertialVectorEnv
 
+DRAW_KEYS = ("plant", "perturbation")
+"""The reset info's per-episode draws (`InertialEnv._get_reset_info`): the plant's factors and,
+with perturbations on, their values."""
+
 
 def make_sb3_vec_env(env_id: str, num_envs: int, **kwargs: Any) -> SB3VecEnv:
     """`gymnasium.make_vec` of the native batched env (SAME_STEP auto-reset), as an SB3 VecEnv.
@@ -54,8 +58,9 @@ class SB3VecEnv(VecEnv):
     (`InertialVectorEnv.PER_WORLD_ATTRIBUTES`); other attributes are shared by all worlds, so
     every index answers alike and a set must name every index. `env_method` runs the single
     env's method on each world's episode (`InertialVectorEnv.call_world`). `set_options` gives
-    each world its own reset options. Observations keep the observation space's float64.
-    Rendering shows world 0.
+    each world its own reset options. `reset_infos` hold each world's reset info, its plant's
+    factors and perturbation's draws included, after `reset` and after each auto-reset.
+    Observations keep the observation space's float64. Rendering shows world 0.
     """
 
     def __init__(self, envs: gym.vector.VectorEnv) -> None:
@@ -97,7 +102,9 @@ class SB3VecEnv(VecEnv):
         infos: list[dict[str, Any]] = [{} for _ in range(self.num_envs)]
         if dones.any():
             final = _split(info["final_info"], dones, self.num_envs)
+            reset = _split(info, dones, self.num_envs)  # the new episodes, as DummyVecEnv's
             for i in np.flatnonzero(dones):
+                self.reset_infos[i] = reset[i]
                 infos[i] = final[i]
                 infos[i]["terminal_observation"] = info["final_obs"][i]
                 infos[i]["TimeLimit.truncated"] = bool(truncated[i] and not terminated[i])
@@ -190,8 +197,13 @@ def _same_options(options: list[dict[str, Any]]) -> list[list[int]]:
 
 
 def _split(info: dict[str, Any], worlds: np.ndarray, n: int) -> list[dict[str, Any]]:
-    """Per-world dicts of the `INFO_KEYS` of a batched info, for the worlds marked."""
+    """Per-world dicts of the `INFO_KEYS` of a batched info, and the `DRAW_KEYS` of the worlds
+    it reset, for the worlds marked."""
     out: list[dict[str, Any]] = [{} for _ in range(n)]
     for i in np.flatnonzero(worlds):
         out[i] = {key: info[key][i].item() for key in INFO_KEYS if key in info}
+        for key in DRAW_KEYS:
+            if key in info and info[f"_{key}"][i]:
+                draws = info[key].items()
+                out[i][key] = {k: v[i].item() for k, v in draws if not k.startswith("_")}
     return out
