@@ -21,7 +21,9 @@ def make_baseline(env: gym.Env, **kwargs: Any) -> BaselinePolicy:
     and gains), so that a constant mass or gain error or a steady disturbance leaves no steady
     error; the policy then keeps one integral per world in `predict`'s recurrent `state`
     (reset where `episode_start` is true), integrated over the env's control period `dt`,
-    which this passes (`control_period`). The book's law, the default, is memoryless.
+    which this passes (`control_period`); called without a state, it keeps its own and takes
+    the episode starts from `env` (`BaselinePolicy.follow_episodes`). The book's law, the
+    default, is memoryless.
     """
     unwrapped = getattr(env, "unwrapped", None)
     baseline = getattr(unwrapped, "baseline_class", None)
@@ -29,7 +31,10 @@ def make_baseline(env: gym.Env, **kwargs: Any) -> BaselinePolicy:
         raise ValueError(f"no baseline for {env!r}: not an inertial_gym env")
     if kwargs.get("dt") is None:
         kwargs["dt"] = control_period(env)
-    return baseline(getattr(env, "single_action_space", env.action_space), **kwargs)
+    policy = baseline(getattr(env, "single_action_space", env.action_space), **kwargs)
+    if policy.state_size():
+        policy.follow_episodes(env)
+    return policy
 
 
 def control_period(env: gym.Env) -> float:

@@ -7,6 +7,7 @@ The envs build their observations with `pack_observation` and the controllers re
 
 from __future__ import annotations
 
+import weakref
 from collections.abc import Mapping
 from types import MappingProxyType
 from typing import Any, ClassVar, NamedTuple
@@ -81,7 +82,9 @@ class BaselinePolicy:
     `state` and zeroes where `episode_start` is true; it needs the control period `dt` (s),
     which `make_baseline` takes from the env. A setting may also keep a memory of past
     observations (`memory_size` components per world, `next_memory`), carried after the
-    integral in the same state and zeroed with it.
+    integral in the same state and zeroed with it. Called without a `state`, such a policy
+    keeps its own (see `predict`), so that the plain loop `action, _ = policy.predict(obs)`
+    integrates too.
     """
 
     params_class: ClassVar[type | None] = None
@@ -119,6 +122,31 @@ class BaselinePolicy:
             )
         self.dt = dt
         """The control period (s): the env step, over which `predict` integrates."""
+        self._own_state: np.ndarray | None = None  # predict's state when none is passed
+        self._seen_steps: np.ndarray | None = None  # the followed env's counts at that call
+        self._episodes: weakref.ref | None = None  # the env whose episode starts it follows
+
+    def follow_episodes(self, env: Any) -> None:
+        """Take the episode starts from `env` (an inertial_gym env, single or batched, whose
+        `unwrapped.episode_steps` counts each world's steps since its reset) where `predict` is
+        given neither `state` nor `episode_start`: a world is at its episode's start when its
+        count is 0. `make_baseline(env)` calls it. The env is held by a weak reference (a copy
+        or pickle of the policy follows none)."""
+        unwrapped = getattr(env, "unwrapped", env)
+        if not hasattr(unwrapped, "episode_steps"):
+            raise TypeError(f"{env!r} does not count its episodes' steps (episode_steps)")
+        self._episodes = weakref.ref(unwrapped)
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget the state `predict` keeps when it is passed none: its next call starts
+        every world's episode (the integral and memory at zero)."""
+        self._own_state, self._seen_steps = None, None
+
+    def __getstate__(self) -> dict[str, Any]:
+        state = self.__dict__.copy()
+        state["_episodes"] = None  # a weak reference does not pickle; a copy follows no env
+        return state
 
     def needs_dt(self) -> bool:
         """Whether the settings need the control period `dt`: `integral=True` does."""
@@ -171,6 +199,12 @@ class BaselinePolicy:
             )
         if episode_start is not None:
             start = np.asarray(episode_start, dtype=bool)
+            n = int(np.prod(batch_shape))
+            if start.size not in (1, n):
+                raise ValueError(
+                    f"episode_start must be one flag, or one per observation ({n}), got "
+                    f"shape {start.shape}"
+                )
             start = start.reshape(batch_shape) if start.size > 1 else start.reshape(())
             initial = np.where(start[..., None], 0.0, initial)
         return initial
@@ -185,21 +219,85 @@ class BaselinePolicy:
         """Return (action, state) like `stable_baselines3.common.base_class.BaseAlgorithm.predict`.
 
         The book's law is memoryless: `state` is passed through and `episode_start` ignored.
-        With `integral=True`, `state` is the integral (one row per observation; None: zero,
-        as where `episode_start` is true); the action uses it, and the state returned adds
-        dt times this step's `integral_error` clipped to ±`integral_error_max`, the sum
-        clamped to ±`integral_bound` (anti-windup). So an episode's first action has no
-        integral term, and each world keeps its own. A setting with a memory (`memory_size`)
-        appends it to each row, after the integral: the action uses it and the state returned
-        holds `next_memory`'s.
+        With `integral=True`, `state` is the integral (one row per observation), zeroed where
+        `episode_start` is true; the action uses it, and the state returned adds dt times
+        this step's `integral_error` clipped to ±`integral_error_max`, the sum clamped to
+        ±`integral_bound` (anti-windup). So an episode's first action has no integral term,
+        and each world keeps its own. A setting with a memory (`memory_size`) appends it to
+        each row, after the integral: the action uses it and the state returned holds
+        `next_memory`'s.
+
+        With `state=None` the policy uses the state it keeps from its last such call (zero
+        at its first, after `reset()` and after a call that passed a state), zeroed where
+        an episode starts: where `episode_start` is true, or, without `episode_start`,
+        where the env it follows (`make_baseline(env)`, `follow_episodes`) is at step 0 of
+        a world's episode. So `action, _ = policy.predict(obs)` once per env step integrates,
+        episode after episode. ValueError where it cannot tell: no `episode_start` and no
+        env followed after the first call; observations whose batch shape is not the
+        followed env's; the followed env not stepped since the last call (a policy made from
+        one env and used on another: pass `state` and `episode_start`, as SB3's
+        `evaluate_policy` does; after an env reset without a step, call `reset()`).
         """
         obs = np.asarray(observation, dtype=float)
         if self.state_size():
+            own = state is None
+            if own:
+                state, episode_start = self._own_state_for(obs.shape[:-1], episode_start)
+            else:
+                self.reset()  # the caller carries the state: the policy's own is stale
             action, state = self._recurrent_step(obs, state, episode_start)
+            if own:
+                self._own_state = state.copy()
         else:
             action = self.act(obs)
         low, high = self.action_space.low, self.action_space.high
         return np.clip(action, low, high).astype(self.action_space.dtype), state
+
+    def _own_state_for(
+        self, batch_shape: tuple[int, ...], episode_start: Any
+    ) -> tuple[np.ndarray | None, Any]:
+        """The state and episode starts `predict` acts with when it is passed no state."""
+        name = type(self).__name__
+        if episode_start is None:
+            episode_start = self._followed_starts(batch_shape)
+        state = self._own_state
+        if state is not None and state.shape[:-1] != batch_shape:
+            if not np.all(episode_start):
+                raise ValueError(
+                    f"{name} keeps its state for observations of batch shape "
+                    f"{state.shape[:-1]}, got {batch_shape} where no episode starts; pass "
+                    f"state= and episode_start=, or call reset() first"
+                )
+            state = None
+        return state, episode_start
+
+    def _followed_starts(self, batch_shape: tuple[int, ...]) -> Any:
+        """Where the followed env's worlds are at their episode's first step (None: the
+        policy's first call since `reset()`, every world starts)."""
+        name = type(self).__name__
+        env = None if self._episodes is None else self._episodes()
+        if env is None:
+            if self._own_state is None:
+                return None
+            raise ValueError(
+                f"{name} keeps a state (integral action): without state=, pass "
+                f"episode_start= (true at an episode's first observation), or make the policy "
+                f"with make_baseline(env), which follows env's episodes"
+            )
+        steps = np.array(env.episode_steps)
+        if steps.shape != batch_shape:
+            raise ValueError(
+                f"{name} follows the episodes of an env with batch shape {steps.shape}, got "
+                f"observations of batch shape {batch_shape}; pass state= and episode_start="
+            )
+        if self._seen_steps is not None and np.array_equal(steps, self._seen_steps):
+            raise ValueError(
+                f"{name} follows the episodes of the env it was made from, which was not "
+                f"stepped since the last predict: to act on another env's observations, pass "
+                f"state= and episode_start=; after an env reset without a step, call reset()"
+            )
+        self._seen_steps = steps
+        return steps == 0
 
     def _recurrent_step(
         self, obs: np.ndarray, state: Any, episode_start: Any

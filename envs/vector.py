@@ -181,6 +181,11 @@ class InertialVectorEnv(VectorEnv):
         return self._sampler
 
     @property
+    def episode_steps(self) -> np.ndarray:
+        """Each world's env steps since its reset (0 at its episode's first observation)."""
+        return self._steps.copy()
+
+    @property
     def plants(self) -> list[dict[str, float]]:
         """The plant factors of every world (see the single env's `mismatch`)."""
         keys = self._sampler.mismatch_keys

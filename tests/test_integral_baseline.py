@@ -8,6 +8,8 @@ Episodes are cut where the figure asked for has settled, to keep the file short;
 over full episodes are in results/integral_baseline.md (scripts/integral_baseline.py).
 """
 
+import pickle
+
 import gymnasium as gym
 import numpy as np
 import pytest
@@ -316,3 +318,90 @@ def test_evaluation_loops_thread_the_state():
     run_episodes_batched(QUAD, batched, [1, 2], max_episode_steps=3)
     assert [c[0] for c in batched.calls] == [None] * 3
     assert [c[1] for c in batched.calls] == [True, False, False]
+
+
+def _explicit_actions(env, policy, seed: int) -> list[np.ndarray]:
+    """One episode's actions with the state threaded and the first step flagged (SB3's face)."""
+    obs, _ = env.reset(seed=seed)
+    actions, state, start, done = [], None, np.array([True]), False
+    while not done:
+        action, state = policy.predict(obs, state, start)
+        start = np.array([False])
+        actions.append(action)
+        obs, _, terminated, truncated, _ = env.step(action)
+        done = terminated or truncated
+    return actions
+
+
+def test_plain_loop_keeps_the_integral_and_resets_it_per_episode():
+    """The README's loop, `action, _ = policy.predict(obs)` with no state, integrates: under a
+    20 % heavier quadrotor both episodes end within 2 mm (0.45 and 0.28 mm measured; with the
+    state dropped, as before, 0.654 m), and their actions are those of the loop that threads
+    the state and flags each episode's first step, to the bit, so the second episode starts
+    from a zero integral."""
+    env = gym.make(QUAD, mismatch={"mass": 1.2})
+    policy = make_baseline(env, integral=True)
+    plain, finals = [], []
+    for seed in (0, 1):
+        obs, info = env.reset(seed=seed)
+        done, actions = False, []
+        while not done:
+            action, _ = policy.predict(obs, deterministic=True)
+            actions.append(action)
+            obs, _, terminated, truncated, info = env.step(action)
+            done = terminated or truncated
+        plain.append(actions)
+        finals.append(info["position_error"])
+    assert np.all(np.array(finals) < 2e-3), finals
+    reference = make_baseline(env, integral=True)
+    for seed, actions in zip((0, 1), plain, strict=True):
+        np.testing.assert_array_equal(actions, _explicit_actions(env, reference, seed))
+
+
+def test_plain_loop_on_the_batched_env_resets_the_worlds_that_restart():
+    """On the batched env (NEXT_STEP autoreset, 30-step episodes: every world restarts twice in
+    70 steps) the plain loop zeroes each world's integral where its episode restarts: the
+    actions are the threaded loop's, to the bit."""
+    kwargs = dict(num_envs=3, vectorization_mode="vector_entry_point", max_episode_steps=30)
+    envs = gym.make_vec(QUAD, mismatch={"mass": 1.2}, **kwargs)
+    plain_policy, threaded_policy = (make_baseline(envs, integral=True) for _ in range(2))
+    runs = []
+    for threaded in (False, True):
+        obs, _ = envs.reset(seed=[3, 4, 5])
+        state, start, done, actions = None, np.ones(3, dtype=bool), np.zeros(3, bool), []
+        for _ in range(70):
+            if threaded:
+                action, state = threaded_policy.predict(obs, state, start)
+            else:
+                action, _ = plain_policy.predict(obs)
+            actions.append(action)
+            obs, _, terminated, truncated, _ = envs.step(action)
+            start, done = done, terminated | truncated  # the step after a done resets
+        runs.append(np.array(actions))
+    np.testing.assert_array_equal(runs[0], runs[1])
+
+
+def test_plain_loop_refuses_what_it_cannot_follow():
+    """Without a state the policy says so where it cannot tell an episode's start: a policy
+    made from another env (never stepped), observations of another batch shape, a policy that
+    follows no env (constructed directly, or a copy) past its first call. `reset()` starts
+    over; a passed state needs none of it."""
+    env, other = gym.make(QUAD), gym.make(QUAD)
+    obs, _ = other.reset(seed=0)
+    policy = make_baseline(env, integral=True)
+    policy.predict(obs)
+    with pytest.raises(ValueError, match="not stepped since the last predict"):
+        policy.predict(obs)
+    policy.reset()
+    policy.predict(obs)  # after reset(), a first call again
+    with pytest.raises(ValueError, match="batch shape"):
+        policy.predict(np.stack([obs, obs]))
+    _, state = policy.predict(obs, None, np.array([True]))  # episode_start: env not read
+    policy.predict(obs, state, np.array([False]))
+    unbound = type(policy)(env.action_space, dt=policy.dt, integral=True)
+    copy = pickle.loads(pickle.dumps(policy))
+    for lone in (unbound, copy):
+        lone.predict(obs)
+        with pytest.raises(ValueError, match="episode_start"):
+            lone.predict(obs)
+        lone.predict(obs, None, np.array([False]))  # told: goes on with its own state
