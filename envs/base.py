@@ -13,6 +13,7 @@ subclass gives its model, its action-to-control map and its tasks (`_action_to_c
 from __future__ import annotations
 
 import copy
+import difflib
 from pathlib import Path
 from types import ModuleType
 from typing import Any, ClassVar
@@ -208,7 +209,12 @@ class InertialEnv(MujocoEnv, utils.EzPickle):
         if start_offset_m is not None and self.default_start_offset_m is None:
             unknown.add("start_offset_m")
         if unknown:
-            raise TypeError(f"unknown arguments {sorted(unknown)} for {type(self).__name__}")
+            known = sorted(COMMON_ARGUMENTS) + (
+                ["start_offset_m"] if self.default_start_offset_m is not None else []
+            )
+            near = [m for u in sorted(unknown) for m in difflib.get_close_matches(u, known, 1)]
+            hint = f"; did you mean {', '.join(map(repr, near))}?" if near else ""
+            raise TypeError(f"unknown arguments {sorted(unknown)} for {type(self).__name__}{hint}")
         own = dict(_vehicle_arguments or {})
         if self.default_start_offset_m is not None:
             offset = self.default_start_offset_m if start_offset_m is None else start_offset_m

@@ -212,3 +212,12 @@ def test_sb3_ppo_trains(env_id):
     model.learn(total_timesteps=128)
     action, _ = model.predict(env.reset(seed=0)[0], deterministic=True)
     assert env.action_space.contains(action)
+
+
+def test_a_mistyped_keyword_is_refused_with_the_nearest_name():
+    """An unknown constructor keyword is a TypeError naming it, with the nearest known one."""
+    with pytest.raises(TypeError, match=r"unknown arguments \['wnd'\] .*did you mean 'wind'\?"):
+        gym.make("inertial_gym/Quadrotor-v2", wnd={"speed": 1.0})
+    with pytest.raises(TypeError, match=r"unknown arguments \['zzz'\]") as refused:
+        gym.make("inertial_gym/Quadrotor-v2", zzz=1)
+    assert "did you mean" not in str(refused.value)  # nothing near it
