@@ -24,7 +24,7 @@ fi
 
 as_root() { [[ "$(id -u)" == 0 ]]; }
 
-if ! ldconfig -p 2>/dev/null | grep -q "libEGL_mesa"; then
+if ! bash scripts/check_egl.sh 2>/dev/null; then
   if command -v apt-get >/dev/null && as_root; then
     echo "installing Mesa EGL (libegl1 libegl-mesa0 libgl1-mesa-dri)"
     apt-get update -qq && apt-get install -y -qq libegl1 libegl-mesa0 libgl1-mesa-dri >/dev/null
@@ -64,9 +64,16 @@ if [[ -z "${VIRTUAL_ENV:-}" && -z "${CONDA_PREFIX:-}" ]] && externally_managed; 
   export PATH="$VIRTUAL_ENV/bin:$PATH"
 fi
 
-python3 -m pip install -q --upgrade pip
-python3 -m pip install -q "torch==2.13.0"
-python3 -m pip install -q -e ".[${extra}]"
+# Quiet: setuptools' note that an editable install maps the package folders is not one to act
+# on; as root, neither is pip's warning about root (a variable: pips before 22.1 lack the option)
+pip_env=("PYTHONWARNINGS=${PYTHONWARNINGS:+$PYTHONWARNINGS,}ignore:Editable installation")
+if as_root; then
+  pip_env+=(PIP_ROOT_USER_ACTION=ignore)
+fi
+pip_install=(env "${pip_env[@]}" python3 -m pip install -q)
+"${pip_install[@]}" --upgrade pip
+"${pip_install[@]}" "torch==2.13.0"
+"${pip_install[@]}" -e ".[${extra}]"
 echo "inertial-gym installed in $(python3 -c 'import sys; print(sys.prefix)')" \
      "($(python3 -c 'import mujoco; print("mujoco", mujoco.__version__)'))"
 

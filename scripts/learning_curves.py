@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import json
 import shutil
+import sys
 import time
 from pathlib import Path
 
@@ -79,7 +80,23 @@ def run_info(run_dir: Path, curve: list[dict]) -> dict:
     }
 
 
-def main() -> None:
+def finished_runs(args, env_id: str) -> dict[str, Path]:
+    """The seeds' run directories in RUNS that hold a finished model, by name (``seed k``)."""
+    stem = policy_stem(env_id, args.algo, False)
+    runs = {f"seed {seed}": args.runs / f"{stem}_seed{seed}" for seed in args.seeds}
+    return {name: path for name, path in runs.items() if (path / "model.zip").is_file()}
+
+
+def missing_runs_error(args, env_ids: list[str]) -> str:
+    """The error line of envs with no finished run: where their runs were looked for."""
+    stems = [policy_stem(env_id, args.algo, False) for env_id in env_ids]
+    seeds = ",".join(str(seed) for seed in args.seeds)
+    seeds = f"{{{seeds}}}" if len(args.seeds) > 1 else seeds
+    looked = ", ".join(f"{args.runs}/{stem}_seed{seeds}/model.zip" for stem in stems)
+    return f"error: no finished run of {', '.join(env_ids)} (looked for {looked}); nothing written"
+
+
+def main(argv: list[str] | None = None) -> None:
     parser = common.script_parser(__doc__)
     parser.add_argument("--env", nargs="+", default=[DEFAULT_ENV_ID], choices=list(ALL_ENV_IDS))
     parser.add_argument("--algo", default="PPO", choices=training.ALGORITHMS)
@@ -94,21 +111,21 @@ def main() -> None:
     parser.add_argument("--policies", type=Path, default=Path("results/policies"))
     parser.add_argument("--no-train", action="store_true", help="only read the runs there are")
     parser.add_argument("--no-progress", action="store_true")
-    args = parser.parse_args()
+    args = parser.parse_args(argv)
     args.overrides = dict(training.parse_override(text) for text in args.set)
+    if args.no_train:
+        missing = [env_id for env_id in args.env if not finished_runs(args, env_id)]
+        if missing:
+            sys.exit(missing_runs_error(args, missing))
     args.out.mkdir(parents=True, exist_ok=True)
     args.policies.mkdir(parents=True, exist_ok=True)
 
     for env_id in args.env:
         stem = policy_stem(env_id, args.algo, False)
-        runs = {f"seed {seed}": args.runs / f"{stem}_seed{seed}" for seed in args.seeds}
         if not args.no_train:
-            for seed, run_dir in zip(args.seeds, runs.values(), strict=True):
-                run_seed(args, env_id, seed, run_dir)
-        runs = {name: path for name, path in runs.items() if (path / "model.zip").is_file()}
-        if not runs:
-            print(f"{env_id}: no finished run in {args.runs}")
-            continue
+            for seed in args.seeds:
+                run_seed(args, env_id, seed, args.runs / f"{stem}_seed{seed}")
+        runs = finished_runs(args, env_id)
         curves = {name: learning.load_curve(path) for name, path in runs.items()}
         summary = learning.aggregate(list(curves.values()))
         previous_path = args.out / f"{stem}.json"

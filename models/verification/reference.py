@@ -11,7 +11,6 @@ from collections.abc import Callable
 
 import mujoco
 import numpy as np
-from scipy.integrate import solve_ivp
 
 from inertial_gym.models import (
     rigid_body,
@@ -148,6 +147,8 @@ def simulate_book(
     32000 steps) that would blur the finest rows of the convergence table (6.6e-10 m for RK4 at
     dt = 0.0025 s). tests/test_agreement.py re-checks it against `rigid_body.simulate`.
     """
+    from scipy.integrate import solve_ivp  # here, not above: the envs import this module
+
     ctrls = np.asarray(ctrls, dtype=float)
     state = RigidState(*(np.asarray(x, dtype=float) for x in start_state))
     out = [state]
