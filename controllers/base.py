@@ -302,7 +302,10 @@ class BaselinePolicy:
     def _recurrent_step(
         self, obs: np.ndarray, state: Any, episode_start: Any
     ) -> tuple[np.ndarray, np.ndarray]:
-        """`predict`'s action (unclipped) and next state where the settings keep a state."""
+        """`predict`'s action (unclipped) and next state where the settings keep a state. A
+        world whose observation holds a NaN or an infinity keeps its integral unchanged that
+        step (its action is not finite: an env refuses it), so that a world that goes on
+        integrates from where it was, not from NaN until its episode ends."""
         initial = self.initial_state(obs.shape[:-1], state, episode_start)
         n = self.integral_size if self.integral else 0
         integral, memory = initial[..., :n], initial[..., n:]
@@ -315,7 +318,11 @@ class BaselinePolicy:
             clip = np.asarray(self.integral_error_max, dtype=float)
             error = np.clip(self.integral_error(obs), -clip, clip)
             bound = self.integral_bound()
-            integral = np.clip(integral + self.dt * error, -bound, bound)
+            summed = np.clip(integral + self.dt * error, -bound, bound)
+            # a world whose observation is not finite keeps its integral (its action is not
+            # finite either): one bad sample would otherwise poison it until its episode ends
+            finite = np.isfinite(obs).all(axis=-1, keepdims=True)
+            integral = np.where(finite, summed, integral)
         return action, np.concatenate([integral, memory], axis=-1)
 
 

@@ -16,17 +16,19 @@ The keywords (`PERTURBATION_ARGUMENTS`; `check_perturbations` validates them):
   and held over it; the torpedo's current is the water's velocity in its hull model (the hull
   and fin forces see v − c), refreshed every MuJoCo step like the hull's forces.
 - ``push``: {"force": N, "torque": N m, "rate": 1/s, "duration": s}. While no push acts, one
-  starts in an env step with probability rate·Δt; it lasts `duration` (whole env steps) with a
-  force of that size along a uniformly drawn direction and a torque likewise (world frame, at
-  the centre of mass).
+  starts in an env step with probability rate·Δt (rate below 1/Δt; a rate whose rate·Δt is
+  below float64's resolution near 1, as 1e-17 per s, is taken exactly, as pushes that come
+  about never); it lasts `duration` (whole env steps) with a force of that size along a
+  uniformly drawn direction and a torque likewise (world frame, at the centre of mass).
 - ``actuator_lag``: τ (s) or (low, high): each action component reaches the vehicle through a
   first-order lag u' = (a − u)/τ, solved exactly at every MuJoCo step
   (u(t) = a + (u_0 − a)e^{−t/τ}: a step reaches 1 − 1/e at t = τ); τ = 0 is no lag. A rotor's
   action is its speed, so the thrust lags as a motor's speed does. The lag starts at the trim
   action (what the book's baseline commands on the target), as a vehicle hovering or cruising
   before the episode.
-- ``action_delay``: k env steps (or (low, high), drawn per reset): the action applied in step t
-  is the one given in step t − k; the first k are the trim action.
+- ``action_delay``: k env steps (or (low, high), drawn per reset; at most `MAX_DELAY_STEPS`):
+  the action applied in step t is the one given in step t − k; the first k are the trim
+  action.
 - ``sensor_noise``, ``sensor_bias``, ``bias_walk``: {group: σ} for the groups of
   `SENSOR_GROUPS`: position (m, world frame), attitude (rad, a rotation vector in the body
   frame: R Exp(n)), velocity (m/s, body) and rate (rad/s, body). Each observation sees
@@ -34,8 +36,9 @@ The keywords (`PERTURBATION_ARGUMENTS`; `check_perturbations` validates them):
   N(0, σ_b²) (`sensor_bias`) and walking b_{k+1} = b_k + σ_w√Δt ξ_k (`bias_walk`, σ_w per √s).
   The observation's other values (target motion, errors) follow from the sensed state; the
   reward, the success and the info's errors read the true state.
-- ``observation_delay``: d env steps (or (low, high)): the policy sees the observation of
-  d steps ago (the reset's observation until then).
+- ``observation_delay``: d env steps (or (low, high); at most `MAX_DELAY_STEPS`): the policy
+  sees the observation of d steps ago (the reset's observation until then). Both delay lines
+  are rings of k + 1 (d + 1) entries per world: a step's cost does not grow with the delay.
 - ``imu=True``: the rate part of the observation is MuJoCo's gyro (site ``imu`` at the centre
   of mass) and the accelerometer's specific force a_r^mes = Rᵀ(p̈ − g) (the book's (3.3), body
   frame, `IMU_DIM` values) is appended to the observation, with the ``rate`` and
@@ -43,6 +46,12 @@ The keywords (`PERTURBATION_ARGUMENTS`; `check_perturbations` validates them):
   unit. MuJoCo computes sensors before integrating, so the IMU's sample is that of the last
   MuJoCo step (h = one timestep old); at a reset, before any sample, the gyro reads ω_r and the
   accelerometer −Rᵀg (an unaccelerated body).
+
+Every real number these keywords take is finite and at most `MAX_MAGNITUDE` (1e50) in size;
+anything else is a ValueError or TypeError naming the keyword and key, at construction. Up to
+that bound a value is taken at face value, however non-physical: a flow or a push that
+overwhelms the vehicle (a 1e20 m/s wind) makes it diverge in its first steps, and the episode
+ends as any divergence does (terminated, ``info["diverged"]``, the last sane observation).
 
 Per world, the draws of an episode come in a fixed order from the env's generator at reset,
 after the task and the plant (`Perturbations.draw`): the drawn values, then, if anything is
@@ -79,6 +88,18 @@ FLOW_KEYS = {"speed": 0.0, "direction": None, "gust": 0.0, "gust_time": 2.0}
 """The keys of `wind` and `current`, with their defaults."""
 PUSH_KEYS = {"force": 0.0, "torque": 0.0, "rate": 0.2, "duration": 0.5}
 """The keys of `push`, with their defaults."""
+
+MAX_DELAY_STEPS = 1000
+"""The longest `action_delay` and `observation_delay` (env steps): the shortest registered
+time limit (a delay as long as an episode would deliver nothing in it)."""
+MAX_MAGNITUDE = 1e50
+"""The largest size of a perturbation keyword's real number (in its unit): far past any
+physical value, and small enough that the drag law (k s²), the attitude noise's rotation (θ⁴ in
+`so3.exp`) and the bias walk stay finite in float64, with no overflow. Up to it a value is
+taken at face value: a flow or push that overwhelms the vehicle diverges at once, and the
+episode ends with ``info["diverged"]``."""
+_FOREVER = 2**62
+"""A push's steps where its duration outlasts any episode (fits an int64 step counter)."""
 
 PERTURBATION_ARGUMENTS: dict[str, Any] = {
     "wind": None,
@@ -121,13 +142,32 @@ def _unit(x: np.ndarray) -> np.ndarray:
     return x / np.maximum(norm, 1e-300)[..., None]
 
 
+def _real(name: str, value: Any, *, low: float = 0.0, inclusive: bool = True) -> float:
+    """`check_number`'s finite real above `low`, and at most `MAX_MAGNITUDE` in size."""
+    value = check_number(name, value, low=low, inclusive=inclusive)
+    if abs(value) > MAX_MAGNITUDE:
+        raise ValueError(
+            f"{name} must be at most {MAX_MAGNITUDE:g} in size (beyond it the formulas "
+            f"overflow float64), got {value!r}"
+        )
+    return value
+
+
+def _delay(name: str, value: Any) -> int:
+    """A delay in env steps: an integer in [0, `MAX_DELAY_STEPS`]."""
+    value = check_integer(name, value, low=0)
+    if value > MAX_DELAY_STEPS:
+        raise ValueError(
+            f"{name} must be at most {MAX_DELAY_STEPS} env steps (the shortest time limit: "
+            f"a longer delay delivers nothing within an episode), got {value!r}"
+        )
+    return value
+
+
 def _value_or_range(name: str, value: Any, *, integer: bool = False) -> Any:
-    """A value ≥ 0 held for every episode, or a (low, high) range drawn at each reset."""
-    check = (
-        (lambda n, v: check_integer(n, v, low=0))
-        if integer
-        else (lambda n, v: check_number(n, v, inclusive=True))
-    )
+    """A value ≥ 0 held for every episode, or a (low, high) range drawn at each reset: a
+    delay (`integer`, `_delay`) or a real number (`_real`)."""
+    check = _delay if integer else _real
     if isinstance(value, tuple | list):
         if len(value) != 2:
             raise ValueError(f"{name} must be a number or a (low, high) range, got {value!r}")
@@ -154,7 +194,7 @@ def _sigmas(name: str, value: Any) -> np.ndarray | None:
     settings = _settings(name, value, dict.fromkeys(SENSOR_GROUPS, 0.0))
     if settings is None:
         return None
-    sigmas = [check_number(f"{name}[{g!r}]", settings[g], inclusive=True) for g in SENSOR_GROUPS]
+    sigmas = [_real(f"{name}[{g!r}]", settings[g]) for g in SENSOR_GROUPS]
     return np.repeat(sigmas, 3) if any(sigmas) else None
 
 
@@ -242,18 +282,17 @@ def check_perturbations(
     if flow is not None:
         flow["speed"] = _value_or_range(f"{medium}['speed']", flow["speed"])
         if flow["direction"] is not None:
-            flow["direction"] = check_number(
-                f"{medium}['direction']", flow["direction"], low=-math.inf
-            )
-        flow["gust"] = check_number(f"{medium}['gust']", flow["gust"], inclusive=True)
-        flow["gust_time"] = check_number(f"{medium}['gust_time']", flow["gust_time"])
+            flow["direction"] = _real(f"{medium}['direction']", flow["direction"], low=-math.inf)
+        flow["gust"] = _real(f"{medium}['gust']", flow["gust"])
+        flow["gust_time"] = _real(f"{medium}['gust_time']", flow["gust_time"], inclusive=False)
     push = _settings("push", arguments.get("push"), PUSH_KEYS)
     if push is not None:
         for key in PUSH_KEYS:
-            push[key] = check_number(f"push[{key!r}]", push[key], inclusive=True)
+            push[key] = _real(f"push[{key!r}]", push[key])
         if push["rate"] * dt >= 1.0:
             raise ValueError(f"push['rate'] must be below 1/dt = {1.0 / dt:g} per s")
-        if push["force"] == push["torque"] == 0.0 or push["rate"] == 0.0:
+        # rate·dt == 0 only where it underflows (rate < 1e-300 or so): never, as rate 0
+        if push["force"] == push["torque"] == 0.0 or push["rate"] * dt == 0.0:
             push = None
     lag = arguments.get("actuator_lag")
     delay = arguments.get("action_delay")
@@ -337,9 +376,12 @@ class Disturbances:
         self.lagged = np.zeros(n, dtype=bool)
         k, d = config.max_action_delay, config.max_observation_delay
         self.action_delay = np.zeros(n, dtype=np.int64)
-        self.actions = np.zeros((n, k + 1, nu))  # oldest first; the newest at k
+        self.actions = np.zeros((n, k + 1, nu))  # a ring: the newest at action_head
+        self.action_head = np.zeros(n, dtype=np.int64)
         self.observation_delay = np.zeros(n, dtype=np.int64)
-        self.observations = np.zeros((n, d + 1, obs_dim))
+        self.observations = np.zeros((n, d + 1, obs_dim))  # a ring: the newest at its head
+        self.observation_head = np.zeros(n, dtype=np.int64)
+        self._index = np.arange(n)
         self.tables: list[NoiseTable | None] = [None] * n
         self.draws: list[dict[str, Any]] = [{} for _ in range(n)]
         flow = config.flow
@@ -347,15 +389,17 @@ class Disturbances:
         self._gust_b = flow["gust"] * math.sqrt(1.0 - self._gust_a**2) if flow else 0.0
         push = config.push
         if push is not None:
-            self._push_threshold = NormalDist().inv_cdf(1.0 - push["rate"] * config.dt)
-            self._push_steps = max(1, round(push["duration"] / config.dt))
+            # P(ξ > t) = rate·dt for a standard normal ξ; -Φ⁻¹(p), not Φ⁻¹(1 − p), which
+            # rounds to Φ⁻¹(1) = inf for p below 1e-16
+            self._push_threshold = -NormalDist().inv_cdf(push["rate"] * config.dt)
+            self._push_steps = min(max(1, round(push["duration"] / config.dt)), _FOREVER)
         self._walk = None if config.walk is None else config.walk * math.sqrt(config.dt)
 
     # -- copies of one world (the batched env's call_world) -----------------------------------
     def take(self, i: int) -> Disturbances:
         """World i alone, as a single env's state (a copy)."""
         one = copy.copy(self)
-        one.n = 1
+        one.n, one._index = 1, np.arange(1)
         for name in self._arrays():
             setattr(one, name, getattr(self, name)[i : i + 1].copy())
         one.tables = [copy.deepcopy(self.tables[i])]
@@ -383,8 +427,10 @@ class Disturbances:
             "lagged",
             "action_delay",
             "actions",
+            "action_head",
             "observation_delay",
             "observations",
+            "observation_head",
         )
 
     # -- reset --------------------------------------------------------------------------------
@@ -409,6 +455,7 @@ class Disturbances:
             self.lag_u[i] = trim
             self.action_delay[i] = values.get("action_delay", 0)
             self.actions[i] = trim
+            self.action_head[i] = 0
             self.observation_delay[i] = values.get("observation_delay", 0)
             self.push[i] = 0.0
             self.push_left[i] = 0
@@ -426,6 +473,7 @@ class Disturbances:
     def fill_observations(self, worlds: Any, obs: np.ndarray) -> None:
         """The observation delay lines of `worlds` start full of their reset observation."""
         self.observations[worlds] = obs[:, None, :]
+        self.observation_head[worlds] = 0
 
     # -- one env step ---------------------------------------------------------------------------
     def actuate(self, actions: np.ndarray, sel: Any) -> np.ndarray:
@@ -433,12 +481,9 @@ class Disturbances:
         (m, nu) delayed (`action_delay`) and lagged (`actuator_lag`), (m, frame_skip, nu).
         Advances both states."""
         if self.config.action_delay is not None:
-            line = self.actions[sel]
-            line[:, :-1] = line[:, 1:]
-            line[:, -1] = actions
-            self.actions[sel] = line
-            last = line.shape[1] - 1
-            commanded = line[np.arange(len(line)), last - self.action_delay[sel]]
+            commanded = self._delayed(
+                self.actions, self.action_head, self.action_delay, actions, sel
+            )
         else:
             commanded = actions
         f = self.config.frame_skip
@@ -504,12 +549,20 @@ class Disturbances:
         the one of `observation_delay` steps ago leaves it."""
         if self.config.observation_delay is None:
             return obs
-        line = self.observations[sel]
-        line[:, :-1] = line[:, 1:]
-        line[:, -1] = obs
-        self.observations[sel] = line
-        last = line.shape[1] - 1
-        return line[np.arange(len(line)), last - self.observation_delay[sel]]
+        lines, heads = self.observations, self.observation_head
+        return self._delayed(lines, heads, self.observation_delay, obs, sel)
+
+    def _delayed(
+        self, lines: np.ndarray, heads: np.ndarray, delays: np.ndarray, new: np.ndarray, sel: Any
+    ) -> np.ndarray:
+        """A step of the delay lines `lines` (n, k + 1, dim) of the worlds `sel`, rings whose
+        newest entry is at `heads` (n,): `new` (m, dim) enters, and the entries `delays` steps
+        older than it leave (m, dim). A step costs the same whatever k (no line is copied)."""
+        worlds = self._index[sel]
+        head = (heads[worlds] + 1) % lines.shape[1]
+        lines[worlds, head] = new
+        heads[worlds] = head
+        return lines[worlds, (head - delays[worlds]) % lines.shape[1]]
 
     def infos(self, worlds: Any) -> dict[str, np.ndarray]:
         """The reset info's ``perturbation`` values of `worlds` (arrays), without the seed."""

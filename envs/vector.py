@@ -83,16 +83,42 @@ def _make_backend(
     return WarpBackend(model, num_worlds, device=device)
 
 
+def _check_time_limit(value: Any) -> int | None:
+    """`max_episode_steps` as `gymnasium.make` takes it (its `TimeLimit`: a positive int; -1:
+    no limit), or None (no limit): the int, or None for no limit; TypeError or ValueError
+    naming it otherwise (a bool, a float or a string is not an int)."""
+    if value is None:
+        return None
+    if isinstance(value, bool) or not isinstance(value, int | np.integer):
+        raise TypeError(
+            "max_episode_steps must be a positive integer, or -1 or None for no time limit, "
+            f"got {type(value).__name__} {value!r}"
+        )
+    if value == -1:
+        return None
+    if value < 1:
+        raise ValueError(
+            "max_episode_steps must be a positive integer, or -1 or None for no time limit, "
+            f"got {value!r}"
+        )
+    return int(value)
+
+
 class InertialVectorEnv(VectorEnv):
     """N worlds of `env_class`, batched; see the module docstring.
 
-    Arguments: `num_envs`; `max_episode_steps` (the registration's time limit when made with
-    `gymnasium.make_vec`; None: never truncated); `backend` ("cpu" or "warp"); `nthread`
+    Arguments: `num_envs`; `max_episode_steps` (a positive int, as `gymnasium.make` takes it;
+    -1 or None: never truncated; `gymnasium.make_vec` passes the registration's time limit
+    unless given one, and passes a None given as it is); `backend` ("cpu" or "warp"); `nthread`
     (the CPU backend's threads, default every core); `device` (Warp's, e.g. "cuda:0" or
     "cpu"); `autoreset_mode` (Gymnasium's `AutoresetMode`, default NEXT_STEP as
     SyncVectorEnv; SAME_STEP puts the final observation and info in ``info["final_obs"]``
     and ``info["final_info"]``); every other keyword goes to the single env (scenario,
     mismatch, reward_weights, ...). `render_mode="rgb_array"` renders world 0.
+
+    A batched env cannot be copied or pickled (a TypeError says so): its backend's MuJoCo
+    batch, Warp arrays and threads cannot. Make another with the same arguments and seed (the
+    same episodes, draw for draw); a single env copies and pickles mid-episode.
     """
 
     env_class: ClassVar[type[InertialEnv]]
@@ -114,7 +140,7 @@ class InertialVectorEnv(VectorEnv):
             raise ValueError(f"unknown backend {backend!r}; choose one of {BACKENDS}")
         self.autoreset_mode = AutoresetMode(autoreset_mode)
         self.num_envs = int(num_envs)
-        self.max_episode_steps = max_episode_steps
+        self.max_episode_steps = _check_time_limit(max_episode_steps)
         self._sampler = sampler = self.env_class(**kwargs)
         self.render_mode = sampler.render_mode
         self.metadata = {
@@ -162,6 +188,15 @@ class InertialVectorEnv(VectorEnv):
             None
             if config is None
             else Disturbances(config, n, model.nu, self.single_observation_space.shape[0])
+        )
+
+    def __reduce_ex__(self, protocol: Any) -> Any:
+        """Refused: copy.copy, copy.deepcopy and pickle all come here (see the class's
+        docstring)."""
+        raise TypeError(
+            f"{type(self).__name__} cannot be copied or pickled (its physics backend cannot); "
+            "make another with the same arguments and reset it with the same seed, or copy a "
+            "single env (gymnasium.make)"
         )
 
     # -- the single env's face --------------------------------------------------------------

@@ -304,3 +304,78 @@ def test_batched_seeds_and_actions_rejected_before_any_world_changes(env_id, n, 
         with pytest.raises(ValueError):
             envs.step(action)
         assert np.array_equal(envs.unwrapped._state, before), "a bad action changed a world"
+
+# -- perturbation keywords (issue 23) ------------------------------------------------------------
+_perturbations = inertial_gym.envs.perturbations
+_MAX_DELAY = _perturbations.MAX_DELAY_STEPS
+extreme = st.one_of(
+    st.floats(0.0, 5.0),
+    st.floats(allow_nan=True, allow_infinity=True),
+    st.sampled_from([0.0, 1e-17, 1e-300, 5e-324, 1e20, 1e50, 1e51, 1e300, -1.0, math.nan]),
+    st.sampled_from(["1", None, True, [1.0], (1.0, 2.0, 3.0)]),
+)
+extreme_or_range = st.one_of(extreme, st.tuples(extreme, extreme))
+extreme_delays = st.one_of(
+    st.integers(-1, 4),
+    st.sampled_from([_MAX_DELAY, _MAX_DELAY + 1, 10**7, 10**9, 1.5, math.nan, "1", True]),
+    st.tuples(st.integers(0, 3), st.sampled_from([2, _MAX_DELAY, _MAX_DELAY + 1, 10**9])),
+)
+
+
+def _keyed(keys) -> st.SearchStrategy:
+    return st.one_of(
+        st.dictionaries(st.sampled_from([*keys, "bogus"]), extreme_or_range, max_size=4),
+        st.sampled_from([None, 1.0, "wind"]),
+    )
+
+
+PERTURBATION_VALUES = {
+    "wind": _keyed(FLOW_KEYS),
+    "current": _keyed(FLOW_KEYS),
+    "push": _keyed(PUSH_KEYS),
+    "actuator_lag": extreme_or_range,
+    "action_delay": extreme_delays,
+    "observation_delay": extreme_delays,
+    "sensor_noise": _keyed(SENSOR_GROUPS),
+    "sensor_bias": _keyed(SENSOR_GROUPS),
+    "bias_walk": _keyed(SENSOR_GROUPS),
+    "imu": st.sampled_from([False, True, None, 1]),
+}
+assert set(PERTURBATION_VALUES) == set(_perturbations.PERTURBATION_ARGUMENTS)
+
+
+@settings(FUZZ, max_examples=max(30, FUZZ.max_examples))
+@given(
+    env_id=st.sampled_from(ENV_IDS),
+    batched=st.booleans(),
+    kwargs=st.fixed_dictionaries({}, optional=PERTURBATION_VALUES),
+)
+def test_perturbation_keywords_are_refused_by_name_or_step_sanely(env_id, batched, kwargs):
+    """Any perturbation keywords, huge, tiny, NaN or of the wrong type: a ValueError/TypeError
+    at construction that names one of them, or an env (single or 2 batched worlds) whose 20
+    steps give finite observations and rewards (an overwhelmed vehicle ends its episode with
+    the divergence flag, and the batched env resets it), with no float64 overflow."""
+    make = (
+        functools.partial(gym.make_vec, env_id, num_envs=2, vectorization_mode="vector_entry_point")
+        if batched
+        else functools.partial(gym.make, env_id)
+    )
+    try:
+        env = make(**kwargs)
+    except (ValueError, TypeError) as error:
+        assert any(name in str(error) for name in kwargs), f"{error} names none of {kwargs}"
+        return
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("error", RuntimeWarning)
+            obs, _ = env.reset(seed=0)
+            assert np.isfinite(obs).all()
+            action = np.zeros(env.action_space.shape)
+            for _ in range(20):
+                obs, reward, terminated, truncated, info = env.step(action)
+                assert np.isfinite(obs).all() and np.isfinite(reward).all()
+                if not batched and (terminated or truncated):
+                    break
+    finally:
+        env.close()
+

@@ -11,6 +11,8 @@ from __future__ import annotations
 
 import copy
 import math
+import warnings
+from statistics import NormalDist
 
 import gymnasium as gym
 import mujoco
@@ -25,6 +27,7 @@ from inertial_gym.envs import ENV_IDS
 from inertial_gym.envs.base import WIND_DRAG_AREA_M2
 from inertial_gym.envs.perturbations import (
     AIR_DENSITY,
+    MAX_DELAY_STEPS,
     Disturbances,
     check_perturbations,
 )
@@ -426,3 +429,120 @@ def test_the_baselines_fly_on_the_imu_observation():
         obs, _, terminated, truncated, info = env.step(baseline.predict(obs)[0])
         assert not terminated
     assert info["position_error"] < 1e-3  # 4e-5 m after 16 s; the ideal sensors' 2e-5 m
+
+
+# -- issue 23: tiny rates, bounded delays and magnitudes, the delay lines as rings -----------
+def test_a_push_rate_below_float_resolution_is_taken_exactly():
+    """rate·Δt = 2e-19 (1 − rate·Δt rounds to 1, which made NormalDist raise): the push starts
+    with exactly that probability, P(ξ > t) = rate·Δt, i.e. practically never; a rate whose
+    rate·Δt underflows to 0 is no push, as rate 0."""
+    env = gym.make("inertial_gym/Quadrotor-v2", push={"force": 1.0, "rate": 1e-17}).unwrapped
+    env.reset(seed=0)
+    for _ in range(20):
+        env.step(env._trim)
+    d = env._disturbance
+    assert d.push_left[0] == 0 and not d.push.any()
+    p = 1e-17 * env.dt
+    assert NormalDist().cdf(-d._push_threshold) == pytest.approx(p, rel=1e-9)
+    assert (
+        check_perturbations({"push": {"force": 1.0, "rate": 1e-323}}, None, 0.02, 0.01, 2) is None
+    )
+
+
+@pytest.mark.parametrize(
+    "kwargs, message",
+    [
+        ({"action_delay": MAX_DELAY_STEPS + 1}, "action_delay must be at most 1000"),
+        ({"action_delay": 10**9}, "action_delay must be at most"),
+        ({"observation_delay": 10**7}, "observation_delay must be at most"),
+        ({"observation_delay": (0, 10**7)}, r"observation_delay\[1\] must be at most"),
+        ({"wind": {"speed": 1e300}}, r"wind\['speed'\] must be at most 1e\+50"),
+        ({"wind": {"speed": (0.0, 1e51)}}, r"wind\['speed'\]\[1\] must be at most"),
+        ({"wind": {"gust": 1e300}}, r"wind\['gust'\]"),
+        ({"push": {"force": 1e300}}, r"push\['force'\]"),
+        ({"push": {"force": 1.0, "duration": 1e300}}, r"push\['duration'\]"),
+        ({"sensor_noise": {"velocity": 1e308}}, r"sensor_noise\['velocity'\]"),
+        ({"bias_walk": {"position": 1e308}}, r"bias_walk\['position'\]"),
+        ({"actuator_lag": 1e300}, "actuator_lag must be at most"),
+    ],
+)
+def test_delays_and_magnitudes_past_their_bounds_are_refused(kwargs, message):
+    """A delay past `MAX_DELAY_STEPS` (10**9 allocated 29.8 GiB; 10**7 cost 1.4 s a step) and a
+    number past `MAX_MAGNITUDE` (the drag law, the noise overflowed float64) are refused at
+    construction, naming the keyword, by the single and the batched env alike."""
+    with pytest.raises(ValueError, match=message):
+        gym.make("inertial_gym/Quadrotor-v2", **kwargs)
+    with pytest.raises(ValueError, match=message):
+        gym.make_vec(
+            "inertial_gym/Quadrotor-v2",
+            num_envs=2,
+            vectorization_mode="vector_entry_point",
+            **kwargs,
+        )
+
+
+def test_the_delay_bound_is_the_shortest_time_limit():
+    assert MAX_DELAY_STEPS == min(gym.spec(env_id).max_episode_steps for env_id in ENV_IDS)
+    env = gym.make("inertial_gym/Quadrotor-v2", action_delay=MAX_DELAY_STEPS)
+    assert env.unwrapped.perturbations.action_delay == MAX_DELAY_STEPS
+
+
+def test_an_overwhelming_flow_within_the_bound_diverges_cleanly():
+    """A 1e20 m/s wind (taken at face value, below `MAX_MAGNITUDE`): the first step ends the
+    episode with the divergence flag and the last sane observation, single and batched; no
+    float64 overflow on the way."""
+    kwargs = {"wind": {"speed": 1e20, "direction": 0.0}}
+    env = gym.make("inertial_gym/Quadrotor-v2", **kwargs)
+    envs = gym.make_vec(
+        "inertial_gym/Quadrotor-v2", num_envs=2, vectorization_mode="vector_entry_point", **kwargs
+    )
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", RuntimeWarning)
+        obs0, _ = env.reset(seed=0)
+        obs, reward, terminated, _, info = env.step(np.zeros(4))
+        assert terminated and info["diverged"] and reward == 0.0
+        np.testing.assert_array_equal(obs, obs0)
+        batch0, _ = envs.reset(seed=0)
+        batch, rewards, terminated, _, info = envs.step(np.zeros((2, 4)))
+        assert terminated.all() and info["diverged"].all() and not rewards.any()
+        np.testing.assert_array_equal(batch, batch0)
+
+
+def test_a_push_longer_than_any_episode_lasts_to_its_end():
+    """duration 1e40 s (at the bound): 5e41 steps, more than an int64 counts, held as 2**62."""
+    push = {"force": 1.0, "rate": 49.0, "duration": 1e40}  # rate·Δt = 0.98
+    env = gym.make("inertial_gym/Quadrotor-v2", push=push).unwrapped
+    env.reset(seed=0)
+    for _ in range(30):
+        env.step(env._trim)
+    d = env._disturbance
+    assert 0 < d.push_left[0] <= 2**62 and np.linalg.norm(d.push[0, :3]) == pytest.approx(1.0)
+
+
+@pytest.mark.parametrize("which", ["action", "observation"])
+def test_delay_lines_are_rings_that_keep_the_delay_laws(which):
+    """Per world a delay drawn from (0, 5) on a line of 6 (a ring with its own head): over 40
+    steps (the heads wrap several times) each world's output at step t is exactly the input of
+    step t − k, the trim (actions) or the reset's (observations) before; a call on a subset of
+    the worlds moves only theirs."""
+    n, dim, steps = 6, 3, 40
+    key = f"{which}_delay"
+    config = check_perturbations({key: (0, 5)}, None, 0.02, 0.01, 2)
+    d = Disturbances(config, n, dim, dim)
+    draws = [{key: k} for k in range(n)]  # world i delayed i steps
+    start = np.full((n, dim), -1.0)
+    d.reset(list(range(n)), draws, start)
+    d.fill_observations(slice(None), start)
+    step = d.actuate if which == "action" else d.delay_observation
+    inputs = [start]
+    for t in range(1, steps + 1):
+        inputs.append(t + np.arange(n * dim, dtype=float).reshape(n, dim) / 100)
+        out = step(inputs[t], slice(None))
+        if which == "action":
+            out = out[:, 0]  # no lag: the same action in every MuJoCo step
+        for i in range(n):
+            np.testing.assert_array_equal(out[i], inputs[max(t - i, 0)][i], err_msg=f"{t} {i}")
+    heads = d.action_head if which == "action" else d.observation_head
+    before = heads.copy()
+    step(np.zeros((2, dim)), np.array([1, 4]))
+    assert (heads != before).tolist() == [False, True, False, False, True, False]

@@ -10,6 +10,9 @@ leaves room and still catches any real difference (a stale target, a wrong frame
 
 from __future__ import annotations
 
+import copy
+import pickle
+
 import gymnasium as gym
 import numpy as np
 import pytest
@@ -270,3 +273,84 @@ def test_render_shows_world_zero_with_its_target():
     world0 = envs.unwrapped._rows[0, 0, :3] * np.array([1.0, -1.0, -1.0])  # T p, world 0's
     np.testing.assert_allclose(sampler.data.mocap_pos[target], world0)
     envs.close()
+
+
+# -- issue 23: the time limit, copies, a baseline's state per world ---------------------------
+def _make_vec(env_id: str = "inertial_gym/Quadrotor-v2", n: int = 2, **kwargs):
+    return gym.make_vec(env_id, num_envs=n, vectorization_mode="vector_entry_point", **kwargs)
+
+
+@pytest.mark.parametrize(
+    "value, error", [(0, ValueError), (-5, ValueError), (2.5, TypeError), ("10", TypeError)]
+)
+def test_a_bad_time_limit_is_refused_at_construction_as_gym_make_refuses_it(value, error):
+    """`max_episode_steps` as `gymnasium.make` (its TimeLimit) takes it: an error of the same
+    class at construction, naming it, through `make_vec` and the class alike."""
+    with pytest.raises(error):
+        gym.make("inertial_gym/Quadrotor-v2", max_episode_steps=value)
+    with pytest.raises(error, match="max_episode_steps"):
+        _make_vec(max_episode_steps=value)
+    vector_class = type(_make_vec().unwrapped)
+    with pytest.raises(error, match="max_episode_steps"):
+        vector_class(2, max_episode_steps=value)
+    with pytest.raises(TypeError, match="max_episode_steps"):  # stricter than TimeLimit
+        vector_class(2, max_episode_steps=True)
+
+
+@pytest.mark.parametrize("value, limit", [(3, 3), (np.int64(3), 3), (-1, None), (None, None)])
+def test_a_good_time_limit_truncates_as_gym_makes_does(value, limit):
+    """A positive int truncates at that step, as gym.make's TimeLimit; -1 (gym.make's "no
+    limit") and None never truncate; without the keyword make_vec passes the registration's."""
+    assert (
+        _make_vec().unwrapped.max_episode_steps
+        == gym.spec("inertial_gym/Quadrotor-v2").max_episode_steps
+    )
+    envs = _make_vec(max_episode_steps=value)
+    assert envs.unwrapped.max_episode_steps == limit
+    envs.reset(seed=0)
+    for step in range(1, 6):
+        *_, truncated, _ = envs.step(np.zeros((2, 4)))
+        assert truncated.all() == (step == limit), step
+
+
+def test_a_batched_env_refuses_to_be_copied_or_pickled():
+    """Its backend cannot be copied: a TypeError that says so, not a shallow copy that shares
+    the worlds' arrays (copy.copy did) nor MuJoCo's "cannot pickle 'Batch'"."""
+    envs = _make_vec()
+    envs.reset(seed=0)
+    for copier in (copy.copy, copy.deepcopy, pickle.dumps):
+        with pytest.raises(TypeError, match=r"cannot be copied or pickled.*same seed"):
+            copier(envs)
+
+
+def test_a_non_finite_observation_holds_its_worlds_integral():
+    """The integral baseline on 3 worlds, world 1's observation NaN for one step: world 1's
+    integral stays as it was (not NaN for the rest of its episode), the others integrate as
+    if alone."""
+    envs = _make_vec(n=3, mismatch={"mass": 1.2})
+    policy = make_baseline(envs, integral=True)
+    obs, _ = envs.reset(seed=0)
+    state, start = None, np.ones(3, dtype=bool)
+    for _ in range(5):
+        action, state = policy.predict(obs, state=state, episode_start=start)
+        obs, *_ = envs.step(action)
+        start = np.zeros(3, dtype=bool)
+    assert np.abs(state).max() > 0
+    bad = obs.copy()
+    bad[1, 0] = np.nan
+    action, after = policy.predict(bad, state=state, episode_start=start)
+    assert np.isnan(action[1]).any() and np.isfinite(action[[0, 2]]).all()
+    np.testing.assert_array_equal(after[1], state[1])
+    _, alone = policy.predict(obs[[0, 2]], state=state[[0, 2]], episode_start=start[[0, 2]])
+    np.testing.assert_array_equal(after[[0, 2]], alone)
+
+
+def test_a_wrong_length_episode_start_is_a_clear_value_error():
+    envs = _make_vec(n=3)
+    policy = make_baseline(envs, integral=True)
+    obs, _ = envs.reset(seed=0)
+    state = np.zeros((3, policy.state_size()))
+    with pytest.raises(ValueError, match=r"episode_start must be one flag, or one per obs.*\(2,\)"):
+        policy.predict(obs, state=state, episode_start=np.array([True, False]))
+    for flags in (True, [False], np.zeros(3, dtype=bool)):  # one for all, or one per world
+        assert policy.predict(obs, state=state, episode_start=flags)[1].shape == state.shape
