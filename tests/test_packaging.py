@@ -173,3 +173,16 @@ def test_learning_curves_without_runs_says_so_and_writes_nothing(tmp_path: Path)
     assert message.startswith(f"error: no finished run of {DEFAULT_ENV_ID}")
     assert f"{tmp_path / 'runs'}/quadrotor_ppo_seed{{0,1}}/model.zip" in message
     assert not out.exists() and not policies.exists()
+
+
+def test_evaluate_command_writes_how_it_was_run(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """`inertial-gym evaluate` (no policies there: the baseline alone) says in its report that
+    it wrote it, with its arguments, so that the report can be reproduced."""
+    args = ["--env", "inertial_gym/Parallelepiped-v2", "--episodes", "1", "--plants", "nominal"]
+    args += ["--policies", str(tmp_path), "--out", str(tmp_path), "--no-plots"]
+    inertial_gym.cli.main(["evaluate", *args])
+    assert f"written: {tmp_path / 'evaluation.md'}" in capsys.readouterr().out
+    report = (tmp_path / "evaluation.md").read_text()
+    assert f"Written by `inertial-gym evaluate {' '.join(args)}`" in report
