@@ -76,6 +76,7 @@ def test_run_baseline_runs_a_saved_sb3_model(tmp_path: Path) -> None:
     ppo("MlpPolicy", gym.make(ENV_ID), policy_kwargs={"net_arch": [8]}, device="cpu").save(path)
     result = run_script("run_baseline.py", "--episodes", "1", "--no-video", "--policy", str(path))
     assert f"policy {path}" in result.stdout and ENV_ID in result.stdout
+    assert "over 1 episode per env" in result.stdout  # not "1 episodes"
 
 
 def test_render_video_writes_the_requested_frames(tmp_path: Path) -> None:

@@ -151,5 +151,6 @@ def main(argv: list[str] | None = None, prog: str | None = None) -> None:
     if not args.summary_only:
         print(f"\n## Episodes (policy {args.policy}, scenario {scenario})\n")
         print(episodes_table(results))
-    print(f"\n## Summary (mean ± std over {args.episodes} episodes per env)\n")
+    episodes = f"{args.episodes} episode{'' if args.episodes == 1 else 's'}"
+    print(f"\n## Summary (mean ± std over {episodes} per env)\n")
     print(summary_table(results))
