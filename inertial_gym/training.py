@@ -26,6 +26,7 @@ from __future__ import annotations
 import importlib.util
 import inspect
 import json
+import math
 import re
 import sys
 import time
@@ -68,6 +69,8 @@ PPO's critic warm-up (`critic_warmup_callback`), and the fraction of the run aft
 VecNormalize statistics stay fixed (`normalize_until`, `freeze_normalization_callback`). The
 RL Zoo passes an env entry's keys to the SB3 class: a plain run's project keys live in the
 file's `plain_overrides`, a residual run's in its residual entries."""
+TRAIN_SETS = ("seed", "device", "verbose", "tensorboard_log", "action_noise", "_init_setup_model")
+"""The SB3 class's keywords that `train` sets itself (`action_noise` from `noise_type`)."""
 VEC_ENVS = ("subprocess", "dummy", "batched")
 CURVE_FILE = "curve.json"
 """A run's learning curve: one row per evaluation (`train`)."""
@@ -138,26 +141,30 @@ def hyperparameters(
     plain = (table.get("plain_overrides") or {}).get(env_id)
     layers = [dict(entry or {}), dict(own or {})] if residual else [dict(plain or {})]
     for layer in [*layers, dict(overrides or {})]:
-        env_kwargs = {**config.get("env_kwargs", {}), **layer.pop("env_kwargs", {})}
-        config.update(layer, env_kwargs=env_kwargs)
-    scale = config.pop("residual_scale", DEFAULT_RESIDUAL_SCALE)
-    deadband = float(config.pop("residual_deadband", 0.0))
-    penalty = float(config.pop("residual_penalty", 0.0))
+        own_kwargs = layer.pop("env_kwargs", None)
+        if not isinstance(own_kwargs, dict | None):
+            raise ValueError(f"env_kwargs are the env's keywords, a mapping; got {own_kwargs!r}")
+        config.update(layer, env_kwargs={**config.get("env_kwargs", {}), **(own_kwargs or {})})
+    scale = _real("residual_scale", config.pop("residual_scale", DEFAULT_RESIDUAL_SCALE), 0, 2)
+    deadband = _real("residual_deadband", config.pop("residual_deadband", 0.0), 0.0, 1.0)
+    if scale == 0.0 or deadband == 1.0:  # ResidualAction's (0, 2] and [0, 1)
+        raise ValueError(f"residual_scale {scale} must be above 0, residual_deadband below 1")
+    penalty = _real("residual_penalty", config.pop("residual_penalty", 0.0), 0.0)
     settings = config.pop("residual_baseline", None) or {}
     if not isinstance(settings, dict):
         raise ValueError(f"residual_baseline takes make_baseline's settings, got {settings!r}")
     if (settings or penalty) and not residual:
         raise ValueError("residual_baseline and residual_penalty are a residual run's (--residual)")
     until = config.pop("normalize_until", None)
-    if until is not None and not 0.0 < float(until) <= 1.0:
+    if until is not None and not 0.0 < _real("normalize_until", until, 0.0) <= 1.0:
         raise ValueError(f"normalize_until is a fraction of the run in (0, 1], got {until}")
-    warmup = int(float(config.pop("critic_warmup", 0)))
+    warmup = _count("critic_warmup", config.pop("critic_warmup", 0), 0)
     if warmup and algo != "PPO":
         raise ValueError(f"critic_warmup is PPO's (actor and critic apart), not {algo}'s")
     import stable_baselines3
 
     accepted = set(inspect.signature(getattr(stable_baselines3, algo)).parameters)
-    unknown = set(config) - set(ZOO_KEYS) - (accepted - {"policy", "env"})
+    unknown = set(config) - set(ZOO_KEYS) - (accepted - {"policy", "env", *TRAIN_SETS})
     if unknown:
         raise ValueError(
             f"unknown hyperparameters {sorted(unknown)}: neither the RL Zoo's {list(ZOO_KEYS)} "
@@ -169,12 +176,17 @@ def hyperparameters(
         raise ValueError("noise_std needs a noise_type (normal or ornstein-uhlenbeck)")
     if "noise_type" in config and algo == "PPO":
         raise ValueError("noise_type is an off-policy algorithm's (SAC, TD3), not PPO's")
-    config["n_timesteps"] = int(config.get("n_timesteps", 0))
-    for key in ("n_envs", "n_timesteps"):
-        if int(config.get(key, 1)) < 1:
-            raise ValueError(f"{key} must be at least 1, got {config[key]}")
     config.setdefault("n_envs", 1)
+    for key in ("n_envs", "n_timesteps"):
+        config[key] = _count(key, config.get(key, 0), 1)
     config.setdefault("policy", "MlpPolicy")
+    if not isinstance(config["policy"], str):
+        raise ValueError(f"policy is the name of an SB3 policy, got {config['policy']!r}")
+    if not isinstance(config.get("normalize", True), bool):
+        raise ValueError(f"normalize is true or false, got {config['normalize']!r}")
+    if "noise_std" in config:
+        _real("noise_std", config["noise_std"], 0.0)
+    check_algo_kwargs(algo_kwargs(config), algo)
     config["residual_scale"] = scale if residual else None
     config["residual_deadband"] = deadband if residual else None
     config["residual_baseline"] = dict(settings) if residual else None
@@ -287,6 +299,152 @@ def with_schedules(kwargs: dict[str, Any]) -> dict[str, Any]:
             except ValueError:
                 raise ValueError(f"{key}: a schedule is lin_<number>, got {value!r}") from None
     return resolved
+
+
+# -- checks: every input of a run before it writes anything --------------------------------------
+def _count(key: str, value: Any, low: int) -> int:
+    """`value` as an int: a whole number (an int, or a float such as YAML's 2e6) of at least
+    `low`; else a ValueError naming `key`."""
+    number = isinstance(value, int | float) and not isinstance(value, bool)
+    if not number or not math.isfinite(value) or value != int(value) or value < low:
+        raise ValueError(f"{key} must be a whole number of at least {low}, got {value!r}")
+    return int(value)
+
+
+def _real(key: str, value: Any, low: float = -math.inf, high: float = math.inf) -> float:
+    """`value` as a float: finite, in [low, high]; else a ValueError naming `key`."""
+    number = isinstance(value, int | float) and not isinstance(value, bool)
+    if not number or not math.isfinite(value) or not low <= value <= high:
+        interval = f"in [{low:g}, {high:g}]" if high < math.inf else f"of at least {low:g}"
+        raise ValueError(f"{key} must be a finite number {interval}, got {value!r}")
+    return float(value)
+
+
+def _rate(key: str, value: Any) -> None:
+    """A learning rate or clip range: a finite number of at least 0 (0: no update, e.g. to
+    test a start from a policy) or the RL Zoo's lin_<such a number>."""
+    if isinstance(value, str) and value.startswith("lin_"):
+        value = with_schedules({key: value})[key].value
+    number = isinstance(value, int | float) and not isinstance(value, bool)
+    if not number or not 0.0 <= value < math.inf:
+        raise ValueError(f"{key} must be a number of at least 0 or lin_<number>, got {value!r}")
+
+
+def check_net_arch(net_arch: Any) -> None:
+    """SB3's `net_arch`: a list of layer widths (positive ints), or a dict of such lists per
+    network (pi and vf; pi and qf off-policy)."""
+    layers = net_arch.values() if isinstance(net_arch, dict) else [net_arch]
+    for widths in layers:
+        if not isinstance(widths, list) or not all(
+            isinstance(n, int) and not isinstance(n, bool) and n > 0 for n in widths
+        ):
+            raise ValueError(
+                "policy_kwargs' net_arch is a list of layer widths, e.g. [64, 64], or a dict "
+                f"of them, e.g. {{pi: [64], vf: [64]}}; got {net_arch!r}"
+            )
+
+
+def check_algo_kwargs(kwargs: dict[str, Any], algo: str = "PPO") -> None:
+    """The types and ranges of the SB3 keywords that stable-baselines3 checks with assertions
+    or not at all (a float `n_epochs` fails in the first update, a string `train_freq` in the
+    first step); ValueError naming the key. The rest its constructor checks (`check_run`)."""
+    counts = {"n_steps": 1, "batch_size": 1, "n_epochs": 1, "buffer_size": 1}
+    counts.update(learning_starts=0, policy_delay=1, target_update_interval=1)
+    counts.update(stats_window_size=1, sde_sample_freq=-1)
+    for key, low in counts.items():
+        if key in kwargs:
+            _count(key, kwargs[key], low)
+    if "gradient_steps" in kwargs and kwargs["gradient_steps"] != -1:
+        _count("gradient_steps", kwargs["gradient_steps"], 1)  # -1: as many as env steps
+    for key in ("gamma", "gae_lambda", "tau"):
+        if key in kwargs:
+            _real(key, kwargs[key], 0.0, 1.0)
+    for key in ("vf_coef", "max_grad_norm", "target_policy_noise", "target_noise_clip"):
+        if key in kwargs:
+            _real(key, kwargs[key], 0.0)
+    for key in ("learning_rate", "clip_range", "clip_range_vf"):
+        if key in kwargs and not (key == "clip_range_vf" and kwargs[key] is None):
+            _rate(key, kwargs[key])
+    if kwargs.get("target_kl") is not None:
+        _real("target_kl", kwargs["target_kl"], 0.0)
+    ent_coef = kwargs.get("ent_coef", 0.0)
+    if not (algo == "SAC" and isinstance(ent_coef, str) and ent_coef.startswith("auto")):
+        _real("ent_coef (SAC: or auto, auto_<number>)", ent_coef, 0.0)
+    for key in ("use_sde", "normalize_advantage", "optimize_memory_usage"):
+        if not isinstance(kwargs.get(key, False), bool):
+            raise ValueError(f"{key} is true or false, got {kwargs[key]!r}")
+    freq = kwargs.get("train_freq", 1)
+    if isinstance(freq, list | tuple) and len(freq) == 2 and freq[1] in ("step", "episode"):
+        freq = freq[0]
+    _count("train_freq (or [n, step|episode])", freq, 1)
+    policy_kwargs = kwargs.get("policy_kwargs")
+    if policy_kwargs is not None:
+        if not isinstance(policy_kwargs, dict):
+            raise ValueError(
+                f"policy_kwargs are the policy's keywords, a mapping; got {policy_kwargs!r}"
+            )
+        if "net_arch" in policy_kwargs:
+            check_net_arch(policy_kwargs["net_arch"])
+        if not isinstance(policy_kwargs.get("activation_fn", type), type):
+            raise ValueError(
+                "policy_kwargs' activation_fn is a torch.nn class (given in Python: YAML and "
+                f"the run's .yml have none), got {policy_kwargs['activation_fn']!r}"
+            )
+
+
+def check_run(
+    env_id: str, algo: str, config: dict[str, Any], vec_env: str, checkpoint: Path | None = None
+) -> None:
+    """What would otherwise fail after the run directory is made: the env keywords, on an env
+    of the run's kind (`make_envs`, a world or two) built and reset in this process (a
+    SubprocVecEnv's worker would hide the error behind a broken pipe), then the SB3 class
+    built on it with the run's keywords, and for a resumed run the checkpoint's weights
+    loaded into that network (a resumed run keeps its network: other policy_kwargs would be
+    ignored). ValueError saying which input is at fault."""
+    import warnings
+
+    import stable_baselines3
+
+    from inertial_gym.policies import load_model, load_weights
+
+    n_envs = min(int(config["n_envs"]), 2)  # SB3 wants n_steps * n_envs > 1
+    kind = "batched" if vec_env == "batched" else "dummy"
+    try:
+        venv = make_envs(env_id, config, 0, n_envs, kind)
+        venv.reset()
+    except (TypeError, ValueError) as error:
+        settings = config.get("residual_baseline")
+        inputs = f"env_kwargs {config['env_kwargs']}" + (
+            f", residual_baseline {settings}" if settings else ""
+        )
+        raise ValueError(f"{env_id} with {inputs}: {error}") from None
+    try:
+        kwargs = with_schedules(algo_kwargs(config))
+        if algo in ("SAC", "TD3"):
+            kwargs["buffer_size"] = 1  # its type is checked; no memory for the check
+        noise = action_noise(config, int(np.prod(venv.action_space.shape)), venv.num_envs)
+        if noise is not None:
+            kwargs["action_noise"] = noise
+        with warnings.catch_warnings():  # the real run warns, with its own n_envs
+            warnings.simplefilter("ignore")
+            try:
+                model = getattr(stable_baselines3, algo)(
+                    config["policy"], venv, device="cpu", verbose=0, **kwargs
+                )
+            except (AssertionError, KeyError, TypeError, ValueError) as error:
+                raise ValueError(
+                    f"stable_baselines3.{algo} refuses these hyperparameters "
+                    f"({type(error).__name__}: {error})"
+                ) from None
+        if checkpoint is not None:
+            space = venv.observation_space, venv.action_space
+            saved = load_model(checkpoint, *space, env_id, algorithm=algo)
+            try:
+                load_weights(model, saved.policy.state_dict(), checkpoint)
+            except ValueError as error:
+                raise ValueError(f"resume: a resumed run keeps its network; {error}") from None
+    finally:
+        venv.close()
 
 
 # -- training -------------------------------------------------------------------------------------
@@ -413,6 +571,7 @@ def train(
     checkpoint = latest_checkpoint(run_dir) if resume else None
     if resume and checkpoint is None:
         raise ValueError(f"resume: no checkpoint in {run_dir / 'checkpoints'}")
+    check_run(env_id, algo, config, vec_env, checkpoint[0] if checkpoint else None)
     if init_from is not None:
         init_from = Path(init_from)
         if not init_from.is_file():

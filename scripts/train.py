@@ -28,7 +28,13 @@ from inertial_gym.policies import policy_stem
 
 def parse_args(argv: list[str] | None = None):
     parser = common.script_parser(__doc__)
-    parser.add_argument("--env", default=DEFAULT_ENV_ID, choices=list(ALL_ENV_IDS))
+    parser.add_argument(
+        "--env",
+        default=DEFAULT_ENV_ID,
+        choices=list(ALL_ENV_IDS),
+        metavar="ID",
+        help=f"the env (default: {DEFAULT_ENV_ID}), one of: {', '.join(ALL_ENV_IDS)}",
+    )
     parser.add_argument("--algo", default="PPO", choices=training.ALGORITHMS)
     parser.add_argument(
         "--residual", action="store_true", help="learn a bounded correction to the baseline"
@@ -146,6 +152,8 @@ def default_out(args) -> Path:
 
 
 def main(argv: list[str] | None = None) -> Path:
+    """Train as the command line says; a bad input (a hyperparameter, env keyword, policy file
+    or run directory) exits with status 2 and one line, `error: ...`, having written nothing."""
     args = parse_args(argv)
     try:
         return training.train(
@@ -166,7 +174,8 @@ def main(argv: list[str] | None = None) -> Path:
             torch_threads=args.torch_threads,
         )
     except (ValueError, OSError, yaml.YAMLError) as error:
-        sys.exit(f"error: {error}")
+        print("error:", " ".join(str(error).split()), file=sys.stderr)  # one line
+        sys.exit(2)
 
 
 if __name__ == "__main__":

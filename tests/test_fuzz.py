@@ -379,3 +379,66 @@ def test_perturbation_keywords_are_refused_by_name_or_step_sanely(env_id, batche
     finally:
         env.close()
 
+
+
+# -- the training command line (issue 23) -------------------------------------------------------
+TRAIN_KEYS = (
+    "learning_rate", "n_steps", "batch_size", "n_epochs", "gamma", "gae_lambda", "clip_range",
+    "vf_coef", "max_grad_norm", "n_envs", "n_timesteps", "normalize", "critic_warmup",
+    "normalize_until", "policy_kwargs", "env_kwargs",
+)  # fmt: skip
+"""--set keys for which every value of `bad_yaml` is wrong."""
+bad_yaml = st.one_of(
+    st.sampled_from(["abc", "'1'", "[a]", "[1, 2]", "{x: 1}", ".nan", "-.inf", "yes", "-0.5"]),
+    st.integers(max_value=-1).map(str),
+    st.floats(max_value=-1e-6, allow_infinity=False).map(repr),
+)
+bad_settings = st.one_of(
+    st.tuples(st.sampled_from(TRAIN_KEYS), bad_yaml),
+    st.tuples(
+        st.just("env_kwargs"),
+        st.sampled_from(
+            ["{wnd: 1}", "{imu: 1}", "{action_delay: 1000000000}", "{mismatch: {mass: abc}}",
+             "{wind: {speed: -1}}", "{push: 5}", "{scenario: bogus}", "{sensor_noise: [1]}"]
+        ),
+    ),
+    st.tuples(
+        st.just("policy_kwargs"),
+        st.sampled_from(
+            ["{net_arch: abc}", "{net_arch: [-1]}", "{net_arch: [8.5]}", "{net_arch: {pi: 8}}",
+             "{activation_fn: relu}", "{log_std_init: abc}", "{ortho_init: 5, foo: 1}"]
+        ),
+    ),
+)  # fmt: skip
+
+
+@functools.cache
+def _train_script():
+    from conftest import load_script
+
+    return load_script("train")
+
+
+@settings(FUZZ, max_examples=max(20, FUZZ.max_examples))
+@given(setting=bad_settings, vec_env=st.sampled_from(["batched", "dummy"]))
+def test_training_command_line_refuses_bad_values_in_one_line(setting, vec_env):
+    """scripts/train.py with a bad --set value, in this process: exit status 2, one line
+    `error: ...` on stderr, and no run directory."""
+    import contextlib
+    import io
+    import tempfile
+    from pathlib import Path
+
+    pytest.importorskip("stable_baselines3")
+    key, value = setting
+    budget = ["n_timesteps=64", "n_envs=2", "n_steps=32", "batch_size=32"]
+    with tempfile.TemporaryDirectory() as folder:
+        out = Path(folder) / "run"
+        stderr = io.StringIO()
+        argv = ["--vec-env", vec_env, "--set", *budget, f"{key}={value}", "--out", str(out)]
+        with contextlib.redirect_stderr(stderr), pytest.raises(SystemExit) as exited:
+            _train_script().main([*argv, "--no-progress"])
+        lines = stderr.getvalue().strip().splitlines()
+        assert exited.value.code == 2, lines
+        assert len(lines) == 1 and lines[0].startswith("error: "), lines
+        assert not out.exists()

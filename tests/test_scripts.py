@@ -232,3 +232,108 @@ def test_zero_policy_shows_passive_dynamics() -> None:
     baseline = run_script("run_baseline.py", *common_args)
     assert "policy zero" in zero.stdout and "| no " in zero.stdout
     assert "| yes " in baseline.stdout
+
+
+# -- train.py: a bad input is one line and exit status 2, with nothing written -----------------
+TRAIN_BUDGET = ("n_timesteps=64", "n_envs=2", "n_steps=32", "batch_size=32")
+"""The smallest run: --set values after these replace them."""
+BAD_TRAINING_VALUES = {
+    "env_kwargs={imu: 1}": "imu",
+    "env_kwargs={action_delay: 1000000000}": "action_delay",
+    "env_kwargs={wnd: 1}": "did you mean 'wind'?",
+    "env_kwargs=5": "env_kwargs",
+    "learning_rate=abc": "learning_rate",
+    "learning_rate=-1": "learning_rate",
+    "clip_range=abc": "clip_range",
+    "n_steps=-5": "n_steps",
+    "batch_size=0": "batch_size",
+    "n_epochs=1.5": "n_epochs",
+    "n_envs=abc": "n_envs",
+    "n_timesteps=2.5": "n_timesteps",
+    "gamma=abc": "gamma",
+    "normalize=abc": "normalize",
+    "critic_warmup=abc": "critic_warmup",
+    "seed=3": "seed",
+    "policy=Foo": "Foo",
+    "policy_kwargs=5": "policy_kwargs",
+    "policy_kwargs={net_arch: abc}": "net_arch",
+    "policy_kwargs={net_arch: [a]}": "net_arch",
+    "policy_kwargs={net_arch: {pi: 8}}": "net_arch",
+    "policy_kwargs={activation_fn: relu}": "activation_fn",
+    "policy_kwargs={foo: 1}": "foo",
+}
+
+
+@pytest.fixture(scope="module")
+def train_script():
+    from conftest import load_script
+
+    pytest.importorskip("stable_baselines3")
+    return load_script("train")
+
+
+def train_refuses(train_script, capsys, out: Path, *args: str) -> str:
+    """train.main(args) in this process exits with status 2 and one `error:` line, and
+    leaves `out` as it was (absent, or its files unchanged); returns the line."""
+    before = sorted((p, p.stat().st_mtime_ns) for p in out.rglob("*")) if out.exists() else None
+    capsys.readouterr()
+    with pytest.raises(SystemExit) as exited:
+        train_script.main([*args, "--out", str(out), "--no-progress"])
+    lines = capsys.readouterr().err.strip().splitlines()
+    assert exited.value.code == 2, lines
+    assert len(lines) == 1 and lines[0].startswith("error: "), lines
+    if before is None:
+        assert not out.exists()
+    else:
+        assert sorted((p, p.stat().st_mtime_ns) for p in out.rglob("*")) == before
+    return lines[0]
+
+
+@pytest.mark.parametrize("value", list(BAD_TRAINING_VALUES))
+def test_train_refuses_a_bad_set_value_in_one_line(train_script, capsys, tmp_path, value):
+    line = train_refuses(train_script, capsys, tmp_path / "run", "--set", *TRAIN_BUDGET, value)
+    assert BAD_TRAINING_VALUES[value] in line
+
+
+def test_train_refuses_a_network_that_does_not_fit_init_from_or_resume(
+    train_script, capsys, tmp_path
+):
+    """A net_arch other than the source's: refused before --init-from's run directory is made,
+    and before --resume touches the run it would go on."""
+    run = tmp_path / "run"
+    budget = ["--checkpoint-freq", "32", "--eval-episodes", "1", "--set", *TRAIN_BUDGET]
+    train_script.main([*budget, "--out", str(run), "--no-progress"])
+    assert (run / "model.zip").is_file()
+    narrow = "policy_kwargs={net_arch: [8]}"
+    line = train_refuses(
+        train_script,
+        capsys,
+        tmp_path / "staged",
+        *budget,
+        narrow,
+        "--init-from",
+        str(run / "model.zip"),
+    )
+    assert "init_from" in line
+    line = train_refuses(train_script, capsys, run, *budget, narrow, "--resume")
+    assert "resume" in line and "net_arch" in line
+
+
+def test_train_names_the_env_error_over_subprocesses(tmp_path):
+    """A bad env keyword under --vec-env subprocess: the env's own message, not a worker's
+    broken pipe."""
+    out = tmp_path / "run"
+    args = ("--vec-env", "subprocess", "--set", *TRAIN_BUDGET, "env_kwargs={imu: 1}")
+    result = run_script("train.py", *args, "--out", str(out), check=False)
+    assert result.returncode == 2, result.stderr
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("error: ") and "imu" in lines[0], lines
+    assert not out.exists()
+
+
+def test_train_usage_lists_the_env_ids_once(train_script, capsys):
+    with pytest.raises(SystemExit):
+        train_script.parse_args(["--help"])
+    text = capsys.readouterr().out
+    assert "inertial_gym/" not in text.split("\n\n")[0]  # the usage lines
+    assert text.count("inertial_gym/Hexarotor-v1") == 1  # --env's help
