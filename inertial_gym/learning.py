@@ -344,7 +344,13 @@ def run_checkpoints(run_dir: Path) -> list[tuple[int, Path, Path]]:
 def with_statistics(env: gym.Env, model: Path, statistics: Any) -> Any:
     """The trained policy `model` (an SB3 zip) acting with other VecNormalize `statistics`
     (`load_statistics` of another file): e.g. a late checkpoint's network with an earlier
-    checkpoint's statistics."""
+    checkpoint's statistics. ValueError if they are of another shape than the env's
+    observations."""
+    shape, wanted = statistics.obs_rms.mean.shape, env.observation_space.shape
+    if shape != wanted:
+        raise ValueError(
+            f"statistics of observations of shape {shape} for {model}, but the env's have {wanted}"
+        )
     policy = load_policy(env, str(model))
     policy.normalizer = statistics
     return policy

@@ -38,11 +38,13 @@ import yaml
 
 from inertial_gym.envs.wrappers import DEFAULT_RESIDUAL_SCALE, ResidualAction
 from inertial_gym.policies import (
-    ACTING_ONLY,
-    check_spaces,
+    build_model,
+    load_model,
+    load_statistics,
+    load_weights,
     policy_metadata_path,
     policy_stem,
-    sb3_algorithm,
+    read_metadata,
     vecnormalize_path,
 )
 
@@ -525,6 +527,57 @@ def write_metadata(policy: Path, metadata: dict[str, Any]) -> None:
         yaml.safe_dump(metadata, file, sort_keys=False)
 
 
+def initial_policy(
+    path: Path, env_id: str, algo: str, residual: bool, config: dict[str, Any]
+) -> tuple[Any, Any]:
+    """The SB3 model that train saved at `path` and its VecNormalize statistics (None without
+    them), for a run of `algo` on `env_id` (plain or `residual`) with `config`
+    (`hyperparameters`), loaded without running code from the files (`policies.load_model`).
+    ValueError unless its .yml says it was trained on the same vehicle (any version: they share
+    the spaces) and is plain or residual as the run is, its spaces are the run's env's and its
+    weights fit the run's network (policy_kwargs)."""
+    import gymnasium as gym
+
+    from inertial_gym.envs import with_version
+
+    if not path.is_file():
+        raise ValueError(f"no policy file {path}")
+    if not policy_metadata_path(path).is_file():
+        raise ValueError(
+            f"{policy_metadata_path(path)} is missing: train writes it beside each policy, and "
+            "it says which env the policy was trained on and whether it is residual"
+        )
+    metadata = read_metadata(path)
+    trained_on = metadata.get("env")
+    if not trained_on or with_version(trained_on, 0) != with_version(env_id, 0):
+        raise ValueError(f"{path} was trained on {trained_on}, not on {env_id}")
+    kind = {True: "residual", False: "plain"}
+    if (metadata.get("residual_scale") is not None) != residual:
+        source_kind = kind[metadata.get("residual_scale") is not None]
+        raise ValueError(f"{path} is a {source_kind} policy, and this run is {kind[residual]}")
+    env = gym.make(env_id, **config["env_kwargs"])
+    spaces = env.observation_space, env.action_space
+    env.close()
+    source = load_model(path, *spaces, f"{env_id} with these env_kwargs", algorithm=algo)
+    kwargs = algo_kwargs(config)
+    policy_kwargs, use_sde = kwargs.get("policy_kwargs") or {}, kwargs.get("use_sde") is True
+    network = build_model(algo, *spaces, policy_kwargs, use_sde, config["policy"])
+    load_weights(network, source.policy.state_dict(), path)
+    statistics = vecnormalize_path(path)
+    if statistics.is_file():
+        return source, load_statistics(statistics, spaces[0].shape)
+    if metadata.get("normalize"):
+        raise ValueError(f"{statistics} is missing, and {path} was trained with it")
+    return source, None
+
+
+def _normalising(statistics: Any, venv: Any) -> Any:
+    """VecNormalize `statistics` (`load_statistics`) normalising `venv`: VecNormalize.load's
+    second half."""
+    statistics.set_venv(venv)
+    return statistics
+
+
 def train(
     env_id: str,
     algo: str = "PPO",
@@ -547,8 +600,8 @@ def train(
     """Train `algo` on `env_id` with `hyperparameters(env_id, algo, residual, overrides,
     hyperparams)`; returns the run directory. `eval_freq` and `checkpoint_freq` count env steps
     summed over the parallel envs; `resume` goes on from the newest checkpoint of `out`;
-    `init_from` (a policy zip that train saved, of the same env's spaces and algorithm) starts
-    a new run from its network weights and its VecNormalize statistics, with this run's
+    `init_from` (a policy zip that train saved, with its .yml: `initial_policy` checks it)
+    starts a new run from its network weights and its VecNormalize statistics, with this run's
     hyperparameters: staged training, e.g. a nominal policy fine-tuned under perturbations."""
     import stable_baselines3
     import torch
@@ -572,26 +625,18 @@ def train(
     if resume and checkpoint is None:
         raise ValueError(f"resume: no checkpoint in {run_dir / 'checkpoints'}")
     check_run(env_id, algo, config, vec_env, checkpoint[0] if checkpoint else None)
+    source, source_statistics = None, None
     if init_from is not None:
         init_from = Path(init_from)
-        if not init_from.is_file():
-            raise ValueError(f"init_from: no policy file {init_from}")
-        trained_by = sb3_algorithm(init_from)
-        if trained_by != algo:
-            raise ValueError(f"init_from: {init_from} is {trained_by}'s, not {algo}'s")
+        try:
+            source, source_statistics = initial_policy(init_from, env_id, algo, residual, config)
+        except ValueError as error:
+            raise ValueError(f"init_from: {error}") from None
     run_dir.mkdir(parents=True, exist_ok=True)
     n_envs = int(config["n_envs"])
     venv = make_envs(env_id, config, seed, n_envs, vec_env, run_dir / "monitor")
-    source = None
-    if init_from is not None and checkpoint is None:
-        source = getattr(stable_baselines3, algo).load(
-            init_from, device="cpu", custom_objects=ACTING_ONLY
-        )
-        try:
-            check_spaces(source, venv, init_from, f"{env_id} with these env_kwargs")
-        except ValueError as error:
-            venv.close()
-            raise ValueError(f"init_from: {error}") from None
+    if checkpoint is not None:
+        source = None  # resumed: the checkpoint has the weights
     # SB3 syncs the normalisation through matching wrapper stacks: evaluate on the same kind;
     # batched, one world per evaluation episode (they run at once)
     batched = vec_env == "batched"
@@ -607,9 +652,9 @@ def train(
     if config.get("normalize", True):
         if checkpoint is not None:
             stats = run_dir / "checkpoints" / f"rl_model_vecnormalize_{checkpoint[1]}_steps.pkl"
-            venv = VecNormalize.load(str(stats), venv)
-        elif source is not None and vecnormalize_path(init_from).is_file():
-            venv = VecNormalize.load(str(vecnormalize_path(init_from)), venv)
+            venv = _normalising(load_statistics(stats, venv.observation_space.shape), venv)
+        elif source is not None and source_statistics is not None:
+            venv = _normalising(source_statistics, venv)
             venv.training, venv.norm_reward = True, True
         else:
             gamma = float(kwargs.get("gamma", 0.99))
@@ -698,7 +743,7 @@ def train(
             **({} if noise is None else {"action_noise": noise}),
         )
         if source is not None:  # the weights only: optimiser and schedules are this run's
-            model.policy.load_state_dict(source.policy.state_dict())
+            load_weights(model, source.policy.state_dict(), init_from)
             print(f"starting {run_dir} from the weights of {init_from}")
     warmup = [critic_warmup_callback(config["critic_warmup"])] if config["critic_warmup"] else []
     if config["normalize_until"] is not None and vec_normalize is not None:

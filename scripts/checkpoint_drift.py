@@ -67,13 +67,14 @@ def diagnose(run_dir: Path, reference_steps: int | None, episodes: int) -> dict:
         reference = matches[0]
     seeds = learning.EVALUATION_SEEDS[:episodes]
     env = gym.make(env_id)
-    reference_statistics = load_statistics(reference[2])
+    shape = env.observation_space.shape
+    reference_statistics = load_statistics(reference[2], shape)
     reference_parameters = parameters(
         learning.with_statistics(env, reference[1], reference_statistics)
     )
     rows = []
     for steps, model, statistics_path in tqdm(checkpoints, desc=run_dir.name, unit="checkpoint"):
-        statistics = load_statistics(statistics_path)
+        statistics = load_statistics(statistics_path, shape)
         own = learning.with_statistics(env, model, statistics)
         theta = parameters(own)
         rows.append(

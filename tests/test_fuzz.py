@@ -442,3 +442,49 @@ def test_training_command_line_refuses_bad_values_in_one_line(setting, vec_env):
         assert exited.value.code == 2, lines
         assert len(lines) == 1 and lines[0].startswith("error: "), lines
         assert not out.exists()
+
+
+POLICY_FILES = ("zip", "vecnormalize.pkl", "yml")
+"""The three files of a committed policy that `load_policy` reads."""
+
+
+@functools.cache
+def _quadrotor_env():
+    return gym.make("inertial_gym/Quadrotor-v2")
+
+
+@FUZZ
+@given(
+    ext=st.sampled_from(POLICY_FILES),
+    cut=st.one_of(st.none(), st.floats(0.0, 1.0)),
+    flips=st.lists(st.tuples(st.floats(0.0, 1.0), st.integers(1, 255)), max_size=4),
+)
+def test_corrupt_policy_files_load_or_are_value_errors(ext, cut, flips):
+    """One of a committed residual policy's files truncated at a fraction `cut` of its length
+    and/or with bytes XOR-ed at fractions of it: loading and acting either work or raise a
+    ValueError, never another exception."""
+    import shutil
+    import tempfile
+    from pathlib import Path
+
+    pytest.importorskip("stable_baselines3")
+    from inertial_gym import policies
+
+    committed = Path(__file__).resolve().parents[1] / "results" / "policies"
+    env = _quadrotor_env()
+    with tempfile.TemporaryDirectory() as folder:
+        for name in POLICY_FILES:
+            shutil.copy(committed / f"quadrotor_ppo_residual.{name}", Path(folder) / f"p.{name}")
+        damaged = Path(folder) / f"p.{ext}"
+        content = bytearray(damaged.read_bytes())
+        for where, mask in flips:
+            content[min(int(where * len(content)), len(content) - 1)] ^= mask
+        if cut is not None:
+            content = content[: int(cut * len(content))]
+        damaged.write_bytes(bytes(content))
+        try:
+            policy = policies.load_policy(env, str(Path(folder) / "p.zip"))
+            action, _ = policy.predict(env.reset(seed=0)[0])
+        except ValueError:
+            return
+        assert action.shape == env.action_space.shape

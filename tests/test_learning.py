@@ -223,6 +223,7 @@ def test_statistics_drift_is_measured_in_the_references_units(tmp_path):
         stats.obs_rms, stats.ret_rms = RunningMeanStd(shape=(3,)), RunningMeanStd(shape=())
         stats.obs_rms.mean, stats.obs_rms.var = np.array(mean), np.array(var)
         stats.ret_rms.var, stats.epsilon = np.array(ret_var), 1e-8
+        stats.norm_obs, stats.clip_obs = True, 10.0
         stats.venv, stats.class_attributes, stats.returns = None, {}, np.zeros(1)
         stats.observation_space = gym.spaces.Box(-np.inf, np.inf, (3,))
         path = tmp_path / name
