@@ -186,3 +186,17 @@ def test_evaluate_command_writes_how_it_was_run(
     assert f"written: {tmp_path / 'evaluation.md'}" in capsys.readouterr().out
     report = (tmp_path / "evaluation.md").read_text()
     assert f"Written by `inertial-gym evaluate {' '.join(args)}`" in report
+
+
+@pytest.mark.slow
+def test_train_command_writes_how_it_was_run(tmp_path: Path) -> None:
+    """The smallest `inertial-gym train` run: its metadata names the command that made it, not
+    scripts/train.py with the subcommand as its first argument."""
+    pytest.importorskip("stable_baselines3")
+    import yaml
+
+    args = ["--set", "n_timesteps=64", "n_envs=2", "n_steps=32", "batch_size=32"]
+    args += ["--eval-episodes", "1", "--out", str(tmp_path / "run"), "--no-progress"]
+    inertial_gym.cli.main(["train", *args])
+    metadata = yaml.safe_load((tmp_path / "run" / "model.yml").read_text())
+    assert metadata["command"] == f"inertial-gym train {' '.join(args)}"

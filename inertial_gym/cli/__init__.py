@@ -15,6 +15,7 @@ from inertial_gym.cli.common import prepare_mujoco
 # command: (its module here, and scripts/MODULE.py; what it does)
 COMMANDS = {
     "run": ("run_baseline", "run a policy (the baseline by default): metrics tables, an mp4"),
+    "train": ("train", "train an SB3 policy, plain or residual on the baseline"),
     "evaluate": ("evaluate", "the baseline against trained policies on the same episodes"),
     "video": ("render_video", "render one episode of a policy to an mp4"),
 }

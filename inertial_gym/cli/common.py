@@ -27,6 +27,12 @@ def prepare_mujoco() -> None:
         sys.exit(rendering_error(problem, import_error, on_import=True))
 
 
+def command_line(script: str, argv: list[str] | None, prog: str | None) -> str:
+    """How a command was run, for the files it writes: `prog` (default: ``python
+    scripts/SCRIPT``) and its arguments, `argv` (default: the process's)."""
+    return " ".join([prog or f"python scripts/{script}", *(sys.argv[1:] if argv is None else argv)])
+
+
 def script_parser(doc: str, prog: str | None = None) -> argparse.ArgumentParser:
     """An argument parser whose --help shows the command's docstring as written; `prog`: its
     name in the usage line (default: the script's file name)."""

@@ -30,7 +30,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from inertial_gym.cli.common import script_parser
+from inertial_gym.cli.common import command_line, script_parser
 from inertial_gym.comparison import PLANTS, compare
 from inertial_gym.envs import ALL_ENV_IDS, with_version
 from inertial_gym.envs.tracking import LATEST_VERSION
@@ -68,9 +68,7 @@ def main(argv: list[str] | None = None, prog: str | None = None) -> list[dict[st
     """`inertial-gym evaluate`: `argv` (default: the command line's) parsed as `prog`; returns
     the episodes' records. The command line is written beside the results."""
     args = parse_args(argv, prog)
-    command = " ".join(
-        [prog or "python scripts/evaluate.py", *(sys.argv[1:] if argv is None else argv)]
-    )
+    command = command_line("evaluate.py", argv, prog)
     try:
         result = compare(
             [with_version(i, args.env_version) for i in env_ids(args.env)]
