@@ -17,6 +17,7 @@ from pathlib import Path
 import imageio.v2 as imageio
 import pytest
 from conftest import load_script
+from packaging.requirements import Requirement
 
 import inertial_gym.cli
 from inertial_gym.envs import DEFAULT_ENV_ID
@@ -68,7 +69,12 @@ def test_the_wheel_holds_the_data_and_the_console_command(tmp_path: Path) -> Non
     """The wheel builds without setuptools' "absent from the `packages` configuration" warning
     (it printed ~40 lines on every install), holds the hyperparameter files, the MJCF and the
     CLI, and declares the `inertial-gym` command."""
-    pytest.importorskip("setuptools")
+    setuptools = pytest.importorskip("setuptools")
+    tomllib = pytest.importorskip("tomllib")  # Python 3.11+
+    build = tomllib.loads((ROOT / "pyproject.toml").read_text())["build-system"]
+    (required,) = (r for r in map(Requirement, build["requires"]) if r.name == "setuptools")
+    if not required.specifier.contains(setuptools.__version__):
+        pytest.skip(f"setuptools {setuptools.__version__} here; the build needs {required}")
     source = copy_sources(tmp_path / "src")
     done = subprocess.run(
         [sys.executable, "-m", "pip", "wheel", "-q", "--no-deps", "--no-build-isolation"]
