@@ -177,9 +177,7 @@ HEADERS = [
 
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     parser = common.script_parser(__doc__)
-    parser.add_argument(
-        "--env", default="all", choices=[*ALL_ENV_IDS, "all"], help="env id (default: all)"
-    )
+    common.add_env_argument(parser, ALL_ENV_IDS, "all", allow_all=True)
     common.add_timing_arguments(parser, 1.0, 5, "time per figure per env (the best run kept)")
     parser.add_argument(
         "--batch", type=int, default=256, help="observations per batched call (default: 256)"

@@ -213,7 +213,7 @@ HEADERS = [
 
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     parser = common.script_parser(__doc__)
-    parser.add_argument("--env", default="all", choices=[*ALL_ENV_IDS, "all"])
+    common.add_env_argument(parser, ALL_ENV_IDS, "all", allow_all=True)
     parser.add_argument("--num-envs", type=int, nargs="+", default=[1, 16, 256, 1024])
     parser.add_argument("--backend", default="cpu", choices=BACKENDS)
     parser.add_argument(

@@ -121,7 +121,7 @@ def run(kind: str, n_envs: int, args: argparse.Namespace, target: float) -> dict
 
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     parser = common.script_parser(__doc__)
-    parser.add_argument("--env", default=DEFAULT_ENV_ID, choices=list(ALL_ENV_IDS))
+    common.add_env_argument(parser, ALL_ENV_IDS, DEFAULT_ENV_ID)
     parser.add_argument("--subprocess-envs", type=int, default=2)
     parser.add_argument("--batched-envs", type=int, default=32)
     parser.add_argument("--max-steps", type=int, default=500_000, help="per run")

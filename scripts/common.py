@@ -10,8 +10,13 @@ comparison in `inertial_gym.comparison` (its figures in `inertial_gym.plots`), t
 
 from __future__ import annotations
 
-from inertial_gym.cli.common import add_timing_arguments, prepare_mujoco, script_parser
+from inertial_gym.cli.common import (
+    add_env_argument,
+    add_timing_arguments,
+    prepare_mujoco,
+    script_parser,
+)
 
 prepare_mujoco()
 
-__all__ = ["add_timing_arguments", "script_parser"]
+__all__ = ["add_env_argument", "add_timing_arguments", "script_parser"]

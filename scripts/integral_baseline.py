@@ -48,7 +48,7 @@ NOTES = (
 
 def parse_args(argv: list[str] | None = None):
     parser = common.script_parser(__doc__)
-    parser.add_argument("--env", default="all", choices=[*ENV_IDS, "all"])
+    common.add_env_argument(parser, ENV_IDS, "all", allow_all=True)
     parser.add_argument("--episodes", type=int, default=10, help="per row (default: 10)")
     parser.add_argument("--seed", type=int, default=1000, help="first seed (default: 1000)")
     parser.add_argument(

@@ -98,7 +98,7 @@ def missing_runs_error(args, env_ids: list[str]) -> str:
 
 def main(argv: list[str] | None = None) -> None:
     parser = common.script_parser(__doc__)
-    parser.add_argument("--env", nargs="+", default=[DEFAULT_ENV_ID], choices=list(ALL_ENV_IDS))
+    common.add_env_argument(parser, ALL_ENV_IDS, [DEFAULT_ENV_ID], nargs="+", what="the envs")
     parser.add_argument("--algo", default="PPO", choices=training.ALGORITHMS)
     parser.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
     parser.add_argument("--timesteps", type=float, help="env steps per run (default: the YAML's)")

@@ -1206,7 +1206,7 @@ def plot_components(results: Sequence[dict[str, Any]], path: Path) -> None:
 # -- main -----------------------------------------------------------------------------------------
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     parser = common.script_parser(__doc__)
-    parser.add_argument("--env", default="all", choices=[*V0_ENV_IDS, "all"])
+    common.add_env_argument(parser, V0_ENV_IDS, "all", allow_all=True)
     parser.add_argument(
         "--episodes",
         type=int,

@@ -10,8 +10,10 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import subprocess
 import sys
+from collections import Counter
 from pathlib import Path
 
 import gymnasium as gym
@@ -331,9 +333,35 @@ def test_train_names_the_env_error_over_subprocesses(tmp_path):
     assert not out.exists()
 
 
-def test_train_usage_lists_the_env_ids_once(train_script, capsys):
+@pytest.mark.parametrize(
+    "script",
+    [
+        "train",
+        "run_baseline",
+        "evaluate",
+        "render_video",
+        "benchmark",
+        "benchmark_batched",
+        "benchmark_ppo",
+        "integral_baseline",
+        "learning_curves",
+        "reward_analysis",
+    ],
+)
+def test_usage_lists_the_env_ids_once(script, capsys):
+    """argparse's choices would list every id in the usage line and again in --env's help."""
+    from conftest import load_script
+
+    module = load_script(script)
+    parse = getattr(module, "parse_args", None) or module.main
     with pytest.raises(SystemExit):
-        train_script.parse_args(["--help"])
+        parse(["--help"])
     text = capsys.readouterr().out
     assert "inertial_gym/" not in text.split("\n\n")[0]  # the usage lines
-    assert text.count("inertial_gym/Hexarotor-v1") == 1  # --env's help
+    env_help = re.search(r"\n  --env ID(.*?)(\n  -|\Z)", text, re.S)[1]
+    listed = re.findall(r"inertial_gym/\w+-v\d+", env_help)
+    default = re.search(r"\(default: (inertial_gym/\w+-v\d+)", env_help)
+    counts = Counter(listed)
+    if default:
+        counts[default[1]] -= 1
+    assert len(counts) >= 3 and set(counts.values()) == {1}, counts  # once each in --env's help

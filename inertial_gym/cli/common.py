@@ -10,6 +10,7 @@ from __future__ import annotations
 import argparse
 import os
 import sys
+from collections.abc import Sequence
 
 
 def prepare_mujoco() -> None:
@@ -38,6 +39,29 @@ def script_parser(doc: str, prog: str | None = None) -> argparse.ArgumentParser:
     name in the usage line (default: the script's file name)."""
     return argparse.ArgumentParser(
         prog=prog, description=doc, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+
+
+def add_env_argument(
+    parser: argparse.ArgumentParser,
+    ids: Sequence[str],
+    default: str | list[str],
+    *,
+    allow_all: bool = False,
+    nargs: str | None = None,
+    what: str = "the env",
+) -> None:
+    """--env, one of `ids` (or "all" where `allow_all`), listed once in its help: argparse would
+    list the choices in the usage line and again in the help."""
+    choices = [*ids, "all"] if allow_all else list(ids)
+    shown = default if isinstance(default, str) else " ".join(default)
+    parser.add_argument(
+        "--env",
+        default=default,
+        choices=choices,
+        nargs=nargs,
+        metavar="ID",
+        help=f"{what} (default: {shown}), one of: {', '.join(choices)}",
     )
 
 

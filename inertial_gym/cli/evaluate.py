@@ -30,7 +30,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from inertial_gym.cli.common import command_line, script_parser
+from inertial_gym.cli.common import add_env_argument, command_line, script_parser
 from inertial_gym.comparison import PLANTS, compare
 from inertial_gym.envs import ALL_ENV_IDS, with_version
 from inertial_gym.envs.tracking import LATEST_VERSION
@@ -39,7 +39,7 @@ from inertial_gym.evaluation import env_ids
 
 def parse_args(argv: list[str] | None = None, prog: str | None = None) -> argparse.Namespace:
     parser = script_parser(__doc__, prog)
-    parser.add_argument("--env", default="all", choices=[*ALL_ENV_IDS, "all"])
+    add_env_argument(parser, ALL_ENV_IDS, "all", allow_all=True)
     parser.add_argument(
         "--env-version",
         type=int,

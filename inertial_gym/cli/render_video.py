@@ -14,7 +14,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from inertial_gym.cli.common import script_parser
+from inertial_gym.cli.common import add_env_argument, script_parser
 from inertial_gym.envs import ALL_ENV_IDS, DEFAULT_ENV_ID
 from inertial_gym.evaluation import make_env, run_episode
 from inertial_gym.policies import env_name, load_policy, policy_label
@@ -25,12 +25,7 @@ DEFAULT_ENV = DEFAULT_ENV_ID
 
 def parse_args(argv: list[str] | None = None, prog: str | None = None) -> argparse.Namespace:
     parser = script_parser(__doc__, prog)
-    parser.add_argument(
-        "--env",
-        default=DEFAULT_ENV,
-        choices=list(ALL_ENV_IDS),
-        help="env id (default: %(default)s)",
-    )
+    add_env_argument(parser, ALL_ENV_IDS, DEFAULT_ENV)
     parser.add_argument(
         "--policy",
         default="baseline",

@@ -20,7 +20,7 @@ import time
 import gymnasium as gym
 from tqdm import tqdm
 
-from inertial_gym.cli.common import script_parser
+from inertial_gym.cli.common import add_env_argument, script_parser
 from inertial_gym.envs import ALL_ENV_IDS, DEFAULT_ENV_ID, ENV_IDS
 from inertial_gym.evaluation import (
     env_ids,
@@ -40,12 +40,7 @@ DEFAULT_VIDEO_FPS = 25
 
 def parse_args(argv: list[str] | None = None, prog: str | None = None) -> argparse.Namespace:
     parser = script_parser(__doc__, prog)
-    parser.add_argument(
-        "--env",
-        default=DEFAULT_ENV,
-        choices=[*ALL_ENV_IDS, "all"],
-        help="env id, or all (default: %(default)s)",
-    )
+    add_env_argument(parser, ALL_ENV_IDS, DEFAULT_ENV, allow_all=True)
     parser.add_argument("--episodes", type=int, default=5, help="episodes per env (default: 5)")
     parser.add_argument(
         "--seed",

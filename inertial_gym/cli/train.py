@@ -22,7 +22,7 @@ from pathlib import Path
 import yaml
 
 from inertial_gym import robustness, training
-from inertial_gym.cli.common import command_line, script_parser
+from inertial_gym.cli.common import add_env_argument, command_line, script_parser
 from inertial_gym.envs import ALL_ENV_IDS, DEFAULT_ENV_ID, VEHICLES, with_version
 from inertial_gym.envs.tracking import LATEST_VERSION
 from inertial_gym.policies import policy_stem
@@ -30,13 +30,7 @@ from inertial_gym.policies import policy_stem
 
 def parse_args(argv: list[str] | None = None, prog: str | None = None):
     parser = script_parser(__doc__, prog)
-    parser.add_argument(
-        "--env",
-        default=DEFAULT_ENV_ID,
-        choices=list(ALL_ENV_IDS),
-        metavar="ID",
-        help=f"the env (default: {DEFAULT_ENV_ID}), one of: {', '.join(ALL_ENV_IDS)}",
-    )
+    add_env_argument(parser, ALL_ENV_IDS, DEFAULT_ENV_ID)
     parser.add_argument("--algo", default="PPO", choices=training.ALGORITHMS)
     parser.add_argument(
         "--residual", action="store_true", help="learn a bounded correction to the baseline"
