@@ -397,3 +397,108 @@ def evaluate_policy(
         "failed": int(sum(r["failed"] for r in records)),
         "ends": ends,
     }
+
+
+LEARNABILITY_SEEDS = tuple(range(30_000, 30_032))
+"""The learnability guard's evaluation episodes: 32, disjoint from training's and the others."""
+LEARNABILITY_OVERRIDES = {
+    "n_envs": 64,
+    "n_steps": 64,
+    "batch_size": 1024,
+    "learning_rate": 3e-4,  # constant: the YAML's linear decay is for full runs
+    "env_kwargs": {"mismatch": None},
+    "normalize_until": None,  # the statistics update throughout (the freeze is for full runs)
+}
+"""The learnability guard's PPO settings over the default env's YAML entry."""
+
+
+def learnability_scores(records: Sequence[dict[str, Any]]) -> dict[str, float]:
+    """One policy's candidate measures of learning over its evaluation episodes: the mean and
+    median of each episode's mean position error (m), the median final position error (m), the
+    mean return, the mean episode length (steps) and the fractions that succeeded and failed."""
+    mean_errors = [r["mean_position_error_m"] for r in records]
+    return {
+        "mean_position_error_m": float(np.mean(mean_errors)),
+        "median_position_error_m": float(np.median(mean_errors)),
+        "median_final_position_error_m": float(
+            np.median([r["final_position_error_m"] for r in records])
+        ),
+        "return_mean": float(np.mean([r["return"] for r in records])),
+        "steps_mean": float(np.mean([r["steps"] for r in records])),
+        "success": float(np.mean([r["success"] for r in records])),
+        "failed": float(np.mean([r["failed"] for r in records])),
+    }
+
+
+def learnability_guard(
+    out: Path,
+    steps: int,
+    *,
+    seed: int = 0,
+    torch_threads: int = 1,
+    checkpoint_freq: int = 10**9,
+    untrained_seeds: Sequence[int] = (),
+) -> dict[str, Any]:
+    """CI's guard of learnability, shared by its test and `scripts/learnability_guard.py`: PPO
+    (`LEARNABILITY_OVERRIDES`) on 64 batched worlds of the default env for `steps` env steps
+    with training seed `seed`, into `out`; then `learnability_scores` on `LEARNABILITY_SEEDS`
+    of the trained policy and of the untrained one (the same network before training: PPO's
+    initialisation of seed `seed`), both with the trained VecNormalize statistics, and of the
+    untrained networks of `untrained_seeds`. Every `checkpoint_freq` env steps a checkpoint is
+    saved and scored too (its weights are those of the last update before it)."""
+    from stable_baselines3 import PPO
+
+    from inertial_gym import policies, training
+    from inertial_gym.envs import DEFAULT_ENV_ID
+    from inertial_gym.envs.sb3 import make_sb3_vec_env
+
+    env_id = DEFAULT_ENV_ID
+    overrides = {**LEARNABILITY_OVERRIDES, "n_timesteps": int(steps)}
+    config = training.hyperparameters(env_id, "PPO", False, overrides)
+    run = training.train(
+        env_id,
+        seed=seed,
+        overrides=overrides,
+        vec_env="batched",
+        out=Path(out),
+        progress=False,
+        eval_freq=10**9,  # no evaluation during the run: the final model is scored below
+        checkpoint_freq=checkpoint_freq,
+        torch_threads=torch_threads,
+    )
+    trained = policies.load_policy(gym.make(env_id), str(run / "model.zip"))
+    seeds = list(LEARNABILITY_SEEDS)
+
+    def score(policy: Any) -> dict[str, float]:
+        return learnability_scores(run_episodes_batched(env_id, policy, seeds))
+
+    def untrained(network_seed: int) -> dict[str, float]:
+        model = PPO(
+            config["policy"],
+            make_sb3_vec_env(env_id, 1),
+            seed=network_seed,
+            device="cpu",
+            policy_kwargs=config.get("policy_kwargs"),
+        )
+        return score(policies.TrainedPolicy(model, normalizer=trained.normalizer))
+
+    checkpoints = []
+    for path in sorted(
+        (run / "checkpoints").glob("rl_model_*_steps.zip"),
+        key=lambda p: int(p.stem.split("_")[-2]),
+    ):
+        at = int(path.stem.split("_")[-2])
+        statistics = path.parent / f"rl_model_vecnormalize_{at}_steps.pkl"
+        policy = policies.TrainedPolicy(
+            PPO.load(path, device="cpu"), normalizer=policies.load_statistics(statistics)
+        )
+        checkpoints.append({"steps": at, **score(policy)})
+    return {
+        "seed": seed,
+        "torch_threads": torch_threads,
+        "steps": int(steps),
+        "trained": score(trained),
+        "untrained": untrained(seed),
+        "untrained_others": {str(s): untrained(s) for s in untrained_seeds},
+        "checkpoints": checkpoints,
+    }

@@ -19,7 +19,7 @@ import numpy as np
 import pytest
 import yaml
 
-from inertial_gym import evaluation, policies, training
+from inertial_gym import evaluation, learning, policies, training
 from inertial_gym.controllers import make_baseline
 from inertial_gym.controllers.base import residual_action
 from inertial_gym.envs import DEFAULT_ENV_ID, ENV_IDS
@@ -33,8 +33,10 @@ RESULTS = ROOT / "results"
 QUAD = "inertial_gym/Quadrotor-v0"
 LEARN_STEPS = 400_000
 """The learnability test's budget (env steps)."""
-LEARNED_FRACTION = 0.8
+LEARN_SEED = 0
+"""The learnability test's training seed, one of those measured."""
 RETURN_FACTOR = 5.0
+MAX_FAILED = 0.5
 """The learnability test's margins (see its docstring)."""
 
 
@@ -446,48 +448,37 @@ def test_evaluate_writes_tables_plots_and_a_side_by_side_video(tmp_path):
     assert json.loads((cli / "metrics.json").read_text()) == baseline
 
 
+@pytest.mark.slow
 def test_ppo_learns_the_quadrotor_in_a_short_batched_run(tmp_path):
-    """CI's guard of learnability: PPO on 64 batched worlds of the latest quadrotor for a short
-    budget (LEARN_STEPS, at the constant learning rate 3e-4: the YAML's linear decay is for full
-    runs) brings the vehicle much closer to its targets, and keeps it flying, compared with the
-    untrained policy (the same network before training). A change that makes the env
-    unlearnable (a broken reward, scales, terminations) fails here.
+    """CI's guard of learnability (`learning.learnability_guard`; scripts/learnability_guard.py
+    measures it): PPO on 64 batched worlds of the latest quadrotor for LEARN_STEPS (401,408
+    steps, 98 updates, constant learning rate 3e-4), training seed LEARN_SEED, scored on 32 fresh
+    episodes (seeds 30000-30031) against the untrained policy (the same network before training,
+    with the trained normalisation). A change that makes the env unlearnable (a broken reward,
+    scales, terminations) fails here. Margins: the trained return above RETURN_FACTOR = 5 times
+    the untrained one's, and at most MAX_FAILED = 0.65 of the trained episodes failed (crash,
+    out of the arena, divergence), where the untrained network fails in all, within ~160 steps.
 
-    Margins, over 16 evaluation episodes (seeds 30000-30015, disjoint from training's): the
-    trained policy's mean position error over the episode must be below LEARNED_FRACTION = 0.8
-    of the untrained one's, and its return above RETURN_FACTOR = 5 times the untrained one's.
-    Measured on Quadrotor-v2 (results/README.md, "CI's learnability test"): error ratios 0.68,
-    0.63 and 0.55 after 300k, 400k and 500k steps, return ratios 13-14 (the untrained network
-    crashes within about 150 steps); a policy that learnt nothing scores about 1 on both."""
-    from stable_baselines3 import PPO
+    One short PPO run is chaotic in its floating point (another machine, CPU, library build or
+    thread count is another run), so the margins come from the distribution of 10 runs, training
+    seeds 0-7 with torch threads 1 and seeds 0-1 with 2 (results/learning/learnability_guard.json;
+    min / median / max): return ratio 10.3 / 11.3 / 13.0, failed fraction 0 / 0.17 / 0.34; this
+    test's run (seed 0, one thread) 11.7 and 0. A policy that learnt nothing scores about 1 on the
+    ratio (the untrained networks of seeds 0-3 against each run's own: 0.93-1.14) and fails every
+    episode. Each margin lies about halfway between the worst run and no learning: (10.3 + 1) / 2
+    ≈ 5.7 > 5, (0.34 + 1) / 2 ≈ 0.67 > 0.65. Learning at half the speed fails it: after 200k
+    steps the ratio is 1.3-5.5, below 5 in nine runs of ten.
 
-    env_id = DEFAULT_ENV_ID
-    overrides = {"n_timesteps": LEARN_STEPS, "n_envs": 64, "n_steps": 64, "batch_size": 1024}
-    # the statistics update throughout, as measured (normalize_until is for full runs)
-    overrides.update(learning_rate=3e-4, env_kwargs={"mismatch": None}, normalize_until=None)
-    run = training.train(
-        env_id,
-        overrides=overrides,
-        vec_env="batched",
-        out=tmp_path / "learn",
-        progress=False,
-        eval_freq=10**9,  # no evaluation during the run: the final model is scored below
-        checkpoint_freq=10**9,
-    )
-    seeds = list(range(30_000, 30_016))
-    trained = policies.load_policy(gym.make(env_id), str(run / "model.zip"))
-    untrained = policies.TrainedPolicy(
-        PPO("MlpPolicy", make_sb3_vec_env(env_id, 1), seed=0, device="cpu"),
-        normalizer=trained.normalizer,
-    )
-    scores, returns = {}, {}
-    for name, policy in (("trained", trained), ("untrained", untrained)):
-        records = evaluation.run_episodes_batched(env_id, policy, seeds)
-        scores[name] = np.mean([r["mean_position_error_m"] for r in records])
-        returns[name] = np.mean([r["return"] for r in records])
-    print(f"learnability: mean position error (m) {scores}, return {returns}")
-    assert scores["trained"] < LEARNED_FRACTION * scores["untrained"], scores
-    assert returns["trained"] > RETURN_FACTOR * returns["untrained"], returns
+    The mean position error over the episode, the former measure, is none here: the untrained
+    episodes end in a crash within ~160 steps and the trained ones fly up to 1000, so their means
+    are over different horizons (the 100k-step checkpoints, which crash sooner, score lower than
+    the 300k ones); its ratio over the same runs was 0.42 / 0.65 / 0.91, above the former 0.8 in
+    two of the ten."""
+    result = learning.learnability_guard(tmp_path / "learn", LEARN_STEPS, seed=LEARN_SEED)
+    trained, untrained = result["trained"], result["untrained"]
+    print(f"learnability: trained {trained}, untrained {untrained}")
+    assert trained["return_mean"] > RETURN_FACTOR * untrained["return_mean"], result
+    assert trained["failed"] <= MAX_FAILED < untrained["failed"], result
 
 
 def test_critic_warmup_trains_the_value_function_alone_until_its_steps():
