@@ -6,7 +6,7 @@ margin is set from the distribution, not from one run.
         --checkpoint-freq 100000 --untrained-seeds 0-3
 
 Each run's trained and untrained scores (and its checkpoints') are appended to the JSON
-(default results/learning/learnability_guard.json) as soon as the run ends; a (seed, threads,
+(default results/learning/guard/learnability_guard.json) as soon as the run ends; a (seed, threads,
 steps) already there is skipped, so an interrupted measurement goes on where it stopped.
 """
 
@@ -55,7 +55,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--steps", type=int, default=400_000, help="env steps per run")
     parser.add_argument("--checkpoint-freq", type=int, default=10**9, help="env steps")
     parser.add_argument("--untrained-seeds", type=ints, default=[], help="other initial networks")
-    parser.add_argument("--out", type=Path, default=RESULTS / "learnability_guard.json")
+    parser.add_argument("--out", type=Path, default=RESULTS / "guard" / "learnability_guard.json")
     parser.add_argument("--summary", action="store_true", help="print the JSON's table, run none")
     args = parser.parse_args(argv)
     if args.summary:

@@ -217,6 +217,7 @@ DR_EXPECTED = {
 }
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("variant", list(DR_EXPECTED))
 def test_dead_reckoning_reproduces_mujoco(dead_reckoning, variant):
     """(3.3) integrated from MuJoCo's gyro and accelerometer follows MuJoCo's trajectory up to
@@ -286,6 +287,7 @@ def test_script_runs_for_torpedo_and_rolling_disk(capsys, vehicle, titles):
     assert " nan " not in out
 
 
+@pytest.mark.slow
 def test_script_all_prints_every_vehicle(capsys):
     """--vehicle all prints each vehicle in turn (0.5 s runs)."""
     module = _script()

@@ -8,7 +8,7 @@ them, so what the reader runs is what the test ran.
 
 A block that cannot run here is marked on the line before its fence with
 ``<!-- not run: REASON -->`` (e.g. it needs a GPU); the test skips it with that reason. A
-block that trains (it calls ``.learn(``) is marked slow. Bash and other blocks are not run.
+block runs in its own interpreter, so the test is marked slow. Bash and other blocks are not run.
 """
 
 from __future__ import annotations
@@ -58,10 +58,10 @@ PYTHON = [b for path in DOCUMENTS for b in blocks(path) if b.language == "python
 
 
 def _param(block: Block):
-    marks = [pytest.mark.slow] if ".learn(" in block.code else []
-    return pytest.param(block, id=f"{block.path.relative_to(ROOT)}:{block.line}", marks=marks)
+    return pytest.param(block, id=f"{block.path.relative_to(ROOT)}:{block.line}")
 
 
+@pytest.mark.slow  # a fresh interpreter per block: 2-7 s each
 @pytest.mark.parametrize("block", [_param(b) for b in PYTHON])
 def test_python_block_runs_as_written(block: Block, tmp_path: Path):
     if block.not_run:

@@ -132,6 +132,7 @@ def test_pickle_round_trip(env_id):
     assert all(np.array_equal(x, y) for x, y in zip(a, b, strict=True))
 
 
+@pytest.mark.slow
 def test_subproc_vec_env(env_id):
     from stable_baselines3.common.env_util import make_vec_env
     from stable_baselines3.common.vec_env import SubprocVecEnv
@@ -174,6 +175,7 @@ def test_rendering(env_id):
     depth.close()
 
 
+@pytest.mark.slow
 def test_baseline_solves_default_task(env_id):
     """The book's controller reaches the target on random starts (all seeds, no crash)."""
     env = gym.make(env_id)
@@ -204,6 +206,7 @@ def test_baseline_book_scenario(env_id):
     assert errors[-1] < 0.1 * errors[0]
 
 
+@pytest.mark.slow
 def test_sb3_ppo_trains(env_id):
     from stable_baselines3 import PPO
 

@@ -305,6 +305,7 @@ def test_batched_seeds_and_actions_rejected_before_any_world_changes(env_id, n, 
             envs.step(action)
         assert np.array_equal(envs.unwrapped._state, before), "a bad action changed a world"
 
+
 # -- perturbation keywords (issue 23) ------------------------------------------------------------
 _perturbations = inertial_gym.envs.perturbations
 _MAX_DELAY = _perturbations.MAX_DELAY_STEPS
@@ -378,7 +379,6 @@ def test_perturbation_keywords_are_refused_by_name_or_step_sanely(env_id, batche
                     break
     finally:
         env.close()
-
 
 
 # -- the training command line (issue 23) -------------------------------------------------------

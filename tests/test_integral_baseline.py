@@ -73,6 +73,7 @@ ROTORCRAFT = {  # env: (the book's alpha0, its settling time (s), the integral's
 }
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("plant", PLANTS)
 @pytest.mark.parametrize("env_id", ROTORCRAFT)
 def test_integral_removes_the_sag(env_id, plant):
@@ -104,6 +105,7 @@ def test_integral_removes_the_sag(env_id, plant):
         np.testing.assert_allclose(book, sag, atol=0.06 if env_id == HEX else 0.01)
 
 
+@pytest.mark.slow
 def test_hexarotor_integral_alone_keeps_the_book_precision():
     """Without the hold's compensation the hexarotor's integral baseline still removes the
     2 m sag, down to its own tracking floor on the turning platform, which is below the book's
@@ -154,6 +156,7 @@ def test_vertical_error_follows_the_designed_polynomial():
     assert abs(measured[-1]) < 1e-3 * peak
 
 
+@pytest.mark.slow
 def test_steady_wind_leaves_no_offset():
     """A steady 5 m/s wind on the hovering quadrotor: the drag ½ρ C_D A w² (7.7 N) holds the
     book's law F / (m alpha0) = 0.77 m downwind; the integral baseline ends within 1 cm.
@@ -204,6 +207,7 @@ def test_box_disturbance_torque_is_integrated_out():
     assert np.max(np.abs(results[True][-1])) < 1e-4
 
 
+@pytest.mark.slow
 def test_torpedo_weak_propeller_lag_is_removed():
     """Propeller 20 % weak: the book's law trails the leader by (1 - κ) p2 v² / (κ alpha0)
     along its path (v the leader's speed, 0.8-1.2 m/s: 0.6-1.6 m at alpha0 = 0.16); the
@@ -221,6 +225,7 @@ def test_torpedo_weak_propeller_lag_is_removed():
     assert not failed.any() and np.all(final <= 0.01)
 
 
+@pytest.mark.slow
 def test_rolling_disk_heavy_disk_error_is_removed():
     """20 % mass on the disk (the inertia kept: no longer (20.5)'s uniform disk): the book's
     guidance holds 15-40 cm off its circle (from 12 s on); the integral baseline (turn-rate

@@ -62,6 +62,7 @@ def test_evaluation_seeds_are_disjoint_from_training_and_its_evaluations():
     assert not seeds & set(range(10_000, 10_000 + 100 + 64))
 
 
+@pytest.mark.slow
 def test_evaluate_scores_the_references_and_reuses_known_summaries():
     seeds = learning.EVALUATION_SEEDS[:3]
     out = learning.evaluate(BOX, {}, seeds=seeds)
@@ -111,6 +112,7 @@ def test_summary_table_has_a_row_per_seed_the_mean_and_the_baseline():
     assert "75 % ± 25 %" in table and "0.90 ± 0.20" in table
 
 
+@pytest.mark.slow
 def test_learning_curves_script_trains_evaluates_and_writes_its_results(tmp_path):
     """One seed of a 8,192-step run (two PPO updates of the YAML's 64 worlds × 64 steps), in its
     own process as a user runs it: the run, its curve, the JSON, the figure, the README table and
@@ -268,6 +270,7 @@ def _script(name, *args):
     return done.stdout
 
 
+@pytest.mark.slow
 def test_checkpoint_drift_evaluates_each_checkpoint_three_ways(short_run, tmp_path):
     """Each checkpoint with its own statistics, with the reference's, and the reference's
     network with its statistics; the reference checkpoint against itself is all three at once
@@ -286,6 +289,7 @@ def test_checkpoint_drift_evaluates_each_checkpoint_three_ways(short_run, tmp_pa
     assert (tmp_path / "box.png").stat().st_size > 10_000
 
 
+@pytest.mark.slow
 def test_sweep_table_evaluates_each_run_once(short_run, tmp_path):
     """A run's settings, speed, curve and its best model on the 50 fresh episodes; written
     again with the best model unchanged, its evaluation is kept, not recomputed."""

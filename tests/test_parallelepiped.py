@@ -75,6 +75,7 @@ def test_actuators_apply_book_frame_torques():
         np.testing.assert_allclose(data.qfrc_actuator[:3], 0.0, atol=0)
 
 
+@pytest.mark.slow
 def test_mujoco_follows_euler_equation_and_flip_times_agree():
     """Ex. 16.5's flip: MuJoCo RK4 (0.01 s) vs the book's (4.1)/(4.2) solved by DOP853, 30 s.
 
@@ -160,6 +161,7 @@ def test_zero_action_flips_and_baseline_stops_the_tumble():
     assert info["attitude_error"] < 1e-5 and np.linalg.norm(obs[15:18]) < 1e-5
 
 
+@pytest.mark.slow
 def test_euler_field_plot_script(tmp_path):
     """scripts/plot_euler_field.py writes the ex. 17 figure (a real PNG, both panels drawn)."""
     import subprocess

@@ -63,6 +63,7 @@ def everything(env_id: str) -> dict:
     return kwargs
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("env_id", [e for e in ENV_IDS if e.endswith("-v2")])
 def test_batched_env_is_n_single_envs_with_every_perturbation(env_id):
     """Bit-identical physics states, observations and rewards to 1e-10 (test_vector's

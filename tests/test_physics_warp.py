@@ -131,6 +131,7 @@ def _assert_agree(model: mujoco.MjModel, reference: list[tuple], warp: list[tupl
             np.testing.assert_allclose(got, want, rtol=0, atol=tol["qpos"], err_msg=name)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", ENV_NAMES)
 def test_agrees_with_rollout(name):
     model, state = _worlds(name)
@@ -176,6 +177,7 @@ def _plant(model: mujoco.MjModel, mass: float, inertia: float, gain: float) -> d
     return fields
 
 
+@pytest.mark.slow
 def test_per_world_plants():
     """Per-world masses, inertias and gains (set_plant, then set again) match mj_step's."""
     model, state = _worlds("Quadrotor")
@@ -204,6 +206,7 @@ def test_per_world_plants():
     backend.close()
 
 
+@pytest.mark.slow
 def test_forked_child_gets_a_clear_error():
     """Warp's device state does not survive fork: the child's step says so at once."""
     import multiprocessing
@@ -237,6 +240,7 @@ def test_missing_warp_says_how_to_install(monkeypatch):
         spec.loader.exec_module(importlib.util.module_from_spec(spec))
 
 
+@pytest.mark.slow
 def test_batched_env_on_warp_tracks_the_cpu_backend():
     """The whole batched env on Warp (float32) against the CPU backend (float64), the baseline
     flying 4 quadrotors for 1 s: float32's relative rounding (1.2e-7) on states of <= 20 m or

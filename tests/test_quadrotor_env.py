@@ -62,6 +62,7 @@ def test_render_fps_matches_dt(scenario):
     assert env.unwrapped.dt == pytest.approx(0.05)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("scenario", ["default", "book"])
 def test_baseline_stays_upright(scenario):
     """Half-turn heading errors (seeds 2-4) and the book's 10 m dive do not flip the vehicle:

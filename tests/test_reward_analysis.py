@@ -57,6 +57,7 @@ def episode(analysis: dict[str, Any], name: str) -> dict[str, Any]:
     return only
 
 
+@pytest.mark.slow
 def test_every_policy_ran_the_same_evaluation_seed(
     analysis: dict[str, Any], policies: tuple[str, ...]
 ) -> None:
@@ -174,6 +175,7 @@ def test_trim_and_noise(analysis: dict[str, Any], policies: tuple[str, ...]) -> 
     assert set(analysis["observations"]["normalizers"]) == {"ppo", "ppo_residual"}
 
 
+@pytest.mark.slow
 def test_report_figure_and_json(
     script: ModuleType, analysis: dict[str, Any], tmp_path: Path
 ) -> None:

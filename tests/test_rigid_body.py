@@ -45,6 +45,7 @@ def test_free_fall_closed_form():
     assert np.allclose(end.p, expected, atol=1e-12)
 
 
+@pytest.mark.slow
 def test_torque_free_invariants():
     """Euler's equation (4.1) without torque conserves kinetic energy and world momentum."""
     params = rigid_body.RigidBodyParams(2.0, np.diag([1.0, 2.0, 3.0]), gravity=0.0)

@@ -57,6 +57,7 @@ def test_the_hard_stage_keeps_the_harder_end_of_each_training_range(vehicle):
         robustness.training_perturbations(vehicle, "easy")
 
 
+@pytest.mark.slow
 def test_a_short_table_reports_its_records(tmp_path):
     env_id = "inertial_gym/Hexarotor-v2"
     records = robustness.evaluate_env(

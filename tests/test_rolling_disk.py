@@ -36,12 +36,14 @@ def derivation():
     return load_script(SCRIPT.stem)
 
 
+@pytest.mark.slow
 def test_generated_equations_are_in_sync(derivation):
     """models/rolling_disk_equations.py is what the derivation writes today, to the byte."""
     generated = derivation.formatted(derivation.generate_source())
     assert Path(rolling_disk_equations.__file__).read_text() == generated
 
 
+@pytest.mark.slow
 def test_printed_rolling_constraints_20_3(derivation):
     """(20.3) as printed equals w ^ (c - p); its vertical row is d/dt (r cos theta) (z up)."""
     import sympy as sp
@@ -137,6 +139,7 @@ def book_20_6():
     ]
 
 
+@pytest.mark.slow
 def test_contact_point_does_not_slide(book_20_6):
     """The material point at data.contact.pos moves at < 1e-3 m/s (measured: 2.0e-4 m/s, the
     creep of MuJoCo's soft contact), against a rolling speed of ~2.5 m/s."""
@@ -164,12 +167,14 @@ def test_book_20_6_precesses_without_falling():
     assert np.all(np.abs(xs[:, 3]) < 0.5) and np.ptp(xs[:, 4]) > 1.0  # heading turns
 
 
+@pytest.mark.slow
 def test_energy_is_conserved_by_book_model():
     xs = simulate(BOOK_START, 10.0, 1e-3)
     e = energy(xs)
     assert np.ptp(e) / e[0] < 1e-10  # RK4 error at 1 ms: ~dt^4 ~ 1e-12 relative
 
 
+@pytest.mark.slow
 def test_steady_circle_20_7_kept_by_both_models():
     circle = disk_check.circle_20_7(PARAMS)
     x0, x10 = circle.state(0.0, PARAMS), circle.state(10.0, PARAMS)

@@ -55,6 +55,7 @@ def read_video(path: Path) -> tuple[list[np.ndarray], dict]:
         return frames, reader.get_meta_data()
 
 
+@pytest.mark.slow
 def test_run_baseline_prints_tables_and_writes_video(tmp_path: Path) -> None:
     video = tmp_path / "{env}.mp4"
     result = run_script(
@@ -72,6 +73,7 @@ def test_run_baseline_prints_tables_and_writes_video(tmp_path: Path) -> None:
     assert frames[0].std() > 10, "the frame is blank"
 
 
+@pytest.mark.slow
 def test_run_baseline_runs_a_saved_sb3_model(tmp_path: Path) -> None:
     ppo = pytest.importorskip("stable_baselines3").PPO
     path = tmp_path / "ppo_tiny.zip"
@@ -81,6 +83,7 @@ def test_run_baseline_runs_a_saved_sb3_model(tmp_path: Path) -> None:
     assert "over 1 episode per env" in result.stdout  # not "1 episodes"
 
 
+@pytest.mark.slow
 def test_render_video_writes_the_requested_frames(tmp_path: Path) -> None:
     out = tmp_path / "clip.mp4"
     result = run_script(
@@ -94,6 +97,7 @@ def test_render_video_writes_the_requested_frames(tmp_path: Path) -> None:
     assert str(out) in result.stdout and f"{fps} frames" in result.stdout
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(
     "args",
     [("--width", "321"), ("--camera", "no_such_camera"), ("--fps", "1000"), ("--policy", "x.zip")],
@@ -104,6 +108,7 @@ def test_render_video_rejects_bad_arguments(tmp_path: Path, args: tuple[str, str
     assert not (tmp_path / "x.mp4").exists()
 
 
+@pytest.mark.slow
 def test_benchmark_prints_every_column() -> None:
     result = run_script("benchmark.py", "--seconds", "0.05", "--repeats", "1", "--batch", "8")
     header = next(line for line in result.stdout.splitlines() if line.startswith("| env "))
@@ -113,6 +118,7 @@ def test_benchmark_prints_every_column() -> None:
     assert "n/a" not in row and row.count("|") == header.count("|")
 
 
+@pytest.mark.slow
 def test_benchmark_batched_prints_its_table() -> None:
     result = run_script(
         "benchmark_batched.py",
@@ -135,6 +141,7 @@ def test_benchmark_batched_prints_its_table() -> None:
         assert min(rates) > 0 and row.count("|") == header.count("|")
 
 
+@pytest.mark.slow
 def test_benchmark_resets_prints_nominal_and_drawn_plants() -> None:
     result = run_script("benchmark_resets.py", "--num-envs", "4")
     rows = [line.split("|") for line in result.stdout.splitlines() if "| Quadrotor-v1 |" in line]
@@ -143,6 +150,7 @@ def test_benchmark_resets_prints_nominal_and_drawn_plants() -> None:
         assert float(row[6].strip().replace(",", "")) > 0  # µs per world reset
 
 
+@pytest.mark.slow
 def test_benchmark_ppo_runs_and_writes_its_figures(tmp_path: Path) -> None:
     """A tiny run (two PPO updates per env kind): the table, the JSON and the plot."""
     out = tmp_path / "ppo"
@@ -183,6 +191,7 @@ def missing_egl(request: pytest.FixtureRequest, tmp_path: Path) -> dict[str, str
     return {"__EGL_VENDOR_LIBRARY_FILENAMES": str(tmp_path / "none.json")}
 
 
+@pytest.mark.slow
 def test_missing_egl_exits_with_one_line(tmp_path: Path, missing_egl: dict[str, str]) -> None:
     out = tmp_path / "x.mp4"
     result = run_script(
@@ -225,6 +234,7 @@ def test_markdown_table_pads_columns() -> None:
     ]
 
 
+@pytest.mark.slow
 def test_zero_policy_shows_passive_dynamics() -> None:
     """--policy zero: no actuation, e.g. the parallelepiped of ex. 16.5 keeps tumbling (it never
     reaches its target attitude, unlike the baseline)."""
@@ -321,6 +331,7 @@ def test_train_refuses_a_network_that_does_not_fit_init_from_or_resume(
     assert "resume" in line and "net_arch" in line
 
 
+@pytest.mark.slow
 def test_train_names_the_env_error_over_subprocesses(tmp_path):
     """A bad env keyword under --vec-env subprocess: the env's own message, not a worker's
     broken pipe."""

@@ -82,6 +82,7 @@ def test_batched_residual_on_the_integral_baseline_keeps_one_integral_per_world(
         np.testing.assert_allclose(sent[:, world], expected, atol=1e-5)
 
 
+@pytest.mark.slow
 def test_short_residual_run_on_the_integral_baseline_loads_with_it(tmp_path):
     """A residual run on the integral baseline records its settings; the loaded policy, whose
     untrained outputs lie within the deadband, acts as the integral baseline, its state the
@@ -120,6 +121,7 @@ def test_short_residual_run_on_the_integral_baseline_loads_with_it(tmp_path):
         training.hyperparameters(QUAD, overrides={"residual_baseline": {"integral": True}})
 
 
+@pytest.mark.slow
 def test_a_run_started_from_a_policy_starts_from_its_weights_and_statistics(tmp_path):
     """init_from with a zero learning rate: the new run's network is the policy's it started
     from (an update with a zero rate moves no weight), and its observation statistics go on

@@ -97,6 +97,7 @@ def test_neutral_buoyancy():
     assert drift.position < 1e-9 and drift.speed < 1e-9 and drift.attitude < 1e-9
 
 
+@pytest.mark.slow
 def test_mujoco_integrates_the_rigid_body_model(controls, mujoco_run):
     """MuJoCo vs (4.2) with the same force laws (`rigid_wrench`), RK4 at 1 ms as reference.
 
@@ -155,6 +156,7 @@ def test_baseline_turns_left_at_one_metre_per_second():
     assert np.max(torpedo_check.side_slip(late[:, 0:3])) < 0.015  # measured 1.08 %
 
 
+@pytest.mark.slow
 def test_baseline_default_task_more_seeds():
     env = gym.make("inertial_gym/Torpedo-v0")
     policy = make_baseline(env)

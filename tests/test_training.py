@@ -177,6 +177,7 @@ def test_every_env_has_an_rl_zoo_entry(algo):
         training.hyperparameters(env_id, algo)  # every key is known
 
 
+@pytest.mark.slow
 def test_short_training_plain_with_subprocesses(tmp_path):
     """The command line, as a user runs it: scripts/train.py in its own process."""
     out = tmp_path / "run"
@@ -204,6 +205,7 @@ def test_short_training_plain_with_subprocesses(tmp_path):
     assert record["steps"] >= 1
 
 
+@pytest.mark.slow
 def test_short_training_residual_and_resume(tmp_path):
     out = tmp_path / "residual"
     options = {"residual": True, "out": out, "progress": False, "vec_env": "dummy"}
@@ -224,6 +226,7 @@ def test_short_training_residual_and_resume(tmp_path):
         training.train(QUAD, resume=True, out=tmp_path / "empty")
 
 
+@pytest.mark.slow
 def test_short_training_on_the_batched_env_residual(tmp_path):
     """vec_env="batched": the native batched env behind SB3 (VecResidualAction adds the
     baseline evaluated on all worlds at once); the policy loads and corrects the baseline."""
@@ -260,6 +263,7 @@ def test_short_training_on_the_batched_env_residual(tmp_path):
     np.testing.assert_allclose(action, expected, atol=1e-6)
 
 
+@pytest.mark.slow
 def test_normalize_until_freezes_the_statistics_from_that_fraction_of_the_run(tmp_path):
     """normalize_until 0.5: the VecNormalize statistics saved with the final model are those of
     the run's first half (each of the 16 worlds' steps counts once; the reset adds 16), a best
@@ -285,6 +289,7 @@ def test_normalize_until_freezes_the_statistics_from_that_fraction_of_the_run(tm
             training.hyperparameters(QUAD, overrides={"normalize_until": bad})
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("algo", ["SAC", "TD3"])
 def test_short_training_off_policy(tmp_path, algo):
     out = tmp_path / algo
@@ -326,6 +331,7 @@ def test_rl_zoo_action_noise_keys():
         training.hyperparameters(QUAD, "PPO", overrides={"noise_type": "normal"})
 
 
+@pytest.mark.slow
 def test_rl_zoo_trains_with_the_hyperparameter_file(tmp_path):
     """rl_zoo3, a real client of the envs, trains PPO on the latest quadrotor from
     scripts/hyperparams.yml (its lin_ learning-rate schedule included)."""
@@ -362,6 +368,7 @@ def _committed(policy: str, plant: str, env_id: str = DEFAULT_ENV_ID) -> list[di
     ]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(("policy", "plant"), [("rl", "nominal"), ("residual", "heavy")])
 def test_committed_policies_reproduce_the_committed_metrics(policy, plant):
     """The latest quadrotor's committed zips, on the committed seeds: the same episodes. MuJoCo
@@ -398,6 +405,7 @@ def test_results_cover_every_env_and_policy():
             assert (folder / name).is_file(), folder / name
 
 
+@pytest.mark.slow
 def test_evaluate_writes_tables_plots_and_a_side_by_side_video(tmp_path):
     """The comparison of the package (`comparison.compare`), then the command line over it
     (scripts/evaluate.py in its own process, as a user runs it) on one of the same episodes."""
@@ -461,13 +469,13 @@ def test_ppo_learns_the_quadrotor_in_a_short_batched_run(tmp_path):
 
     One short PPO run is chaotic in its floating point (another machine, CPU, library build or
     thread count is another run), so the margins come from the distribution of 10 runs, training
-    seeds 0-7 with torch threads 1 and seeds 0-1 with 2 (results/learning/learnability_guard.json;
-    min / median / max): return ratio 10.3 / 11.3 / 13.0, failed fraction 0 / 0.17 / 0.34; this
-    test's run (seed 0, one thread) 11.7 and 0. A policy that learnt nothing scores about 1 on the
-    ratio (the untrained networks of seeds 0-3 against each run's own: 0.93-1.14) and fails every
-    episode. Each margin lies about halfway between the worst run and no learning: (10.3 + 1) / 2
-    ≈ 5.7 > 5, (0.34 + 1) / 2 ≈ 0.67 > 0.65. Learning at half the speed fails it: after 200k
-    steps the ratio is 1.3-5.5, below 5 in nine runs of ten.
+    seeds 0-7 with torch threads 1 and seeds 0-1 with 2
+    (results/learning/guard/learnability_guard.json; min / median / max): return ratio 10.3 / 11.3 /
+    13.0, failed fraction 0 / 0.17 / 0.34; this test's run (seed 0, one thread) 11.7 and 0. A policy
+    that learnt nothing scores about 1 on the ratio (the untrained networks of seeds 0-3 against
+    each run's own: 0.93-1.14) and fails every episode. Each margin lies about halfway between the
+    worst run and no learning: (10.3 + 1) / 2 ≈ 5.7 > 5, (0.34 + 1) / 2 ≈ 0.67 > 0.65. Learning at
+    half the speed fails it: after 200k steps the ratio is 1.3-5.5, below 5 in nine runs of ten.
 
     The mean position error over the episode, the former measure, is none here: the untrained
     episodes end in a crash within ~160 steps and the trained ones fly up to 1000, so their means
@@ -481,6 +489,7 @@ def test_ppo_learns_the_quadrotor_in_a_short_batched_run(tmp_path):
     assert trained["failed"] <= MAX_FAILED < untrained["failed"], result
 
 
+@pytest.mark.slow
 def test_critic_warmup_trains_the_value_function_alone_until_its_steps():
     """During the warm-up PPO's updates leave the actor (policy net, action head, log σ) exactly
     as it was and train the critic; after it both train. SAC and TD3 have no such split."""

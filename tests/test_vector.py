@@ -89,6 +89,7 @@ def _run_side_by_side(batched, sync, steps: int, seed: int, scale: float) -> int
     return ended
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("env_id", list(ENV_IDS))
 def test_batched_env_is_n_single_envs(env_id):
     """Random actions, short time limit: episodes end by crash, arena and truncation, and the
@@ -190,6 +191,7 @@ def test_reset_mask_resets_only_the_marked_worlds():
     assert info["_time"].tolist() == [False, True, False]
 
 
+@pytest.mark.slow
 def test_baseline_on_1000_worlds_at_once():
     """The quadrotor's baseline flies 1000 worlds at once from their (N, 33) observations: in
     7 s the random start offsets (up to 2 m per axis, median error ~2 m) shrink below the
@@ -237,6 +239,7 @@ def test_sb3_adapter_trains_and_reports_episode_ends():
     assert len(model.ep_info_buffer) >= 8  # VecMonitor saw the episodes end
 
 
+@pytest.mark.slow
 def test_batched_episodes_are_the_single_env_episodes():
     """inertial_gym.evaluation.run_episodes_batched (run_baseline.py --batched) gives each seed's
     episode as run_episode does one by one: the same metrics, successes and ends."""
