@@ -112,3 +112,21 @@ def test_blocks_reads_fences_and_markers(tmp_path: Path):
         Block(doc, 7, "bash", "ls\n", None),
         Block(doc, 10, "python", "y = 2\nz = 3\n", None),
     ]
+
+
+def test_quickstart_is_two_commands_and_ci_runs_the_test_one():
+    """The README's quickstart is exactly two commands, the demo and the tests, and .ci/run
+    runs the second as written (so what a new user types is what CI ran)."""
+    readme = ROOT / "README.md"
+    text = readme.read_text()
+    quickstart = text[
+        text.index("## Quickstart") : text.index("\n## ", text.index("## Quickstart"))
+    ]
+    bash = [b for b in blocks(readme) if b.language == "bash" and b.code.strip() in quickstart]
+    commands = [line.split("#")[0].strip() for line in bash[0].code.splitlines() if line.strip()]
+    assert len(commands) == 2, commands
+    demo, tests = commands
+    assert demo.startswith("bash scripts/install.sh -- ") and "run_baseline" in demo
+    assert tests.startswith("bash scripts/install.sh --test -- ")
+    ci = (ROOT / ".ci" / "run").read_text().splitlines()
+    assert tests in [line.strip() for line in ci], f"{tests!r} is not a line of .ci/run"
