@@ -49,9 +49,12 @@ from inertial_gym.envs.tracking import (
     ERROR_SCALE,
     LATEST_VERSION,
     REWARD_WEIGHTS,
-    is_success,
+    Tracking,
+    hold_diverged,
+    observe,
     on_target,
     sane_state,
+    step_info,
     tracking,
 )
 from inertial_gym.models.frames import (
@@ -303,7 +306,6 @@ class InertialEnv(MujocoEnv, utils.EzPickle):
         )
         self.action_space = spaces.Box(-1.0, 1.0, (self.model.nu,), np.float32)
         self._target_mocap = int(self.model.body("target").mocapid[0])
-        self._no_action = np.zeros(self.model.nu)  # the reset's observation: no effort yet
         self._trim = np.zeros(self.model.nu)  # the action the effort is counted from
         self._trim_policy = self.baseline_class(self.action_space, params=self.params)
         self._target: Any = None
@@ -460,14 +462,17 @@ class InertialEnv(MujocoEnv, utils.EzPickle):
         self._warnings_at_reset = self._divergence_warning_count()
         self._track = TargetTrack(self._target, self.model.opt.timestep, self.frame_skip)
         self._steps = 0
-        sample = self._target_sample()
-        first = TargetSample(*(x[None] for x in sample))
-        hover = self._hover_actions(first)
-        self._trim = hover[0] if self.task_version >= 1 else np.zeros(self.model.nu)
+        first = TargetSample(*(x[None] for x in self._target_sample()))
+        hover = self.hover_actions(first)
+        self._trim = self.trim_actions(hover)[0]
         if self._disturbance is not None:
             self._disturbance.reset([0], [self.perturbation], hover)
-        obs, _ = self._observe(sample, reset=True)
-        return obs
+        qpos, qvel = self.data.qpos[None], self.data.qvel[None]
+        obs, errors = self.reset_observations(first, qpos, qvel, ALL_WORLDS)
+        self._last_obs, self._errors = obs[0], tuple(errors[0].tolist())
+        data = self.data
+        self._show_target(self._target_for_state(self._target_sample(), data.qpos, data.qvel))
+        return self._last_obs
 
     def _draw_episode(
         self, scenario: str
@@ -482,22 +487,41 @@ class InertialEnv(MujocoEnv, utils.EzPickle):
         config = self.perturbations
         return start, target, plant, {} if config is None else config.draw(self.np_random)
 
-    def _hover_actions(self, samples: TargetSample) -> np.ndarray:
-        """The trim actions (W, nu) of W episodes (samples: their targets at step 0, a leading
+    def hover_actions(self, samples: TargetSample) -> np.ndarray:
+        """The hover actions (W, nu) of W episodes (samples: their targets at step 0, a leading
         world axis): what the baseline, designed with `params`, commands on the target and
         moving with it (`on_target`): the hover or cruise action, which is not a = 0 on
-        every vehicle. The effort penalty counts from it from v1 on (`_trim_actions`); a
-        lagged or delayed actuator starts from it."""
-        no_action = np.zeros((len(samples.p), self.model.nu))
-        obs, *_ = tracking(on_target(samples), samples, no_action, self.reward_weights)
+        every vehicle. A lagged or delayed actuator starts from it; the effort penalty counts
+        from it from v1 on (`trim_actions`)."""
+        obs, *_ = observe(on_target(samples), samples)
         return np.clip(self._trim_policy.act(obs), -1.0, 1.0)
 
-    def _trim_actions(self, samples: TargetSample) -> np.ndarray:
-        """The actions (W, nu) the effort penalty counts from: `_hover_actions` from v1 on; v0
-        counts from 0."""
-        if self.task_version < 1:
-            return np.zeros((len(samples.p), self.model.nu))
-        return self._hover_actions(samples)
+    def trim_actions(self, hover: np.ndarray) -> np.ndarray:
+        """The actions (W, nu) the effort penalty counts from, given the episodes'
+        `hover_actions`: those from v1 on; v0 counts from 0."""
+        return hover if self.task_version >= 1 else np.zeros_like(hover)
+
+    def reset_observations(
+        self,
+        first: TargetSample,
+        qpos: np.ndarray,
+        qvel: np.ndarray,
+        sel: Any,
+        disturbance: Disturbances | None = None,
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """The first observations (m, dim) and errors (m, 2) of m worlds `sel` just reset to
+        (qpos, qvel) (m, nq), (m, nv), their targets at step 0 `first`, for the single env (a
+        batch of one) and the batched env alike. With perturbations the observation is the
+        sensed state's, and it fills each world's delay line (`Disturbances`)."""
+        disturbance = self._disturbance if disturbance is None else disturbance
+        sample = self._target_for_state(first, qpos, qvel)
+        true_state = state_from_mujoco(qpos[:, :7], qvel[:, :6])
+        obs, *errors = observe(true_state, sample, self._error_scale)
+        if disturbance is not None:
+            if disturbance.config.senses:
+                obs = self._sensed_observation(true_state, sample, None, sel, disturbance)
+            disturbance.fill_observations(sel, obs)
+        return obs, np.stack(errors, axis=-1)
 
     def _start_qpos_qvel(self, starts: RigidState) -> tuple[np.ndarray, np.ndarray]:
         """The full MuJoCo (qpos, qvel), (W, nq) and (W, nv), of W start states (leading world
@@ -509,7 +533,7 @@ class InertialEnv(MujocoEnv, utils.EzPickle):
         return full_qpos, full_qvel
 
     def _get_reset_info(self) -> dict[str, Any]:
-        info = {**self._info(diverged=False, crashed=False, far=False), "plant": dict(self.plant)}
+        info = {**self._info(False, False, False), "plant": dict(self.plant)}
         if self.perturbations is not None:
             info["perturbation"] = {k: v for k, v in self.perturbation.items() if k != "noise_seed"}
         return info
@@ -533,17 +557,18 @@ class InertialEnv(MujocoEnv, utils.EzPickle):
             disturbance.advance(ALL_WORLDS, np.zeros(1, dtype=np.int64))
         self._steps += 1
         diverged = self._diverged()
-        if diverged:  # keep the last sane observation and errors; the flag tells the story
-            obs, reward = self._last_obs.copy(), 0.0
-            crashed = far = False
-        else:
-            obs, reward = self._observe(self._target_sample(), action)
-            crashed = self._crashed()
-            far = self._errors[0] > self.max_distance_m
-        info = self._info(diverged=diverged, crashed=crashed, far=far)
+        step = self._observe(self._target_sample(), action)
+        crashed = self._crashed()
+        far = step.position_error > self.max_distance_m
+        step, crashed, far = hold_diverged(
+            diverged, step, crashed, far, self._last_obs, self._errors
+        )
+        self._last_obs, self._errors = step.obs, (step.position_error, step.attitude_error)
+        info = self._info(diverged, crashed, far)
+        info["reward_terms"] = step.terms
         if self.render_mode == "human":
             self.render()
-        return obs, reward, diverged or crashed or far, False, info
+        return step.obs, float(step.reward), diverged or crashed or far, False, info
 
     # -- copies (copy.deepcopy, pickle) ----------------------------------------------------------
     def __getstate__(self) -> dict[str, Any]:
@@ -632,18 +657,15 @@ class InertialEnv(MujocoEnv, utils.EzPickle):
         """The vehicle's state in the book's frames (see `inertial_gym.models.frames`)."""
         return state_from_mujoco(self.data.qpos[:7], self.data.qvel[:6])
 
-    def _observe(
-        self, sample: TargetSample, action: np.ndarray | None = None, *, reset: bool = False
-    ):
-        """Observation (book frames) and reward (`tracking`, as the batched env's); records the
-        errors and moves the target marker. With perturbations, the observation reads the
-        sensed state and leaves the delay line (`Disturbances`); the reward and the errors
-        read the true state. `reset`: the episode's first observation fills the delay line."""
+    def _observe(self, sample: TargetSample, action: np.ndarray) -> Tracking:
+        """A step's observation (book frames), reward, errors and reward terms (`tracking`, as
+        the batched env's) and the target marker moved. With perturbations, the observation
+        reads the sensed state and leaves the delay line (`Disturbances`); the reward and the
+        errors read the true state."""
         data = self.data
         sample = self._target_for_state(sample, data.qpos, data.qvel)
-        action = self._no_action if action is None else action
         true_state = self.rigid_state()
-        obs, reward, position_error, attitude_error = tracking(
+        step = tracking(
             true_state,
             sample,
             action,
@@ -654,19 +676,14 @@ class InertialEnv(MujocoEnv, utils.EzPickle):
         )
         disturbance = self._disturbance
         if disturbance is not None:
+            obs = step.obs
             if disturbance.config.senses:
                 batch = RigidState(*(x[None] for x in true_state))
-                sensordata = None if reset else data.sensordata[None]
                 samples = TargetSample(*(x[None] for x in sample))
-                obs = self._sensed_observation(batch, samples, sensordata, ALL_WORLDS)[0]
-            if reset:
-                disturbance.fill_observations(ALL_WORLDS, obs[None])
-            else:
-                obs = disturbance.delay_observation(obs[None], ALL_WORLDS)[0]
-        self._errors = (position_error, attitude_error)
+                obs = self._sensed_observation(batch, samples, data.sensordata[None], ALL_WORLDS)[0]
+            step = step._replace(obs=disturbance.delay_observation(obs[None], ALL_WORLDS)[0])
         self._show_target(sample)
-        self._last_obs = obs
-        return obs, float(reward)
+        return step
 
     def _sensed_observation(
         self,
@@ -693,32 +710,17 @@ class InertialEnv(MujocoEnv, utils.EzPickle):
         return obs if acceleration is None else np.concatenate([obs, acceleration], axis=-1)
 
     def _observation_of(self, s: RigidState, sample: TargetSample) -> np.ndarray:
-        """The observation of state `s` (one world or a batch): `tracking`'s, reward aside."""
-        no_action = np.zeros(s.p.shape[:-1] + (self.model.nu,))
-        obs, *_ = tracking(
-            s, sample, no_action, self.reward_weights, None, (0.1, 0.1), self._error_scale
-        )
-        return obs
+        """The observation of state `s` (one world or a batch): `observe`'s, errors aside."""
+        return observe(s, sample, self._error_scale)[0]
 
     def _show_target(self, sample: TargetSample) -> None:
         """Move the target marker (the mocap body ``target``) to the sample's pose."""
         self.data.mocap_pos[self._target_mocap] = flip_vector(sample.p)
         self.data.mocap_quat[self._target_mocap] = matrix_to_quat(flip_rotation(sample.R))
 
-    def _info(self, *, diverged: bool, crashed: bool, far: bool) -> dict[str, Any]:
-        position_error, attitude_error = self._errors
-        success = is_success(
-            position_error, attitude_error, self.success_position_m, self.success_attitude_rad
-        )
-        return {
-            "time": float(self.data.time),
-            "position_error": position_error,
-            "attitude_error": attitude_error,
-            "is_success": bool(success),
-            "crashed": crashed,
-            "out_of_arena": far,
-            "diverged": diverged,
-        }
+    def _info(self, diverged: bool, crashed: bool, far: bool) -> dict[str, Any]:
+        limits = (self.success_position_m, self.success_attitude_rad)
+        return step_info(float(self.data.time), *self._errors, limits, crashed, far, diverged)
 
     def _divergence_warning_count(self) -> int:
         count = self.data.warning.number  # a view of MjData's counters

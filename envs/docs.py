@@ -189,7 +189,8 @@ def _sections(env: type, settings: dict[str, Any]) -> dict[str, str]:
         "the baseline commands on the target, moving with it (`inertial_gym.envs.tracking`). "
         "Every term but the penalties is positive, so crashing early is a bad bargain. v0's "
         "weights (`REWARD_WEIGHTS[0]`) are linear penalties only and count the effort from 0; "
-        "v1's have σ_b = σ (one kernel).",
+        "v1's have σ_b = σ (one kernel). Every step's `info[\"reward_terms\"]` holds the "
+        "signed terms by name, summing to the reward (0 on a diverged step).",
         "tail": _tail(env, settings),
     }
 

@@ -197,11 +197,14 @@ def _same_options(options: list[dict[str, Any]]) -> list[list[int]]:
 
 
 def _split(info: dict[str, Any], worlds: np.ndarray, n: int) -> list[dict[str, Any]]:
-    """Per-world dicts of the `INFO_KEYS` of a batched info, and the `DRAW_KEYS` of the worlds
-    it reset, for the worlds marked."""
+    """Per-world dicts of the `INFO_KEYS` and the reward terms of a batched info, and the
+    `DRAW_KEYS` of the worlds it reset, for the worlds marked."""
     out: list[dict[str, Any]] = [{} for _ in range(n)]
     for i in np.flatnonzero(worlds):
         out[i] = {key: info[key][i].item() for key in INFO_KEYS if key in info}
+        if "reward_terms" in info and info["_reward_terms"][i]:
+            terms = info["reward_terms"].items()
+            out[i]["reward_terms"] = {k: v[i].item() for k, v in terms if not k.startswith("_")}
         for key in DRAW_KEYS:
             if key in info and info[f"_{key}"][i]:
                 draws = info[key].items()

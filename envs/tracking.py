@@ -5,7 +5,7 @@ the errors, the sanity of a state, success."""
 from __future__ import annotations
 
 import math
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -128,31 +128,37 @@ def scaled_errors(
     return [e / (n[..., None] + scale) for e, n in errors]
 
 
-def tracking(
-    s: RigidState,
-    sample: TargetSample,
-    action: np.ndarray,
-    weights: dict[str, Any],
-    trim: np.ndarray | None = None,
-    limits: tuple[Any, Any] = (0.1, 0.1),
-    error_scale: float | None = None,
-) -> tuple[np.ndarray, Any, Any, Any]:
-    """The observation, reward and errors of one world (arrays without a world axis: the single
-    env) or of n worlds (a leading axis n: the batched env); one definition for both.
+REWARD_TERMS = (
+    "alive",
+    "position",
+    "attitude",
+    "position_precision",
+    "attitude_precision",
+    "success",
+    "rate",
+    "action",
+)
+"""The reward's terms, in the order `reward` sums them: each signed, as it enters the sum
+(``info["reward_terms"]``; a penalty's term is negative)."""
 
-    Returns the observation ((OBSERVATION_DIM,) or (n, OBSERVATION_DIM); with `error_scale`, the
-    v2 observation: `scaled_errors` appended), the reward, and the position (m) and attitude
-    (rad, geodesic) errors (floats, or (n,) arrays). `weights`: the reward weights, floats or
-    (n,) arrays; `trim`: the action the effort is counted from (None: a = 0); `limits`: the
-    success thresholds (m, rad) of the success bonus.
 
-    The reward, with e_p = ‖p_d − p‖, e_a = ‖Log(R_d Rᵀ)‖, σ = precision_scale and
-    σ_b = broad_scale:
+class Tracking(NamedTuple):
+    """What `tracking` returns for one world (floats) or n worlds ((n,) arrays)."""
 
-        alive − position·e_p − attitude·e_a + position_precision·precision(e_p, σ, σ_b)
-        + attitude_precision·precision(e_a, σ, σ_b)
-        + success·[e_p < limits[0] and e_a < limits[1]] − rate·‖ω_r‖² − action·‖a − trim‖²
-    """
+    obs: np.ndarray
+    reward: Any
+    position_error: Any
+    attitude_error: Any
+    terms: dict[str, Any]
+    """The reward's terms (`REWARD_TERMS`), whose sum is the reward."""
+
+
+def observe(
+    s: RigidState, sample: TargetSample, error_scale: float | None = None
+) -> tuple[np.ndarray, Any, Any]:
+    """The observation of state `s` tracking `sample` and its position (m) and attitude (rad,
+    geodesic) errors, for one world (arrays without a world axis; floats) or n worlds (a leading
+    axis n; (n,) arrays). With `error_scale`, the v2 observation: `scaled_errors` appended."""
     Rt = _transpose(s.R)
     att_world = so3.log(sample.R @ Rt)  # ||Log(R_d R^T)||: the geodesic distance R -> R_d
     pos_world = sample.p - s.p
@@ -174,24 +180,123 @@ def tracking(
         norms = (position_error, attitude_error)
         scaled = scaled_errors(fields.pos_error_body, fields.att_error_body, norms, error_scale)
         obs = np.concatenate([obs, *scaled], axis=-1)
+    return obs, position_error, attitude_error
+
+
+def reward(
+    position_error: Any,
+    attitude_error: Any,
+    omega_r: np.ndarray,
+    action: np.ndarray,
+    weights: dict[str, Any],
+    trim: np.ndarray | None = None,
+    limits: tuple[Any, Any] = (0.1, 0.1),
+) -> tuple[Any, dict[str, Any]]:
+    """The reward and its terms (`REWARD_TERMS`), for one world or n worlds (as `observe`).
+
+    With e_p = ‖p_d − p‖, e_a = ‖Log(R_d Rᵀ)‖, σ = precision_scale and σ_b = broad_scale:
+
+        alive − position·e_p − attitude·e_a + position_precision·precision(e_p, σ, σ_b)
+        + attitude_precision·precision(e_a, σ, σ_b)
+        + success·[e_p < limits[0] and e_a < limits[1]] − rate·‖ω_r‖² − action·‖a − trim‖²
+
+    `weights`: floats or (n,) arrays; `trim`: the action the effort is counted from (None:
+    a = 0); `limits`: the success thresholds (m, rad) of the success bonus. The sum runs in
+    the order of `REWARD_TERMS`, so that the reward is the sum of its terms bit for bit.
+    """
     effort = action if trim is None else action - trim
     scale, broad = weights["precision_scale"], weights["broad_scale"]
-    reward = (
-        weights["alive"]
-        - weights["position"] * position_error
-        - weights["attitude"] * attitude_error
-        + weights["position_precision"] * precision(position_error, scale, broad)
-        + weights["attitude_precision"] * precision(attitude_error, scale, broad)
-        + weights["success"] * is_success(position_error, attitude_error, *limits)
-        - weights["rate"] * _squared_norm(s.omega_r)
-        - weights["action"] * _squared_norm(effort)
+    terms = {
+        "alive": weights["alive"] + 0.0 * position_error,
+        "position": -(weights["position"] * position_error),
+        "attitude": -(weights["attitude"] * attitude_error),
+        "position_precision": weights["position_precision"]
+        * precision(position_error, scale, broad),
+        "attitude_precision": weights["attitude_precision"]
+        * precision(attitude_error, scale, broad),
+        "success": weights["success"] * is_success(position_error, attitude_error, *limits),
+        "rate": -(weights["rate"] * _squared_norm(omega_r)),
+        "action": -(weights["action"] * _squared_norm(effort)),
+    }
+    total = terms["alive"]
+    for name in REWARD_TERMS[1:]:
+        total = total + terms[name]
+    return total, terms
+
+
+def tracking(
+    s: RigidState,
+    sample: TargetSample,
+    action: np.ndarray,
+    weights: dict[str, Any],
+    trim: np.ndarray | None = None,
+    limits: tuple[Any, Any] = (0.1, 0.1),
+    error_scale: float | None = None,
+) -> Tracking:
+    """The observation, reward, errors and reward terms of one world (arrays without a world
+    axis: the single env) or of n worlds (a leading axis n: the batched env); one definition
+    for both: `observe`, then `reward` (see them for the arguments and the formula)."""
+    obs, position_error, attitude_error = observe(s, sample, error_scale)
+    total, terms = reward(position_error, attitude_error, s.omega_r, action, weights, trim, limits)
+    return Tracking(obs, total, position_error, attitude_error, terms)
+
+
+def step_info(
+    time: Any,
+    position_error: Any,
+    attitude_error: Any,
+    limits: tuple[Any, Any],
+    crashed: Any,
+    out_of_arena: Any,
+    diverged: Any,
+) -> dict[str, Any]:
+    """The `INFO_KEYS` of a step or a reset, for one world (floats and bools in, Python floats
+    and bools out) or n worlds ((n,) arrays); `limits`: the success thresholds (m, rad)."""
+    return {
+        "time": time,
+        "position_error": position_error,
+        "attitude_error": attitude_error,
+        "is_success": is_success(position_error, attitude_error, *limits),
+        "crashed": crashed,
+        "out_of_arena": out_of_arena,
+        "diverged": diverged,
+    }
+
+
+def hold_diverged(
+    diverged: Any,
+    step: Tracking,
+    crashed: Any,
+    far: Any,
+    last_obs: np.ndarray,
+    last_errors: tuple[Any, Any],
+) -> tuple[Tracking, Any, Any]:
+    """A step's results where the physics diverged (one world: a bool; n worlds: (n,) bools):
+    the last sane observation and errors are kept, the reward and its terms are zero, and
+    neither crash nor leaving the arena is claimed (the `diverged` flag tells the story).
+    Returns (step, crashed, far) with those worlds' values replaced."""
+    if not isinstance(diverged, np.ndarray):  # one world
+        if not diverged:
+            return step, crashed, far
+        terms = dict.fromkeys(step.terms, 0.0)
+        return Tracking(last_obs.copy(), 0.0, *last_errors, terms), False, False
+    if not diverged.any():
+        return step, crashed, far
+    keep = ~diverged
+    terms = {key: np.where(keep, value, 0.0) for key, value in step.terms.items()}
+    held = Tracking(
+        np.where(keep[:, None], step.obs, last_obs),
+        np.where(keep, step.reward, 0.0),
+        np.where(keep, step.position_error, last_errors[0]),
+        np.where(keep, step.attitude_error, last_errors[1]),
+        terms,
     )
-    return obs, reward, position_error, attitude_error
+    return held, crashed & keep, far & keep
 
 
 def on_target(sample: TargetSample) -> RigidState:
     """The state that sits on the target and moves with it (body velocities R_dᵀ p_d', R_dᵀ ω_d):
-    where the trim action is read (`InertialEnv._trim_actions`)."""
+    where the trim action is read (`InertialEnv.hover_actions`)."""
     target_Rt = _transpose(sample.R)
     return RigidState(
         sample.p, sample.R, _rotate(target_Rt, sample.dp), _rotate(target_Rt, sample.omega)

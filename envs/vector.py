@@ -60,7 +60,14 @@ from inertial_gym.envs.targets import (
     TargetTrack,
     unpack_samples,
 )
-from inertial_gym.envs.tracking import INFO_KEYS, is_success, sane_state, tracking
+from inertial_gym.envs.tracking import (
+    INFO_KEYS,
+    REWARD_TERMS,
+    hold_diverged,
+    sane_state,
+    step_info,
+    tracking,
+)
 from inertial_gym.models.frames import stack_states, state_from_mujoco
 
 BACKENDS = ("cpu", "warp")
@@ -177,7 +184,7 @@ class InertialVectorEnv(VectorEnv):
         mujoco.mj_resetData(model, sampler.data)
         self._reset_state = get_state(model, sampler.data)
         self._plant_arrays = np.ones((n, len(sampler.mismatch_keys)))
-        self._trims = np.zeros((n, model.nu))  # each world's trim action (`_trim_actions`)
+        self._trims = np.zeros((n, model.nu))  # each world's trim action (`trim_actions`)
         self._needs_reset = np.zeros(n, dtype=bool)
         self._world_index = np.arange(n)
         self._weights = {key: np.full(n, w) for key, w in sampler.reward_weights.items()}
@@ -301,7 +308,9 @@ class InertialVectorEnv(VectorEnv):
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
         actions = check_actions(actions, self.action_space.shape)
         n = self.num_envs
-        resetting = self._needs_reset if self.autoreset_mode == AutoresetMode.NEXT_STEP else None
+        resetting = (
+            self._needs_reset.copy() if self.autoreset_mode == AutoresetMode.NEXT_STEP else None
+        )
         if resetting is not None and resetting.any():
             stepped = np.flatnonzero(~resetting)
         else:
@@ -309,25 +318,25 @@ class InertialVectorEnv(VectorEnv):
         rewards = np.zeros(n)
         terminated = np.zeros(n, dtype=bool)
         truncated = np.zeros(n, dtype=bool)
-        info_arrays = {
-            key: np.zeros(n, dtype=bool) for key in ("crashed", "out_of_arena", "diverged")
-        }
+        flags = {key: np.zeros(n, dtype=bool) for key in ("crashed", "out_of_arena", "diverged")}
+        terms = {key: np.zeros(n) for key in REWARD_TERMS}
         if stepped is None or stepped.size:
-            self._step_worlds(actions, stepped, rewards, terminated, truncated, info_arrays)
-        infos: dict[str, Any] = {
-            "time": self._state[:, self._slices["time"]][:, 0].copy(),
-            "position_error": self._errors[:, 0].copy(),
-            "attitude_error": self._errors[:, 1].copy(),
-            "is_success": is_success(
-                self._errors[:, 0],
-                self._errors[:, 1],
-                self._limits["success_position_m"],
-                self._limits["success_attitude_rad"],
-            ),
-            **info_arrays,
-        }
+            self._step_worlds(actions, stepped, rewards, terminated, truncated, flags, terms)
+        infos = step_info(
+            self._state[:, self._slices["time"]][:, 0].copy(),
+            self._errors[:, 0].copy(),
+            self._errors[:, 1].copy(),
+            (self._limits["success_position_m"], self._limits["success_attitude_rad"]),
+            flags["crashed"],
+            flags["out_of_arena"],
+            flags["diverged"],
+        )
         for key in INFO_KEYS:
             infos[f"_{key}"] = self._all_true.copy()
+        infos["reward_terms"] = terms
+        infos["_reward_terms"] = self._all_true.copy()
+        for key in REWARD_TERMS:
+            terms[f"_{key}"] = self._all_true.copy()
         done = terminated | truncated
         if resetting is not None:  # NEXT_STEP: these worlds were reset instead of stepped
             worlds = np.flatnonzero(resetting)
@@ -337,6 +346,14 @@ class InertialVectorEnv(VectorEnv):
             self._needs_reset |= done
         elif self.autoreset_mode == AutoresetMode.SAME_STEP and done.any():
             infos = self._reset_same_step(done, infos)
+            resetting = done
+        if resetting is not None:  # a reset's info has no reward, as the single env's
+            for key in REWARD_TERMS:
+                terms[key][resetting] = 0.0
+                terms[f"_{key}"][resetting] = False
+            infos["_reward_terms"][resetting] = False
+            if resetting.all():  # no world's info has them (as SyncVectorEnv's)
+                del infos["reward_terms"], infos["_reward_terms"]
         return self._obs.copy(), rewards, terminated, truncated, infos
 
     def render(self) -> np.ndarray | None:
@@ -364,7 +381,8 @@ class InertialVectorEnv(VectorEnv):
         rewards: np.ndarray,
         terminated: np.ndarray,
         truncated: np.ndarray,
-        info_arrays: dict[str, np.ndarray],
+        flags: dict[str, np.ndarray],
+        terms: dict[str, np.ndarray],
     ) -> None:
         """Step the worlds `stepped` (None: all) and write their results into the arrays."""
         sel = slice(None) if stepped is None else stepped
@@ -392,7 +410,7 @@ class InertialVectorEnv(VectorEnv):
         rows = self._target_rows(sel)
         sample = sampler._target_for_state(unpack_samples(rows), qpos, qvel)
         true_state = state_from_mujoco(qpos[:, :7], qvel[:, :6])
-        obs, reward, *errors = tracking(
+        step = tracking(
             true_state,
             sample,
             action,
@@ -401,28 +419,28 @@ class InertialVectorEnv(VectorEnv):
             (self._limits["success_position_m"][sel], self._limits["success_attitude_rad"][sel]),
             sampler._error_scale,
         )
-        errors = np.stack(errors, axis=-1)
         if disturbance is not None:
+            obs = step.obs
             if disturbance.config.senses:
                 obs = sampler._sensed_observation(true_state, sample, sensordata, sel, disturbance)
-            obs = disturbance.delay_observation(obs, sel)
+            step = step._replace(obs=disturbance.delay_observation(obs, sel))
         crashed = sampler._crashed_state(qpos, qvel, sensordata)
-        far = errors[:, 0] > self._limits["max_distance_m"][sel]
-        if diverged.any():  # keep the last sane observation and errors, as the single env
-            obs[diverged] = self._obs[sel][diverged]
-            errors[diverged] = self._errors[sel][diverged]
-            reward[diverged] = 0.0
-            crashed &= ~diverged
-            far &= ~diverged
-        self._obs[sel] = obs
-        self._errors[sel] = errors
-        rewards[sel] = reward
+        far = step.position_error > self._limits["max_distance_m"][sel]
+        last_errors = (self._errors[sel, 0], self._errors[sel, 1])
+        step, crashed, far = hold_diverged(
+            diverged, step, crashed, far, self._obs[sel], last_errors
+        )
+        self._obs[sel] = step.obs
+        self._errors[sel] = np.stack([step.position_error, step.attitude_error], axis=-1)
+        rewards[sel] = step.reward
+        for key, value in step.terms.items():
+            terms[key][sel] = value
         terminated[sel] = diverged | crashed | far
         if self.max_episode_steps is not None:
             truncated[sel] = self._steps[sel] >= self.max_episode_steps
-        info_arrays["crashed"][sel] = crashed
-        info_arrays["out_of_arena"][sel] = far
-        info_arrays["diverged"][sel] = diverged
+        flags["crashed"][sel] = crashed
+        flags["out_of_arena"][sel] = far
+        flags["diverged"][sel] = diverged
 
     def _physics(
         self,
@@ -521,53 +539,25 @@ class InertialVectorEnv(VectorEnv):
         qpos, qvel = sampler._start_qpos_qvel(stack_states(starts))
         self._steps[worlds] = 0
         first = unpack_samples(self._target_rows(worlds))
-        hover = sampler._hover_actions(first)
-        self._trims[worlds] = hover if sampler.task_version >= 1 else 0.0
+        hover = sampler.hover_actions(first)
+        self._trims[worlds] = sampler.trim_actions(hover)
         disturbance = self._disturbance
         if disturbance is not None:
             disturbance.reset(worlds.tolist(), draws, hover)
-        sample = sampler._target_for_state(first, qpos, qvel)
         state = np.repeat(self._reset_state[None], len(worlds), axis=0)
         state[:, self._slices["qpos"]] = qpos
         state[:, self._slices["qvel"]] = qvel
         self._state[worlds] = state
-        weights = {key: w[worlds] for key, w in self._weights.items()}
-        no_action = np.zeros((len(worlds), *self.single_action_space.shape))
+        obs, errors = sampler.reset_observations(first, qpos, qvel, worlds, disturbance)
+        self._obs[worlds] = obs
+        self._errors[worlds] = errors
+        never = np.zeros(len(worlds), dtype=bool)
         limits = (
             self._limits["success_position_m"][worlds],
             self._limits["success_attitude_rad"][worlds],
         )
-        true_state = state_from_mujoco(qpos[:, :7], qvel[:, :6])
-        obs, _, *errors = tracking(
-            true_state,
-            sample,
-            no_action,
-            weights,
-            self._trims[worlds],
-            limits,
-            sampler._error_scale,
-        )
-        if disturbance is not None:
-            if disturbance.config.senses:
-                obs = sampler._sensed_observation(true_state, sample, None, worlds, disturbance)
-            disturbance.fill_observations(worlds, obs)
-        self._obs[worlds] = obs
-        self._errors[worlds] = np.stack(errors, axis=-1)
-        position_error, attitude_error = self._errors[worlds].T
-        never = np.zeros(len(worlds), dtype=bool)
         values = {
-            "time": np.zeros(len(worlds)),
-            "position_error": position_error,
-            "attitude_error": attitude_error,
-            "is_success": is_success(
-                position_error,
-                attitude_error,
-                self._limits["success_position_m"][worlds],
-                self._limits["success_attitude_rad"][worlds],
-            ),
-            "crashed": never,
-            "out_of_arena": never,
-            "diverged": never,
+            **step_info(np.zeros(len(worlds)), *errors.T, limits, never, never, never),
             "plant": {key: np.array([p[key] for p in plants]) for key in sampler.mismatch_keys},
         }
         if disturbance is not None:
@@ -655,6 +645,11 @@ class InertialVectorEnv(VectorEnv):
         for key in INFO_KEYS:
             final_info[key] = np.where(done, infos[key], np.zeros_like(infos[key]))
             final_info[f"_{key}"] = done.copy()
+        final_info["reward_terms"] = {
+            key: np.where(done, value, 0.0) if not key.startswith("_") else done.copy()
+            for key, value in infos["reward_terms"].items()
+        }
+        final_info["_reward_terms"] = done.copy()
         worlds = np.flatnonzero(done)
         for i in worlds:
             final_obs[i] = self._obs[i].copy()

@@ -11,11 +11,11 @@ The v0 reward of a step is
 with the env's `reward_weights` (read from each env). Every policy below runs the same episodes
 (seeds SEED + k, default 20000 + k: disjoint from training, whose envs are seeded 0 and 1 and
 whose evaluation env, which chose the kept model, 10000; and from evaluate.py's 1000 + k). Each
-step's five terms are recomputed from the step's info (the errors), its observation (ω_r) and
-the action the env applied (clipped to [-1, 1]); their sum is the env's reward (the test checks
-it to 1e-9). Policies: the book's baseline, zero action, uniform random actions, the committed
-plain PPO (deterministic, and sampled from its Gaussian as in training) and residual PPO
-(results/v0/policies/<vehicle>_ppo.zip and _ppo_residual.zip with their VecNormalize statistics).
+step's five terms are the env's own (``info["reward_terms"]``); their sum is the env's reward
+(the test checks it to 1e-9). Policies: the book's baseline, zero action, uniform random
+actions, the committed plain PPO (deterministic, and sampled from its Gaussian as in
+training) and residual PPO (results/v0/policies/<vehicle>_ppo.zip and _ppo_residual.zip
+with their VecNormalize statistics).
 
 Measured per env and policy:
 
@@ -120,24 +120,10 @@ def v0_weights(env: gym.Env) -> dict[str, float]:
     return {term: float(weights[term]) for term in TERMS}
 
 
-def reward_terms(
-    weights: dict[str, float], obs: np.ndarray, applied: np.ndarray, info: dict[str, Any]
-) -> np.ndarray:
-    """The five signed terms of one step's v0 reward (their sum is the reward), from the step's
-    errors (`info`), its observation (ω_r, body frame) and the action the env applied; all 0 on
-    a diverged step, whose reward the env sets to 0."""
-    if info["diverged"]:
-        return np.zeros(len(TERMS))
-    omega = unpack_observation(obs).omega_body
-    return np.array(
-        [
-            weights["alive"],
-            -weights["position"] * info["position_error"],
-            -weights["attitude"] * info["attitude_error"],
-            -weights["rate"] * float(omega @ omega),
-            -weights["action"] * float(applied @ applied),
-        ]
-    )
+def reward_terms(info: dict[str, Any]) -> np.ndarray:
+    """The five signed v0 terms of one step's reward, as the env reports them
+    (``info["reward_terms"]``, whose sum is the reward; all 0 on a diverged step)."""
+    return np.array([info["reward_terms"][term] for term in TERMS])
 
 
 # -- policies -------------------------------------------------------------------------------------
@@ -205,7 +191,7 @@ def run_episode(
         obs, reward, terminated, truncated, info = env.step(action)
         actions.append(applied)
         rewards.append(float(reward))
-        terms.append(reward_terms(weights, obs, applied, info))
+        terms.append(reward_terms(info))
         pos_err.append(float(info["position_error"]))
         att_err.append(float(info["attitude_error"]))
         end = episode_end(info, terminated, truncated)

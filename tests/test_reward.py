@@ -11,7 +11,13 @@ from inertial_gym.controllers import make_baseline
 from inertial_gym.controllers.base import OBSERVATION_DIMS
 from inertial_gym.envs import ALL_ENV_IDS, ENV_IDS, with_version
 from inertial_gym.envs.targets import TargetSample
-from inertial_gym.envs.tracking import REWARD_WEIGHTS, on_target, precision, tracking
+from inertial_gym.envs.tracking import (
+    REWARD_TERMS,
+    REWARD_WEIGHTS,
+    on_target,
+    precision,
+    tracking,
+)
 
 
 def test_every_version_is_registered_with_its_weights():
@@ -92,10 +98,10 @@ def test_on_target_with_the_trim_earns_every_bonus(env_id):
     sample = env._target_sample()
     batch = TargetSample(*(x[None] for x in sample))
     trim = env._trim
-    np.testing.assert_array_equal(trim, env._trim_actions(batch)[0])
+    np.testing.assert_array_equal(trim, env.trim_actions(env.hover_actions(batch))[0])
     s = on_target(sample)
     w = env.reward_weights
-    obs, reward, e_p, e_a = tracking(s, sample, trim, w, trim, (0.1, 0.1))
+    obs, reward, e_p, e_a, terms = tracking(s, sample, trim, w, trim, (0.1, 0.1))
     assert e_p == 0.0 and e_a < 1e-12
     expected = (
         w["alive"] + w["position_precision"] + w["success"] - w["rate"] * s.omega_r @ s.omega_r
@@ -105,7 +111,7 @@ def test_on_target_with_the_trim_earns_every_bonus(env_id):
     np.testing.assert_allclose(trim, np.clip(baseline.act(obs), -1, 1), atol=1e-12)
     # away from the target: less, and the success bonus is gone
     off = s._replace(p=s.p + np.array([0.15, 0.0, 0.0]))
-    _, reward_off, e_off, _ = tracking(off, sample, trim, w, trim, (0.1, 0.1))
+    _, reward_off, e_off, *_ = tracking(off, sample, trim, w, trim, (0.1, 0.1))
     assert e_off == pytest.approx(0.15)
     assert reward - reward_off == pytest.approx(
         w["success"]
@@ -163,3 +169,42 @@ def test_partial_reward_weights_merge_over_their_version():
     assert second == {**REWARD_WEIGHTS[1], "success": 2.0}
     single = gym.make("inertial_gym/Quadrotor-v1", reward_weights={"success": 2.0}).unwrapped
     assert single.reward_weights == second
+
+
+@pytest.mark.parametrize("env_id", ENV_IDS)
+def test_reward_terms_in_info_sum_to_the_reward(env_id):
+    """Every step's ``info["reward_terms"]`` (single env; batched: (N,) arrays) holds the
+    `REWARD_TERMS` and sums to the reward; the sum runs in the reward's own order, so the
+    1e-9 (rewards of order 1-5) leaves room only for a term that went missing or doubled."""
+    env = gym.make(env_id)
+    env.reset(seed=4)
+    rng = np.random.default_rng(4)
+    for _ in range(15):
+        _, reward, terminated, truncated, info = env.step(env.action_space.sample() * 0.3)
+        terms = info["reward_terms"]
+        assert tuple(terms) == REWARD_TERMS
+        assert sum(terms.values()) == pytest.approx(reward, rel=0, abs=1e-9)
+        assert terms["alive"] == env.unwrapped.reward_weights["alive"]
+        assert terms["position"] <= 0 and terms["rate"] <= 0 and terms["action"] <= 0
+        if terminated or truncated:
+            env.reset(seed=int(rng.integers(100)))
+    envs = gym.make_vec(env_id, num_envs=3, vectorization_mode="vector_entry_point")
+    envs.reset(seed=4)
+    for _ in range(15):
+        _, rewards, *_, infos = envs.step(envs.action_space.sample() * 0.3)
+        terms = infos["reward_terms"]
+        stepped = infos["_reward_terms"]
+        total = sum(terms[key] for key in REWARD_TERMS)
+        np.testing.assert_allclose(total[stepped], rewards[stepped], rtol=0, atol=1e-9)
+        assert (rewards[~stepped] == 0).all() and (total[~stepped] == 0).all()
+    envs.close()
+
+
+def test_reward_terms_are_zero_when_the_physics_diverges():
+    """A diverged step keeps the last observation and pays nothing: reward and terms 0."""
+    env = gym.make("inertial_gym/Quadrotor-v2").unwrapped
+    env.reset(seed=0)
+    env.data.qvel[0] = 1e9  # past max_speed: the next step counts as diverged
+    _, reward, terminated, _, info = env.step(np.zeros(4, dtype=np.float32))
+    assert info["diverged"] and terminated
+    assert reward == 0.0 and set(info["reward_terms"].values()) == {0.0}

@@ -13,11 +13,12 @@ from pathlib import Path
 from types import ModuleType, SimpleNamespace
 from typing import Any
 
+import gymnasium as gym
 import numpy as np
 import pytest
 from conftest import load_script
 
-from inertial_gym.controllers.base import OBSERVATION_DIM, TrackingObservation, pack_observation
+import inertial_gym.envs  # noqa: F401  (registers the envs)
 
 ROOT = Path(__file__).resolve().parents[1]
 SCRIPT = ROOT / "scripts" / "reward_analysis.py"
@@ -110,18 +111,14 @@ def test_terms_follow_the_env_weights_not_the_defaults(script: ModuleType) -> No
 
 
 def test_reward_terms_of_one_step(script: ModuleType) -> None:
-    weights = {"alive": 1.0, "position": 0.2, "attitude": 0.1, "rate": 0.01, "action": 0.01}
-    zeros = np.zeros(3)
-    obs = pack_observation(
-        TrackingObservation(zeros, np.eye(3), zeros, np.array([1.0, 2.0, 2.0]), *[zeros] * 5)
-    )
-    assert obs.shape == (OBSERVATION_DIM,)
-    info = {"position_error": 0.5, "attitude_error": 0.25, "diverged": False}
-    terms = script.reward_terms(weights, obs, np.array([0.5, -1.0, 0.0, 0.0]), info)
-    np.testing.assert_allclose(terms, [1.0, -0.1, -0.025, -0.09, -0.0125], atol=1e-15)
-    # a diverged step: the env's reward is 0, and so is every term
-    diverged = script.reward_terms(weights, obs, np.ones(4), {**info, "diverged": True})
-    assert np.all(diverged == 0)
+    """The analysis reads the v0 terms from the step's info, in its order (`TERMS`)."""
+    env = gym.make("inertial_gym/Quadrotor-v0")
+    env.reset(seed=0)
+    _, reward, *_, info = env.step(np.array([0.5, -1.0, 0.0, 0.0], dtype=np.float32))
+    terms = script.reward_terms(info)
+    assert terms.tolist() == [info["reward_terms"][term] for term in script.TERMS]
+    assert terms.sum() == pytest.approx(reward, rel=0, abs=1e-9)  # v0 has no other term
+    assert terms[0] == 1.0 and terms[4] == pytest.approx(-0.01 * 1.25, rel=1e-12)
 
 
 def test_a_reward_with_other_terms_is_refused(script: ModuleType) -> None:

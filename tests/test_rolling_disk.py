@@ -210,7 +210,7 @@ def test_baseline_holds_steady_circle_with_no_torque():
     inner = env.unwrapped
     circle = inner._target_circle
     inner.set_state(*to_mujoco(circle.state(0.0, PARAMS), PARAMS))
-    obs, _ = inner._observe(inner._target.at(0.0))
+    obs = inner._observe(inner._target.at(0.0), np.zeros(inner.model.nu)).obs
     action = make_baseline(env).act(obs)
     assert np.all(np.abs(action) < 1e-3)  # target derivatives by finite differences: ~1e-9
 
