@@ -6,17 +6,25 @@ stepping, termination on crash, leaving the arena or diverging physics, reset op
 mismatch, copies in mid-episode, and the target shown as a mocap body. The per-step formulas
 (observation, reward, errors, success) are in `inertial_gym.envs.tracking` and the checks of
 arguments and actions in `inertial_gym.envs.checks`, both shared with the batched env. A vehicle
-subclass gives its model, its action-to-control map and its tasks (`_action_to_ctrl`,
+subclass gives its model, its action-to-control map and its tasks (`action_to_ctrl`,
 `_sample_task`).
+
+The batched env (`inertial_gym.envs.vector`) uses a single env through public names only: the
+vehicle's task over arrays with a leading world axis (`action_to_ctrl`, `crashed_state`,
+`target_for_state`, `substep_controls`, `disturbed_inputs`, `sensed_observation`), an
+episode's start (`draw_episode` with the world's generator, `start_qpos_qvel`,
+`hover_actions`, `trim_actions`, `reset_observations`, `set_plant_factors`) and, for
+`call_world`, the episode as a whole (`episode`, `load_episode`, which copies use too).
 """
 
 from __future__ import annotations
 
 import copy
 import difflib
+from dataclasses import dataclass
 from pathlib import Path
 from types import ModuleType
-from typing import Any, ClassVar
+from typing import Any, ClassVar, NamedTuple
 
 import mujoco
 import numpy as np
@@ -101,13 +109,53 @@ ALL_WORLDS = slice(None)
 """The single env's one world, as `Disturbances` selects worlds."""
 
 
+def _generator_at(like: np.random.Generator, state: dict[str, Any]) -> np.random.Generator:
+    """A new generator of `like`'s kind in `state`."""
+    rng = np.random.Generator(type(like.bit_generator)())
+    rng.bit_generator.state = state
+    return rng
+
+
+class EpisodeDraw(NamedTuple):
+    """An episode's draws (`InertialEnv.draw_episode`), in the order they are drawn."""
+
+    start: RigidState
+    target: Any
+    plant: dict[str, float]
+    perturbation: dict[str, Any]
+    task_rng_state: dict[str, Any]
+    """The generator's state before the task was drawn (a copy redraws the target from it)."""
+
+
+@dataclass
+class Episode:
+    """A single env's episode in mid-flight: what `InertialEnv.episode` returns and
+    `InertialEnv.load_episode` takes. The batched env keeps its worlds' pieces and gives one
+    world's to its single env for `call_world`; a copy (pickle) carries one, the target
+    redrawn from `task_rng_state` (a target holds functions)."""
+
+    rng: np.random.Generator
+    task_rng_state: dict[str, Any]
+    scenario: str
+    physics: np.ndarray
+    """MuJoCo's full physics state (`mjSTATE_FULLPHYSICS`)."""
+    plant: dict[str, float]
+    track: TargetTrack
+    steps: int
+    trim: np.ndarray
+    errors: tuple[float, float]
+    last_obs: np.ndarray
+    perturbation: dict[str, Any]
+    disturbance: Disturbances | None
+
+
 class InertialEnv(MujocoEnv, utils.EzPickle):
     """Base class: one free body named ``vehicle`` (freejoint first in qpos) and a mocap ``target``.
 
     A vehicle's subclass declares its class attributes (`model_module`, `params_class`,
     `baseline_class`, ...: see docs/new_vehicle.md; `vehicle` and `env_id` follow), checks its own
     keyword arguments and passes them on (``super().__init__(params, {...}, **kwargs)``, for
-    pickling), and implements `_action_to_ctrl(action) -> ctrl` and
+    pickling), and implements `action_to_ctrl(action) -> ctrl` and
     `_sample_task(scenario) -> (RigidState, target)`.
     """
 
@@ -177,7 +225,7 @@ class InertialEnv(MujocoEnv, utils.EzPickle):
     hull model) or None (neither keyword applies)."""
     drag_area_m2: ClassVar[float] = 0.0
     """C_D·A (m²) of the wind's drag law (`inertial_gym.envs.perturbations.drag_force`)."""
-    """The MjModel fields `_set_plant` writes (and a batched world takes per world; MuJoCo's
+    """The MjModel fields `set_plant_factors` writes (and a batched world takes per world; MuJoCo's
     mj_setConst derives the rest)."""
 
     @classmethod
@@ -276,7 +324,7 @@ class InertialEnv(MujocoEnv, utils.EzPickle):
         fps = int(np.round(1.0 / (model.opt.timestep * frame_skip)))
         self.metadata = {**type(self).metadata, "render_fps": fps}
         # from v2 on the observation ends with the scaled errors (`tracking`, `ERROR_SCALE`)
-        self._error_scale = ERROR_SCALE if self.task_version >= 2 else None
+        self.error_scale = ERROR_SCALE if self.task_version >= 2 else None
         self.observation_dim = OBSERVATION_DIMS[self.task_version >= 2]
         timestep = model.opt.timestep
         self.perturbations = check_perturbations(
@@ -342,7 +390,7 @@ class InertialEnv(MujocoEnv, utils.EzPickle):
         self._vehicle_body = body
         # where the vehicle's xfrc_applied starts in a CTRL | XFRC_APPLIED control vector (ctrl,
         # then every body's xfrc_applied): the batched env's disturbance and the torpedo's hull
-        self._xfrc_column = self.model.nu + 6 * int(body)
+        self.xfrc_column = self.model.nu + 6 * int(body)
         self.perturbation: dict[str, Any] = {}
         """This episode's drawn perturbation values (see `Perturbations.draw`)."""
 
@@ -368,22 +416,22 @@ class InertialEnv(MujocoEnv, utils.EzPickle):
             mujoco.mj_step(self.model, self.data)
 
     # -- subclass hooks -------------------------------------------------------------------------
-    def _action_to_ctrl(self, action: np.ndarray) -> np.ndarray:
+    def action_to_ctrl(self, action: np.ndarray) -> np.ndarray:
         raise NotImplementedError
 
     def _sample_task(self, scenario: str) -> tuple[RigidState, Any]:
         raise NotImplementedError
 
-    _substep_controls: Any = None
+    substep_controls: Any = None
     """A vehicle whose forces depend on the state within an env step (the torpedo's hull and
-    fins) defines `_substep_controls(qpos, qvel, ctrl, plants) -> (control, control_spec)`:
+    fins) defines `substep_controls(qpos, qvel, ctrl, plants) -> (control, control_spec)`:
     the batched env's inputs of the next mj_step of n worlds (`plants` (n, len(mismatch_keys))
     the worlds' factors); None: `ctrl` is held over the env step."""
 
     def _apply_plant(self, factors: dict[str, float]) -> None:
         """Write the vehicle-specific factors (beyond `MISMATCH_KEYS`) into the simulation."""
 
-    def _disturbed_inputs(
+    def disturbed_inputs(
         self, disturbance: Disturbances, actions: np.ndarray, velocity: np.ndarray, sel: Any
     ) -> tuple[np.ndarray, np.ndarray | None, np.ndarray | None]:
         """One env step's inputs of the m worlds `sel` under perturbations, for the single and
@@ -415,7 +463,7 @@ class InertialEnv(MujocoEnv, utils.EzPickle):
             wrench[:, 3:] += flip_vector(push[:, 3:])
         return wrench
 
-    def _crashed_state(
+    def crashed_state(
         self, qpos: np.ndarray, qvel: np.ndarray, sensordata: np.ndarray
     ) -> np.ndarray:
         """Crashed, for one world (qpos (nq,)) or a batch ((n, nq), ...): anything touches the
@@ -426,9 +474,9 @@ class InertialEnv(MujocoEnv, utils.EzPickle):
         return sensordata[..., self._contact_sensor] > 0
 
     def _crashed(self) -> bool:
-        return bool(self._crashed_state(self.data.qpos, self.data.qvel, self.data.sensordata))
+        return bool(self.crashed_state(self.data.qpos, self.data.qvel, self.data.sensordata))
 
-    def _target_for_state(
+    def target_for_state(
         self, sample: TargetSample, qpos: np.ndarray, qvel: np.ndarray
     ) -> TargetSample:
         """The target the observation compares the state with (one world or a batch): the
@@ -442,11 +490,11 @@ class InertialEnv(MujocoEnv, utils.EzPickle):
     # -- Gymnasium API --------------------------------------------------------------------------
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
         options = dict(options or {})
-        self._check_reset_options(options)
+        self.check_reset_options(options)
         self._episode_scenario = options.get("scenario", self.scenario)
         return super().reset(seed=seed, options=options)
 
-    def _check_reset_options(self, options: dict[str, Any]) -> None:
+    def check_reset_options(self, options: dict[str, Any]) -> None:
         unknown = set(options) - self.reset_options
         if unknown:
             raise ValueError(
@@ -455,9 +503,11 @@ class InertialEnv(MujocoEnv, utils.EzPickle):
         self._check_scenario(options.get("scenario", self.scenario))
 
     def reset_model(self) -> np.ndarray:
-        start, self._target, plant, self.perturbation = self._draw_episode(self._episode_scenario)
-        self._set_plant(plant)
-        qpos, qvel = self._start_qpos_qvel(stack_states([start]))
+        draw = self.draw_episode(self._episode_scenario)
+        self._target, self.perturbation = draw.target, draw.perturbation
+        self._task_rng_state = draw.task_rng_state
+        self.set_plant_factors(draw.plant)
+        qpos, qvel = self.start_qpos_qvel(stack_states([draw.start]))
         self.set_state(qpos[0], qvel[0])
         self._warnings_at_reset = self._divergence_warning_count()
         self._track = TargetTrack(self._target, self.model.opt.timestep, self.frame_skip)
@@ -471,21 +521,29 @@ class InertialEnv(MujocoEnv, utils.EzPickle):
         obs, errors = self.reset_observations(first, qpos, qvel, ALL_WORLDS)
         self._last_obs, self._errors = obs[0], tuple(errors[0].tolist())
         data = self.data
-        self._show_target(self._target_for_state(self._target_sample(), data.qpos, data.qvel))
+        self.show_target(self.target_for_state(self._target_sample(), data.qpos, data.qvel))
         return self._last_obs
 
-    def _draw_episode(
-        self, scenario: str
-    ) -> tuple[RigidState, Any, dict[str, float], dict[str, Any]]:
-        """An episode's draws from `np_random`, in order: the start and the target
-        (`_sample_task`), then the plant's factors (after the task: the same seed, the same
-        task), then the perturbations' (`Perturbations.draw`; {} when off). The batched env
-        draws each world's with the world's generator."""
-        self._task_rng_state = self.np_random.bit_generator.state  # a copy: see __getstate__
+    def draw_episode(self, scenario: str, rng: np.random.Generator | None = None) -> EpisodeDraw:
+        """An episode's draws from `rng` (default: `np_random`), in order: the start and the
+        target (`_sample_task`), then the plant's factors (after the task: the same seed, the
+        same task), then the perturbations' (`Perturbations.draw`; {} when off). The batched
+        env draws each world's with the world's generator, draw for draw its single env's."""
+        if rng is None:
+            return self._draw(scenario)
+        own, self._np_random = self._np_random, rng  # the vehicle's _sample_task reads np_random
+        try:
+            return self._draw(scenario)
+        finally:
+            self._np_random = own
+
+    def _draw(self, scenario: str) -> EpisodeDraw:
+        task_rng_state = self.np_random.bit_generator.state  # a copy
         start, target = self._sample_task(scenario)
         plant = self._sample_plant()
         config = self.perturbations
-        return start, target, plant, {} if config is None else config.draw(self.np_random)
+        perturbation = {} if config is None else config.draw(self.np_random)
+        return EpisodeDraw(start, target, plant, perturbation, task_rng_state)
 
     def hover_actions(self, samples: TargetSample) -> np.ndarray:
         """The hover actions (W, nu) of W episodes (samples: their targets at step 0, a leading
@@ -514,16 +572,16 @@ class InertialEnv(MujocoEnv, utils.EzPickle):
         batch of one) and the batched env alike. With perturbations the observation is the
         sensed state's, and it fills each world's delay line (`Disturbances`)."""
         disturbance = self._disturbance if disturbance is None else disturbance
-        sample = self._target_for_state(first, qpos, qvel)
+        sample = self.target_for_state(first, qpos, qvel)
         true_state = state_from_mujoco(qpos[:, :7], qvel[:, :6])
-        obs, *errors = observe(true_state, sample, self._error_scale)
+        obs, *errors = observe(true_state, sample, self.error_scale)
         if disturbance is not None:
             if disturbance.config.senses:
-                obs = self._sensed_observation(true_state, sample, None, sel, disturbance)
+                obs = self.sensed_observation(true_state, sample, None, sel, disturbance)
             disturbance.fill_observations(sel, obs)
         return obs, np.stack(errors, axis=-1)
 
-    def _start_qpos_qvel(self, starts: RigidState) -> tuple[np.ndarray, np.ndarray]:
+    def start_qpos_qvel(self, starts: RigidState) -> tuple[np.ndarray, np.ndarray]:
         """The full MuJoCo (qpos, qvel), (W, nq) and (W, nv), of W start states (leading world
         axis): the free joint's from the book-frame state, the other joints' at rest."""
         qpos, qvel = state_to_mujoco(starts)
@@ -543,17 +601,17 @@ class InertialEnv(MujocoEnv, utils.EzPickle):
             raise ResetNeeded("Cannot call env.step() before calling env.reset()")
         action = check_actions(action, self.action_space.shape)
         # MujocoEnv.do_simulation only re-checks the control's shape, which check_actions and
-        # _action_to_ctrl already fix
+        # action_to_ctrl already fix
         disturbance = self._disturbance
         if disturbance is None:
-            self._step_mujoco_simulation(self._action_to_ctrl(action), self.frame_skip)
+            self._step_mujoco_simulation(self.action_to_ctrl(action), self.frame_skip)
         else:  # the batched env's formulas, on one world
-            applied, wrench, flow = self._disturbed_inputs(
+            applied, wrench, flow = self.disturbed_inputs(
                 disturbance, action[None], self.data.qvel[None, :3], ALL_WORLDS
             )
             self._step_wrench = None if wrench is None else wrench[0]
             self._step_flow = None if flow is None else flow[0]
-            self._step_mujoco_simulation(self._action_to_ctrl(applied[0]), self.frame_skip)
+            self._step_mujoco_simulation(self.action_to_ctrl(applied[0]), self.frame_skip)
             disturbance.advance(ALL_WORLDS, np.zeros(1, dtype=np.int64))
         self._steps += 1
         diverged = self._diverged()
@@ -570,54 +628,72 @@ class InertialEnv(MujocoEnv, utils.EzPickle):
             self.render()
         return step.obs, float(step.reward), diverged or crashed or far, False, info
 
+    # -- the episode, as a whole (copies, the batched env's call_world) ------------------------
+    def episode(self) -> Episode | None:
+        """This episode in mid-flight (None before the first reset); `load_episode` takes it."""
+        if self._track is None:
+            return None
+        return Episode(
+            self.np_random,
+            self._task_rng_state,
+            self._episode_scenario,
+            get_state(self.model, self.data),
+            dict(self.plant),
+            self._track,
+            self._steps,
+            self._trim.copy(),
+            self._errors,
+            self._last_obs.copy(),
+            dict(self.perturbation),
+            self._disturbance,
+        )
+
+    def load_episode(self, episode: Episode) -> None:
+        """Carry on `episode` (from `episode`, this env's or another of the same arguments):
+        the next step is the one that episode would have taken, bit for bit."""
+        self._np_random = episode.rng
+        self._task_rng_state = episode.task_rng_state
+        self._episode_scenario = episode.scenario
+        self.set_plant_factors(episode.plant)
+        mujoco.mj_setState(self.model, self.data, episode.physics, FULLPHYSICS)
+        mujoco.mj_forward(self.model, self.data)
+        self._warnings_at_reset = self._divergence_warning_count()
+        self._track, self._target = episode.track, episode.track.target
+        self._steps = episode.steps
+        self._trim = episode.trim
+        self._errors, self._last_obs = episode.errors, episode.last_obs
+        self.perturbation = episode.perturbation
+        self._disturbance = episode.disturbance
+        data = self.data  # the target marker, as a step shows it
+        self.show_target(self.target_for_state(self._target_sample(), data.qpos, data.qvel))
+
     # -- copies (copy.deepcopy, pickle) ----------------------------------------------------------
     def __getstate__(self) -> dict[str, Any]:
-        """The constructor's arguments (EzPickle) and, in mid-episode, the episode: the physics
-        state, the plant, the step count, the random generator before and after the task was
-        drawn (the target is drawn again from it: a target holds functions, which pickle cannot
-        carry). A copy's next step is then the original's, bit for bit."""
+        """The constructor's arguments (EzPickle) and, in mid-episode, the `episode`, with the
+        generator as its state and without the target's track (a target holds functions, which
+        pickle cannot carry: the copy draws it again from the generator's state before the
+        task). A copy's next step is then the original's, bit for bit."""
         state = utils.EzPickle.__getstate__(self)
-        if self._track is not None:
-            state["_episode"] = {
-                "physics": get_state(self.model, self.data),
-                "scenario": self._episode_scenario,
-                "task_rng": self._task_rng_state,
-                "rng": self.np_random.bit_generator.state,
-                "plant": dict(self.plant),
-                "steps": self._steps,
-                "trim": self._trim.copy(),
-                "errors": self._errors,
-                "last_obs": self._last_obs.copy(),
-                "perturbation": dict(self.perturbation),
-                "disturbance": copy.deepcopy(self._disturbance),
-            }
+        episode = self.episode()
+        if episode is not None:
+            fields = dict(vars(episode))
+            fields["rng"] = episode.rng.bit_generator.state
+            fields["disturbance"] = copy.deepcopy(episode.disturbance)
+            del fields["track"]
+            state["_episode"] = fields
         return state
 
     def __setstate__(self, state: dict[str, Any]) -> None:
         state = dict(state)
-        episode = state.pop("_episode", None)
+        fields = state.pop("_episode", None)
         utils.EzPickle.__setstate__(self, state)
-        if episode is None:
+        if fields is None:
             return
-        bit_generator = getattr(np.random, episode["rng"]["bit_generator"])()
-        self._np_random = np.random.Generator(bit_generator)
-        bit_generator.state = episode["task_rng"]
-        self._task_rng_state = episode["task_rng"]
-        self._episode_scenario = episode["scenario"]
-        _, self._target = self._sample_task(self._episode_scenario)
-        bit_generator.state = episode["rng"]
-        self._set_plant(episode["plant"])
-        mujoco.mj_setState(self.model, self.data, episode["physics"], FULLPHYSICS)
-        mujoco.mj_forward(self.model, self.data)
-        self._warnings_at_reset = self._divergence_warning_count()
-        self._track = TargetTrack(self._target, self.model.opt.timestep, self.frame_skip)
-        self._steps = episode["steps"]
-        self._trim = episode["trim"]
-        self.perturbation = episode["perturbation"]
-        self._disturbance = episode["disturbance"]
-        data = self.data  # the target marker, as `_observe` shows it
-        self._show_target(self._target_for_state(self._target_sample(), data.qpos, data.qvel))
-        self._errors, self._last_obs = episode["errors"], episode["last_obs"]
+        rng = np.random.Generator(getattr(np.random, fields["rng"]["bit_generator"])())
+        rng.bit_generator.state = fields["rng"]
+        draw = self.draw_episode(fields["scenario"], _generator_at(rng, fields["task_rng_state"]))
+        track = TargetTrack(draw.target, self.model.opt.timestep, self.frame_skip)
+        self.load_episode(Episode(**{**fields, "rng": rng, "track": track}))
 
     # -- model mismatch -------------------------------------------------------------------------
     def _sample_plant(self) -> dict[str, float]:
@@ -627,7 +703,7 @@ class InertialEnv(MujocoEnv, utils.EzPickle):
             factors[key] = value if isinstance(value, float) else self.np_random.uniform(*value)
         return factors
 
-    def _set_plant(self, factors: dict[str, float]) -> None:
+    def set_plant_factors(self, factors: dict[str, float]) -> None:
         """Scale the nominal mass, inertia and actuator gains of the MjModel by `factors`.
 
         The MjModel is the true plant; `self.params` (and the baseline) stay nominal. MuJoCo's
@@ -663,7 +739,7 @@ class InertialEnv(MujocoEnv, utils.EzPickle):
         reads the sensed state and leaves the delay line (`Disturbances`); the reward and the
         errors read the true state."""
         data = self.data
-        sample = self._target_for_state(sample, data.qpos, data.qvel)
+        sample = self.target_for_state(sample, data.qpos, data.qvel)
         true_state = self.rigid_state()
         step = tracking(
             true_state,
@@ -672,7 +748,7 @@ class InertialEnv(MujocoEnv, utils.EzPickle):
             self.reward_weights,
             self._trim,
             (self.success_position_m, self.success_attitude_rad),
-            self._error_scale,
+            self.error_scale,
         )
         disturbance = self._disturbance
         if disturbance is not None:
@@ -680,12 +756,12 @@ class InertialEnv(MujocoEnv, utils.EzPickle):
             if disturbance.config.senses:
                 batch = RigidState(*(x[None] for x in true_state))
                 samples = TargetSample(*(x[None] for x in sample))
-                obs = self._sensed_observation(batch, samples, data.sensordata[None], ALL_WORLDS)[0]
+                obs = self.sensed_observation(batch, samples, data.sensordata[None], ALL_WORLDS)[0]
             step = step._replace(obs=disturbance.delay_observation(obs[None], ALL_WORLDS)[0])
-        self._show_target(sample)
+        self.show_target(sample)
         return step
 
-    def _sensed_observation(
+    def sensed_observation(
         self,
         s: RigidState,
         sample: TargetSample,
@@ -711,9 +787,9 @@ class InertialEnv(MujocoEnv, utils.EzPickle):
 
     def _observation_of(self, s: RigidState, sample: TargetSample) -> np.ndarray:
         """The observation of state `s` (one world or a batch): `observe`'s, errors aside."""
-        return observe(s, sample, self._error_scale)[0]
+        return observe(s, sample, self.error_scale)[0]
 
-    def _show_target(self, sample: TargetSample) -> None:
+    def show_target(self, sample: TargetSample) -> None:
         """Move the target marker (the mocap body ``target``) to the sample's pose."""
         self.data.mocap_pos[self._target_mocap] = flip_vector(sample.p)
         self.data.mocap_quat[self._target_mocap] = matrix_to_quat(flip_rotation(sample.R))

@@ -114,7 +114,7 @@ class HelicopterEnv(InertialEnv):
         self._u_low = np.asarray(self.params.u_low)
         self._u_span = np.asarray(self.params.u_high) - self._u_low
 
-    def _action_to_ctrl(self, action: np.ndarray) -> np.ndarray:
+    def action_to_ctrl(self, action: np.ndarray) -> np.ndarray:
         return self._u_low + (action + 1.0) / 2.0 * self._u_span  # the actuators take u
 
     def _sample_task(self, scenario: str) -> tuple[RigidState, TrajectoryTarget]:

@@ -80,7 +80,7 @@ class HexarotorEnv(InertialEnv):
     drag_area_m2 = WIND_DRAG_AREA_M2
     actuator_gain_doc = "the six rotor forces fᵢ and their limit"
 
-    def _action_to_ctrl(self, action: np.ndarray) -> np.ndarray:
+    def action_to_ctrl(self, action: np.ndarray) -> np.ndarray:
         return self.params.f_max * action  # the actuators take f_i in N (see hexarotor.xml)
 
     def _sample_task(self, scenario: str) -> tuple[RigidState, Any]:

@@ -67,7 +67,7 @@ class ParallelepipedEnv(InertialEnv):
     actuator_gain_doc = "the three body torques and their limit"
     defaults: ClassVar[dict[str, Any]] = {"success_attitude_rad": 0.05, "max_distance_m": 10.0}
 
-    def _action_to_ctrl(self, action: np.ndarray) -> np.ndarray:
+    def action_to_ctrl(self, action: np.ndarray) -> np.ndarray:
         return action  # the gears carry torque_max and the book-frame signs
 
     def _sample_task(self, scenario: str) -> tuple[RigidState, Any]:

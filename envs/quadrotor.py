@@ -73,7 +73,7 @@ class QuadrotorEnv(InertialEnv):
     drag_area_m2 = WIND_DRAG_AREA_M2
     actuator_gain_doc = "the rotors' thrust and drag factors β and δ, and so the largest thrust"
 
-    def _action_to_ctrl(self, action: np.ndarray) -> np.ndarray:
+    def action_to_ctrl(self, action: np.ndarray) -> np.ndarray:
         omega = self.params.omega_max * (action + 1.0) / 2.0
         return omega * omega  # the actuators take omega|omega| (see quadrotor.xml)
 

@@ -103,10 +103,10 @@ class RollingDiskEnv(InertialEnv):
         """The state x of ex. 20 (c1, c2, phi, theta, psi, rates), ex. 20's frames (z up)."""
         return from_mujoco(self.data.qpos[:7], self.data.qvel[:6])
 
-    def _action_to_ctrl(self, action: np.ndarray) -> np.ndarray:
+    def action_to_ctrl(self, action: np.ndarray) -> np.ndarray:
         return action * np.array([self.params.drive_torque_max, self.params.steer_torque_max])
 
-    def _crashed_state(
+    def crashed_state(
         self, qpos: np.ndarray, qvel: np.ndarray, sensordata: np.ndarray
     ) -> np.ndarray:
         """Fallen: leaning beyond max_lean_rad, or the rim more than 1 cm above the floor (the
@@ -115,7 +115,7 @@ class RollingDiskEnv(InertialEnv):
         lowest_rim_m = qpos[..., 2] - self.params.radius * np.cos(theta)
         return (np.abs(theta) > self.max_lean_rad) | (lowest_rim_m > 0.01)
 
-    def _target_for_state(
+    def target_for_state(
         self, sample: TargetSample, qpos: np.ndarray, qvel: np.ndarray
     ) -> TargetSample:
         """R_d takes the disk's own spin (a symmetry of the disk); one world or a batch."""

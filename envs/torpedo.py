@@ -139,15 +139,15 @@ class TorpedoEnv(InertialEnv):
         "(precision_scale 0.6, broad_scale 3), as its 0.3 m success threshold.",
     )
 
-    def _crashed_state(
+    def crashed_state(
         self, qpos: np.ndarray, qvel: np.ndarray, sensordata: np.ndarray
     ) -> np.ndarray:
         """Touching the seabed is a crash from v2 on; v0 and v1 never crash (kept as they were)."""
         if self.task_version < 2:
             return np.zeros(qpos.shape[:-1], dtype=bool)
-        return super()._crashed_state(qpos, qvel, sensordata)
+        return super().crashed_state(qpos, qvel, sensordata)
 
-    def _action_to_ctrl(self, action: np.ndarray) -> np.ndarray:
+    def action_to_ctrl(self, action: np.ndarray) -> np.ndarray:
         """The physical inputs u = (u0, u1, u2, u3) of (23.2); `_step_mujoco_simulation` turns
         them into MuJoCo's controls, which depend on the state (fin lift ~ v|v|)."""
         p = self.params
@@ -176,7 +176,7 @@ class TorpedoEnv(InertialEnv):
         """The push alone: the current acts through the hull model (`_step_flow`)."""
         return super()._disturbance_wrench(velocity, None, push)
 
-    def _substep_controls(
+    def substep_controls(
         self,
         qpos: np.ndarray,
         qvel: np.ndarray,
@@ -203,7 +203,7 @@ class TorpedoEnv(InertialEnv):
         )
         control = np.zeros((len(qpos), self.model.nu + 6 * self.model.nbody))
         control[:, :4] = np.stack(ctrl, axis=-1)
-        start = self._xfrc_column
+        start = self.xfrc_column
         hull = np.stack(xfrc, axis=-1)
         control[:, start : start + 6] = hull if wrench is None else hull + wrench
         return control, CTRL | XFRC_APPLIED

@@ -21,10 +21,12 @@ How a step runs, with no Python loop over worlds:
   (N, 33) observations as they are.
 
 Resets (at the start and as worlds end) draw each world's episode, the task and the plant,
-with one single env of the vehicle, the *sampler*, whose random generator is swapped for the
-world's own (`InertialEnv._draw_episode`): draw for draw the single env's. The rest of a reset
-runs on arrays over the worlds being reset, with the single env's formulas: the start states,
-the first observation and the infos.
+with one single env of the vehicle, the *sampler*, given each world's own generator
+(`InertialEnv.draw_episode`): draw for draw the single env's. The rest of a reset runs on
+arrays over the worlds being reset, with the single env's formulas: the start states, the
+first observation and the infos. The batched env calls the sampler through its public names
+only (see `inertial_gym.envs.base`); `call_world` hands it a world's `Episode` and takes it
+back.
 """
 
 from __future__ import annotations
@@ -39,7 +41,7 @@ from gymnasium.utils import seeding
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
-from inertial_gym.envs.base import InertialEnv
+from inertial_gym.envs.base import Episode, InertialEnv
 from inertial_gym.envs.checks import (
     check_actions,
     check_integer,
@@ -179,6 +181,7 @@ class InertialVectorEnv(VectorEnv):
         self._tracks: list[Any] = [None] * n
         self._rngs: list[np.random.Generator | None] = [None] * n
         self._task_rng_states: list[dict[str, Any] | None] = [None] * n
+        self._scenarios: list[str] = [sampler.scenario] * n  # each world's episode's
         # a world's physics state after its reset: MuJoCo's reset state (mj_resetData, as the
         # single env's reset) with the start's qpos and qvel written in
         mujoco.mj_resetData(model, sampler.data)
@@ -221,6 +224,17 @@ class InertialVectorEnv(VectorEnv):
     def sampler(self) -> InertialEnv:
         """The single env that draws the tasks and plants (and renders world 0)."""
         return self._sampler
+
+    @property
+    def frame_skip(self) -> int:
+        """MuJoCo steps per env step (the single env's)."""
+        return self._frame_skip
+
+    @property
+    def physics_states(self) -> np.ndarray:
+        """Every world's MuJoCo state (N, nstate), `mjSTATE_FULLPHYSICS` as the backend steps
+        it (a copy)."""
+        return self._state.copy()
 
     @property
     def episode_steps(self) -> np.ndarray:
@@ -298,7 +312,7 @@ class InertialVectorEnv(VectorEnv):
         mask = options.pop("reset_mask", None)
         worlds = self._world_index if mask is None else np.flatnonzero(self._check_mask(mask))
         seeds = self._check_seeds(seed)  # every check before any world changes
-        self._sampler._check_reset_options(options)
+        self._sampler.check_reset_options(options)
         infos = self._reset_worlds(worlds, [seeds[i] for i in worlds], options, {})
         self._needs_reset[worlds] = False
         return self._obs.copy(), infos
@@ -365,7 +379,7 @@ class InertialVectorEnv(VectorEnv):
             raise ValueError("a batched env renders only render_mode='rgb_array' (world 0)")
         sampler, data = self._sampler, self._sampler.data
         mujoco.mj_setState(sampler.model, data, self._state[0], mujoco.mjtState.mjSTATE_FULLPHYSICS)
-        sampler._show_target(unpack_samples(self._target_rows(slice(0, 1))[0]))
+        sampler.show_target(unpack_samples(self._target_rows(slice(0, 1))[0]))
         mujoco.mj_forward(sampler.model, data)
         return sampler.render()
 
@@ -393,12 +407,12 @@ class InertialVectorEnv(VectorEnv):
             expected_time += self._timestep
         disturbance, sampler = self._disturbance, self._sampler
         if disturbance is None:
-            ctrl, wrench, flow = sampler._action_to_ctrl(action), None, None
+            ctrl, wrench, flow = sampler.action_to_ctrl(action), None, None
         else:  # the single env's formulas (`InertialEnv.step`) on the stepped worlds
-            applied, wrench, flow = sampler._disturbed_inputs(
+            applied, wrench, flow = sampler.disturbed_inputs(
                 disturbance, action, before[:, self._slices["qvel"]][:, :3], sel
             )
-            ctrl = sampler._action_to_ctrl(applied)
+            ctrl = sampler.action_to_ctrl(applied)
         state, sensordata, reset = self._physics(before, ctrl, stepped, wrench, flow)
         if disturbance is not None:
             disturbance.advance(sel, self._world_index[sel])
@@ -408,7 +422,7 @@ class InertialVectorEnv(VectorEnv):
         t, qpos, qvel = (state[:, self._slices[key]] for key in ("time", "qpos", "qvel"))
         diverged = self._diverged(reset | (t[:, 0] != expected_time), qpos, qvel)
         rows = self._target_rows(sel)
-        sample = sampler._target_for_state(unpack_samples(rows), qpos, qvel)
+        sample = sampler.target_for_state(unpack_samples(rows), qpos, qvel)
         true_state = state_from_mujoco(qpos[:, :7], qvel[:, :6])
         step = tracking(
             true_state,
@@ -417,14 +431,14 @@ class InertialVectorEnv(VectorEnv):
             {key: w[sel] for key, w in self._weights.items()},
             self._trims[sel],
             (self._limits["success_position_m"][sel], self._limits["success_attitude_rad"][sel]),
-            sampler._error_scale,
+            sampler.error_scale,
         )
         if disturbance is not None:
             obs = step.obs
             if disturbance.config.senses:
-                obs = sampler._sensed_observation(true_state, sample, sensordata, sel, disturbance)
+                obs = sampler.sensed_observation(true_state, sample, sensordata, sel, disturbance)
             step = step._replace(obs=disturbance.delay_observation(obs, sel))
-        crashed = sampler._crashed_state(qpos, qvel, sensordata)
+        crashed = sampler.crashed_state(qpos, qvel, sensordata)
         far = step.position_error > self._limits["max_distance_m"][sel]
         last_errors = (self._errors[sel, 0], self._errors[sel, 1])
         step, crashed, far = hold_diverged(
@@ -453,9 +467,9 @@ class InertialVectorEnv(VectorEnv):
         """frame_skip steps of the worlds with `ctrl` (n, nu) held, or (n, frame_skip, nu) one
         row per step (a lagged actuator), and the disturbance `wrench` (n, 6; MuJoCo frame,
         the vehicle's xfrc_applied) held (a vehicle with state-dependent forces refreshes them
-        every step instead: `InertialEnv._substep_controls`, which also takes the `flow`);
+        every step instead: `InertialEnv.substep_controls`, which also takes the `flow`);
         returns the states, the sensor data and whether MuJoCo reset a world in a step."""
-        hook = self._sampler._substep_controls
+        hook = self._sampler.substep_controls
         if hook is None:
             if ctrl.ndim == 2:
                 ctrl = np.repeat(ctrl[:, None, :], self._frame_skip, axis=1)
@@ -463,7 +477,7 @@ class InertialVectorEnv(VectorEnv):
                 return self.backend.step(state, ctrl, CTRL, worlds)
             control = np.zeros(ctrl.shape[:2] + (self._ncontrol,))
             control[..., : ctrl.shape[-1]] = ctrl
-            start = self._sampler._xfrc_column
+            start = self._sampler.xfrc_column
             control[..., start : start + 6] = wrench[:, None, :]
             return self.backend.step(state, control, CTRL | XFRC_APPLIED, worlds)
         reset = np.zeros(len(state), dtype=bool)
@@ -515,8 +529,8 @@ class InertialVectorEnv(VectorEnv):
         """Reset `worlds` (seeded by `seeds`) and add their reset infos to `infos`.
 
         Each world draws its episode with its own generator through the sampler's
-        `_draw_episode`, as its single env would, draw for draw; the rest runs on arrays over
-        the worlds, with the single env's formulas: the start states (`_start_qpos_qvel`), the
+        `draw_episode`, as its single env would, draw for draw; the rest runs on arrays over
+        the worlds, with the single env's formulas: the start states (`start_qpos_qvel`), the
         first observation (`tracking`, step 0 of each
         world's `TargetTrack`), the info.
         """
@@ -528,15 +542,15 @@ class InertialVectorEnv(VectorEnv):
         for i, seed in zip(worlds.tolist(), seeds, strict=True):
             if seed is not None or self._rngs[i] is None:
                 self._rngs[i], _ = seeding.np_random(seed)
-            sampler._np_random = self._rngs[i]
-            start, target, plant, perturbation = sampler._draw_episode(scenario)
-            draws.append(perturbation)
-            self._task_rng_states[i] = sampler._task_rng_state
-            self._set_track(i, TargetTrack(target, self._timestep, self._frame_skip))
-            self._set_world_plant(i, plant)
-            starts.append(start)
-            plants.append(plant)
-        qpos, qvel = sampler._start_qpos_qvel(stack_states(starts))
+            draw = sampler.draw_episode(scenario, self._rngs[i])
+            draws.append(draw.perturbation)
+            self._task_rng_states[i] = draw.task_rng_state
+            self._scenarios[i] = scenario
+            self._set_track(i, TargetTrack(draw.target, self._timestep, self._frame_skip))
+            self._set_world_plant(i, draw.plant)
+            starts.append(draw.start)
+            plants.append(draw.plant)
+        qpos, qvel = sampler.start_qpos_qvel(stack_states(starts))
         self._steps[worlds] = 0
         first = unpack_samples(self._target_rows(worlds))
         hover = sampler.hover_actions(first)
@@ -592,51 +606,59 @@ class InertialVectorEnv(VectorEnv):
 
     def _set_world_plant(self, i: int, plant: dict[str, float]) -> None:
         """World i's plant: its factors, and the MjModel fields they give (the sampler's
-        `_set_plant` computes them) in the backend when plants differ between worlds."""
+        `set_plant_factors` computes them) in the backend when plants differ between worlds."""
         sampler = self._sampler
         self._plant_arrays[i] = [plant[key] for key in sampler.mismatch_keys]
         if self._per_world_plant:
-            sampler._set_plant(plant)
+            sampler.set_plant_factors(plant)
             model = sampler.model
             self.backend.set_plant(i, {name: getattr(model, name) for name in sampler.plant_fields})
 
     def _store_world(self, i: int) -> None:
-        """World i takes the sampler's episode (after a reset or a call on the sampler)."""
+        """World i takes the single env's episode (after a call on it: `call_world`)."""
         sampler = self._sampler
-        self._rngs[i] = sampler._np_random
-        self._state[i] = get_state(sampler.model, sampler.data)
+        episode = sampler.episode()
+        if episode is None:  # neither the world nor the single env has been reset
+            return
+        self._rngs[i] = episode.rng
+        self._task_rng_states[i] = episode.task_rng_state
+        self._scenarios[i] = episode.scenario
+        self._state[i] = episode.physics
         self._sensordata[i] = sampler.data.sensordata
-        self._obs[i] = sampler._last_obs
-        self._errors[i] = sampler._errors
-        self._steps[i] = sampler._steps
-        self._trims[i] = sampler._trim
-        self._task_rng_states[i] = sampler._task_rng_state
-        self._set_track(i, sampler._track)
-        self._set_world_plant(i, sampler.plant)
+        self._obs[i] = episode.last_obs
+        self._errors[i] = episode.errors
+        self._steps[i] = episode.steps
+        self._trims[i] = episode.trim
+        self._set_track(i, episode.track)
+        self._set_world_plant(i, episode.plant)
         if self._disturbance is not None:
-            self._disturbance.put(i, sampler._disturbance)
+            self._disturbance.put(i, episode.disturbance)
 
     def _load_world(self, i: int) -> None:
-        """The sampler takes world i's episode, as if it had run it (see `call_world`)."""
-        sampler, model, data = self._sampler, self._sampler.model, self._sampler.data
-        sampler._np_random = self._rngs[i]
-        sampler._task_rng_state = self._task_rng_states[i]
-        sampler._set_plant(self.plants[i])
-        mujoco.mj_setState(model, data, self._state[i], mujoco.mjtState.mjSTATE_FULLPHYSICS)
-        mujoco.mj_forward(model, data)
-        sampler._warnings_at_reset = sampler._divergence_warning_count()
-        sampler._track = self._tracks[i]
-        sampler._target = None if sampler._track is None else sampler._track.target
-        sampler._steps = int(self._steps[i])
-        sampler._trim = self._trims[i].copy()
-        sampler._errors = tuple(self._errors[i].tolist())
-        sampler._last_obs = self._obs[i].copy()
-        if self._disturbance is not None:
-            sampler._disturbance = self._disturbance.take(i)
-            sampler.perturbation = dict(self._disturbance.draws[i])
+        """The single env takes world i's episode, as if it had run it (see `call_world`)."""
+        sampler = self._sampler
         sampler.reward_weights = self.get_world_attr("reward_weights", [i])[0]
         for name in TASK_LIMITS:
             setattr(sampler, name, float(self._limits[name][i]))
+        disturbance = self._disturbance
+        if self._tracks[i] is None:  # not reset yet: there is no episode to carry on
+            return
+        sampler.load_episode(
+            Episode(
+                self._rngs[i],
+                self._task_rng_states[i],
+                self._scenarios[i],
+                self._state[i].copy(),
+                self.plants[i],
+                self._tracks[i],
+                int(self._steps[i]),
+                self._trims[i].copy(),
+                tuple(self._errors[i].tolist()),
+                self._obs[i].copy(),
+                {} if disturbance is None else dict(disturbance.draws[i]),
+                None if disturbance is None else disturbance.take(i),
+            )
+        )
 
     def _reset_same_step(self, done: np.ndarray, infos: dict[str, Any]) -> dict[str, Any]:
         """SAME_STEP: the ended worlds' final observation and info, then their reset."""

@@ -710,7 +710,9 @@ def train(
         def _on_step(self) -> bool:
             evaluation = self.parent
             returns = evaluation.evaluations_results[-1]
-            successes = evaluation._is_success_buffer
+            # EvalCallback keeps an evaluation's successes when its episodes report is_success
+            done = evaluation.evaluations_successes
+            successes = done[-1] if len(done) == len(evaluation.evaluations_results) else []
             curve.append(
                 {
                     "steps": int(self.model.num_timesteps),

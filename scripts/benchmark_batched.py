@@ -97,16 +97,16 @@ class Batched:
         env's own calls (`frame_skip` MuJoCo steps per call, or one per call for a vehicle
         with per-step forces, `frame_skip` calls per env step)."""
         u = self.envs.unwrapped
-        ctrl = u.sampler._action_to_ctrl(np.asarray(self.actions(), dtype=float))
-        fs = u._frame_skip
+        ctrl = u.sampler.action_to_ctrl(np.asarray(self.actions(), dtype=float))
+        fs = u.frame_skip
         if env_steps_per_call is not None:
             nstep, calls_per_env_step = env_steps_per_call * fs, 1 / env_steps_per_call
-        elif u.sampler._substep_controls is None:
+        elif u.sampler.substep_controls is None:
             nstep, calls_per_env_step = fs, 1
         else:
             nstep, calls_per_env_step = 1, fs
         control = np.repeat(ctrl[:, None, :], nstep, axis=1)
-        state = u._state.copy()
+        state = u.physics_states
         calls, spent = 0, 0.0
         while spent < seconds or calls < 1:
             start = time.perf_counter()
@@ -119,10 +119,10 @@ class Batched:
         """`mujoco.rollout` alone on the same worlds and threads, 50 env steps per call."""
         u = self.envs.unwrapped
         model = u.sampler.model
-        nstep = RAW_STEPS * u._frame_skip
-        ctrl = u.sampler._action_to_ctrl(np.asarray(self.actions(), dtype=float))
+        nstep = RAW_STEPS * u.frame_skip
+        ctrl = u.sampler.action_to_ctrl(np.asarray(self.actions(), dtype=float))
         control = np.ascontiguousarray(np.repeat(ctrl[:, None, :], nstep, axis=1))
-        state = np.ascontiguousarray(u._state)
+        state = u.physics_states
         nthread = max(u.backend.nthread, 1)
         datas = [mujoco.MjData(model) for _ in range(nthread)]
         states = np.empty((self.n, nstep, state.shape[1]))

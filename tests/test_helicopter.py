@@ -341,8 +341,8 @@ def test_repeated_loops_do_not_drift():
 
 def test_action_map_spans_the_input_limits():
     env = gym.make(ENV_ID).unwrapped
-    assert np.allclose(env._action_to_ctrl(-np.ones(4)), PARAMS.u_low)
-    assert np.allclose(env._action_to_ctrl(np.ones(4)), PARAMS.u_high)
+    assert np.allclose(env.action_to_ctrl(-np.ones(4)), PARAMS.u_low)
+    assert np.allclose(env.action_to_ctrl(np.ones(4)), PARAMS.u_high)
 
 
 def test_hover_action_holds_still():
