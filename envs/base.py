@@ -359,6 +359,7 @@ class InertialEnv(MujocoEnv, utils.EzPickle):
         self._target: Any = None
         self._track: TargetTrack | None = None
         self._task_rng_state: dict[str, Any] | None = None  # the generator before the task draw
+        self._shown: TargetSample | None = None  # the target the last observation compared with
         self._steps = 0  # env steps since the reset: the row of the target's track
         try:
             self._contact_sensor: int | None = int(self.model.sensor(CONTACT_SENSOR).adr[0])
@@ -517,11 +518,12 @@ class InertialEnv(MujocoEnv, utils.EzPickle):
         self._trim = self.trim_actions(hover)[0]
         if self._disturbance is not None:
             self._disturbance.reset([0], [self.perturbation], hover)
-        qpos, qvel = self.data.qpos[None], self.data.qvel[None]
-        obs, errors = self.reset_observations(first, qpos, qvel, ALL_WORLDS)
-        self._last_obs, self._errors = obs[0], tuple(errors[0].tolist())
+        obs, errors = self.reset_observations(
+            self._target_sample(), self.data.qpos, self.data.qvel, ALL_WORLDS
+        )
+        self._last_obs, self._errors = obs, (float(errors[0]), float(errors[1]))
         data = self.data
-        self.show_target(self.target_for_state(self._target_sample(), data.qpos, data.qvel))
+        self._shown = self.target_for_state(self._target_sample(), data.qpos, data.qvel)
         return self._last_obs
 
     def draw_episode(self, scenario: str, rng: np.random.Generator | None = None) -> EpisodeDraw:
@@ -568,17 +570,23 @@ class InertialEnv(MujocoEnv, utils.EzPickle):
         disturbance: Disturbances | None = None,
     ) -> tuple[np.ndarray, np.ndarray]:
         """The first observations (m, dim) and errors (m, 2) of m worlds `sel` just reset to
-        (qpos, qvel) (m, nq), (m, nv), their targets at step 0 `first`, for the single env (a
-        batch of one) and the batched env alike. With perturbations the observation is the
-        sensed state's, and it fills each world's delay line (`Disturbances`)."""
+        (qpos, qvel) (m, nq), (m, nv), their targets at step 0 `first`, for the batched env and
+        the single env alike (one world: no world axis, (dim,) and (2,)). With perturbations
+        the observation is the sensed state's, and it fills each world's delay line
+        (`Disturbances`)."""
         disturbance = self._disturbance if disturbance is None else disturbance
         sample = self.target_for_state(first, qpos, qvel)
-        true_state = state_from_mujoco(qpos[:, :7], qvel[:, :6])
+        true_state = state_from_mujoco(qpos[..., :7], qvel[..., :6])
         obs, *errors = observe(true_state, sample, self.error_scale)
         if disturbance is not None:
+            one = qpos.ndim == 1
+            batch = RigidState(*(x[None] for x in true_state)) if one else true_state
+            samples = TargetSample(*(x[None] for x in sample)) if one else sample
+            sensed = obs[None] if one else obs
             if disturbance.config.senses:
-                obs = self.sensed_observation(true_state, sample, None, sel, disturbance)
-            disturbance.fill_observations(sel, obs)
+                sensed = self.sensed_observation(batch, samples, None, sel, disturbance)
+            disturbance.fill_observations(sel, sensed)
+            obs = sensed[0] if one else sensed
         return obs, np.stack(errors, axis=-1)
 
     def start_qpos_qvel(self, starts: RigidState) -> tuple[np.ndarray, np.ndarray]:
@@ -664,8 +672,8 @@ class InertialEnv(MujocoEnv, utils.EzPickle):
         self._errors, self._last_obs = episode.errors, episode.last_obs
         self.perturbation = episode.perturbation
         self._disturbance = episode.disturbance
-        data = self.data  # the target marker, as a step shows it
-        self.show_target(self.target_for_state(self._target_sample(), data.qpos, data.qvel))
+        data = self.data  # the target, as a step compares the state with it
+        self._shown = self.target_for_state(self._target_sample(), data.qpos, data.qvel)
 
     # -- copies (copy.deepcopy, pickle) ----------------------------------------------------------
     def __getstate__(self) -> dict[str, Any]:
@@ -758,7 +766,7 @@ class InertialEnv(MujocoEnv, utils.EzPickle):
                 samples = TargetSample(*(x[None] for x in sample))
                 obs = self.sensed_observation(batch, samples, data.sensordata[None], ALL_WORLDS)[0]
             step = step._replace(obs=disturbance.delay_observation(obs[None], ALL_WORLDS)[0])
-        self.show_target(sample)
+        self._shown = sample  # the marker moves there when a frame is drawn (`render`)
         return step
 
     def sensed_observation(
@@ -789,8 +797,21 @@ class InertialEnv(MujocoEnv, utils.EzPickle):
         """The observation of state `s` (one world or a batch): `observe`'s, errors aside."""
         return observe(s, sample, self.error_scale)[0]
 
+    def target(self) -> TargetSample | None:
+        """The target (book frames) the last observation compared the state with (None before
+        the first reset); the ``target`` mocap body shows it in every rendered frame."""
+        return self._shown
+
+    def render(self) -> Any:
+        """MujocoEnv's render, the target marker first moved to `target` (a step does not move
+        it: nothing but a frame reads it)."""
+        if self._shown is not None:
+            self.show_target(self._shown)
+        return super().render()
+
     def show_target(self, sample: TargetSample) -> None:
         """Move the target marker (the mocap body ``target``) to the sample's pose."""
+        self._shown = sample
         self.data.mocap_pos[self._target_mocap] = flip_vector(sample.p)
         self.data.mocap_quat[self._target_mocap] = matrix_to_quat(flip_rotation(sample.R))
 
@@ -801,7 +822,7 @@ class InertialEnv(MujocoEnv, utils.EzPickle):
     def _divergence_warning_count(self) -> int:
         count = self.data.warning.number  # a view of MjData's counters
         bad_qpos, bad_qvel, bad_qacc = DIVERGENCE_WARNINGS
-        return int(count[bad_qpos] + count[bad_qvel] + count[bad_qacc])
+        return int(count[bad_qpos]) + int(count[bad_qvel]) + int(count[bad_qacc])
 
     def _diverged(self) -> bool:
         """MuJoCo reset the state after a bad qpos/qvel/qacc, or the state left sane bounds."""

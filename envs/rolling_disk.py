@@ -18,6 +18,7 @@ from inertial_gym.models.frames import RigidState, flip_rotation, flip_vector
 from inertial_gym.models.rolling_disk import (
     RollingDiskParams,
     SteadyCircle,
+    disk_angles,
     from_mujoco,
     rigid_state,
     steady_heading_rate,
@@ -111,7 +112,7 @@ class RollingDiskEnv(InertialEnv):
     ) -> np.ndarray:
         """Fallen: leaning beyond max_lean_rad, or the rim more than 1 cm above the floor (the
         disk hops or lies on its side). Rolling contact with the floor is the normal state."""
-        theta = from_mujoco(qpos[..., :7], qvel[..., :6])[..., 3]
+        theta = disk_angles(qpos)[..., 1]
         lowest_rim_m = qpos[..., 2] - self.params.radius * np.cos(theta)
         return (np.abs(theta) > self.max_lean_rad) | (lowest_rim_m > 0.01)
 
@@ -120,7 +121,7 @@ class RollingDiskEnv(InertialEnv):
     ) -> TargetSample:
         """R_d takes the disk's own spin (a symmetry of the disk); one world or a batch."""
         target_mj = so3.matrix_to_euler(flip_rotation(sample.R))
-        spin = from_mujoco(qpos[..., :7], qvel[..., :6])[..., 2]
+        spin = disk_angles(qpos)[..., 0]
         angles = np.stack([spin, target_mj[..., 1], target_mj[..., 2]], axis=-1)
         return sample._replace(R=flip_rotation(so3.euler_to_matrix(angles)))
 

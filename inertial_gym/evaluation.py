@@ -13,7 +13,6 @@ import gymnasium as gym
 import numpy as np
 
 from inertial_gym.envs import ENV_IDS
-from inertial_gym.models.frames import flip_vector
 from inertial_gym.policies import Policy
 from inertial_gym.rendering import VideoRecorder
 
@@ -73,7 +72,6 @@ def run_episode(
     unwrapped = env.unwrapped
     dt = unwrapped.dt
     plant = dict(info.get("plant", {}))
-    target = unwrapped.model.body("target").mocapid[0]
     series: dict[str, list] = {"t": [], "pos_err": [], "att_err": [], "p": [], "p_target": []}
     if recorder is not None:
         recorder.capture(0.0)
@@ -93,7 +91,7 @@ def run_episode(
         if trace is not None:
             series["t"].append(steps * dt)
             series["p"].append(unwrapped.rigid_state().p)
-            series["p_target"].append(flip_vector(unwrapped.data.mocap_pos[target]))
+            series["p_target"].append(unwrapped.target().p)
         end = episode_end(info, terminated, truncated)
         if not end and max_seconds is not None and steps * dt >= max_seconds - dt / 2:
             end = "stopped"

@@ -129,6 +129,12 @@ def attitude_state(R: np.ndarray, omega_body: np.ndarray) -> np.ndarray:
     return np.concatenate([angles, rates], axis=-1)
 
 
+def disk_angles(qpos: np.ndarray) -> np.ndarray:
+    """(phi, theta, psi) (..., 3) of a free-joint qpos by (2.2): `from_mujoco`'s angles alone,
+    without the rates (what a crash test or the target's spin needs)."""
+    return so3.matrix_to_euler(quat_to_matrix(np.asarray(qpos, dtype=float)[..., 3:7]))
+
+
 def from_mujoco(qpos: np.ndarray, qvel: np.ndarray) -> np.ndarray:
     """Disk state x (..., 8) of a free-joint state (see `attitude_state`)."""
     qpos, qvel = np.asarray(qpos, dtype=float), np.asarray(qvel, dtype=float)

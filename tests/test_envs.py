@@ -11,6 +11,7 @@ from gymnasium.utils.env_checker import check_env
 import inertial_gym.envs
 import inertial_gym.envs.tracking
 from inertial_gym.controllers import make_baseline
+from inertial_gym.models.frames import flip_rotation, flip_vector, quat_to_matrix
 
 ENV_IDS = list(inertial_gym.envs.ENV_IDS)
 INFO_KEYS = set(inertial_gym.envs.tracking.INFO_KEYS)
@@ -173,6 +174,22 @@ def test_rendering(env_id):
     depth.reset(seed=0)
     assert depth.render().shape == (120, 160)
     depth.close()
+
+
+def test_rendered_frames_show_the_observed_target(env_id):
+    """A step does not move the target marker; a frame moves it first to `target()`, the pose
+    the last observation compared the state with (book frames; the marker is MuJoCo's)."""
+    env = gym.make(env_id, render_mode="rgb_array", width=32, height=24)
+    env.reset(seed=1)
+    u = env.unwrapped
+    for _ in range(5):
+        env.step(np.zeros(env.action_space.shape))
+    env.render()
+    marker = u.model.body("target").mocapid[0]
+    np.testing.assert_allclose(flip_vector(u.data.mocap_pos[marker]), u.target().p, atol=1e-12)
+    R = flip_rotation(quat_to_matrix(u.data.mocap_quat[marker]))
+    np.testing.assert_allclose(R, u.target().R, atol=1e-12)
+    env.close()
 
 
 @pytest.mark.slow

@@ -15,6 +15,7 @@ from inertial_gym.models.rolling_disk import (
     XML_PATH,
     RollingDiskParams,
     build_model,
+    disk_angles,
     energy,
     from_mujoco,
     lean_acceleration_terms,
@@ -225,3 +226,14 @@ def test_falls_without_spin():
         if terminated:
             break
     assert terminated and info["crashed"] and info["time"] < 3.0  # ~1.5 s to topple
+
+
+def test_disk_angles_are_the_states_angles():
+    """`disk_angles` (what the crash test and the target's spin read) is `from_mujoco`'s
+    angles, bit for bit, on random states (one and a batch)."""
+    rng = np.random.default_rng(3)
+    q = rng.normal(size=(50, 7))
+    q[:, 3:7] /= np.linalg.norm(q[:, 3:7], axis=1, keepdims=True)
+    v = rng.normal(size=(50, 6))
+    np.testing.assert_array_equal(disk_angles(q), from_mujoco(q, v)[:, 2:5])
+    np.testing.assert_array_equal(disk_angles(q[0]), from_mujoco(q[0], v[0])[2:5])
