@@ -46,17 +46,28 @@ ALL_ENV_IDS: tuple[str, ...] = tuple(
 """Every registered id: each env's versions (an older one keeps its task and reward, so that its
 results and policies stay reproducible)."""
 
-for _spec in VEHICLES.values():
-    for _version in range(_spec.env.version + 1):
-        _id = with_version(_spec.env_id, _version)
-        if _id not in gym.registry:
+
+def register_vehicle(spec: VehicleSpec) -> tuple[str, ...]:
+    """Register every version of the vehicle `spec` declares with Gymnasium (single and batched
+    entry points, its time limit) and return their ids; the six vehicles here are registered
+    at import. A vehicle of one's own (docs/new_vehicle.md) calls it once."""
+    ids = []
+    for version in range(spec.env.version + 1):
+        env_id = with_version(spec.env_id, version)
+        if env_id not in gym.registry:
             gym.register(
-                id=_id,
-                entry_point=f"{_spec.env.__module__}:{_spec.env.__name__}",
-                vector_entry_point=f"{_spec.vector_env.__module__}:{_spec.vector_env.__name__}",
-                max_episode_steps=_spec.max_episode_steps,
-                kwargs={"version": _version},
+                id=env_id,
+                entry_point=f"{spec.env.__module__}:{spec.env.__name__}",
+                vector_entry_point=f"{spec.vector_env.__module__}:{spec.vector_env.__name__}",
+                max_episode_steps=spec.max_episode_steps,
+                kwargs={"version": version},
             )
+        ids.append(env_id)
+    return tuple(ids)
+
+
+for _spec in VEHICLES.values():
+    register_vehicle(_spec)
 
 
 def latest(env_id: str) -> str:
@@ -76,5 +87,6 @@ __all__ = [
     "InertialEnv",
     "VehicleSpec",
     "latest",
+    "register_vehicle",
     "with_version",
 ]

@@ -105,6 +105,13 @@ WIND_DRAG_AREA_M2 = 0.5
 (the book models no aerodynamic drag), the order of a large multirotor's frontal area with
 C_D ≈ 1. A 5 m/s wind then pushes with ½·1.225·0.5·5² ≈ 7.7 N, 8 % of the weight."""
 
+ROTORCRAFT_MAGNITUDES: dict[str, dict[str, Any]] = {
+    "flow": {"wind": {"speed": 4.0, "gust": 1.0, "gust_time": 2.0}},
+    "lag": {"actuator_lag": 0.05},
+}
+"""The three rotorcraft's `perturbation_magnitudes`: the same 10 kg vehicles in the same wind
+(4 m/s, 1 m/s gusts: a drag of about 5 N, 5 % of the weight) and 50 ms motors."""
+
 ALL_WORLDS = slice(None)
 """The single env's one world, as `Disturbances` selects worlds."""
 
@@ -168,7 +175,13 @@ class InertialEnv(MujocoEnv, utils.EzPickle):
     version: ClassVar[int] = LATEST_VERSION
     """The env's latest version: a change of its task or reward makes a new one (`versions` says
     what each changed). Every version stays registered (``NAME-v0``, ``NAME-v1``, ...); an
-    instance's `task_version` is the one it runs."""
+    instance's `task_version` is the one it runs. Default: the versions from `first_revision`
+    to the project's latest."""
+    first_revision: ClassVar[int] = 0
+    """The project-wide task revision (the key of `REWARD_WEIGHTS`: reward, trim, observation)
+    of this env's v0; its version k runs revision `first_revision` + k (`task_revision`). The
+    six vehicles were born at revision 0; a vehicle added later sets the latest
+    (`LATEST_VERSION`), so that its v0 is today's task and no version of it is older than it."""
     model_module: ClassVar[ModuleType]
     """The vehicle's model module (`inertial_gym.models.NAME`): its `XML_PATH` and
     `build_model(params) -> MjModel`."""
@@ -214,8 +227,8 @@ class InertialEnv(MujocoEnv, utils.EzPickle):
     max_speed: ClassVar[float] = 1e3
     """Largest |qvel| component (m/s, rad/s) before the physics counts as diverged."""
     reward_overrides: ClassVar[dict[int, dict[str, float]]] = {}
-    """A vehicle's own default reward weights, per version, over `REWARD_WEIGHTS` (see
-    `reward_defaults`)."""
+    """A vehicle's own default reward weights, per task revision (`first_revision`), over
+    `REWARD_WEIGHTS` (see `reward_defaults`)."""
     mismatch_keys: ClassVar[tuple[str, ...]] = MISMATCH_KEYS
     """The plant factors `mismatch` may set (a vehicle may add its own, e.g. hydrodynamics)."""
     plant_fields: ClassVar[tuple[str, ...]] = ("body_mass", "body_inertia", "actuator_gainprm")
@@ -223,22 +236,28 @@ class InertialEnv(MujocoEnv, utils.EzPickle):
     """The flow the vehicle moves in: ``"wind"`` (its keyword `wind`, acting through
     `drag_force` with `drag_area_m2`), ``"current"`` (the torpedo: the water's velocity in its
     hull model) or None (neither keyword applies)."""
+    perturbation_magnitudes: ClassVar[dict[str, dict[str, Any]]] = {}
+    """The robustness table's sizes for this vehicle (`inertial_gym.robustness`): its "flow"
+    condition (the perturbation keyword and values of the wind, current or pushes it meets)
+    and its "lag" (the actuator lag); the perturbed training draws around them."""
     drag_area_m2: ClassVar[float] = 0.0
     """C_D·A (m²) of the wind's drag law (`inertial_gym.envs.perturbations.drag_force`)."""
     """The MjModel fields `set_plant_factors` writes (and a batched world takes per world; MuJoCo's
     mj_setConst derives the rest)."""
 
     @classmethod
-    def reward_defaults(cls, version: int) -> dict[str, float]:
-        """The default reward weights of `version`: `REWARD_WEIGHTS[version]` with the vehicle's
-        `reward_overrides` of that version."""
-        return {**REWARD_WEIGHTS[version], **cls.reward_overrides.get(version, {})}
+    def reward_defaults(cls, revision: int) -> dict[str, float]:
+        """The default reward weights of task revision `revision` (`first_revision`):
+        `REWARD_WEIGHTS[revision]` with the vehicle's `reward_overrides` of that revision."""
+        return {**REWARD_WEIGHTS[revision], **cls.reward_overrides.get(revision, {})}
 
     def __init_subclass__(cls, **kwargs: Any) -> None:
         """Name the vehicle after its model module and fill the shared parts of the subclass's
         docstring (`inertial_gym.envs.docs`)."""
         super().__init_subclass__(**kwargs)
         if "model_module" in cls.__dict__:  # a vehicle: its names follow its classes
+            if "version" not in cls.__dict__:
+                cls.version = LATEST_VERSION - cls.first_revision
             cls.vehicle = cls.model_module.__name__.rpartition(".")[2]
             cls.env_id = f"inertial_gym/{cls.__name__.removesuffix('Env')}-v{cls.version}"
         if cls.__doc__:
@@ -299,11 +318,13 @@ class InertialEnv(MujocoEnv, utils.EzPickle):
         self.task_version = (
             self.version if version is None else check_integer("version", version, low=0)
         )
-        if self.task_version not in REWARD_WEIGHTS or self.task_version > self.version:
+        if self.task_version > self.version:
             raise ValueError(
                 f"unknown version {version!r}; {type(self).__name__} has versions 0 to "
                 f"{self.version}"
             )
+        self.task_revision = self.first_revision + self.task_version
+        """The project-wide task revision this instance runs (`first_revision`)."""
         self.mismatch = check_mismatch(mismatch, self.mismatch_keys)
         frame_skip = check_integer("frame_skip", frame_skip)
         width, height = check_integer("width", width), check_integer("height", height)
@@ -314,7 +335,7 @@ class InertialEnv(MujocoEnv, utils.EzPickle):
             )
         check_display(render_mode)
         self.scenario = scenario
-        self.default_reward_weights = self.reward_defaults(self.task_version)
+        self.default_reward_weights = self.reward_defaults(self.task_revision)
         """The reward weights of this version (`reward_defaults`) that `reward_weights` updates."""
         self.reward_weights = check_reward_weights(reward_weights, self.default_reward_weights)
         self.success_position_m = check_number("success_position_m", success_position_m)
@@ -323,9 +344,9 @@ class InertialEnv(MujocoEnv, utils.EzPickle):
         self._prebuilt_model = model
         fps = int(np.round(1.0 / (model.opt.timestep * frame_skip)))
         self.metadata = {**type(self).metadata, "render_fps": fps}
-        # from v2 on the observation ends with the scaled errors (`tracking`, `ERROR_SCALE`)
-        self.error_scale = ERROR_SCALE if self.task_version >= 2 else None
-        self.observation_dim = OBSERVATION_DIMS[self.task_version >= 2]
+        # from revision 2 on the observation ends with the scaled errors (`tracking`, `ERROR_SCALE`)
+        self.error_scale = ERROR_SCALE if self.task_revision >= 2 else None
+        self.observation_dim = OBSERVATION_DIMS[self.task_revision >= 2]
         timestep = model.opt.timestep
         self.perturbations = check_perturbations(
             perturbation, self.medium, timestep * frame_skip, timestep, frame_skip
@@ -552,14 +573,14 @@ class InertialEnv(MujocoEnv, utils.EzPickle):
         world axis): what the baseline, designed with `params`, commands on the target and
         moving with it (`on_target`): the hover or cruise action, which is not a = 0 on
         every vehicle. A lagged or delayed actuator starts from it; the effort penalty counts
-        from it from v1 on (`trim_actions`)."""
+        from it from revision 1 on (`trim_actions`)."""
         obs, *_ = observe(on_target(samples), samples)
         return np.clip(self._trim_policy.act(obs), -1.0, 1.0)
 
     def trim_actions(self, hover: np.ndarray) -> np.ndarray:
         """The actions (W, nu) the effort penalty counts from, given the episodes'
-        `hover_actions`: those from v1 on; v0 counts from 0."""
-        return hover if self.task_version >= 1 else np.zeros_like(hover)
+        `hover_actions`: those from task revision 1 on; revision 0 counts from 0."""
+        return hover if self.task_revision >= 1 else np.zeros_like(hover)
 
     def reset_observations(
         self,

@@ -163,7 +163,7 @@ def _tail(env: type, settings: dict[str, Any]) -> str:
 
 def _sections(env: type, settings: dict[str, Any]) -> dict[str, str]:
     """The shared texts for `env`, with `settings` its constructor defaults."""
-    weights = env.reward_defaults(env.version)
+    weights = env.reward_defaults(env.first_revision + env.version)
     terms = [REWARD_TERMS[key].format(weights[key]) for key in REWARD_TERMS]
     scale, broad = weights["precision_scale"], weights["broad_scale"]
     return {

@@ -7,7 +7,7 @@ from typing import Any, ClassVar
 import numpy as np
 
 from inertial_gym.controllers.helicopter import HelicopterBaseline, LoopPath
-from inertial_gym.envs.base import InertialEnv
+from inertial_gym.envs.base import ROTORCRAFT_MAGNITUDES, InertialEnv
 from inertial_gym.envs.checks import check_integer
 from inertial_gym.envs.spec import VehicleSpec
 from inertial_gym.envs.targets import TrajectoryTarget
@@ -91,6 +91,7 @@ class HelicopterEnv(InertialEnv):
     params_class = HelicopterParams
     model_module = helicopter_model
     baseline_class = HelicopterBaseline
+    perturbation_magnitudes = ROTORCRAFT_MAGNITUDES
     medium = "wind"
     drag_area_m2 = HELICOPTER_DRAG_AREA_M2
     episode_end_doc = "With the default single loop, the last 11-13.5 s are level flight."

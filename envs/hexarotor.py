@@ -7,7 +7,7 @@ from typing import Any
 import numpy as np
 
 from inertial_gym.controllers.hexarotor import HexarotorBaseline
-from inertial_gym.envs.base import WIND_DRAG_AREA_M2, InertialEnv
+from inertial_gym.envs.base import ROTORCRAFT_MAGNITUDES, WIND_DRAG_AREA_M2, InertialEnv
 from inertial_gym.envs.spec import VehicleSpec
 from inertial_gym.envs.targets import (
     TrajectoryTarget,
@@ -76,6 +76,7 @@ class HexarotorEnv(InertialEnv):
     params_class = HexarotorParams
     model_module = hexarotor_model
     baseline_class = HexarotorBaseline
+    perturbation_magnitudes = ROTORCRAFT_MAGNITUDES
     medium = "wind"
     drag_area_m2 = WIND_DRAG_AREA_M2
     actuator_gain_doc = "the six rotor forces fᵢ and their limit"

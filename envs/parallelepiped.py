@@ -62,6 +62,11 @@ class ParallelepipedEnv(InertialEnv):
     params_class = ParallelepipedParams
     model_module = parallelepiped_model
     baseline_class = ParallelepipedBaseline
+    perturbation_magnitudes: ClassVar[dict[str, dict[str, Any]]] = {
+        "flow": {"push": {"force": 0.0, "torque": 0.1, "rate": 0.5, "duration": 0.2}},
+        "lag": {"actuator_lag": 0.05},
+    }
+    """Torque pushes of 0.1 N m for 0.2 s, one every 2 s on average, and 50 ms wheels."""
     crash_doc = None
     default_start_offset_m = None
     actuator_gain_doc = "the three body torques and their limit"

@@ -7,7 +7,7 @@ from typing import Any
 import numpy as np
 
 from inertial_gym.controllers.quadrotor import QuadrotorBaseline
-from inertial_gym.envs.base import WIND_DRAG_AREA_M2, InertialEnv
+from inertial_gym.envs.base import ROTORCRAFT_MAGNITUDES, WIND_DRAG_AREA_M2, InertialEnv
 from inertial_gym.envs.spec import VehicleSpec
 from inertial_gym.envs.targets import (
     StaticTarget,
@@ -69,6 +69,7 @@ class QuadrotorEnv(InertialEnv):
     params_class = QuadrotorParams
     model_module = quadrotor_model
     baseline_class = QuadrotorBaseline
+    perturbation_magnitudes = ROTORCRAFT_MAGNITUDES
     medium = "wind"
     drag_area_m2 = WIND_DRAG_AREA_M2
     actuator_gain_doc = "the rotors' thrust and drag factors β and δ, and so the largest thrust"

@@ -80,6 +80,11 @@ class RollingDiskEnv(InertialEnv):
     params_class = RollingDiskParams
     model_module = rolling_disk_model
     baseline_class = RollingDiskBaseline
+    perturbation_magnitudes: ClassVar[dict[str, dict[str, Any]]] = {
+        "flow": {"push": {"force": 2.0, "torque": 0.0, "rate": 0.2, "duration": 0.2}},
+        "lag": {"actuator_lag": 0.05},
+    }
+    """Pushes of 2 N for 0.2 s, one every 5 s on average, and 50 ms motors."""
     actuator_gain_doc = "the drive and steering torques and their limits"
     default_start_offset_m = 1.0
     crash_doc = (

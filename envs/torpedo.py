@@ -102,6 +102,11 @@ class TorpedoEnv(InertialEnv):
     model_module = torpedo_model
     max_episode_steps = 1200
     baseline_class = TorpedoBaseline
+    perturbation_magnitudes: ClassVar[dict[str, dict[str, Any]]] = {
+        "flow": {"current": {"speed": 0.2, "gust": 0.05, "gust_time": 10.0}},
+        "lag": {"actuator_lag": 0.2},
+    }
+    """A 0.2 m/s current (a fifth of the leader's speed) and 0.2 s actuators."""
     actuator_gain_doc = "the propeller thrust (p1) and the fins' lift (p4)"
     mismatch_doc: ClassVar[dict[str, str]] = {
         **InertialEnv.mismatch_doc,
@@ -143,7 +148,7 @@ class TorpedoEnv(InertialEnv):
         self, qpos: np.ndarray, qvel: np.ndarray, sensordata: np.ndarray
     ) -> np.ndarray:
         """Touching the seabed is a crash from v2 on; v0 and v1 never crash (kept as they were)."""
-        if self.task_version < 2:
+        if self.task_revision < 2:
             return np.zeros(qpos.shape[:-1], dtype=bool)
         return super().crashed_state(qpos, qvel, sensordata)
 

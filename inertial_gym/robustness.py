@@ -2,12 +2,13 @@
 perturbation of `inertial_gym.envs.perturbations`), on the same seeded episodes, with the final
 and mean errors, the success rate and the failed episodes (`scripts/robustness.py`).
 
-A condition is a dict of env keywords (`conditions`); its magnitudes are per vehicle
-(`MAGNITUDES`), sized to what each vehicle meets: a 4 m/s wind with 1 m/s gusts on the 10 kg
-rotorcraft (a drag of about 5 N, 5 % of the weight), a 0.2 m/s current (a fifth of the leader's
-speed) on the torpedo, pushes on the rolling disk and the box; sensor noise of a good motion
-capture and IMU; a motor time constant of 50 ms (the torpedo's actuators 0.2 s); one env step of
-action delay. "all" combines every one of them with the heavy plant and 10 % weaker actuators.
+A condition is a dict of env keywords (`conditions`); its magnitudes are per vehicle, declared
+with it (its env class's `perturbation_magnitudes`), sized to what each vehicle meets: a 4 m/s
+wind with 1 m/s gusts on the 10 kg rotorcraft (a drag of about 5 N, 5 % of the weight), a 0.2
+m/s current (a fifth of the leader's speed) on the torpedo, pushes on the rolling disk and the
+box; sensor noise of a good motion capture and IMU; a motor time constant of 50 ms (the
+torpedo's actuators 0.2 s); one env step of action delay. "all" combines every one of them with
+the heavy plant and 10 % weaker actuators.
 """
 
 from __future__ import annotations
@@ -20,36 +21,23 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
+from inertial_gym.envs import VEHICLES
 from inertial_gym.evaluation import markdown_table, run_episodes_batched
 from inertial_gym.policies import load_policy, policy_stem
 
 NOISE = {"position": 0.01, "attitude": 0.005, "velocity": 0.02, "rate": 0.01}
 """σ of the "noise" condition (m, rad, m/s, rad/s): motion capture and a MEMS gyro."""
 
-ROTORCRAFT: dict[str, dict[str, Any]] = {
-    "flow": {"wind": {"speed": 4.0, "gust": 1.0, "gust_time": 2.0}},
-    "lag": {"actuator_lag": 0.05},
-}
-"""The three rotorcraft's conditions: the same 10 kg vehicles in the same wind."""
 
-MAGNITUDES: dict[str, dict[str, dict[str, Any]]] = {
-    "quadrotor": ROTORCRAFT,
-    "hexarotor": ROTORCRAFT,
-    "helicopter": ROTORCRAFT,
-    "torpedo": {
-        "flow": {"current": {"speed": 0.2, "gust": 0.05, "gust_time": 10.0}},
-        "lag": {"actuator_lag": 0.2},
-    },
-    "rolling_disk": {
-        "flow": {"push": {"force": 2.0, "torque": 0.0, "rate": 0.2, "duration": 0.2}},
-        "lag": {"actuator_lag": 0.05},
-    },
-    "parallelepiped": {
-        "flow": {"push": {"force": 0.0, "torque": 0.1, "rate": 0.5, "duration": 0.2}},
-        "lag": {"actuator_lag": 0.05},
-    },
-}
-"""Per vehicle: its "flow" condition (wind, current or pushes) and its actuator lag."""
+def magnitudes(vehicle: str) -> dict[str, dict[str, Any]]:
+    """The "flow" and "lag" conditions of `vehicle` (its name), as its env class declares them
+    (`InertialEnv.perturbation_magnitudes`)."""
+    for spec in VEHICLES.values():
+        if spec.name == vehicle:
+            return spec.env.perturbation_magnitudes
+    names = sorted(spec.name for spec in VEHICLES.values())
+    raise ValueError(f"unknown vehicle {vehicle!r}; choose one of {names}")
+
 
 TRAINING_STAGES = ("full", "hard")
 """`training_perturbations`' stages: the full ranges, and their harder end."""
@@ -79,7 +67,7 @@ harder end of the ranges (--perturbed hard --init-from NAME_ppo_robust.zip)."""
 
 def conditions(vehicle: str) -> dict[str, dict[str, Any]]:
     """The env keywords of every condition of `CONDITION_NAMES` for `vehicle`."""
-    own = MAGNITUDES[vehicle]
+    own = magnitudes(vehicle)
     named = {
         "nominal": {},
         "heavy": {"mismatch": {"mass": 1.2, "inertia": 1.2}},
@@ -113,7 +101,7 @@ def training_perturbations(vehicle: str, stage: str = "full") -> dict[str, Any]:
     (0.1 · 0.1 · 0.43 · ⅓ · ⅓ · ½ for the rotorcraft)."""
     if stage not in TRAINING_STAGES:
         raise ValueError(f"unknown stage {stage!r}; choose one of {TRAINING_STAGES}")
-    own = MAGNITUDES[vehicle]
+    own = magnitudes(vehicle)
     flow_key, flow = next(iter(own["flow"].items()))
     flow = dict(flow)
     hard = stage == "hard"

@@ -5,7 +5,8 @@ each condition (mismatched plants and perturbations), on the same seeded episode
     python scripts/robustness.py --env inertial_gym/Quadrotor-v2 --episodes 20
     python scripts/robustness.py --conditions nominal flow all --out /tmp/robustness
 
-Conditions (`inertial_gym.robustness.conditions`, magnitudes per vehicle in MAGNITUDES):
+Conditions (`inertial_gym.robustness.conditions`; magnitudes: each env class's
+`perturbation_magnitudes`):
 nominal; heavy and light (mass and inertia ×1.2, ×0.8); weak (actuators ×0.8); flow (wind with
 gusts on the rotorcraft, a current on the torpedo, random pushes on the rolling disk and the
 box); noise (sensor noise); lag (actuator time constant); delay (one env step of action

@@ -48,7 +48,7 @@ def test_docstring_sections_are_filled(spec):
     assert positions == sorted(positions)
     assert all(doc.count(section) == 1 for section in SECTIONS)
     flat = " ".join(doc.split())
-    for key, weight in spec.env.reward_defaults(spec.env.version).items():
+    for key, weight in spec.env.reward_defaults(spec.env.first_revision + spec.env.version).items():
         assert f"{key} [{weight}]" in flat
     settings = {**COMMON_ARGUMENTS, **spec.env.defaults}
     assert f'gym.make("{spec.env_id}", scenario="{settings["scenario"]}"' in flat
