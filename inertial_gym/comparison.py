@@ -19,9 +19,15 @@ from typing import Any
 import numpy as np
 from tqdm import tqdm
 
-from inertial_gym.evaluation import evaluate_episode, make_env, markdown_table
+from inertial_gym import plots as figures
+from inertial_gym.evaluation import (
+    evaluate_episode,
+    make_env,
+    markdown_table,
+    side_by_side_video,
+)
+from inertial_gym.plots import POLICY_LABELS
 from inertial_gym.policies import env_name, load_policy, policy_metadata_path, policy_stem
-from inertial_gym.rendering import side_by_side_video
 
 PLANTS: dict[str, dict[str, float]] = {
     "nominal": {},
@@ -30,8 +36,6 @@ PLANTS: dict[str, dict[str, float]] = {
     "weak": {"actuator_gain": 0.8},
 }
 """Named plants: the env's `mismatch` factors (±20 % mass and inertia, actuators 20 % weaker)."""
-POLICY_LABELS = {"baseline": "baseline", "rl": "RL", "residual": "residual RL"}
-COLORS = {"baseline": "tab:blue", "rl": "tab:orange", "residual": "tab:green"}
 METRIC_COLUMNS = (
     ("return", "return", "{:.1f}"),
     ("mean_position_error_m", "mean pos. err. (m)", "{:.3g}"),
@@ -225,8 +229,6 @@ def compare(
     `command` is what the report says wrote it. Raises ValueError or ImportError where a policy
     cannot be loaded (`load_policy`).
     """
-    from inertial_gym import plots as figures  # here: plots imports this module's labels
-
     out = Path(out)
     seeds = list(seeds)
     specs = {env_id: policy_specs(env_id, policies_dir, algo) for env_id in env_ids}

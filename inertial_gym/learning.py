@@ -216,7 +216,7 @@ def robustness_summary(records: Sequence[dict[str, Any]], plants: Sequence[str])
     """One row per env and policy of scripts/evaluate.py's records (results/metrics.json): on
     each plant the success rate, the mean final error (position; attitude where the env has no
     position task) and the failed episodes (crashed, out of the arena, diverged)."""
-    from inertial_gym.comparison import POLICY_LABELS
+    from inertial_gym.plots import POLICY_LABELS
 
     groups: dict[tuple[str, str, str], list[dict[str, Any]]] = {}
     for r in records:

@@ -11,8 +11,11 @@ from typing import Any
 
 import numpy as np
 
-from inertial_gym.comparison import COLORS, POLICY_LABELS
 from inertial_gym.rendering import pyplot
+
+POLICY_LABELS = {"baseline": "baseline", "rl": "RL", "residual": "residual RL"}
+"""The compared policies (`inertial_gym.comparison`), in the order tables and figures show them."""
+COLORS = {"baseline": "tab:blue", "rl": "tab:orange", "residual": "tab:green"}
 
 
 def plot_errors(env_id: str, traces: dict, plants: Sequence[str], path: Path) -> None:

@@ -18,7 +18,6 @@ from typing import Any
 import gymnasium as gym
 import imageio.v2 as imageio
 import mujoco
-import numpy as np
 from tqdm import tqdm
 
 EGL_PACKAGES = "libegl1 libegl-mesa0 libgl1-mesa-dri"
@@ -154,43 +153,6 @@ class VideoRecorder:
 
     def __exit__(self, *exc_info: object) -> None:
         self.close()
-
-
-def side_by_side_video(
-    env_id: str, specs: dict[str, str], seed: int, path: Path, seconds: float
-) -> None:
-    """The policies `specs` (name: `load_policy` spec) on one episode of `env_id` (nominal plant,
-    `env.reset(seed=seed)`, at most `seconds` simulated), rendered at 320x240 next to each other,
-    left to right in the order of `specs`, to the mp4 `path` at the env's render_fps, at most 25;
-    a policy whose episode ends early holds its last frame."""
-    from inertial_gym.evaluation import make_env  # here: evaluation imports this module
-    from inertial_gym.policies import load_policy
-
-    check_rendering()
-    frames_by_policy, fps = [], 25.0
-    for spec in specs.values():
-        env = make_env(env_id, render=True, width=320, height=240)
-        policy = load_policy(env, spec)
-        fps, dt = min(fps, env.metadata["render_fps"]), env.unwrapped.dt
-        obs, _ = env.reset(seed=seed)
-        frames, steps, done, state = [env.render()], 0, False, None
-        while not done and steps * dt < seconds:
-            action, state = policy.predict(
-                obs, state=state, episode_start=np.array([steps == 0]), deterministic=True
-            )
-            obs, _, terminated, truncated, _ = env.step(action)
-            steps += 1
-            done = terminated or truncated
-            if frame_due(steps * dt, len(frames), fps, dt):
-                frames.append(env.render())
-        frames_by_policy.append(frames)
-        env.close()
-    n = max(len(f) for f in frames_by_policy)
-    with mp4_writer(path, fps) as writer:
-        for k in tqdm(range(n), desc="video", unit="frame", leave=False, disable=None):
-            row = [f[min(k, len(f) - 1)] for f in frames_by_policy]
-            writer.append_data(np.concatenate(row, axis=1))
-    tqdm.write(f"video: {path} ({n} frames; left to right: {', '.join(specs)})")
 
 
 def pyplot() -> Any:
