@@ -26,36 +26,17 @@ from inertial_gym.models.hexarotor import HexarotorParams, forces_for
 class HexarotorBaseline(IntegralPositioner, BaselinePolicy):
     """Pose tracking for `inertial_gym/Hexarotor-v0`, the book's answer to ex. 26.2.
 
-    Gains: the positioner's error polynomial (s + 1)^2 (alpha0 = 1, alpha1 = 2, as the quadrotor
-    and the book's example) and the orientator's (s + 3)^2 (alpha0 = 9, alpha1 = 6). The platform
-    of ex. 26.3 turns at up to 2.3 rad/s; its rates are fed forward, so the feedback only has to
-    remove the start error and the error of holding the control over a step (0.02 s), which
-    the attitude loop, three times faster than the position loop, does within ~2 s while leaving
-    the rotors margin (peak feedback torque ~9 N m per 0.1 rad of error). The orientator's error
-    equation holds to first order in the error only (see `inertial.orientator`); a faster loop
-    makes that regime arrive sooner. In the book scenario the largest force asked for is 143 N,
-    inside f_max = 200 N; on the default task's random starts (any attitude) the rotors may
-    saturate for a few steps at the start, and the clipped wrench still converges
-    (test_baseline_solves_default_task in tests/test_envs.py flies it from those starts).
-    Uses only the nominal parameters m, I, the rotor table and f_max.
+    Gains: the positioner's (s + 1)^2 (alpha0 = 1, alpha1 = 2) and the orientator's (s + 3)^2
+    (alpha0 = 9, alpha1 = 6); the platform's rates are fed forward. Uses only the nominal
+    parameters m, I, the rotor table and f_max.
 
-    `integral=True` (`make_baseline(env, integral=True)`) adds integral action on the
-    positioner (`IntegralPositioner`: the world-frame position error's integral), so that a
-    mass or rotor-gain error or a steady wind leaves no steady error: integral_gains
-    (alpha0, alpha1, alpha_i) = (6.75, 4.5, 3.375), the error polynomial (s + 1.5)^3. Unlike
-    the quadrotor's and the helicopter's, this position loop has no attitude loop in series
-    (every wrench is reachable), so it can be faster than the book's (s + 1)^2; a faster
-    loop also follows what a mass error leaves on the moving platform, (1 - k) p_d'', more
-    closely. integral_limit (m/s²) is the largest |alpha_i ∫e| per world axis and
-    integral_error_max (m) the largest error integrated (anti-windup, see
-    `IntegralPositioner`).
-
-    `hold_compensation=True` (needs `dt`, which `make_baseline` passes) corrects the body force
-    for the zero-order hold: the rotors hold f_r over the env step while the body turns with
-    the platform, R(t + τ) = R Exp(τ omega_r) by (1.8), so the world force's mean over the
-    step is R Exp(omega_r dt/2) f_r to second order; the baseline sends Exp(-omega_r dt/2) f_r
-    instead of f_r. Without it this rotating force error, not a model error, is what limits
-    the book's law on the turning platform (results/integral_baseline.md).
+    `integral=True` (`make_baseline(env, integral=True)`) adds integral action on the positioner
+    (`IntegralPositioner`): integral_gains (6.75, 4.5, 3.375), (s + 1.5)^3, clamped at
+    integral_limit (m/s²), integrating errors up to integral_error_max (m).
+    `hold_compensation=True` (needs `dt`, which `make_baseline` passes) sends
+    Exp(-omega_r dt/2) f_r instead of f_r, so that the force held over the env step while the
+    body turns, R(t + τ) = R Exp(τ omega_r) by (1.8), averages to R f_r. Why these gains and
+    that correction: docs/baselines.md, "Hexarotor"; results/integral_baseline.md measures them.
     """
 
     params_class = HexarotorParams

@@ -91,37 +91,12 @@ class IntegralPositioner:
 
         v_r'^d = R^T p_d'' - omega_r ^ v_r + R^T (alpha1 e' + alpha0 e + alpha_i xi).
 
-    On (5.1)'s kinematic model, p'' = R (v_r' + omega_r ^ v_r) (as in 5.2's derivation), each
-    axis's error then obeys e'' + alpha1 e' + alpha0 e + alpha_i xi = 0, that is
-    xi''' + alpha1 xi'' + alpha0 xi' + alpha_i xi = 0, of characteristic polynomial
-    s^3 + alpha1 s^2 + alpha0 s + alpha_i (Hurwitz iff all three are positive and
-    alpha1 alpha0 > alpha_i). The baselines take (s + λ)^3, alpha1 = 3λ, alpha0 = 3λ^2,
-    alpha_i = λ^3; each vehicle's class says which λ and why (an attitude loop in series with
-    the position loop bounds it).
-
-    A plant whose acceleration is k (a_d - g) + g instead of a_d (its mass m̂/k, or its
-    actuators k times as strong) adds (1 - k)(p_d'' - g) to the error equation and scales the
-    gains: xi''' + k alpha1 xi'' + k alpha0 xi' + k alpha_i xi = (1 - k)(p_d'' - g). On a
-    steady target the error then tends to 0 (the book's law keeps e = (1 - k) g / (k alpha0),
-    its sag) for any k > alpha_i / (alpha1 alpha0) = 1/9, at the rate of that polynomial's
-    slowest root; a steady force F (wind) adds F/m and goes the same way.
-
-    Frame: the world's. What a mass or gain error and a steady wind leave is constant in the
-    world frame (the unmet part of the weight is vertical); in the body frame it turns with
-    the vehicle (the hexarotor turns with its platform, the helicopter loops), and an integral
-    held there would be wrong after each turn.
-
-    Anti-windup, two parts (`BaselinePolicy.predict`): the integrand is e clipped to
-    ±integral_error_max per axis, and xi is clamped so that |alpha_i xi| <= integral_limit.
-    The clip is what matters: the episodes start 2-3.5 m from the target, where the law is far
-    from its linear regime (tilt cone, rotor limits, the heading's rate limit), and the
-    integral of that offset alone (even the linear (s + λ)^3 overshoots an initial offset by
-    25 %) drove the quadrotor into the floor; clipped, the integral grows by at most
-    integral_error_max per second there, and within ±integral_error_max per axis (where a
-    steady error lives) the loop is the linear design above. The clamp bounds what a long
-    disturbance can leave, at a value that still covers a 20 % thrust deficit. Conditional
-    integration on actuator saturation would not do: the rotors saturate only in the first
-    second, while the offset is integrated for several.
+    On (5.1)'s kinematic model each axis's integral then obeys
+    xi''' + alpha1 xi'' + alpha0 xi' + alpha_i xi = 0; each vehicle's class says which gains
+    and why. The stability condition, what a mass, gain or wind error leaves,
+    why the world frame and how the anti-windup works (the integrand clipped to
+    ±integral_error_max per axis, |alpha_i xi| clamped at integral_limit): docs/baselines.md,
+    "Integral action on the positioner".
     """
 
     integral_size = 3

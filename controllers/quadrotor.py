@@ -101,53 +101,20 @@ def limit_tilt(f_world: np.ndarray, weight: float, max_tilt: float, min_lift: fl
 class QuadrotorBaseline(IntegralPositioner, BaselinePolicy):
     """Position and heading tracking for `inertial_gym/Quadrotor-v0`.
 
-    Gains: the positioner's error polynomial (s + 1)^2 (alpha0 = 1, alpha1 = 2, the book's §5.3
-    example) and a four times faster attitude loop, (s + 4)^2, so that the orientation settles
-    before the position needs it (time-scale separation; the book's law then neglects R_d' and
-    R_d'', see `feed_forward` below).
-    Two limits keep the under-actuated vehicle upright where the book's fully-actuated analysis
-    does not hold: the wanted force stays in a cone of `max_tilt` about the vertical (see
-    `limit_tilt`) and the heading command moves at most `max_heading_step` ahead of the current
-    heading. Uses only the nominal parameters m, I, beta, delta, l, omega_max.
+    Gains: the positioner's (s + 1)^2 (alpha0 = 1, alpha1 = 2, the book's §5.3 example) and a
+    four times faster attitude loop, (s + 4)^2. The wanted force stays in a cone of `max_tilt`
+    about the vertical (`limit_tilt`) and the heading command at most `max_heading_step` ahead
+    of the heading. Uses only the nominal parameters m, I, beta, delta, l, omega_max.
 
     `integral=True` (`make_baseline(env, integral=True)`) adds integral action on the
-    positioner (`IntegralPositioner`: the world-frame position error's integral), so that a
-    mass or thrust error or a steady wind leaves no steady error (the book's law sags by
-    (1 - k) g / (k alpha0), about 2 m for ±20 %). Each world axis has its polynomial:
-    horizontally the thrust acts through the attitude loop, 16/(s + 4)^2 in series (its
-    feedforward neglected, as above), so a horizontal channel's polynomial is
-    s^3 (s + 4)^2 + 16 (alpha1 s^2 + alpha0 s + alpha_i); integral_gains (alpha0, alpha1,
-    alpha_i) = (4/3, 2, 8/27), (s + 2/3)^3 on its own, keep its least damped pair at ζ = 0.26
-    (the book's PD: 0.29), where (s + 1)^3 would leave ζ = 0.05. Vertically the thrust acts
-    at once, and vertical_integral_gains (3, 3, 1), (s + 1)^3, hold the sag's peak to a
-    quarter of the book's steady sag, far from the floor. integral_limit (m/s²) is the
-    largest |alpha_i ∫e| per world axis (4 m/s² covers the 2.45 m/s² that rotors 20 % too
-    weak need) and integral_error_max (m) the largest error integrated (anti-windup, see
-    `IntegralPositioner`).
-
-    `feed_forward=True` (`make_baseline(env, feed_forward=True)`; needs `dt`; combines with
+    positioner (`IntegralPositioner`): integral_gains (4/3, 2, 8/27) per horizontal axis,
+    vertical_integral_gains (3, 3, 1), clamped at integral_limit (m/s²) and integrating errors
+    up to integral_error_max (m). `feed_forward=True` (needs `dt`; combines with
     `integral=True`) feeds the orientator (5.3) the rates of R_d that the target's motion
-    causes, where the book's law passes zero: omega_d and omega_d' by §5.3 steps 1-2 (step 2
-    as corrected in `inertial.target_rates`: the book's vee(R_d' R_d^T + R_d'' R_d^T) is a
-    misprint for vee(R_d'' R_d^T + R_d' R_d'^T)), from R_d' and R_d'' of the map
-    (wanted force, heading) -> R_d above, differentiated along the target's motion with the
-    tracking errors held (`attitude_reference`): the wanted force m (p_d'' + alpha1 e' +
-    alpha0 e - g) then moves as m p_d''' (and m p_d''''), the heading command as the target's
-    heading (the observation's omega_d, omega_d'), except while `max_heading_step` ties it to
-    the vehicle's own heading. These are R_d's rates when the vehicle tracks the target
-    exactly. Why these and no more: on the loop linearised about exact tracking, the book's
-    law leaves the position error equation forced by the target's jerk and snap through the
-    attitude loop (a moving target's steady lag, its attitude lagging by alpha1/alpha0 times
-    the tilt rate); feeding them forward removes that forcing and leaves the unforced loop,
-    the book's tuning above and the integral's design, unchanged. The rates that the feedback
-    alpha1 e' + alpha0 e would add stay neglected: feeding them forward would change the
-    transients (with no analysis where the tilt cone or the rotor limits act), not the steady
-    error. The observation holds p_d'' but neither p_d''' nor p_d'''': they are backward
-    differences of p_d'' over the last two steps (`target_jerk_snap`), whose memory
-    (`FEED_FORWARD_MEMORY` values) `predict` keeps per world in its recurrent state, after
-    the integral, zero at an episode's start (no jerk is fed forward on an episode's first
-    step, no snap on its first two). On a still target every fed-forward rate is zero and the
-    actions are the book's law's. results/feed_forward.md measures both laws.
+    causes (§5.3 steps 1-2, step 2 as corrected in `inertial.target_rates`), with p_d''' and
+    p_d'''' as backward differences of p_d'' (`target_jerk_snap`) kept in `predict`'s recurrent
+    state. Why these gains and these rates, with the loop analysis: docs/baselines.md,
+    "Quadrotor"; results/feed_forward.md measures both laws.
     """
 
     params_class = QuadrotorParams

@@ -126,8 +126,8 @@ class TorpedoEnv(InertialEnv):
         2: {"precision_scale": 0.6, "broad_scale": 3.0}
     }
     """v2's precision kernels at 3× the multirotors' scales, as its success threshold (0.3 m):
-    with theirs (0.2, 1) PPO held the leader's heading 2.3-3.2 m beside its path, 0 % success
-    after 3M steps; with these, 60 % after 2.5M (results/README.md)."""
+    the multirotors' are nearly flat 2-3 m beside the leader's path, where PPO then settled
+    (results/README.md, "Torpedo", has the runs with either)."""
     plant_fields = (*InertialEnv.plant_fields, "body_gravcomp")
     default_start_offset_m = 4.0
     medium = "current"
