@@ -39,8 +39,11 @@ class Policy(Protocol):
 
 
 def env_name(env_id: str) -> str:
-    """Short lower-case name for file names: "inertial_gym/Quadrotor-v0" -> "quadrotor"."""
-    return env_id.split("/")[-1].rsplit("-v", 1)[0].lower()
+    """The vehicle's name, for file names: "inertial_gym/Quadrotor-v0" -> "quadrotor",
+    "inertial_gym/RollingDisk-v2" -> "rolling_disk" (the class name in snake case, as the
+    vehicle's model module is named)."""
+    name = env_id.split("/")[-1].rsplit("-v", 1)[0]
+    return re.sub(r"(?<!^)(?=[A-Z])", "_", name).lower()
 
 
 def model_data(path: Path) -> dict[str, Any]:

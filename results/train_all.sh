@@ -91,9 +91,9 @@ robust() {  # NAME ARGS: a run into runs/NAME (unless done) and its best model t
     --baseline integral --perturbed
   robust hexarotor_ppo_residual_integral_robust --env inertial_gym/Hexarotor-v2 --residual \
     --baseline integral --perturbed --timesteps 2000000
-  robust rollingdisk_ppo_robust --env inertial_gym/RollingDisk-v2 --perturbed \
-    --init-from results/policies/rollingdisk_ppo.zip --timesteps 1000000
-  robust rollingdisk_ppo_residual_integral_robust --env inertial_gym/RollingDisk-v2 --residual \
+  robust rolling_disk_ppo_robust --env inertial_gym/RollingDisk-v2 --perturbed \
+    --init-from results/policies/rolling_disk_ppo.zip --timesteps 1000000
+  robust rolling_disk_ppo_residual_integral_robust --env inertial_gym/RollingDisk-v2 --residual \
     --baseline integral --perturbed
 ) &
 wait

@@ -35,6 +35,7 @@ from tqdm import tqdm
 from inertial_gym import robustness
 from inertial_gym.envs import VEHICLES, with_version
 from inertial_gym.envs.tracking import LATEST_VERSION
+from inertial_gym.policies import env_name
 
 
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
@@ -75,7 +76,7 @@ def main(argv: list[str] | None = None) -> list[dict]:
             bar.set_description(env_id)
             found = robustness.evaluate_env(env_id, vehicle, specs, seeds, args.conditions, bar)
             records += found
-            robustness.plot(env_id, found, args.out / f"{env_id.split('/')[-1]}.png")
+            robustness.plot(env_id, found, args.out / f"{env_name(env_id)}.png")
             print(robustness.markdown(env_id, found), flush=True)
     robustness.save(records, saved)
     write_readme(args.out, records, command)

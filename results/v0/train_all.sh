@@ -18,10 +18,10 @@ train() {  # NAME ENV TIMESTEPS [--residual]
 (
   train quadrotor_ppo inertial_gym/Quadrotor-v0 800000
   train helicopter_ppo inertial_gym/Helicopter-v0 600000
-  train rollingdisk_ppo inertial_gym/RollingDisk-v0 250000
+  train rolling_disk_ppo inertial_gym/RollingDisk-v0 250000
   train quadrotor_ppo_residual inertial_gym/Quadrotor-v0 600000 --residual
   train helicopter_ppo_residual inertial_gym/Helicopter-v0 200000 --residual
-  train rollingdisk_ppo_residual inertial_gym/RollingDisk-v0 100000 --residual
+  train rolling_disk_ppo_residual inertial_gym/RollingDisk-v0 100000 --residual
 ) &
 (
   train parallelepiped_ppo inertial_gym/Parallelepiped-v0 600000

@@ -27,7 +27,7 @@ algo_kwargs:
     - 64
     log_std_init: -0.5
 command: python scripts/train.py --env inertial_gym/RollingDisk-v0 --timesteps 250000
-  --no-subprocess --no-progress --seed 0 --out runs/rollingdisk_ppo
+  --no-subprocess --no-progress --seed 0 --out runs/rolling_disk_ppo
 versions:
   stable_baselines3: 2.9.2
   torch: 2.13.0

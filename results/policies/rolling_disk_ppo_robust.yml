@@ -38,7 +38,7 @@ n_timesteps: 1000000
 n_envs: 64
 vec_env: batched
 seed: 0
-init_from: results/policies/rollingdisk_ppo.zip
+init_from: results/policies/rolling_disk_ppo.zip
 algo_kwargs:
   n_steps: 64
   batch_size: 1024
@@ -54,7 +54,7 @@ algo_kwargs:
     - 64
     log_std_init: -0.5
 command: python scripts/train.py --env inertial_gym/RollingDisk-v2 --perturbed --timesteps
-  1000000 --init-from results/policies/rollingdisk_ppo.zip --out runs/rollingdisk_ppo_robust
+  1000000 --init-from results/policies/rolling_disk_ppo.zip --out runs/rolling_disk_ppo_robust
   --no-progress --checkpoint-freq 500000
 versions:
   stable_baselines3: 2.9.2

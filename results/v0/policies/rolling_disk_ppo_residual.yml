@@ -27,7 +27,7 @@ algo_kwargs:
     - 64
     log_std_init: -1.5
 command: python scripts/train.py --env inertial_gym/RollingDisk-v0 --timesteps 100000
-  --no-subprocess --no-progress --seed 0 --out runs/rollingdisk_ppo_residual --residual
+  --no-subprocess --no-progress --seed 0 --out runs/rolling_disk_ppo_residual --residual
 versions:
   stable_baselines3: 2.9.2
   torch: 2.13.0

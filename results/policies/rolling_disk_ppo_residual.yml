@@ -31,7 +31,7 @@ algo_kwargs:
     log_std_init: -3.0
 command: 'python scripts/train.py --residual --no-progress --checkpoint-freq 500000
   --env inertial_gym/RollingDisk-v2 --timesteps 600000 --set policy_kwargs={net_arch:
-  [64, 64], log_std_init: -3.0} critic_warmup=300000 --out runs/residual/rollingdisk_warmup'
+  [64, 64], log_std_init: -3.0} critic_warmup=300000 --out runs/residual/rolling_disk_warmup'
 versions:
   stable_baselines3: 2.9.2
   torch: 2.13.0
