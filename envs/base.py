@@ -314,6 +314,46 @@ class InertialEnv(MujocoEnv, utils.EzPickle):
         version: int | None,
         **perturbation: Any,
     ) -> None:
+        """Check every argument before anything is built, then build MujocoEnv (model, data,
+        renderer) and the env's own state."""
+        self._set_task(
+            scenario,
+            version,
+            mismatch,
+            reward_weights,
+            (success_position_m, success_attitude_rad, max_distance_m),
+        )
+        frame_skip = check_integer("frame_skip", frame_skip)
+        width, height = check_integer("width", width), check_integer("height", height)
+        self._check_rendering(model, render_mode, camera_name)
+        self._set_observation(model.opt.timestep, frame_skip, perturbation)
+        self._prebuilt_model = model
+        fps = int(np.round(1.0 / (model.opt.timestep * frame_skip)))
+        self.metadata = {**type(self).metadata, "render_fps": fps}
+        observation_space = spaces.Box(-np.inf, np.inf, (self.observation_dim,), np.float64)
+        super().__init__(
+            str(xml_path),
+            frame_skip,
+            observation_space,
+            render_mode=render_mode,
+            width=width,
+            height=height,
+            camera_name=camera_name,
+        )
+        self.action_space = spaces.Box(-1.0, 1.0, (self.model.nu,), np.float32)
+        self._read_model()
+        self._clear_episode(scenario)
+
+    def _set_task(
+        self,
+        scenario: str,
+        version: int | None,
+        mismatch: dict[str, float | tuple[float, float]] | None,
+        reward_weights: dict[str, float] | None,
+        limits: tuple[float, float, float],
+    ) -> None:
+        """The task's arguments, checked: scenario, version (and its task revision), mismatch,
+        reward weights, success thresholds and the arena."""
         self._check_scenario(scenario)
         self.task_version = (
             self.version if version is None else check_integer("version", version, low=0)
@@ -326,35 +366,24 @@ class InertialEnv(MujocoEnv, utils.EzPickle):
         self.task_revision = self.first_revision + self.task_version
         """The project-wide task revision this instance runs (`first_revision`)."""
         self.mismatch = check_mismatch(mismatch, self.mismatch_keys)
-        frame_skip = check_integer("frame_skip", frame_skip)
-        width, height = check_integer("width", width), check_integer("height", height)
+        self.scenario = scenario
+        self.default_reward_weights = self.reward_defaults(self.task_revision)
+        """The reward weights of this version (`reward_defaults`) that `reward_weights` updates."""
+        self.reward_weights = check_reward_weights(reward_weights, self.default_reward_weights)
+        names = ("success_position_m", "success_attitude_rad", "max_distance_m")
+        for name, value in zip(names, limits, strict=True):
+            setattr(self, name, check_number(name, value))
+
+    def _check_rendering(
+        self, model: mujoco.MjModel, render_mode: str | None, camera_name: str | None
+    ) -> None:
+        """A known render mode (a window needs a display) and a camera of the model."""
         if render_mode is not None and render_mode not in type(self).metadata["render_modes"]:
             raise ValueError(
                 f"unknown render_mode {render_mode!r}; choose one of "
                 f"{type(self).metadata['render_modes']} or None"
             )
         check_display(render_mode)
-        self.scenario = scenario
-        self.default_reward_weights = self.reward_defaults(self.task_revision)
-        """The reward weights of this version (`reward_defaults`) that `reward_weights` updates."""
-        self.reward_weights = check_reward_weights(reward_weights, self.default_reward_weights)
-        self.success_position_m = check_number("success_position_m", success_position_m)
-        self.success_attitude_rad = check_number("success_attitude_rad", success_attitude_rad)
-        self.max_distance_m = check_number("max_distance_m", max_distance_m)
-        self._prebuilt_model = model
-        fps = int(np.round(1.0 / (model.opt.timestep * frame_skip)))
-        self.metadata = {**type(self).metadata, "render_fps": fps}
-        # from revision 2 on the observation ends with the scaled errors (`tracking`, `ERROR_SCALE`)
-        self.error_scale = ERROR_SCALE if self.task_revision >= 2 else None
-        self.observation_dim = OBSERVATION_DIMS[self.task_revision >= 2]
-        timestep = model.opt.timestep
-        self.perturbations = check_perturbations(
-            perturbation, self.medium, timestep * frame_skip, timestep, frame_skip
-        )
-        """The checked perturbation keywords (`inertial_gym.envs.perturbations`); None: off."""
-        if self.perturbations is not None and self.perturbations.imu:
-            self.observation_dim += IMU_DIM
-        observation_space = spaces.Box(-np.inf, np.inf, (self.observation_dim,), np.float64)
         if camera_name is not None:
             if not isinstance(camera_name, str):
                 raise TypeError(
@@ -364,44 +393,61 @@ class InertialEnv(MujocoEnv, utils.EzPickle):
                 model.camera(camera_name)
             except KeyError as error:  # MuJoCo's message lists the valid names
                 raise ValueError(f"unknown camera: {error}") from None
-        super().__init__(
-            str(xml_path),
-            frame_skip,
-            observation_space,
-            render_mode=render_mode,
-            width=width,
-            height=height,
-            camera_name=camera_name,
+
+    def _set_observation(
+        self, timestep: float, frame_skip: int, perturbation: dict[str, Any]
+    ) -> None:
+        """The observation's size and scaled errors of this task revision, and the checked
+        perturbation keywords (the IMU lengthens the observation)."""
+        # from revision 2 on the observation ends with the scaled errors (`tracking`)
+        self.error_scale = ERROR_SCALE if self.task_revision >= 2 else None
+        self.observation_dim = OBSERVATION_DIMS[self.task_revision >= 2]
+        self.perturbations = check_perturbations(
+            perturbation, self.medium, timestep * frame_skip, timestep, frame_skip
         )
-        self.action_space = spaces.Box(-1.0, 1.0, (self.model.nu,), np.float32)
-        self._target_mocap = int(self.model.body("target").mocapid[0])
-        self._trim = np.zeros(self.model.nu)  # the action the effort is counted from
+        """The checked perturbation keywords (`inertial_gym.envs.perturbations`); None: off."""
+        if self.perturbations is not None and self.perturbations.imu:
+            self.observation_dim += IMU_DIM
+
+    def _read_model(self) -> None:
+        """What the env reads in its MjModel: the target's mocap index, the contact and IMU
+        sensors' columns, the vehicle's nominal plant, where its xfrc_applied sits."""
+        model = self.model
+        self._target_mocap = int(model.body("target").mocapid[0])
+        try:
+            self._contact_sensor: int | None = int(model.sensor(CONTACT_SENSOR).adr[0])
+        except KeyError:  # nothing can touch the floor in this model
+            self._contact_sensor = None
+        body = model.body("vehicle").id
+        self._vehicle_body = body
+        self._nominal_plant = {
+            "mass": model.body_mass[body].copy(),
+            "inertia": model.body_inertia[body].copy(),
+            "actuator_gain": model.actuator_gainprm[:, 0].copy(),
+        }
+        self.plant = dict.fromkeys(self.mismatch_keys, 1.0)
+        """The factors of the plant simulated now (1.0: nominal); see `mismatch`."""
+        self._imu_columns = tuple(  # the gyro's and the accelerometer's in sensordata
+            slice(int(model.sensor(name).adr[0]), int(model.sensor(name).adr[0]) + 3)
+            for name in ("gyro", "accelerometer")
+        )
+        self._gravity = float(-model.opt.gravity[2])
+        # where the vehicle's xfrc_applied starts in a CTRL | XFRC_APPLIED control vector (ctrl,
+        # then every body's xfrc_applied): the batched env's disturbance and the torpedo's hull
+        self.xfrc_column = model.nu + 6 * int(body)
         self._trim_policy = self.baseline_class(self.action_space, params=self.params)
+
+    def _clear_episode(self, scenario: str) -> None:
+        """The episode's state before the first reset."""
+        self._trim = np.zeros(self.model.nu)  # the action the effort is counted from
         self._target: Any = None
         self._track: TargetTrack | None = None
         self._task_rng_state: dict[str, Any] | None = None  # the generator before the task draw
         self._shown: TargetSample | None = None  # the target the last observation compared with
         self._steps = 0  # env steps since the reset: the row of the target's track
-        try:
-            self._contact_sensor: int | None = int(self.model.sensor(CONTACT_SENSOR).adr[0])
-        except KeyError:  # nothing can touch the floor in this model
-            self._contact_sensor = None
         self._episode_scenario = scenario
         self._last_obs = np.zeros(self.observation_dim)
         self._errors = (0.0, 0.0)  # position (m) and attitude (rad) errors of the last observation
-        body = self.model.body("vehicle").id
-        self._nominal_plant = {
-            "mass": self.model.body_mass[body].copy(),
-            "inertia": self.model.body_inertia[body].copy(),
-            "actuator_gain": self.model.actuator_gainprm[:, 0].copy(),
-        }
-        self.plant = dict.fromkeys(self.mismatch_keys, 1.0)
-        """The factors of the plant simulated now (1.0: nominal); see `mismatch`."""
-        self._imu_columns = tuple(  # the gyro's and the accelerometer's in sensordata
-            slice(int(self.model.sensor(name).adr[0]), int(self.model.sensor(name).adr[0]) + 3)
-            for name in ("gyro", "accelerometer")
-        )
-        self._gravity = float(-self.model.opt.gravity[2])
         self._disturbance = (
             None
             if self.perturbations is None
@@ -409,10 +455,6 @@ class InertialEnv(MujocoEnv, utils.EzPickle):
         )
         self._step_wrench: np.ndarray | None = None  # this env step's disturbance (MuJoCo frame)
         self._step_flow: np.ndarray | None = None  # this env step's wind or current (MuJoCo)
-        self._vehicle_body = body
-        # where the vehicle's xfrc_applied starts in a CTRL | XFRC_APPLIED control vector (ctrl,
-        # then every body's xfrc_applied): the batched env's disturbance and the torpedo's hull
-        self.xfrc_column = self.model.nu + 6 * int(body)
         self.perturbation: dict[str, Any] = {}
         """This episode's drawn perturbation values (see `Perturbations.draw`)."""
 
