@@ -578,6 +578,57 @@ def _normalising(statistics: Any, venv: Any) -> Any:
     return statistics
 
 
+def save_best_statistics_callback(run_dir: Path, vec_normalize: Any, metadata: dict[str, Any]):
+    """An SB3 callback for EvalCallback's `callback_on_new_best`: with each new best model
+    (run_dir/best_model.zip), its VecNormalize statistics and its metadata beside it."""
+    from stable_baselines3.common.callbacks import BaseCallback
+
+    class SaveBestStatistics(BaseCallback):
+        def _on_step(self) -> bool:
+            best = run_dir / "best_model.zip"
+            if vec_normalize is not None:
+                vec_normalize.save(vecnormalize_path(best))
+            write_metadata(best, {**metadata, "trained_timesteps": int(self.model.num_timesteps)})
+            return True
+
+    return SaveBestStatistics()
+
+
+def learning_curve_callback(run_dir: Path, checkpoint: tuple[Path, int] | None):
+    """An SB3 callback for EvalCallback's `callback_after_eval`: after each evaluation, the env
+    steps, the wall clock since the run began (evaluations and earlier sessions of a resumed run
+    included), the return and the success rate, appended to run_dir/curve.json (a resumed run
+    keeps the rows up to its `checkpoint`)."""
+    from stable_baselines3.common.callbacks import BaseCallback
+
+    curve_path = run_dir / CURVE_FILE
+    curve = json.loads(curve_path.read_text()) if checkpoint and curve_path.exists() else []
+    curve = [row for row in curve if checkpoint is None or row["steps"] <= checkpoint[1]]
+    clock = {"start": time.perf_counter(), "before": curve[-1]["wall_s"] if curve else 0.0}
+
+    class LearningCurve(BaseCallback):
+        def _on_step(self) -> bool:
+            evaluation = self.parent
+            returns = evaluation.evaluations_results[-1]
+            # EvalCallback keeps an evaluation's successes when its episodes report is_success
+            done = evaluation.evaluations_successes
+            successes = done[-1] if len(done) == len(evaluation.evaluations_results) else []
+            curve.append(
+                {
+                    "steps": int(self.model.num_timesteps),
+                    "wall_s": round(clock["before"] + time.perf_counter() - clock["start"], 2),
+                    "return_mean": float(np.mean(returns)),
+                    "return_std": float(np.std(returns)),
+                    "success": float(np.mean(successes)) if successes else None,
+                    "episodes": len(returns),
+                }
+            )
+            curve_path.write_text(json.dumps(curve, indent=1))
+            return True
+
+    return LearningCurve()
+
+
 def train(
     env_id: str,
     algo: str = "PPO",
@@ -603,21 +654,16 @@ def train(
     `init_from` (a policy zip that train saved, with its .yml: `initial_policy` checks it)
     starts a new run from its network weights and its VecNormalize statistics, with this run's
     hyperparameters: staged training, e.g. a nominal policy fine-tuned under perturbations."""
-    import stable_baselines3
     import torch
-    from stable_baselines3.common.callbacks import (
-        BaseCallback,
-        CallbackList,
-        CheckpointCallback,
-        EvalCallback,
-    )
     from stable_baselines3.common.vec_env import VecNormalize
 
-    for key, value in (("eval_freq", eval_freq), ("eval_episodes", eval_episodes)):
+    for key, value in (
+        ("eval_freq", eval_freq),
+        ("eval_episodes", eval_episodes),
+        ("checkpoint_freq", checkpoint_freq),
+    ):
         if int(value) < 1:
             raise ValueError(f"{key} must be at least 1, got {value}")
-    if int(checkpoint_freq) < 1:
-        raise ValueError(f"checkpoint_freq must be at least 1, got {checkpoint_freq}")
     config = hyperparameters(env_id, algo, residual, overrides, hyperparams)
     torch.set_num_threads(torch_threads)
     run_dir = Path(out or f"runs/{policy_stem(env_id, algo, residual)}")
@@ -633,36 +679,109 @@ def train(
         except ValueError as error:
             raise ValueError(f"init_from: {error}") from None
     run_dir.mkdir(parents=True, exist_ok=True)
-    n_envs = int(config["n_envs"])
-    venv = make_envs(env_id, config, seed, n_envs, vec_env, run_dir / "monitor")
     if checkpoint is not None:
         source = None  # resumed: the checkpoint has the weights
-    # SB3 syncs the normalisation through matching wrapper stacks: evaluate on the same kind;
-    # batched, one world per evaluation episode (they run at once)
+    kwargs = algo_kwargs(config)
+    venv, eval_env = _training_envs(
+        env_id,
+        config,
+        seed,
+        vec_env,
+        run_dir,
+        int(eval_episodes),
+        checkpoint,
+        None if source is None else source_statistics,
+    )
+    vec_normalize = venv if isinstance(venv, VecNormalize) else None
+    noise = action_noise(config, int(np.prod(venv.action_space.shape)), venv.num_envs)
+    metadata = _run_metadata(
+        env_id, algo, config, kwargs, vec_normalize is not None, vec_env, seed, init_from, command
+    )
+    model = _model(algo, config, venv, seed, run_dir, kwargs, noise, checkpoint, source, init_from)
+    callbacks = _callbacks(
+        config,
+        vec_normalize,
+        eval_env,
+        run_dir,
+        metadata,
+        checkpoint,
+        (int(eval_freq), int(eval_episodes), int(checkpoint_freq)),
+    )
+    total = config["n_timesteps"]
+    done = model.num_timesteps if checkpoint is not None else 0
+    start = time.perf_counter()
+    model.learn(
+        total_timesteps=max(total - done, 0),
+        callback=callbacks,
+        progress_bar=progress and _has_rich(),
+        reset_num_timesteps=checkpoint is None,
+    )
+    wall_s = round(time.perf_counter() - start, 1)
+    _save_run(model, vec_normalize, run_dir, metadata, wall_s)
+    venv.close()
+    eval_env.close()
+    rate = (model.num_timesteps - done) / max(wall_s, 1e-9)
+    print(f"trained {model.num_timesteps} steps in {wall_s:.0f} s ({rate:.0f} steps/s): {run_dir}")
+    return run_dir
+
+
+def _training_envs(
+    env_id: str,
+    config: dict[str, Any],
+    seed: int,
+    vec_env: str,
+    run_dir: Path,
+    eval_episodes: int,
+    checkpoint: tuple[Path, int] | None,
+    source_statistics: Any,
+) -> tuple[Any, Any]:
+    """The training envs (VecNormalize-wrapped when the config normalises: fresh, from the
+    checkpoint's statistics, or from the source policy's) and the evaluation envs (the same
+    kind, as SB3 syncs the normalisation through matching wrapper stacks; batched: one world per
+    evaluation episode, run at once)."""
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    n_envs = int(config["n_envs"])
+    venv = make_envs(env_id, config, seed, n_envs, vec_env, run_dir / "monitor")
     batched = vec_env == "batched"
     eval_env = make_envs(
         env_id,
         config,
         seed + 10_000,
-        int(eval_episodes) if batched else 1,
+        eval_episodes if batched else 1,
         "batched" if batched else "dummy",
     )
-    kwargs = algo_kwargs(config)
-    noise = action_noise(config, int(np.prod(venv.action_space.shape)), venv.num_envs)
-    if config.get("normalize", True):
-        if checkpoint is not None:
-            stats = run_dir / "checkpoints" / f"rl_model_vecnormalize_{checkpoint[1]}_steps.pkl"
-            venv = _normalising(load_statistics(stats, venv.observation_space.shape), venv)
-        elif source is not None and source_statistics is not None:
-            venv = _normalising(source_statistics, venv)
-            venv.training, venv.norm_reward = True, True
-        else:
-            gamma = float(kwargs.get("gamma", 0.99))
-            venv = VecNormalize(venv, norm_obs=True, norm_reward=True, gamma=gamma)
-        eval_env = VecNormalize(eval_env, training=False, norm_obs=True, norm_reward=False)
-    vec_normalize = venv if isinstance(venv, VecNormalize) else None
+    if not config.get("normalize", True):
+        return venv, eval_env
+    if checkpoint is not None:
+        stats = run_dir / "checkpoints" / f"rl_model_vecnormalize_{checkpoint[1]}_steps.pkl"
+        venv = _normalising(load_statistics(stats, venv.observation_space.shape), venv)
+    elif source_statistics is not None:
+        venv = _normalising(source_statistics, venv)
+        venv.training, venv.norm_reward = True, True
+    else:
+        gamma = float(algo_kwargs(config).get("gamma", 0.99))
+        venv = VecNormalize(venv, norm_obs=True, norm_reward=True, gamma=gamma)
+    eval_env = VecNormalize(eval_env, training=False, norm_obs=True, norm_reward=False)
+    return venv, eval_env
 
-    metadata = {
+
+def _run_metadata(
+    env_id: str,
+    algo: str,
+    config: dict[str, Any],
+    kwargs: dict[str, Any],
+    normalize: bool,
+    vec_env: str,
+    seed: int,
+    init_from: Path | None,
+    command: str | None,
+) -> dict[str, Any]:
+    """What the policy's .yml says of its run (`write_metadata`)."""
+    import stable_baselines3
+    import torch
+
+    return {
         "env": env_id,
         "algo": algo,
         "residual_scale": config["residual_scale"],
@@ -670,12 +789,12 @@ def train(
         "residual_baseline": config["residual_baseline"],
         "residual_penalty": config["residual_penalty"],
         "critic_warmup": config["critic_warmup"],
-        "normalize": vec_normalize is not None,
+        "normalize": normalize,
         "normalize_until": config["normalize_until"],
         "mismatch": config["env_kwargs"].get("mismatch"),
         "env_kwargs": config["env_kwargs"],
         "n_timesteps": config["n_timesteps"],
-        "n_envs": n_envs,
+        "n_envs": int(config["n_envs"]),
         "vec_env": vec_env,
         "seed": seed,
         "init_from": str(init_from) if init_from is not None else None,
@@ -688,113 +807,105 @@ def train(
         },
     }
 
-    class SaveBestStatistics(BaseCallback):
-        """With each new best model, its VecNormalize statistics and metadata."""
 
-        def _on_step(self) -> bool:
-            best = run_dir / "best_model.zip"
-            if vec_normalize is not None:
-                vec_normalize.save(vecnormalize_path(best))
-            write_metadata(best, {**metadata, "trained_timesteps": int(self.model.num_timesteps)})
-            return True
+def _model(
+    algo: str,
+    config: dict[str, Any],
+    venv: Any,
+    seed: int,
+    run_dir: Path,
+    kwargs: dict[str, Any],
+    noise: Any,
+    checkpoint: tuple[Path, int] | None,
+    source: Any,
+    init_from: Path | None,
+) -> Any:
+    """The SB3 model: loaded from the checkpoint (resume), or new, with the source policy's
+    weights when one is given (the optimiser and the schedules are this run's)."""
+    import stable_baselines3
 
-    curve_path = run_dir / CURVE_FILE
-    curve = json.loads(curve_path.read_text()) if checkpoint and curve_path.exists() else []
-    curve = [row for row in curve if checkpoint is None or row["steps"] <= checkpoint[1]]
-    clock = {"start": time.perf_counter(), "before": curve[-1]["wall_s"] if curve else 0.0}
-
-    class LearningCurve(BaseCallback):
-        """After each evaluation: env steps, wall clock since the run began (evaluations and
-        earlier sessions of a resumed run included), return and success rate, into curve.json."""
-
-        def _on_step(self) -> bool:
-            evaluation = self.parent
-            returns = evaluation.evaluations_results[-1]
-            # EvalCallback keeps an evaluation's successes when its episodes report is_success
-            done = evaluation.evaluations_successes
-            successes = done[-1] if len(done) == len(evaluation.evaluations_results) else []
-            curve.append(
-                {
-                    "steps": int(self.model.num_timesteps),
-                    "wall_s": round(clock["before"] + time.perf_counter() - clock["start"], 2),
-                    "return_mean": float(np.mean(returns)),
-                    "return_std": float(np.std(returns)),
-                    "success": float(np.mean(successes)) if successes else None,
-                    "episodes": len(returns),
-                }
-            )
-            curve_path.write_text(json.dumps(curve, indent=1))
-            return True
-
-    tensorboard = importlib.util.find_spec("tensorboard") is not None
     algo_class = getattr(stable_baselines3, algo)
     if checkpoint is not None:
         model = algo_class.load(checkpoint[0], env=venv, device="cpu")
         if noise is not None:  # SB3 does not save the noise process with the model
             model.action_noise = noise
         print(f"resuming {run_dir} from {checkpoint[0].name} ({checkpoint[1]} steps)")
-    else:
-        model = algo_class(
-            config["policy"],
-            venv,
-            seed=seed,
-            device="cpu",
-            verbose=0,
-            tensorboard_log=str(run_dir / "tensorboard") if tensorboard else None,
-            **with_schedules(kwargs),
-            **({} if noise is None else {"action_noise": noise}),
-        )
-        if source is not None:  # the weights only: optimiser and schedules are this run's
-            load_weights(model, source.policy.state_dict(), init_from)
-            print(f"starting {run_dir} from the weights of {init_from}")
+        return model
+    tensorboard = importlib.util.find_spec("tensorboard") is not None
+    model = algo_class(
+        config["policy"],
+        venv,
+        seed=seed,
+        device="cpu",
+        verbose=0,
+        tensorboard_log=str(run_dir / "tensorboard") if tensorboard else None,
+        **with_schedules(kwargs),
+        **({} if noise is None else {"action_noise": noise}),
+    )
+    if source is not None:
+        load_weights(model, source.policy.state_dict(), init_from)
+        print(f"starting {run_dir} from the weights of {init_from}")
+    return model
+
+
+def _callbacks(
+    config: dict[str, Any],
+    vec_normalize: Any,
+    eval_env: Any,
+    run_dir: Path,
+    metadata: dict[str, Any],
+    checkpoint: tuple[Path, int] | None,
+    frequencies: tuple[int, int, int],
+) -> Any:
+    """The run's callbacks: the critic's warm-up and the statistics' freeze (when configured),
+    the evaluations (best model, its statistics, the learning curve) and the checkpoints;
+    `frequencies`: eval_freq, eval_episodes and checkpoint_freq in env steps of all envs."""
+    from stable_baselines3.common.callbacks import CallbackList, CheckpointCallback, EvalCallback
+
+    eval_freq, eval_episodes, checkpoint_freq = frequencies
+    n_envs = int(config["n_envs"])
     warmup = [critic_warmup_callback(config["critic_warmup"])] if config["critic_warmup"] else []
     if config["normalize_until"] is not None and vec_normalize is not None:
         freeze_at = int(config["normalize_until"] * config["n_timesteps"])
         warmup.append(freeze_normalization_callback(vec_normalize, freeze_at))
-    callbacks = CallbackList(
+    return CallbackList(
         [
             *warmup,
             EvalCallback(
                 eval_env,
-                n_eval_episodes=int(eval_episodes),
-                eval_freq=max(int(eval_freq) // n_envs, 1),
+                n_eval_episodes=eval_episodes,
+                eval_freq=max(eval_freq // n_envs, 1),
                 best_model_save_path=str(run_dir),
                 log_path=str(run_dir / "eval"),
                 deterministic=True,
-                callback_on_new_best=SaveBestStatistics(),
-                callback_after_eval=LearningCurve(),
+                callback_on_new_best=save_best_statistics_callback(
+                    run_dir, vec_normalize, metadata
+                ),
+                callback_after_eval=learning_curve_callback(run_dir, checkpoint),
                 verbose=0,
             ),
             CheckpointCallback(
-                save_freq=max(int(checkpoint_freq) // n_envs, 1),
+                save_freq=max(checkpoint_freq // n_envs, 1),
                 save_path=str(run_dir / "checkpoints"),
                 save_vecnormalize=True,
             ),
         ]
     )
-    total = config["n_timesteps"]
-    done = model.num_timesteps if checkpoint is not None else 0
-    start = time.perf_counter()
-    model.learn(
-        total_timesteps=max(total - done, 0),
-        callback=callbacks,
-        progress_bar=progress and _has_rich(),
-        reset_num_timesteps=checkpoint is None,
-    )
-    wall_s = round(time.perf_counter() - start, 1)
+
+
+def _save_run(
+    model: Any, vec_normalize: Any, run_dir: Path, metadata: dict[str, Any], wall_s: float
+) -> None:
+    """The final model and, when no evaluation ran (a very short run), the best one as it;
+    the best model's metadata gets the run's length and wall clock."""
     metadata.update(trained_timesteps=int(model.num_timesteps), wall_clock_s=wall_s)
     save_policy(model, vec_normalize, run_dir / "model.zip", metadata)
     best = run_dir / "best_model.zip"
-    if not best.exists():  # no evaluation ran (a very short run): the final model is the best
+    if not best.exists():
         save_policy(model, vec_normalize, best, metadata)
     best_metadata = yaml.safe_load(policy_metadata_path(best).read_text())
     best_metadata.update(run_timesteps=metadata["trained_timesteps"], run_wall_clock_s=wall_s)
     write_metadata(best, best_metadata)
-    venv.close()
-    eval_env.close()
-    rate = (model.num_timesteps - done) / max(wall_s, 1e-9)
-    print(f"trained {model.num_timesteps} steps in {wall_s:.0f} s ({rate:.0f} steps/s): {run_dir}")
-    return run_dir
 
 
 def _has_rich() -> bool:
