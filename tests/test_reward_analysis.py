@@ -1,4 +1,5 @@
-"""scripts/reward_analysis.py: its core function on the quadrotor, one short episode per policy.
+"""results/v0/reward_analysis/reward_analysis.py (the archived v0 study): its core function on
+the quadrotor, one short episode per policy.
 
 The reward's terms must add up to the env's own reward at every step (with the default weights
 and with others, so that nothing is hard-coded), the per-policy numbers must be those of the
@@ -16,12 +17,11 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 import pytest
-from conftest import load_script
 
 import inertial_gym.envs  # noqa: F401  (registers the envs)
 
 ROOT = Path(__file__).resolve().parents[1]
-SCRIPT = ROOT / "scripts" / "reward_analysis.py"
+SCRIPT = ROOT / "results" / "v0" / "reward_analysis" / "reward_analysis.py"
 ENV_ID = "inertial_gym/Quadrotor-v0"
 MAX_STEPS = 300  # 6 s: the baseline gets near its target, random actions crash
 NEAR_M = 0.3
@@ -30,7 +30,10 @@ pytestmark = pytest.mark.filterwarnings("ignore:.*is out of date")  # -v0: the r
 
 @pytest.fixture(scope="module")
 def script() -> ModuleType:
-    return load_script(SCRIPT.stem)
+    spec = importlib.util.spec_from_file_location("reward_analysis_script", SCRIPT)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)  # it puts scripts/ on the path for scripts/common.py
+    return module
 
 
 @pytest.fixture(scope="module")

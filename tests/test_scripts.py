@@ -356,7 +356,6 @@ def test_train_names_the_env_error_over_subprocesses(tmp_path):
         "benchmark_ppo",
         "integral_baseline",
         "learning_curves",
-        "reward_analysis",
     ],
 )
 def test_usage_lists_the_env_ids_once(script, capsys):

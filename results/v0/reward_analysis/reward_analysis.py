@@ -1,8 +1,9 @@
-"""Why each env is hard to learn: the v0 reward taken apart, with measurements.
+"""Why each env is hard to learn: the v0 reward taken apart, with measurements (a study of the
+-v0 envs, archived here beside its results; it ran as scripts/reward_analysis.py).
 
-    python scripts/reward_analysis.py                     # every -v0 env, 10 episodes per policy
-    python scripts/reward_analysis.py --env inertial_gym/Quadrotor-v0 --episodes 10
-    python scripts/reward_analysis.py --out /tmp/analysis
+    python results/v0/reward_analysis/reward_analysis.py   # every -v0 env, 10 episodes each
+    python results/v0/reward_analysis/reward_analysis.py --env inertial_gym/Quadrotor-v0
+    python results/v0/reward_analysis/reward_analysis.py --out /tmp/analysis
 
 The v0 reward of a step is
 
@@ -31,7 +32,7 @@ Measured per env and policy:
   (f) final errors, success rate (the env's `info["is_success"]` at the end) and the normalised
       score (R − R_random)/(R_baseline − R_random).
 
-Written to --out (default results/): reward_analysis.md (tables and findings),
+Written to --out (default: this folder): reward_analysis.md (tables and findings),
 reward_analysis.json (the numbers) and plots/reward_components.png (mean per-step terms, stacked,
 per env and policy, over all steps and near the target).
 """
@@ -49,7 +50,8 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
-import common  # first: it picks MUJOCO_GL and checks EGL
+sys.path.insert(0, str(Path(__file__).resolve().parents[3] / "scripts"))  # archived: scripts/common
+import common
 import gymnasium as gym
 import numpy as np
 from tqdm import tqdm
@@ -1209,7 +1211,7 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
         "--policies", nargs="+", default=list(POLICIES), choices=list(POLICIES), help="default: all"
     )
     parser.add_argument("--policy-dir", type=Path, default=Path("results/v0/policies"))
-    parser.add_argument("--out", type=Path, default=Path("results"))
+    parser.add_argument("--out", type=Path, default=Path(__file__).resolve().parent)
     args = parser.parse_args(argv)
     if args.episodes < 1:
         parser.error("--episodes must be at least 1")
@@ -1221,7 +1223,10 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
 def main(argv: list[str] | None = None) -> list[dict[str, Any]]:
     args = parse_args(argv)
     command = " ".join(
-        ["python scripts/reward_analysis.py", *(sys.argv[1:] if argv is None else argv)]
+        [
+            "python results/v0/reward_analysis/reward_analysis.py",
+            *(sys.argv[1:] if argv is None else argv),
+        ]
     )
     try:
         import torch
