@@ -11,7 +11,7 @@ subclass gives its model, its action-to-control map and its tasks (`action_to_ct
 
 The batched env (`inertial_gym.envs.vector`) uses a single env through public names only: the
 vehicle's task over arrays with a leading world axis (`action_to_ctrl`, `crashed_state`,
-`target_for_state`, `substep_controls`, `disturbed_inputs`, `sensed_observation`), an
+`target_for_state`, `substep_controls`, `wind_drag`, `sensed_observation`), an
 episode's start (`draw_episode` with the world's generator, `start_qpos_qvel`,
 `hover_actions`, `trim_actions`, `reset_observations`, `set_plant_factors`) and, for
 `call_world`, the episode as a whole (`episode`, `load_episode`, which copies use too).
@@ -49,7 +49,6 @@ from inertial_gym.envs.perturbations import (
     PERTURBATION_ARGUMENTS,
     Disturbances,
     check_perturbations,
-    drag_force,
 )
 from inertial_gym.envs.physics import DIVERGENCE_WARNINGS, FULLPHYSICS, get_state
 from inertial_gym.envs.targets import TargetSample, TargetTrack
@@ -432,6 +431,8 @@ class InertialEnv(MujocoEnv, utils.EzPickle):
             for name in ("gyro", "accelerometer")
         )
         self._gravity = float(-model.opt.gravity[2])
+        self.wind_drag = 0.5 * AIR_DENSITY * self.drag_area_m2 if self.medium == "wind" else None
+        """k = ½ρC_D·A of the wind's drag on this vehicle (`drag_force`); None: no wind acts."""
         # where the vehicle's xfrc_applied starts in a CTRL | XFRC_APPLIED control vector (ctrl,
         # then every body's xfrc_applied): the batched env's disturbance and the torpedo's hull
         self.xfrc_column = model.nu + 6 * int(body)
@@ -494,38 +495,6 @@ class InertialEnv(MujocoEnv, utils.EzPickle):
 
     def _apply_plant(self, factors: dict[str, float]) -> None:
         """Write the vehicle-specific factors (beyond `MISMATCH_KEYS`) into the simulation."""
-
-    def disturbed_inputs(
-        self, disturbance: Disturbances, actions: np.ndarray, velocity: np.ndarray, sel: Any
-    ) -> tuple[np.ndarray, np.ndarray | None, np.ndarray | None]:
-        """One env step's inputs of the m worlds `sel` under perturbations, for the single and
-        the batched env alike: the actions (m, nu) as they reach the actuators in each MuJoCo
-        step (m, frame_skip, nu; `Disturbances.actuate`), the disturbance wrench (m, 6) at the
-        velocities `velocity` (`_disturbance_wrench`) and the wind's or current's velocity
-        (m, 3), both in MuJoCo's world frame (None where off)."""
-        applied = disturbance.actuate(actions, sel)
-        flow = disturbance.flow(sel)
-        wrench = self._disturbance_wrench(velocity, flow, disturbance.push_wrench(sel))
-        return applied, wrench, None if flow is None else flip_vector(flow)
-
-    def _disturbance_wrench(
-        self, velocity: np.ndarray, flow: np.ndarray | None, push: np.ndarray | None
-    ) -> np.ndarray | None:
-        """The force and torque (m, 6) on the vehicle's centre of mass in MuJoCo's world frame
-        (its xfrc_applied) for one env step of m worlds: the wind's drag at their velocities
-        `velocity` (m, 3; MuJoCo's world frame: the free joint's qvel) and the push (book
-        frame, (m, 6)); None if neither. A vehicle whose flow acts otherwise (the torpedo's
-        current) overrides this."""
-        if flow is None and push is None:
-            return None
-        wrench = np.zeros((len(velocity), 6))
-        if flow is not None and self.medium == "wind":
-            k = 0.5 * AIR_DENSITY * self.drag_area_m2
-            wrench[:, :3] = drag_force(flip_vector(flow), velocity, k)
-        if push is not None:
-            wrench[:, :3] += flip_vector(push[:, :3])
-            wrench[:, 3:] += flip_vector(push[:, 3:])
-        return wrench
 
     def crashed_state(
         self, qpos: np.ndarray, qvel: np.ndarray, sensordata: np.ndarray
@@ -677,8 +646,8 @@ class InertialEnv(MujocoEnv, utils.EzPickle):
         if disturbance is None:
             self._step_mujoco_simulation(self.action_to_ctrl(action), self.frame_skip)
         else:  # the batched env's formulas, on one world
-            applied, wrench, flow = self.disturbed_inputs(
-                disturbance, action[None], self.data.qvel[None, :3], ALL_WORLDS
+            applied, wrench, flow = disturbance.step_inputs(
+                action[None], self.data.qvel[None, :3], ALL_WORLDS, self.wind_drag
             )
             self._step_wrench = None if wrench is None else wrench[0]
             self._step_flow = None if flow is None else flow[0]

@@ -73,7 +73,7 @@ import numpy as np
 from inertial_gym.controllers.base import ACCELEROMETER_DIM
 from inertial_gym.envs.checks import check_integer, check_number
 from inertial_gym.models import so3
-from inertial_gym.models.frames import RigidState
+from inertial_gym.models.frames import RigidState, flip_vector
 
 AIR_DENSITY = 1.225
 """ρ of air at sea level and 15 °C (kg/m³, the ISA standard atmosphere)."""
@@ -494,6 +494,30 @@ class Disturbances:
         applied = commanded[:, None, :] + gap * factors[:, :f, None]
         self.lag_u[sel] = commanded + gap[:, 0] * factors[:, f, None]
         return applied
+
+    def step_inputs(
+        self, actions: np.ndarray, velocity: np.ndarray, sel: Any, wind_drag: float | None
+    ) -> tuple[np.ndarray, np.ndarray | None, np.ndarray | None]:
+        """One env step's inputs of the m worlds `sel` under the perturbations, for the single
+        and the batched env alike, in MuJoCo's world frame: the actions (m, nu) as they reach
+        the actuators in each MuJoCo step (m, frame_skip, nu; `actuate`); the wrench (m, 6) on
+        the vehicle's centre of mass (its xfrc_applied): the wind's drag (`drag_force`, with
+        `wind_drag` = ½ρC_D·A; None: the flow does not act as a wind) at the vehicle's
+        velocities `velocity` (m, 3: the free joint's qvel) plus the push; and the flow's
+        velocity (m, 3), which a vehicle's own model takes (the torpedo's current). None
+        where off. Advances the actuators' state."""
+        applied = self.actuate(actions, sel)
+        flow, push = self.flow(sel), self.push_wrench(sel)
+        drag = flow is not None and wind_drag is not None
+        wrench = None
+        if drag or push is not None:
+            wrench = np.zeros((len(velocity), 6))
+            if drag:
+                wrench[:, :3] = drag_force(flip_vector(flow), velocity, wind_drag)
+            if push is not None:
+                wrench[:, :3] += flip_vector(push[:, :3])
+                wrench[:, 3:] += flip_vector(push[:, 3:])
+        return applied, wrench, None if flow is None else flip_vector(flow)
 
     def flow(self, sel: Any) -> np.ndarray | None:
         """The wind's or current's velocity (m, 3) in the book's world frame, this step."""

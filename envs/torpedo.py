@@ -175,12 +175,6 @@ class TorpedoEnv(InertialEnv):
                 self._step_wrench,
             )
 
-    def _disturbance_wrench(
-        self, velocity: np.ndarray, flow: np.ndarray | None, push: np.ndarray | None
-    ) -> np.ndarray | None:
-        """The push alone: the current acts through the hull model (`_step_flow`)."""
-        return super()._disturbance_wrench(velocity, None, push)
-
     def substep_controls(
         self,
         qpos: np.ndarray,

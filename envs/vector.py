@@ -409,8 +409,8 @@ class InertialVectorEnv(VectorEnv):
         if disturbance is None:
             ctrl, wrench, flow = sampler.action_to_ctrl(action), None, None
         else:  # the single env's formulas (`InertialEnv.step`) on the stepped worlds
-            applied, wrench, flow = sampler.disturbed_inputs(
-                disturbance, action, before[:, self._slices["qvel"]][:, :3], sel
+            applied, wrench, flow = disturbance.step_inputs(
+                action, before[:, self._slices["qvel"]][:, :3], sel, sampler.wind_drag
             )
             ctrl = sampler.action_to_ctrl(applied)
         state, sensordata, reset = self._physics(before, ctrl, stepped, wrench, flow)
