@@ -32,6 +32,7 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 from gymnasium.utils.env_checker import check_env
+from gymnasium.vector import AutoresetMode
 
 from inertial_gym.controllers import make_baseline
 from inertial_gym.envs.physics import get_state
@@ -120,42 +121,62 @@ def _raises(error: type[Exception], call: Callable[[], Any], what: str) -> None:
     raise AssertionError(f"{what} was accepted")
 
 
-def check_single_is_batched(
-    env_id: str, worlds: int = 3, steps: int = 80, time_limit: int = 30, scale: float = 0.5
-) -> None:
+def batched_and_single(
+    env_id: str, n: int, autoreset_mode: AutoresetMode = AutoresetMode.NEXT_STEP, **kwargs: Any
+) -> tuple[gym.vector.VectorEnv, gym.vector.VectorEnv]:
+    """`n` batched worlds of `env_id` and `n` single envs in Gymnasium's SyncVectorEnv, with the
+    same autoreset mode and keywords (``max_episode_steps``, env keywords)."""
     batched = gym.make_vec(
         env_id,
-        num_envs=worlds,
+        num_envs=n,
         vectorization_mode="vector_entry_point",
-        max_episode_steps=time_limit,
+        autoreset_mode=autoreset_mode,
+        **kwargs,
     )
-    sync = gym.make_vec(
-        env_id, num_envs=worlds, vectorization_mode="sync", max_episode_steps=time_limit
+    single = gym.make_vec(
+        env_id,
+        num_envs=n,
+        vectorization_mode="sync",
+        vector_kwargs={"autoreset_mode": autoreset_mode},
+        **kwargs,
     )
-    obs_b, info_b = batched.reset(seed=5)
-    obs_s, info_s = sync.reset(seed=5)
+    return batched, single
+
+
+def run_side_by_side(
+    batched: gym.vector.VectorEnv, single: gym.vector.VectorEnv, steps: int, seed: int, scale: float
+) -> int:
+    """Reset both with `seed` and step them with the same clipped Gaussian actions (σ = `scale`),
+    asserting after each step: the physics states bit for bit, observations, rewards and infos
+    to `ATOL`, the same terminations and truncations. Returns how many episodes ended."""
+    obs_b, info_b = batched.reset(seed=seed)
+    obs_s, info_s = single.reset(seed=seed)
     np.testing.assert_allclose(obs_b, obs_s, rtol=0, atol=ATOL, err_msg="reset")
-    rng = np.random.default_rng(5)
+    assert_same_infos(info_b, info_s, "reset")
+    rng = np.random.default_rng(seed)
+    ended = 0
     for k in range(steps):
         actions = np.clip(scale * rng.standard_normal(batched.action_space.shape), -1, 1)
-        out_b, out_s = batched.step(actions), sync.step(actions)
+        out_b, out_s = batched.step(actions), single.step(actions)
         states = batched.unwrapped.physics_states
-        for i, env in enumerate(sync.envs):
+        for i, env in enumerate(single.envs):
             e = env.unwrapped
             assert np.array_equal(states[i], get_state(e.model, e.data)), f"world {i}, step {k}"
         for name, x, y in zip(("obs", "reward"), out_b[:2], out_s[:2], strict=True):
             np.testing.assert_allclose(x, y, rtol=0, atol=ATOL, err_msg=f"{name}, step {k}")
-        assert np.array_equal(out_b[2], out_s[2]) and np.array_equal(out_b[3], out_s[3])
-        _same_infos(out_b[4], out_s[4], f"step {k}")
-    batched.close()
-    sync.close()
+        np.testing.assert_array_equal(out_b[2], out_s[2], err_msg=f"terminated, step {k}")
+        np.testing.assert_array_equal(out_b[3], out_s[3], err_msg=f"truncated, step {k}")
+        assert_same_infos(out_b[4], out_s[4], f"step {k}")
+        ended += int(np.sum(out_b[2] | out_b[3]))
+    return ended
 
 
-def _same_infos(a: dict, b: dict, where: str) -> None:
+def assert_same_infos(a: dict, b: dict, where: str) -> None:
+    """Two vector infos with the same keys (nested dicts too) and values to `ATOL`."""
     assert set(a) == set(b), f"{where}: info keys {sorted(set(a) ^ set(b))}"
     for key, value in b.items():
         if isinstance(value, dict):
-            _same_infos(a[key], value, f"{where}/{key}")
+            assert_same_infos(a[key], value, f"{where}/{key}")
         elif value.dtype == object:  # final_obs
             for x, y in zip(a[key], value, strict=True):
                 assert (x is None) == (y is None), where
@@ -163,6 +184,13 @@ def _same_infos(a: dict, b: dict, where: str) -> None:
                     np.testing.assert_allclose(x, y, rtol=0, atol=ATOL, err_msg=where)
         else:
             np.testing.assert_allclose(a[key], value, rtol=0, atol=ATOL, err_msg=f"{where}/{key}")
+
+
+def check_single_is_batched(env_id: str, worlds: int = 3, steps: int = 80) -> None:
+    batched, single = batched_and_single(env_id, worlds, max_episode_steps=30)
+    run_side_by_side(batched, single, steps, seed=5, scale=0.5)
+    batched.close()
+    single.close()
 
 
 def check_baseline(env_id: str, seeds: int = 3) -> None:

@@ -19,12 +19,12 @@ import mujoco
 import numpy as np
 import pytest
 from gymnasium.vector import AutoresetMode
-from test_vector import _pair, _run_side_by_side
 
 import inertial_gym.envs  # noqa: F401  (registers the envs)
 from inertial_gym.controllers import make_baseline
 from inertial_gym.envs import ENV_IDS
 from inertial_gym.envs.base import WIND_DRAG_AREA_M2
+from inertial_gym.envs.conformance import batched_and_single, run_side_by_side
 from inertial_gym.envs.perturbations import (
     AIR_DENSITY,
     MAX_DELAY_STEPS,
@@ -68,10 +68,10 @@ def everything(env_id: str) -> dict:
 def test_batched_env_is_n_single_envs_with_every_perturbation(env_id):
     """Bit-identical physics states, observations and rewards to 1e-10 (test_vector's
     tolerances), auto-resets included, with every perturbation on and drawn per world."""
-    batched, sync = _pair(
+    batched, sync = batched_and_single(
         env_id, 3, AutoresetMode.SAME_STEP, max_episode_steps=25, **everything(env_id)
     )
-    ended = _run_side_by_side(batched, sync, steps=60, seed=3, scale=0.3)
+    ended = run_side_by_side(batched, sync, steps=60, seed=3, scale=0.3)
     assert ended >= 6
     draws = [env.unwrapped.perturbation for env in sync.envs]
     assert len({d["actuator_lag"] for d in draws}) == 3  # each world drew its own
@@ -80,15 +80,15 @@ def test_batched_env_is_n_single_envs_with_every_perturbation(env_id):
 def test_next_step_autoreset_with_every_perturbation():
     """NEXT_STEP (Gymnasium's default): the ended worlds reset while the others step."""
     env_id = "inertial_gym/Torpedo-v2"
-    batched, sync = _pair(env_id, 3, max_episode_steps=20, **everything(env_id))
-    assert _run_side_by_side(batched, sync, steps=50, seed=5, scale=0.3) >= 6
+    batched, sync = batched_and_single(env_id, 3, max_episode_steps=20, **everything(env_id))
+    assert run_side_by_side(batched, sync, steps=50, seed=5, scale=0.3) >= 6
 
 
 def test_a_call_on_one_world_keeps_every_worlds_perturbation_state():
     """call_world loads a world into the sampler and stores it back (`Disturbances.take`,
     `put`): the batched env then goes on as its single envs."""
     env_id = "inertial_gym/Quadrotor-v2"
-    batched, sync = _pair(env_id, 3, max_episode_steps=30, **everything(env_id))
+    batched, sync = batched_and_single(env_id, 3, max_episode_steps=30, **everything(env_id))
     batched.reset(seed=9)
     sync.reset(seed=9)
     rng = np.random.default_rng(0)

@@ -22,71 +22,12 @@ import inertial_gym.envs  # noqa: F401  (registers the envs)
 from inertial_gym import evaluation
 from inertial_gym.controllers import make_baseline
 from inertial_gym.envs import ENV_IDS
-from inertial_gym.envs.physics import get_state, state_slices
+from inertial_gym.envs.conformance import (
+    batched_and_single,
+    run_side_by_side,
+)
+from inertial_gym.envs.physics import state_slices
 from inertial_gym.envs.vector import INFO_KEYS, InertialVectorEnv
-
-ATOL = 1e-10
-
-
-def _pair(env_id: str, n: int, mode=AutoresetMode.NEXT_STEP, **kwargs):
-    batched = gym.make_vec(
-        env_id,
-        num_envs=n,
-        vectorization_mode="vector_entry_point",
-        autoreset_mode=mode,
-        **kwargs,
-    )
-    sync = gym.make_vec(
-        env_id,
-        num_envs=n,
-        vectorization_mode="sync",
-        vector_kwargs={"autoreset_mode": mode},
-        **kwargs,
-    )
-    return batched, sync
-
-
-def _assert_same_states(batched, sync, step: int) -> None:
-    for i, env in enumerate(sync.envs):
-        e = env.unwrapped
-        np.testing.assert_array_equal(
-            batched.unwrapped._state[i], get_state(e.model, e.data), err_msg=f"world {i}, {step}"
-        )
-
-
-def _assert_same_infos(a: dict, b: dict, where: str) -> None:
-    assert set(a) == set(b), where
-    for key in b:
-        if isinstance(b[key], dict):
-            _assert_same_infos(a[key], b[key], f"{where}/{key}")
-        elif b[key].dtype == object:  # final_obs
-            for x, y in zip(a[key], b[key], strict=True):
-                assert (x is None) == (y is None), where
-                if y is not None:
-                    np.testing.assert_allclose(x, y, rtol=0, atol=ATOL, err_msg=where)
-        else:
-            np.testing.assert_allclose(a[key], b[key], rtol=0, atol=ATOL, err_msg=f"{where} {key}")
-
-
-def _run_side_by_side(batched, sync, steps: int, seed: int, scale: float) -> int:
-    """Step both with the same random actions; return how many episodes ended."""
-    obs_b, info_b = batched.reset(seed=seed)
-    obs_s, info_s = sync.reset(seed=seed)
-    np.testing.assert_allclose(obs_b, obs_s, rtol=0, atol=ATOL)
-    _assert_same_infos(info_b, info_s, "reset")
-    rng = np.random.default_rng(seed)
-    ended = 0
-    for k in range(steps):
-        actions = np.clip(scale * rng.standard_normal(batched.action_space.shape), -1, 1)
-        out_b, out_s = batched.step(actions), sync.step(actions)
-        _assert_same_states(batched, sync, k)
-        np.testing.assert_allclose(out_b[0], out_s[0], rtol=0, atol=ATOL, err_msg=f"obs {k}")
-        np.testing.assert_allclose(out_b[1], out_s[1], rtol=0, atol=ATOL, err_msg=f"reward {k}")
-        np.testing.assert_array_equal(out_b[2], out_s[2], err_msg=f"terminated {k}")
-        np.testing.assert_array_equal(out_b[3], out_s[3], err_msg=f"truncated {k}")
-        _assert_same_infos(out_b[4], out_s[4], f"step {k}")
-        ended += int(np.sum(out_b[2] | out_b[3]))
-    return ended
 
 
 @pytest.mark.slow
@@ -94,13 +35,13 @@ def _run_side_by_side(batched, sync, steps: int, seed: int, scale: float) -> int
 def test_batched_env_is_n_single_envs(env_id):
     """Random actions, short time limit: episodes end by crash, arena and truncation, and the
     worlds auto-reset (NEXT_STEP, SyncVectorEnv's default) with their own generators."""
-    batched, sync = _pair(env_id, 3, max_episode_steps=40)
+    batched, sync = batched_and_single(env_id, 3, max_episode_steps=40)
     assert isinstance(batched.unwrapped, InertialVectorEnv)
     assert batched.single_observation_space == sync.single_observation_space
     assert batched.single_action_space == sync.single_action_space
     assert batched.observation_space == sync.observation_space
     assert batched.metadata["autoreset_mode"] == AutoresetMode.NEXT_STEP
-    ended = _run_side_by_side(batched, sync, steps=130, seed=7, scale=0.5)
+    ended = run_side_by_side(batched, sync, steps=130, seed=7, scale=0.5)
     assert ended >= 6  # at least two episodes per world ended and were reset
 
 
@@ -108,14 +49,14 @@ def test_same_step_autoreset_and_mismatch_per_world():
     """SAME_STEP (what SB3 needs): final_obs/final_info as SyncVectorEnv's; each world draws
     its own plant (a model per world in the backend) and still matches bit for bit."""
     mismatch = {"mass": (0.7, 1.3), "actuator_gain": (0.8, 1.2), "drag": (0.5, 1.5)}
-    batched, sync = _pair(
+    batched, sync = batched_and_single(
         "inertial_gym/Torpedo-v0",
         3,
         AutoresetMode.SAME_STEP,
         max_episode_steps=25,
         mismatch=mismatch,
     )
-    ended = _run_side_by_side(batched, sync, steps=60, seed=2, scale=1.0)
+    ended = run_side_by_side(batched, sync, steps=60, seed=2, scale=1.0)
     assert ended >= 6
     plants = batched.unwrapped.plants
     assert len({p["mass"] for p in plants}) == 3  # three different plants
