@@ -119,6 +119,36 @@ def test_benchmark_prints_every_column() -> None:
 
 
 @pytest.mark.slow
+def test_benchmark_overhead_prints_hopper_and_the_env() -> None:
+    result = run_script(
+        "benchmark_overhead.py",
+        "--env",
+        "inertial_gym/Parallelepiped-v2",
+        "--steps",
+        "50",
+        "--rounds",
+        "1",
+    )
+    assert "| Hopper-v5 " in result.stdout and "| Parallelepiped-v2 " in result.stdout
+    assert "/ Hopper-v5" in result.stdout
+
+
+@pytest.mark.slow  # builds the tree of HEAD with pip
+def test_benchmark_overhead_against_a_revision_measures_both_trees() -> None:
+    result = run_script(
+        "benchmark_overhead.py",
+        "--env",
+        "inertial_gym/Quadrotor-v2",
+        "--steps",
+        "50",
+        "--rounds",
+        "1",
+        "--against",
+        "HEAD",
+    )
+    assert "HEAD: overhead" in result.stdout and "this tree / HEAD" in result.stdout
+
+
 def test_benchmark_batched_prints_its_table() -> None:
     result = run_script(
         "benchmark_batched.py",
@@ -353,6 +383,7 @@ def test_train_names_the_env_error_over_subprocesses(tmp_path):
         "render_video",
         "benchmark",
         "benchmark_batched",
+        "benchmark_overhead",
         "benchmark_ppo",
         "integral_baseline",
         "learning_curves",
