@@ -431,6 +431,7 @@ class InertialEnv(MujocoEnv, utils.EzPickle):
             for name in ("gyro", "accelerometer")
         )
         self._gravity = float(-model.opt.gravity[2])
+        self._warning_counts = self.data.warning.number  # a view: MjData keeps its memory
         self.wind_drag = 0.5 * AIR_DENSITY * self.drag_area_m2 if self.medium == "wind" else None
         """k = ½ρC_D·A of the wind's drag on this vehicle (`drag_force`); None: no wind acts."""
         # where the vehicle's xfrc_applied starts in a CTRL | XFRC_APPLIED control vector (ctrl,
@@ -852,7 +853,7 @@ class InertialEnv(MujocoEnv, utils.EzPickle):
         return step_info(float(self.data.time), *self._errors, limits, crashed, far, diverged)
 
     def _divergence_warning_count(self) -> int:
-        count = self.data.warning.number  # a view of MjData's counters
+        count = self._warning_counts  # a view of MjData's counters (`_read_model`)
         bad_qpos, bad_qvel, bad_qacc = DIVERGENCE_WARNINGS
         return int(count[bad_qpos]) + int(count[bad_qvel]) + int(count[bad_qacc])
 

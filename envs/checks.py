@@ -111,7 +111,7 @@ def check_actions(actions: Any, shape: tuple[int, ...]) -> np.ndarray:
     a = a.astype(np.float64, copy=False)
     if a.shape != shape:
         raise ValueError(f"actions must have shape {shape}, got {a.shape}")
-    if not np.isfinite(a).all():
+    if not math.isfinite(a.sum()) and not np.isfinite(a).all():  # the sum: one cheap test
         if a.ndim == 1:
             raise ValueError(f"actions must be finite, got {a}")
         bad = np.flatnonzero(~np.isfinite(a).all(axis=-1)).tolist()

@@ -306,8 +306,9 @@ def on_target(sample: TargetSample) -> RigidState:
 def sane_state(qpos: np.ndarray, qvel: np.ndarray, max_speed: float) -> Any:
     """Finite positions and every velocity component below `max_speed`, for one world
     ((nq,), (nv,): a bool) or a batch ((n, nq), (n, nv): (n,) bools)."""
-    if qpos.ndim == 1:  # one world: two reductions instead of four
-        return math.isfinite(qpos.sum()) and float(np.abs(qvel).max()) < max_speed
+    if qpos.ndim == 1:  # one world: on Python floats (a NaN or inf speed makes the sum one)
+        v = qvel.tolist()
+        return math.isfinite(qpos.sum()) and math.isfinite(sum(v)) and max(map(abs, v)) < max_speed
     return np.isfinite(qpos).all(axis=-1) & (np.abs(qvel) < max_speed).all(axis=-1)
 
 
