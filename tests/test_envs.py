@@ -241,3 +241,33 @@ def test_a_mistyped_keyword_is_refused_with_the_nearest_name():
     with pytest.raises(TypeError, match=r"unknown arguments \['zzz'\]") as refused:
         gym.make("inertial_gym/Quadrotor-v2", zzz=1)
     assert "did you mean" not in str(refused.value)  # nothing near it
+
+
+def test_sane_state_decides_one_world_as_a_batch():
+    """The one-world path of `sane_state` (Python floats) and the batch path agree on finite,
+    out-of-bound, NaN, infinite and overflowing speeds and on a non-finite position."""
+    from inertial_gym.envs.tracking import sane_state
+
+    qpos = np.zeros(7)
+    speeds = [
+        [0, 0, 0, 0, 0, np.nan],
+        [np.inf, 0, 0, 0, 0, 0],
+        [0, 0, -np.inf, 0, 0, 0],
+        [0, 0, -2e3, 0, 0, 0],
+        [0, 0, 999, 0, 0, -999],
+        [1e308, 1e308, 0, 0, 0, 0],
+        [0.0] * 6,
+    ]
+    for v in speeds:
+        v = np.array(v, dtype=float)
+        assert sane_state(qpos, v, 1e3) == bool(sane_state(qpos[None], v[None], 1e3)[0]), v
+    assert not sane_state(np.r_[np.nan, np.zeros(6)], np.zeros(6), 1e3)
+    assert [sane_state(qpos, np.array(v, dtype=float), 1e3) for v in speeds] == [
+        False,
+        False,
+        False,
+        False,
+        True,
+        False,
+        True,
+    ]
