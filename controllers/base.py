@@ -40,7 +40,7 @@ OBSERVATION_SIZES = (3, 9, 3, 3, 3, 3, 3, 3, 3)
 OBSERVATION_DIM = sum(OBSERVATION_SIZES)
 SCALED_ERRORS_DIM = 6
 """From env v2 on, the observation ends with the position and attitude errors scaled to
-e/(‖e‖ + s) (`inertial_gym.envs.tracking.scaled_errors`), for learners; the baselines read the
+e/(‖e‖ + s) (`inertial_gym.envs.tracking.tracking`), for learners; the baselines read the
 first OBSERVATION_DIM values only."""
 OBSERVATION_DIMS = (OBSERVATION_DIM, OBSERVATION_DIM + SCALED_ERRORS_DIM)
 """The sizes of the envs' observations: v0 and v1's, v2's."""

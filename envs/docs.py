@@ -176,7 +176,7 @@ def _sections(env: type, settings: dict[str, Any]) -> dict[str, str]:
         "observation_space": f"`Box(-inf, inf, ({OBSERVATION_DIMS[-1]},), float64)`, the "
         "pose-tracking layout shared by every inertial_gym env "
         "(`inertial_gym.controllers.base.TrackingObservation`, then the scaled errors of "
-        "`inertial_gym.envs.tracking.scaled_errors`, which give a learner the centimetres that "
+        "`inertial_gym.envs.tracking.tracking`, which give a learner the centimetres that "
         "its input normalisation hides in the raw errors); R is the world ← body rotation. v0 "
         f"and v1 end at 32 (`Box(-inf, inf, ({OBSERVATION_DIMS[0]},), float64)`).\n\n"
         + OBSERVATION_TABLE,

@@ -1,15 +1,23 @@
 """The per-step formulas of every env, written once for one world (arrays without a world axis:
 the single env) or n worlds (a leading axis n: the batched env): the observation, the reward,
-the errors, the sanity of a state, success."""
+the errors, the sanity of a state, success.
+
+The observation, the reward's terms and the errors are one function of one world, `_world`,
+compiled by numba (with `precision` and `so3.log_components`, the same Python functions the
+rest of the package runs): the single env calls it on its world, the batched env runs it over
+its worlds (`_batch`). A step then pays one call (a few µs) instead of some forty numpy calls
+on 3-vectors; a process compiles it once (numba caches it beside this file).
+"""
 
 from __future__ import annotations
 
 import math
 from typing import Any, NamedTuple
 
+import numba
 import numpy as np
 
-from inertial_gym.controllers.base import TrackingObservation, pack_observation
+from inertial_gym.controllers.base import OBSERVATION_DIMS
 from inertial_gym.envs.targets import TargetSample
 from inertial_gym.models import so3
 from inertial_gym.models.frames import RigidState
@@ -66,7 +74,7 @@ DEFAULT_REWARD_WEIGHTS = REWARD_WEIGHTS[LATEST_VERSION]
 ERROR_SCALE = 0.1
 """s of the scaled errors e/(‖e‖ + s) that the observation ends with from v2 on (m for the
 position, rad for the attitude; the multirotors' success thresholds): gain 1/s within s of the
-target, a unit vector far from it (`scaled_errors`)."""
+target, a unit vector far from it (`tracking`)."""
 
 
 INFO_KEYS = (
@@ -81,51 +89,18 @@ INFO_KEYS = (
 """The keys of every step's info (`InertialEnv._info`; the batched env's are (N,) arrays)."""
 
 
-def _squared_norm(x: np.ndarray) -> np.ndarray | float:
-    """|x|² over the last axis (a float for one vector: numpy's reductions cost more there)."""
-    return float(x @ x) if x.ndim == 1 else np.einsum("...i,...i->...", x, x)
-
-
-def _norm(x: np.ndarray) -> np.ndarray | float:
-    """|x| over the last axis (a float for one vector)."""
-    return math.sqrt(x @ x) if x.ndim == 1 else np.sqrt(_squared_norm(x))
-
-
-def _transpose(R: np.ndarray) -> np.ndarray:
-    """Rᵀ of one matrix or of a batch (the last two axes)."""
-    return R.T if R.ndim == 2 else np.swapaxes(R, -1, -2)
-
-
-def _rotate(R: np.ndarray, v: np.ndarray) -> np.ndarray:
-    """R v for one matrix and vector, or batches of them."""
-    return R @ v if v.ndim == 1 else so3.rotate(R, v)
-
-
 def precision(error: Any, scale: Any, broad_scale: Any = None) -> Any:
     """1 / (1 + (error/scale)²): 1 on the target, 1/2 at `scale`, with a slope that stays large
     close to the target (its steepest, 3√3/(8·scale), at error = scale/√3), unlike a linear
     penalty's constant one. With `broad_scale`: the mean of that kernel and the same kernel at
     `broad_scale`, whose slope carries on where the first has flattened (the first's falls as
-    1/error³)."""
+    1/error³). Plain arithmetic: floats, arrays, and the kernel below (numba compiles it)."""
     x = error / scale
     near = 1.0 / (1.0 + x * x)
     if broad_scale is None:
         return near
     y = error / broad_scale
     return 0.5 * near + 0.5 / (1.0 + y * y)
-
-
-def scaled_errors(
-    pos_error_body: np.ndarray, att_error_body: np.ndarray, norms: tuple[Any, Any], scale: float
-) -> list:
-    """e/(‖e‖ + scale) of the body-frame position and attitude errors ((..., 3) each), given their
-    norms (`tracking`'s errors: a rotation keeps them): what a learner's input normalisation
-    cannot give it from the raw errors, whose spread over training (metres, up to the arena)
-    hides the centimetres of the success criteria; the raw errors stay in the observation."""
-    errors = zip((pos_error_body, att_error_body), norms, strict=True)
-    if pos_error_body.ndim == 1:  # one world: the norms are floats
-        return [e / (n + scale) for e, n in errors]
-    return [e / (n[..., None] + scale) for e, n in errors]
 
 
 REWARD_TERMS = (
@@ -138,8 +113,22 @@ REWARD_TERMS = (
     "rate",
     "action",
 )
-"""The reward's terms, in the order `reward` sums them: each signed, as it enters the sum
+"""The reward's terms, in the order `tracking` sums them: each signed, as it enters the sum
 (``info["reward_terms"]``; a penalty's term is negative)."""
+
+WEIGHT_KEYS = (
+    "alive",
+    "position",
+    "attitude",
+    "position_precision",
+    "attitude_precision",
+    "success",
+    "rate",
+    "action",
+    "precision_scale",
+    "broad_scale",
+)
+"""The reward weights in the order the kernel reads them (the terms', then the kernels' scales)."""
 
 
 class Tracking(NamedTuple):
@@ -153,75 +142,129 @@ class Tracking(NamedTuple):
     """The reward's terms (`REWARD_TERMS`), whose sum is the reward."""
 
 
-def observe(
-    s: RigidState, sample: TargetSample, error_scale: float | None = None
-) -> tuple[np.ndarray, Any, Any]:
-    """The observation of state `s` tracking `sample` and its position (m) and attitude (rad,
-    geodesic) errors, for one world (arrays without a world axis; floats) or n worlds (a leading
-    axis n; (n,) arrays). With `error_scale`, the v2 observation: `scaled_errors` appended."""
-    Rt = _transpose(s.R)
-    att_world = so3.log(sample.R @ Rt)  # ||Log(R_d R^T)||: the geodesic distance R -> R_d
-    pos_world = sample.p - s.p
-    target_Rt = _transpose(sample.R)
-    fields = TrackingObservation(
-        _rotate(Rt, pos_world),
-        s.R,
-        s.v_r,
-        s.omega_r,
-        _rotate(Rt, sample.dp),
-        _rotate(Rt, sample.ddp),
-        _rotate(Rt, att_world),
-        _rotate(target_Rt, sample.omega),
-        _rotate(target_Rt, sample.domega),
+_log = numba.njit(cache=True)(so3.log_components)
+_precision = numba.njit(cache=True)(precision)
+
+
+@numba.njit(cache=True)
+def _rt(R: np.ndarray, x: np.ndarray, out: np.ndarray, at: int) -> None:
+    """out[at:at + 3] = Rᵀ x."""
+    for k in range(3):
+        out[at + k] = R[0, k] * x[0] + R[1, k] * x[1] + R[2, k] * x[2]
+
+
+@numba.njit(cache=True)
+def _world(p, R, v_r, w, tp, tR, tdp, tddp, tw, tdw, action, trim, wt, limits, scale, o, terms):
+    """One world's observation (into `o`), reward terms (into `terms`), reward and errors (see
+    `tracking`); book frames throughout, R world <- body. Numba compiles it; `_worlds` runs it
+    over a batch, the single env calls it on its one world."""
+    diff = np.empty(3)
+    for k in range(3):
+        diff[k] = tp[k] - p[k]
+    # Log(R_d Rᵀ): the geodesic from R to R_d (§1.6), as `so3.log` (`so3.log_components`)
+    m = np.empty((3, 3))
+    for j in range(3):
+        for k in range(3):
+            m[j, k] = tR[j, 0] * R[k, 0] + tR[j, 1] * R[k, 1] + tR[j, 2] * R[k, 2]
+    att = np.empty(3)
+    att[0], att[1], att[2] = _log(
+        m[0, 0], m[0, 1], m[0, 2], m[1, 0], m[1, 1], m[1, 2], m[2, 0], m[2, 1], m[2, 2]
     )
-    obs = pack_observation(fields)
-    position_error, attitude_error = _norm(pos_world), _norm(att_world)
-    if error_scale is not None:
-        norms = (position_error, attitude_error)
-        scaled = scaled_errors(fields.pos_error_body, fields.att_error_body, norms, error_scale)
-        obs = np.concatenate([obs, *scaled], axis=-1)
-    return obs, position_error, attitude_error
+    # the observation, in `TrackingObservation`'s order (controllers.base)
+    _rt(R, diff, o, 0)
+    for j in range(3):
+        for k in range(3):
+            o[3 + 3 * j + k] = R[j, k]
+    for k in range(3):
+        o[12 + k] = v_r[k]
+        o[15 + k] = w[k]
+    _rt(R, tdp, o, 18)
+    _rt(R, tddp, o, 21)
+    _rt(R, att, o, 24)
+    _rt(tR, tw, o, 27)
+    _rt(tR, tdw, o, 30)
+    e_p = math.sqrt(diff[0] * diff[0] + diff[1] * diff[1] + diff[2] * diff[2])
+    e_a = math.sqrt(att[0] * att[0] + att[1] * att[1] + att[2] * att[2])
+    if scale > 0.0:  # from v2 on: e/(‖e‖ + s) of both errors (body frame), `ERROR_SCALE`
+        for k in range(3):
+            o[33 + k] = o[k] / (e_p + scale)
+            o[36 + k] = o[24 + k] / (e_a + scale)
+    # the reward's terms, in the order of `REWARD_TERMS`, and their sum in that order
+    rate = w[0] * w[0] + w[1] * w[1] + w[2] * w[2]
+    effort = 0.0
+    for k in range(action.shape[0]):
+        d = action[k] - trim[k]
+        effort += d * d
+    success = 1.0 if (e_p < limits[0]) & (e_a < limits[1]) else 0.0
+    terms[0] = wt[0]
+    terms[1] = -(wt[1] * e_p)
+    terms[2] = -(wt[2] * e_a)
+    terms[3] = wt[3] * _precision(e_p, wt[8], wt[9])
+    terms[4] = wt[4] * _precision(e_a, wt[8], wt[9])
+    terms[5] = wt[5] * success
+    terms[6] = -(wt[6] * rate)
+    terms[7] = -(wt[7] * effort)
+    total = terms[0]
+    for k in range(1, 8):
+        total = total + terms[k]
+    return total, e_p, e_a
 
 
-def reward(
-    position_error: Any,
-    attitude_error: Any,
-    omega_r: np.ndarray,
-    action: np.ndarray,
-    weights: dict[str, Any],
-    trim: np.ndarray | None = None,
-    limits: tuple[Any, Any] = (0.1, 0.1),
-) -> tuple[Any, dict[str, Any]]:
-    """The reward and its terms (`REWARD_TERMS`), for one world or n worlds (as `observe`).
+@numba.njit(cache=True)
+def _batch(
+    p,
+    R,
+    v_r,
+    w,
+    tp,
+    tR,
+    tdp,
+    tddp,
+    tw,
+    tdw,
+    actions,
+    trims,
+    wt,
+    limits,
+    scale,
+    obs,
+    terms,
+    rewards,
+    errors,
+):
+    """`_world` on each of n worlds."""
+    for i in range(p.shape[0]):
+        rewards[i], errors[i, 0], errors[i, 1] = _world(
+            p[i],
+            R[i],
+            v_r[i],
+            w[i],
+            tp[i],
+            tR[i],
+            tdp[i],
+            tddp[i],
+            tw[i],
+            tdw[i],
+            actions[i],
+            trims[i],
+            wt[i],
+            limits[i],
+            scale,
+            obs[i],
+            terms[i],
+        )
 
-    With e_p = ‖p_d − p‖, e_a = ‖Log(R_d Rᵀ)‖, σ = precision_scale and σ_b = broad_scale:
 
-        alive − position·e_p − attitude·e_a + position_precision·precision(e_p, σ, σ_b)
-        + attitude_precision·precision(e_a, σ, σ_b)
-        + success·[e_p < limits[0] and e_a < limits[1]] − rate·‖ω_r‖² − action·‖a − trim‖²
-
-    `weights`: floats or (n,) arrays; `trim`: the action the effort is counted from (None:
-    a = 0); `limits`: the success thresholds (m, rad) of the success bonus. The sum runs in
-    the order of `REWARD_TERMS`, so that the reward is the sum of its terms bit for bit.
-    """
-    effort = action if trim is None else action - trim
-    scale, broad = weights["precision_scale"], weights["broad_scale"]
-    terms = {
-        "alive": weights["alive"] + 0.0 * position_error,
-        "position": -(weights["position"] * position_error),
-        "attitude": -(weights["attitude"] * attitude_error),
-        "position_precision": weights["position_precision"]
-        * precision(position_error, scale, broad),
-        "attitude_precision": weights["attitude_precision"]
-        * precision(attitude_error, scale, broad),
-        "success": weights["success"] * is_success(position_error, attitude_error, *limits),
-        "rate": -(weights["rate"] * _squared_norm(omega_r)),
-        "action": -(weights["action"] * _squared_norm(effort)),
-    }
-    total = terms["alive"]
-    for name in REWARD_TERMS[1:]:
-        total = total + terms[name]
-    return total, terms
+def weight_table(weights: dict[str, Any]) -> np.ndarray:
+    """The reward weights (floats, or (n,) arrays) as `tracking`'s kernel reads them: (10,) in
+    `WEIGHT_KEYS` order, or (n, 10)."""
+    values = [weights[key] for key in WEIGHT_KEYS]
+    try:
+        table = np.array(values, dtype=np.float64)
+    except ValueError:  # floats and arrays mixed
+        n = max(np.size(v) for v in values)
+        return np.stack([np.broadcast_to(v, (n,)) for v in values], axis=-1).astype(np.float64)
+    return table.T if table.ndim == 2 else table  # (10, n) -> (n, 10)
 
 
 def tracking(
@@ -235,10 +278,103 @@ def tracking(
 ) -> Tracking:
     """The observation, reward, errors and reward terms of one world (arrays without a world
     axis: the single env) or of n worlds (a leading axis n: the batched env); one definition
-    for both: `observe`, then `reward` (see them for the arguments and the formula)."""
-    obs, position_error, attitude_error = observe(s, sample, error_scale)
-    total, terms = reward(position_error, attitude_error, s.omega_r, action, weights, trim, limits)
-    return Tracking(obs, total, position_error, attitude_error, terms)
+    for both, compiled (`_world`).
+
+    The observation ((OBSERVATION_DIM,) or (n, OBSERVATION_DIM); with `error_scale`, the v2
+    observation, the errors scaled to e/(‖e‖ + error_scale) appended: what a learner's input
+    normalisation cannot give it from the raw errors, whose spread over training hides the
+    centimetres of the success criteria); the reward; the position (m) and attitude (rad,
+    geodesic) errors (floats, or (n,) arrays); the terms. `weights`: the reward weights,
+    floats or (n,) arrays; `trim`: the action the effort is counted from (None: a = 0);
+    `limits`: the success thresholds (m, rad) of the success bonus.
+
+    The reward, with e_p = ‖p_d − p‖, e_a = ‖Log(R_d Rᵀ)‖, σ = precision_scale and
+    σ_b = broad_scale, summed in the order of `REWARD_TERMS` (so the reward is the sum of its
+    terms bit for bit):
+
+        alive − position·e_p − attitude·e_a + position_precision·precision(e_p, σ, σ_b)
+        + attitude_precision·precision(e_a, σ, σ_b)
+        + success·[e_p < limits[0] and e_a < limits[1]] − rate·‖ω_r‖² − action·‖a − trim‖²
+    """
+    table = weight_table(weights)
+    scale = -1.0 if error_scale is None else float(error_scale)
+    dim = OBSERVATION_DIMS[error_scale is not None]
+    action = np.asarray(action, dtype=np.float64)
+    trim = np.zeros_like(action) if trim is None else np.asarray(trim, dtype=np.float64)
+    if s.p.ndim == 1:  # one world
+        obs, terms = np.empty(dim), np.empty(len(REWARD_TERMS))
+        bounds = np.array(limits, dtype=np.float64)
+        total, e_p, e_a = _world(
+            *s,
+            sample.p,
+            sample.R,
+            sample.dp,
+            sample.ddp,
+            sample.omega,
+            sample.domega,
+            action,
+            trim,
+            table,
+            bounds,
+            scale,
+            obs,
+            terms,
+        )
+        return Tracking(obs, total, e_p, e_a, dict(zip(REWARD_TERMS, terms.tolist(), strict=True)))
+    n = len(s.p)
+    fields = [np.ascontiguousarray(x, dtype=np.float64) for x in (*s, *sample)]
+    p, R, v_r, w, tp, tdp, tddp, tR, tw, tdw = fields
+    limit_columns = [np.broadcast_to(np.asarray(x, dtype=np.float64), (n,)) for x in limits]
+    bounds = np.ascontiguousarray(np.stack(limit_columns, axis=-1))
+    table = np.ascontiguousarray(np.broadcast_to(table, (n, len(WEIGHT_KEYS))))
+    obs, terms = np.empty((n, dim)), np.empty((n, len(REWARD_TERMS)))
+    rewards, errors = np.empty(n), np.empty((n, 2))
+    _batch(
+        p,
+        R,
+        v_r,
+        w,
+        tp,
+        tR,
+        tdp,
+        tddp,
+        tw,
+        tdw,
+        np.ascontiguousarray(np.broadcast_to(action, (n, action.shape[-1]))),
+        np.ascontiguousarray(np.broadcast_to(trim, (n, trim.shape[-1]))),
+        table,
+        np.ascontiguousarray(bounds),
+        scale,
+        obs,
+        terms,
+        rewards,
+        errors,
+    )
+    named = {key: terms[:, k] for k, key in enumerate(REWARD_TERMS)}
+    return Tracking(obs, rewards, errors[:, 0], errors[:, 1], named)
+
+
+_NO_REWARD = dict.fromkeys(WEIGHT_KEYS, 1.0)
+
+
+def observe(
+    s: RigidState, sample: TargetSample, error_scale: float | None = None
+) -> tuple[np.ndarray, Any, Any]:
+    """The observation of state `s` tracking `sample` and its position (m) and attitude (rad)
+    errors, for one world or n worlds: `tracking`'s, the reward aside."""
+    nu = 1
+    action = np.zeros(nu) if np.ndim(s.p) == 1 else np.zeros((len(s.p), nu))
+    step = tracking(s, sample, action, _NO_REWARD, None, (0.1, 0.1), error_scale)
+    return step.obs, step.position_error, step.attitude_error
+
+
+def on_target(sample: TargetSample) -> RigidState:
+    """The state that sits on the target and moves with it (body velocities R_dᵀ p_d', R_dᵀ ω_d):
+    where the trim action is read (`InertialEnv.hover_actions`)."""
+    target_Rt = np.swapaxes(sample.R, -1, -2)
+    return RigidState(
+        sample.p, sample.R, so3.rotate(target_Rt, sample.dp), so3.rotate(target_Rt, sample.omega)
+    )
 
 
 def step_info(
@@ -292,15 +428,6 @@ def hold_diverged(
         terms,
     )
     return held, crashed & keep, far & keep
-
-
-def on_target(sample: TargetSample) -> RigidState:
-    """The state that sits on the target and moves with it (body velocities R_dᵀ p_d', R_dᵀ ω_d):
-    where the trim action is read (`InertialEnv.hover_actions`)."""
-    target_Rt = _transpose(sample.R)
-    return RigidState(
-        sample.p, sample.R, _rotate(target_Rt, sample.dp), _rotate(target_Rt, sample.omega)
-    )
 
 
 def sane_state(qpos: np.ndarray, qvel: np.ndarray, max_speed: float) -> Any:

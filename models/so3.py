@@ -183,31 +183,50 @@ def log(R: ArrayLike) -> Array:
 
 
 def _log_one(R: Array) -> Array:
-    """`log` of one 3x3 matrix: `_angle`, (1.6) and the near-π branch as in `log`, term for
-    term, on Python floats; about 10x cheaper than the array path for a single matrix."""
-    (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = R.tolist()
+    """`log` of one 3x3 matrix: `log_components` of its entries (about 10x cheaper than the
+    array path for a single matrix)."""
+    return np.array(log_components(*R.ravel().tolist()))
+
+
+def log_components(
+    r00: float,
+    r01: float,
+    r02: float,
+    r10: float,
+    r11: float,
+    r12: float,
+    r20: float,
+    r21: float,
+    r22: float,
+) -> tuple[float, float, float]:
+    """Log R of one matrix given by its entries (row-major): `_angle`, (1.6) and the near-π
+    branch as in `log`, term for term, on floats. Plain arithmetic and `math`, so that numba
+    compiles this very function for the envs' kernel (`inertial_gym.envs.tracking`)."""
     v0, v1, v2 = 0.5 * (r21 - r12), 0.5 * (r02 - r20), 0.5 * (r10 - r01)  # vee(R)
     s = math.sqrt(v0 * v0 + v1 * v1 + v2 * v2)
     c = min(max(0.5 * (r00 + r11 + r22 - 1.0), -1.0), 1.0)
     alpha = math.atan2(s, c)
-    if alpha > np.pi - _NEAR_PI:  # the near-π branch of `log`: the axis from (R + Rᵀ)/2
+    if alpha > math.pi - _NEAR_PI:  # the near-π branch of `log`: the axis from (R + Rᵀ)/2
         den = 1.0 - c
-        B = (
-            ((r00 - c) / den, 0.5 * (r01 + r10) / den, 0.5 * (r02 + r20) / den),
-            (0.5 * (r10 + r01) / den, (r11 - c) / den, 0.5 * (r12 + r21) / den),
-            (0.5 * (r20 + r02) / den, 0.5 * (r21 + r12) / den, (r22 - c) / den),
-        )
-        k = max(range(3), key=lambda i: B[i][i])  # the first largest, as np.argmax
-        norm = math.sqrt(max(B[k][k], 1e-300))
-        n = (B[0][k] / norm, B[1][k] / norm, B[2][k] / norm)
-        sign = -alpha if n[0] * v0 + n[1] * v1 + n[2] * v2 < 0.0 else alpha
-        return np.array([sign * n[0], sign * n[1], sign * n[2]])
+        b00, b11, b22 = (r00 - c) / den, (r11 - c) / den, (r22 - c) / den
+        b01, b02, b12 = 0.5 * (r01 + r10) / den, 0.5 * (r02 + r20) / den, 0.5 * (r12 + r21) / den
+        # the column k of the first largest diagonal entry, as np.argmax
+        if b00 >= b11 and b00 >= b22:
+            d, n0, n1, n2 = b00, b00, b01, b02
+        elif b11 >= b22:
+            d, n0, n1, n2 = b11, b01, b11, b12
+        else:
+            d, n0, n1, n2 = b22, b02, b12, b22
+        norm = math.sqrt(max(d, 1e-300))
+        n0, n1, n2 = n0 / norm, n1 / norm, n2 / norm
+        sign = -alpha if n0 * v0 + n1 * v1 + n2 * v2 < 0.0 else alpha
+        return sign * n0, sign * n1, sign * n2
     if alpha < _SMALL:
         a2 = alpha * alpha
         f = 1.0 + a2 / 6.0 + 7.0 * a2 * a2 / 360.0
     else:
         f = alpha / s
-    return np.array([f * v0, f * v1, f * v2])
+    return f * v0, f * v1, f * v2
 
 
 def euler_to_matrix(angles: ArrayLike) -> Array:

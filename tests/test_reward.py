@@ -208,3 +208,82 @@ def test_reward_terms_are_zero_when_the_physics_diverges():
     _, reward, terminated, _, info = env.step(np.zeros(4, dtype=np.float32))
     assert info["diverged"] and terminated
     assert reward == 0.0 and set(info["reward_terms"].values()) == {0.0}
+
+
+def _reference(s, sample, action, w, trim, limits, error_scale):
+    """`tracking` written again with numpy and `so3.log`, field by field, as the docstring
+    states it: the compiled kernel must agree."""
+    from inertial_gym.controllers.base import TrackingObservation, pack_observation
+    from inertial_gym.models import so3
+
+    Rt = s.R.T
+    att = so3.log(sample.R @ Rt)
+    pos = sample.p - s.p
+    fields = TrackingObservation(
+        Rt @ pos,
+        s.R,
+        s.v_r,
+        s.omega_r,
+        Rt @ sample.dp,
+        Rt @ sample.ddp,
+        Rt @ att,
+        sample.R.T @ sample.omega,
+        sample.R.T @ sample.domega,
+    )
+    obs = pack_observation(fields)
+    e_p, e_a = np.linalg.norm(pos), np.linalg.norm(att)
+    if error_scale is not None:
+        obs = np.r_[obs, Rt @ pos / (e_p + error_scale), Rt @ att / (e_a + error_scale)]
+    scale, broad = w["precision_scale"], w["broad_scale"]
+    terms = [
+        w["alive"],
+        -w["position"] * e_p,
+        -w["attitude"] * e_a,
+        w["position_precision"] * precision(e_p, scale, broad),
+        w["attitude_precision"] * precision(e_a, scale, broad),
+        w["success"] * float(e_p < limits[0] and e_a < limits[1]),
+        -w["rate"] * s.omega_r @ s.omega_r,
+        -w["action"] * (action - trim) @ (action - trim),
+    ]
+    return obs, terms, e_p, e_a
+
+
+def test_the_compiled_formulas_are_the_stated_ones():
+    """`tracking` (numba-compiled) against the formulas written again with numpy, on random
+    states and targets (attitude errors up to π, where Log takes its near-π branch), one world
+    and a batch; tolerances: 1e-12 on quantities of order 1-10."""
+    from inertial_gym.models import so3
+    from inertial_gym.models.frames import RigidState
+
+    rng = np.random.default_rng(7)
+    w = {**REWARD_WEIGHTS[2], "success": 1.0}
+    states, samples, actions, trims = [], [], [], []
+    for k in range(40):
+        angle = np.pi * rng.uniform() ** (1 / 3) if k % 4 else np.pi - 1e-6 * rng.uniform()
+        axis = rng.normal(size=3)
+        R = so3.exp(rng.normal(size=3))
+        Rd = so3.exp(axis / np.linalg.norm(axis) * angle) @ R
+        states.append(RigidState(rng.normal(size=3), R, rng.normal(size=3), rng.normal(size=3)))
+        p_d = states[-1].p + (rng.normal(size=3) * 0.05 if k % 3 == 0 else rng.normal(size=3))
+        samples.append(TargetSample(p_d, *rng.normal(size=(2, 3)), Rd, *rng.normal(size=(2, 3))))
+        actions.append(rng.uniform(-1, 1, 4))
+        trims.append(rng.uniform(-0.1, 0.1, 4))
+    for error_scale in (None, 0.1):
+        batch = tracking(
+            RigidState(*map(np.stack, zip(*states, strict=True))),
+            TargetSample(*map(np.stack, zip(*samples, strict=True))),
+            np.stack(actions),
+            w,
+            np.stack(trims),
+            (0.1, 0.1),
+            error_scale,
+        )
+        for i, (s, sample, a, trim) in enumerate(zip(states, samples, actions, trims, strict=True)):
+            one = tracking(s, sample, a, w, trim, (0.1, 0.1), error_scale)
+            obs, terms, e_p, e_a = _reference(s, sample, a, w, trim, (0.1, 0.1), error_scale)
+            np.testing.assert_allclose(one.obs, obs, rtol=0, atol=1e-12)
+            np.testing.assert_allclose(list(one.terms.values()), terms, rtol=0, atol=1e-12)
+            assert one.position_error == pytest.approx(e_p, rel=0, abs=1e-12)
+            assert one.attitude_error == pytest.approx(e_a, rel=0, abs=1e-12)
+            np.testing.assert_array_equal(batch.obs[i], one.obs)  # the same compiled function
+            assert batch.reward[i] == one.reward == sum(one.terms.values())
