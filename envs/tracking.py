@@ -116,18 +116,7 @@ REWARD_TERMS = (
 """The reward's terms, in the order `tracking` sums them: each signed, as it enters the sum
 (``info["reward_terms"]``; a penalty's term is negative)."""
 
-WEIGHT_KEYS = (
-    "alive",
-    "position",
-    "attitude",
-    "position_precision",
-    "attitude_precision",
-    "success",
-    "rate",
-    "action",
-    "precision_scale",
-    "broad_scale",
-)
+WEIGHT_KEYS = (*REWARD_TERMS, "precision_scale", "broad_scale")
 """The reward weights in the order the kernel reads them (the terms', then the kernels' scales)."""
 
 
