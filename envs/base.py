@@ -115,9 +115,10 @@ ALL_WORLDS = slice(None)
 """The single env's one world, as `Disturbances` selects worlds."""
 
 
-def _generator_at(like: np.random.Generator, state: dict[str, Any]) -> np.random.Generator:
-    """A new generator of `like`'s kind in `state`."""
-    rng = np.random.Generator(type(like.bit_generator)())
+def _generator_at(state: dict[str, Any]) -> np.random.Generator:
+    """A new generator in the saved `state` of a bit generator (its ``bit_generator`` names
+    the kind)."""
+    rng = np.random.Generator(getattr(np.random, state["bit_generator"])())
     rng.bit_generator.state = state
     return rng
 
@@ -231,6 +232,8 @@ class InertialEnv(MujocoEnv, utils.EzPickle):
     mismatch_keys: ClassVar[tuple[str, ...]] = MISMATCH_KEYS
     """The plant factors `mismatch` may set (a vehicle may add its own, e.g. hydrodynamics)."""
     plant_fields: ClassVar[tuple[str, ...]] = ("body_mass", "body_inertia", "actuator_gainprm")
+    """The MjModel fields `set_plant_factors` writes (and a batched world takes per world;
+    MuJoCo's mj_setConst derives the rest)."""
     medium: ClassVar[str | None] = None
     """The flow the vehicle moves in: ``"wind"`` (its keyword `wind`, acting through
     `drag_force` with `drag_area_m2`), ``"current"`` (the torpedo: the water's velocity in its
@@ -241,8 +244,6 @@ class InertialEnv(MujocoEnv, utils.EzPickle):
     and its "lag" (the actuator lag); the perturbed training draws around them."""
     drag_area_m2: ClassVar[float] = 0.0
     """C_D·A (m²) of the wind's drag law (`inertial_gym.envs.perturbations.drag_force`)."""
-    """The MjModel fields `set_plant_factors` writes (and a batched world takes per world; MuJoCo's
-    mj_setConst derives the rest)."""
 
     @classmethod
     def reward_defaults(cls, revision: int) -> dict[str, float]:
@@ -546,17 +547,15 @@ class InertialEnv(MujocoEnv, utils.EzPickle):
         self._warnings_at_reset = self._divergence_warning_count()
         self._track = TargetTrack(self._target, self.model.opt.timestep, self.frame_skip)
         self._steps = 0
-        first = TargetSample(*(x[None] for x in self._target_sample()))
-        hover = self.hover_actions(first)
+        sample = self._target_sample()
+        hover = self.hover_actions(TargetSample(*(x[None] for x in sample)))
         self._trim = self.trim_actions(hover)[0]
         if self._disturbance is not None:
             self._disturbance.reset([0], [self.perturbation], hover)
-        obs, errors = self.reset_observations(
-            self._target_sample(), self.data.qpos, self.data.qvel, ALL_WORLDS
-        )
-        self._last_obs, self._errors = obs, (float(errors[0]), float(errors[1]))
         data = self.data
-        self._shown = self.target_for_state(self._target_sample(), data.qpos, data.qvel)
+        obs, errors = self.reset_observations(sample, data.qpos, data.qvel, ALL_WORLDS)
+        self._last_obs, self._errors = obs, (float(errors[0]), float(errors[1]))
+        self._shown = self.target_for_state(sample, data.qpos, data.qvel)
         return self._last_obs
 
     def draw_episode(self, scenario: str, rng: np.random.Generator | None = None) -> EpisodeDraw:
@@ -730,9 +729,8 @@ class InertialEnv(MujocoEnv, utils.EzPickle):
         utils.EzPickle.__setstate__(self, state)
         if fields is None:
             return
-        rng = np.random.Generator(getattr(np.random, fields["rng"]["bit_generator"])())
-        rng.bit_generator.state = fields["rng"]
-        draw = self.draw_episode(fields["scenario"], _generator_at(rng, fields["task_rng_state"]))
+        rng = _generator_at(fields["rng"])
+        draw = self.draw_episode(fields["scenario"], _generator_at(fields["task_rng_state"]))
         track = TargetTrack(draw.target, self.model.opt.timestep, self.frame_skip)
         self.load_episode(Episode(**{**fields, "rng": rng, "track": track}))
 
@@ -776,9 +774,9 @@ class InertialEnv(MujocoEnv, utils.EzPickle):
 
     def _observe(self, sample: TargetSample, action: np.ndarray) -> Tracking:
         """A step's observation (book frames), reward, errors and reward terms (`tracking`, as
-        the batched env's) and the target marker moved. With perturbations, the observation
-        reads the sensed state and leaves the delay line (`Disturbances`); the reward and the
-        errors read the true state."""
+        the batched env's); records the target compared with (`target`). With perturbations,
+        the observation reads the sensed state and leaves the delay line (`Disturbances`); the
+        reward and the errors read the true state."""
         data = self.data
         sample = self.target_for_state(sample, data.qpos, data.qvel)
         true_state = self.rigid_state()

@@ -143,10 +143,11 @@ def _rt(R: np.ndarray, x: np.ndarray, out: np.ndarray, at: int) -> None:
 
 
 @numba.njit(cache=True)
-def _world(p, R, v_r, w, tp, tR, tdp, tddp, tw, tdw, action, trim, wt, limits, scale, o, terms):
+def _world(p, R, v_r, w, tp, tdp, tddp, tR, tw, tdw, action, trim, wt, limits, scale, o, terms):
     """One world's observation (into `o`), reward terms (into `terms`), reward and errors (see
-    `tracking`); book frames throughout, R world <- body. Numba compiles it; `_worlds` runs it
-    over a batch, the single env calls it on its one world."""
+    `tracking`); book frames throughout, R world <- body, the arguments in `RigidState`'s then
+    `TargetSample`'s order. Numba compiles it; `_batch` runs it over a batch, the single env
+    calls it on its one world."""
     diff = np.empty(3)
     for k in range(3):
         diff[k] = tp[k] - p[k]
@@ -201,47 +202,15 @@ def _world(p, R, v_r, w, tp, tR, tdp, tddp, tw, tdw, action, trim, wt, limits, s
 
 @numba.njit(cache=True)
 def _batch(
-    p,
-    R,
-    v_r,
-    w,
-    tp,
-    tR,
-    tdp,
-    tddp,
-    tw,
-    tdw,
-    actions,
-    trims,
-    wt,
-    limits,
-    scale,
-    obs,
-    terms,
-    rewards,
-    errors,
-):
-    """`_world` on each of n worlds."""
+    p, R, v_r, w, tp, tdp, tddp, tR, tw, tdw, actions, trims, wt, limits, scale, obs, terms,
+    rewards, errors,
+):  # fmt: skip
+    """`_world` on each of n worlds (the same arguments with a leading world axis)."""
     for i in range(p.shape[0]):
         rewards[i], errors[i, 0], errors[i, 1] = _world(
-            p[i],
-            R[i],
-            v_r[i],
-            w[i],
-            tp[i],
-            tR[i],
-            tdp[i],
-            tddp[i],
-            tw[i],
-            tdw[i],
-            actions[i],
-            trims[i],
-            wt[i],
-            limits[i],
-            scale,
-            obs[i],
-            terms[i],
-        )
+            p[i], R[i], v_r[i], w[i], tp[i], tdp[i], tddp[i], tR[i], tw[i], tdw[i], actions[i],
+            trims[i], wt[i], limits[i], scale, obs[i], terms[i],
+        )  # fmt: skip
 
 
 def weight_table(weights: dict[str, Any]) -> np.ndarray:
@@ -293,52 +262,18 @@ def tracking(
     if s.p.ndim == 1:  # one world
         obs, terms = np.empty(dim), np.empty(len(REWARD_TERMS))
         bounds = np.array(limits, dtype=np.float64)
-        total, e_p, e_a = _world(
-            *s,
-            sample.p,
-            sample.R,
-            sample.dp,
-            sample.ddp,
-            sample.omega,
-            sample.domega,
-            action,
-            trim,
-            table,
-            bounds,
-            scale,
-            obs,
-            terms,
-        )
+        total, e_p, e_a = _world(*s, *sample, action, trim, table, bounds, scale, obs, terms)
         return Tracking(obs, total, e_p, e_a, dict(zip(REWARD_TERMS, terms.tolist(), strict=True)))
     n = len(s.p)
     fields = [np.ascontiguousarray(x, dtype=np.float64) for x in (*s, *sample)]
-    p, R, v_r, w, tp, tdp, tddp, tR, tw, tdw = fields
     limit_columns = [np.broadcast_to(np.asarray(x, dtype=np.float64), (n,)) for x in limits]
-    bounds = np.ascontiguousarray(np.stack(limit_columns, axis=-1))
+    bounds = np.stack(limit_columns, axis=-1)
     table = np.ascontiguousarray(np.broadcast_to(table, (n, len(WEIGHT_KEYS))))
+    actions = np.ascontiguousarray(np.broadcast_to(action, (n, action.shape[-1])))
+    trims = np.ascontiguousarray(np.broadcast_to(trim, (n, trim.shape[-1])))
     obs, terms = np.empty((n, dim)), np.empty((n, len(REWARD_TERMS)))
     rewards, errors = np.empty(n), np.empty((n, 2))
-    _batch(
-        p,
-        R,
-        v_r,
-        w,
-        tp,
-        tR,
-        tdp,
-        tddp,
-        tw,
-        tdw,
-        np.ascontiguousarray(np.broadcast_to(action, (n, action.shape[-1]))),
-        np.ascontiguousarray(np.broadcast_to(trim, (n, trim.shape[-1]))),
-        table,
-        np.ascontiguousarray(bounds),
-        scale,
-        obs,
-        terms,
-        rewards,
-        errors,
-    )
+    _batch(*fields, actions, trims, table, bounds, scale, obs, terms, rewards, errors)
     named = {key: terms[:, k] for k, key in enumerate(REWARD_TERMS)}
     return Tracking(obs, rewards, errors[:, 0], errors[:, 1], named)
 
@@ -351,9 +286,8 @@ def observe(
 ) -> tuple[np.ndarray, Any, Any]:
     """The observation of state `s` tracking `sample` and its position (m) and attitude (rad)
     errors, for one world or n worlds: `tracking`'s, the reward aside."""
-    nu = 1
-    action = np.zeros(nu) if np.ndim(s.p) == 1 else np.zeros((len(s.p), nu))
-    step = tracking(s, sample, action, _NO_REWARD, None, (0.1, 0.1), error_scale)
+    no_action = np.zeros(np.shape(s.p)[:-1] + (1,))  # the reward is not read
+    step = tracking(s, sample, no_action, _NO_REWARD, None, (0.1, 0.1), error_scale)
     return step.obs, step.position_error, step.attitude_error
 
 
