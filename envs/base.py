@@ -21,9 +21,10 @@ from __future__ import annotations
 
 import copy
 import difflib
+from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
-from types import ModuleType
+from types import MappingProxyType, ModuleType
 from typing import Any, ClassVar, NamedTuple
 
 import mujoco
@@ -59,10 +60,11 @@ from inertial_gym.envs.tracking import (
     Tracking,
     hold_diverged,
     observe,
+    observe_mujoco,
     on_target,
-    sane_state,
     step_info,
-    tracking,
+    tracking_mujoco,
+    weight_table,
 )
 from inertial_gym.models.frames import (
     RigidState,
@@ -369,10 +371,22 @@ class InertialEnv(MujocoEnv, utils.EzPickle):
         self.scenario = scenario
         self.default_reward_weights = self.reward_defaults(self.task_revision)
         """The reward weights of this version (`reward_defaults`) that `reward_weights` updates."""
-        self.reward_weights = check_reward_weights(reward_weights, self.default_reward_weights)
+        self.reward_weights = reward_weights
         names = ("success_position_m", "success_attitude_rad", "max_distance_m")
         for name, value in zip(names, limits, strict=True):
             setattr(self, name, check_number(name, value))
+
+    @property
+    def reward_weights(self) -> Mapping[str, float]:
+        """The reward weights of this env (read-only; assign a new mapping to change them:
+        it is checked and merged into `default_reward_weights`, as the constructor's)."""
+        return self._reward_weights
+
+    @reward_weights.setter
+    def reward_weights(self, weights: Mapping[str, float] | None) -> None:
+        checked = check_reward_weights(weights, self.default_reward_weights)
+        self._reward_weights = MappingProxyType(checked)
+        self._weight_table = weight_table(checked)  # as the step's kernel reads them
 
     def _check_rendering(
         self, model: mujoco.MjModel, render_mode: str | None, camera_name: str | None
@@ -608,9 +622,9 @@ class InertialEnv(MujocoEnv, utils.EzPickle):
         (`Disturbances`)."""
         disturbance = self._disturbance if disturbance is None else disturbance
         sample = self.target_for_state(first, qpos, qvel)
-        true_state = state_from_mujoco(qpos[..., :7], qvel[..., :6])
-        obs, *errors = observe(true_state, sample, self.error_scale)
+        obs, *errors = observe_mujoco(qpos, qvel, sample, self.error_scale)
         if disturbance is not None:
+            true_state = state_from_mujoco(qpos[..., :7], qvel[..., :6])
             one = qpos.ndim == 1
             batch = RigidState(*(x[None] for x in true_state)) if one else true_state
             samples = TargetSample(*(x[None] for x in sample)) if one else sample
@@ -654,8 +668,8 @@ class InertialEnv(MujocoEnv, utils.EzPickle):
             self._step_mujoco_simulation(self.action_to_ctrl(applied[0]), self.frame_skip)
             disturbance.advance(ALL_WORLDS, np.zeros(1, dtype=np.int64))
         self._steps += 1
-        diverged = self._diverged()
-        step = self._observe(self._target_sample(), action)
+        step, sane = self._observe(self._target_sample(), action)
+        diverged = not sane or self._divergence_warning_count() != self._warnings_at_reset
         crashed = self._crashed()
         far = step.position_error > self.max_distance_m
         step, crashed, far = hold_diverged(
@@ -772,33 +786,46 @@ class InertialEnv(MujocoEnv, utils.EzPickle):
         """The vehicle's state in the book's frames (see `inertial_gym.models.frames`)."""
         return state_from_mujoco(self.data.qpos[:7], self.data.qvel[:6])
 
-    def _observe(self, sample: TargetSample, action: np.ndarray) -> Tracking:
-        """A step's observation (book frames), reward, errors and reward terms (`tracking`, as
-        the batched env's); records the target compared with (`target`). With perturbations,
-        the observation reads the sensed state and leaves the delay line (`Disturbances`); the
-        reward and the errors read the true state."""
+    def _observe(self, sample: TargetSample, action: np.ndarray) -> tuple[Tracking, bool]:
+        """A step's observation (book frames), reward, errors and reward terms, and whether
+        the state is sane (`tracking_mujoco`, as the batched env's); records the target
+        compared with (`target`). With perturbations, the observation reads the sensed state
+        and leaves the delay line (`Disturbances`); the reward and the errors read the true
+        state."""
         data = self.data
-        sample = self.target_for_state(sample, data.qpos, data.qvel)
-        true_state = self.rigid_state()
-        step = tracking(
-            true_state,
+        qpos, qvel = data.qpos, data.qvel
+        sample = self.target_for_state(sample, qpos, qvel)
+        step, sane = tracking_mujoco(
+            qpos,
+            qvel,
             sample,
             action,
-            self.reward_weights,
+            self._weight_table,
             self._trim,
-            (self.success_position_m, self.success_attitude_rad),
+            np.array((self.success_position_m, self.success_attitude_rad)),
             self.error_scale,
+            self.max_speed,
         )
         disturbance = self._disturbance
         if disturbance is not None:
             obs = step.obs
             if disturbance.config.senses:
+                true_state = self.rigid_state()
                 batch = RigidState(*(x[None] for x in true_state))
                 samples = TargetSample(*(x[None] for x in sample))
                 obs = self.sensed_observation(batch, samples, data.sensordata[None], ALL_WORLDS)[0]
             step = step._replace(obs=disturbance.delay_observation(obs[None], ALL_WORLDS)[0])
         self._shown = sample  # the marker moves there when a frame is drawn (`render`)
-        return step
+        return step, sane
+
+    def observation(self) -> np.ndarray:
+        """The observation of MuJoCo's present state (after `set_state`, say) against the target
+        at MjData.time: a step's, without its sensors' noise or delay."""
+        if self._track is None:
+            raise ResetNeeded("Cannot call env.observation() before calling env.reset()")
+        data = self.data
+        sample = self.target_for_state(self._target.at(data.time), data.qpos, data.qvel)
+        return observe_mujoco(data.qpos, data.qvel, sample, self.error_scale)[0]
 
     def sensed_observation(
         self,
@@ -854,9 +881,3 @@ class InertialEnv(MujocoEnv, utils.EzPickle):
         count = self._warning_counts  # a view of MjData's counters (`_read_model`)
         bad_qpos, bad_qvel, bad_qacc = DIVERGENCE_WARNINGS
         return int(count[bad_qpos]) + int(count[bad_qvel]) + int(count[bad_qacc])
-
-    def _diverged(self) -> bool:
-        """MuJoCo reset the state after a bad qpos/qvel/qacc, or the state left sane bounds."""
-        if self._divergence_warning_count() != self._warnings_at_reset:
-            return True
-        return not sane_state(self.data.qpos, self.data.qvel, self.max_speed)

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from typing import Any, ClassVar
 
+import numba
 import numpy as np
 
 from inertial_gym.controllers.rolling_disk import RollingDiskBaseline
@@ -14,16 +15,65 @@ from inertial_gym.envs.targets import TargetSample, TrajectoryTarget
 from inertial_gym.envs.vector import InertialVectorEnv
 from inertial_gym.models import rolling_disk as rolling_disk_model
 from inertial_gym.models import so3
-from inertial_gym.models.frames import RigidState, flip_rotation, flip_vector
+from inertial_gym.models.frames import (
+    RigidState,
+    flip_rotation,
+    flip_vector,
+    quat_matrix_components,
+)
 from inertial_gym.models.rolling_disk import (
     RollingDiskParams,
     SteadyCircle,
-    disk_angles,
     from_mujoco,
     rigid_state,
     steady_heading_rate,
     steady_lean,
 )
+
+_euler = numba.njit(cache=True)(so3.euler_components)
+_euler_matrix = numba.njit(cache=True)(so3.euler_matrix_components)
+_quat_matrix = numba.njit(cache=True)(quat_matrix_components)
+
+
+@numba.njit(cache=True)
+def _disk_euler(qpos):
+    """`disk_angles` of one world: (2.2) of the free joint's rotation, MuJoCo's (ex. 20's)
+    frames, the quaternion normalised first (as `frames.quat_to_matrix`)."""
+    w, x, y, z = qpos[3], qpos[4], qpos[5], qpos[6]
+    norm = np.sqrt(w * w + x * x + y * y + z * z)
+    m = _quat_matrix(w / norm, x / norm, y / norm, z / norm)
+    return _euler(m[0], m[3], m[6], m[7], m[8])
+
+
+@numba.njit(cache=True)
+def _fallen(qpos, radius, max_lean):
+    """`RollingDiskEnv.crashed_state` of one world."""
+    theta = _disk_euler(qpos)[1]
+    lowest_rim_m = qpos[2] - radius * np.cos(theta)
+    return (abs(theta) > max_lean) or (lowest_rim_m > 0.01)
+
+
+@numba.njit(cache=True)
+def _fallen_batch(qpos, radius, max_lean, out):
+    for i in range(qpos.shape[0]):
+        out[i] = _fallen(qpos[i], radius, max_lean)
+
+
+@numba.njit(cache=True)
+def _spun_targets(qpos, R, out):
+    """`RollingDiskEnv.target_for_state` of n worlds (qpos (n, nq), R and out (n, 3, 3), book
+    frames): the target's lean and heading (2.2) in ex. 20's frames (T R T, T = diag(1, -1,
+    -1)), the disk's own spin, R(φ, θ, ψ) (2.1) back to the book's frames."""
+    flip = (1.0, -1.0, -1.0)
+    for i in range(qpos.shape[0]):
+        t = R[i]
+        spin = _disk_euler(qpos[i])[0]
+        _, theta, psi = _euler(t[0, 0], -t[1, 0], -t[2, 0], t[2, 1], t[2, 2])
+        m = _euler_matrix(spin, theta, psi)
+        for j in range(3):
+            for k in range(3):
+                out[i, j, k] = m[3 * j + k] * (flip[j] * flip[k])
+
 
 BOOK_START = np.array([2.0, 0.0, 0.0, 0.1, 0.0, 2.5, 0.0, 0.0])
 """Ex. 20.6's initial state (c1, c2, phi, theta, psi, phi', theta', psi')."""
@@ -116,19 +166,23 @@ class RollingDiskEnv(InertialEnv):
         self, qpos: np.ndarray, qvel: np.ndarray, sensordata: np.ndarray
     ) -> np.ndarray:
         """Fallen: leaning beyond max_lean_rad, or the rim more than 1 cm above the floor (the
-        disk hops or lies on its side). Rolling contact with the floor is the normal state."""
-        theta = disk_angles(qpos)[..., 1]
-        lowest_rim_m = qpos[..., 2] - self.params.radius * np.cos(theta)
-        return (np.abs(theta) > self.max_lean_rad) | (lowest_rim_m > 0.01)
+        disk hops or lies on its side). Rolling contact with the floor is the normal state.
+        One world (a bool) or a batch ((n,) bools), compiled (`_fallen`)."""
+        radius, lean = self.params.radius, self.max_lean_rad
+        if qpos.ndim == 1:
+            return _fallen(qpos, radius, lean)
+        fallen = np.empty(len(qpos), dtype=np.bool_)
+        _fallen_batch(qpos, radius, lean, fallen)
+        return fallen
 
     def target_for_state(
         self, sample: TargetSample, qpos: np.ndarray, qvel: np.ndarray
     ) -> TargetSample:
-        """R_d takes the disk's own spin (a symmetry of the disk); one world or a batch."""
-        target_mj = so3.matrix_to_euler(flip_rotation(sample.R))
-        spin = disk_angles(qpos)[..., 0]
-        angles = np.stack([spin, target_mj[..., 1], target_mj[..., 2]], axis=-1)
-        return sample._replace(R=flip_rotation(so3.euler_to_matrix(angles)))
+        """R_d takes the disk's own spin (a symmetry of the disk); one world or a batch,
+        compiled (`_spun_target`)."""
+        R = np.empty(np.shape(sample.R))
+        _spun_targets(np.atleast_2d(qpos), np.reshape(sample.R, (-1, 3, 3)), R.reshape(-1, 3, 3))
+        return sample._replace(R=R)
 
     def _target_for(self, circle: SteadyCircle) -> TrajectoryTarget:
         """The target riding `circle`, in the book's chapter frames; kept as `_target_circle`."""

@@ -198,7 +198,6 @@ class TorpedoEnv(InertialEnv):
             self._hull_gains,
             plants[:, 3],
             plants[:, 4],
-            np.sqrt,
         )
         control = np.zeros((len(qpos), self.model.nu + 6 * self.model.nbody))
         control[:, :4] = np.stack(ctrl, axis=-1)

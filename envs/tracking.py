@@ -20,7 +20,7 @@ import numpy as np
 from inertial_gym.controllers.base import OBSERVATION_DIMS
 from inertial_gym.envs.targets import TargetSample
 from inertial_gym.models import so3
-from inertial_gym.models.frames import RigidState
+from inertial_gym.models.frames import RigidState, quat_matrix_components
 
 REWARD_WEIGHTS: dict[int, dict[str, float]] = {
     0: {
@@ -133,6 +133,7 @@ class Tracking(NamedTuple):
 
 _log = numba.njit(cache=True)(so3.log_components)
 _precision = numba.njit(cache=True)(precision)
+_quat_matrix = numba.njit(cache=True)(quat_matrix_components)
 
 
 @numba.njit(cache=True)
@@ -213,6 +214,66 @@ def _batch(
         )  # fmt: skip
 
 
+@numba.njit(cache=True)
+def _free_body(qpos, qvel, p, R, v_r, w):
+    """`frames.state_from_mujoco` of one world's free joint (qpos[:7], qvel[:6]) into p, R,
+    v_r, w: the book's frames, p = T p_mj, R = T R_mj T, v_r = Rᵀ T v_mj (4.2 i), w = T ω_mj
+    (T = diag(1, -1, -1)); the quaternion normalised first, as `frames.quat_to_matrix`."""
+    norm = math.sqrt(qpos[3] * qpos[3] + qpos[4] * qpos[4] + qpos[5] * qpos[5] + qpos[6] * qpos[6])
+    m = _quat_matrix(qpos[3] / norm, qpos[4] / norm, qpos[5] / norm, qpos[6] / norm)
+    flip = (1.0, -1.0, -1.0)
+    for j in range(3):
+        p[j] = qpos[j] * flip[j]
+        w[j] = qvel[3 + j] * flip[j]
+        for k in range(3):
+            R[j, k] = m[3 * j + k] * (flip[j] * flip[k])
+    for k in range(3):
+        v_r[k] = R[0, k] * qvel[0] - R[1, k] * qvel[1] - R[2, k] * qvel[2]
+
+
+@numba.njit(cache=True)
+def _sane(qpos, qvel, max_speed):
+    """Finite positions and every velocity component below `max_speed` (`sane_state`)."""
+    for x in qpos:
+        if not math.isfinite(x):
+            return False
+    for x in qvel:
+        if not abs(x) < max_speed:  # a NaN speed fails too
+            return False
+    return True
+
+
+@numba.njit(cache=True)
+def _mujoco_world(
+    qpos, qvel, max_speed, tp, tdp, tddp, tR, tw, tdw, action, trim, wt, limits, scale, o, terms
+):  # fmt: skip
+    """`_world` of the free body in (qpos, qvel) (`_free_body`), and `_sane` of the state."""
+    p, R, v_r, w = np.empty(3), np.empty((3, 3)), np.empty(3), np.empty(3)
+    _free_body(qpos, qvel, p, R, v_r, w)
+    total, e_p, e_a = _world(p, R, v_r, w, tp, tdp, tddp, tR, tw, tdw, action, trim, wt, limits,
+                             scale, o, terms)  # fmt: skip
+    return total, e_p, e_a, _sane(qpos, qvel, max_speed)
+
+
+@numba.njit(cache=True)
+def _mujoco_batch(
+    qpos, qvel, max_speed, tp, tdp, tddp, tR, tw, tdw, actions, trims, wt, limits, scale, obs,
+    terms, rewards, errors, sane,
+):  # fmt: skip
+    """`_mujoco_world` on each of n worlds (the same arguments with a leading world axis)."""
+    for i in range(qpos.shape[0]):
+        rewards[i], errors[i, 0], errors[i, 1], sane[i] = _mujoco_world(
+            qpos[i], qvel[i], max_speed, tp[i], tdp[i], tddp[i], tR[i], tw[i], tdw[i],
+            actions[i], trims[i], wt[i], limits[i], scale, obs[i], terms[i],
+        )  # fmt: skip
+
+
+@numba.njit(cache=True)
+def _sane_batch(qpos, qvel, max_speed, sane):
+    for i in range(qpos.shape[0]):
+        sane[i] = _sane(qpos[i], qvel[i], max_speed)
+
+
 def weight_table(weights: dict[str, Any]) -> np.ndarray:
     """The reward weights (floats, or (n,) arrays) as `tracking`'s kernel reads them: (10,) in
     `WEIGHT_KEYS` order, or (n, 10)."""
@@ -278,6 +339,44 @@ def tracking(
     return Tracking(obs, rewards, errors[:, 0], errors[:, 1], named)
 
 
+def tracking_mujoco(
+    qpos: np.ndarray,
+    qvel: np.ndarray,
+    sample: TargetSample,
+    action: np.ndarray,
+    table: np.ndarray,
+    trim: np.ndarray,
+    limits: np.ndarray,
+    error_scale: float | None,
+    max_speed: float,
+) -> tuple[Tracking, Any]:
+    """`tracking` of the vehicle's free body in MuJoCo's (qpos, qvel) ((nq,), (nv,): one
+    world; (n, nq), (n, nv): n worlds), the conversion to the book's frames
+    (`frames.state_from_mujoco`) compiled with it, and `sane_state` of the same state: what a
+    step of either env computes, in one call. `table`: `weight_table`'s (10,) or (n, 10);
+    `trim` (nu,) or (n, nu); `limits`: the success thresholds (m, rad), (2,) or (n, 2), all
+    float64. Returns (the `Tracking`, the sanity: a bool or (n,) bools)."""
+    scale = -1.0 if error_scale is None else float(error_scale)
+    dim = OBSERVATION_DIMS[error_scale is not None]
+    if qpos.ndim == 1:  # one world
+        obs, terms = np.empty(dim), np.empty(len(REWARD_TERMS))
+        total, e_p, e_a, sane = _mujoco_world(
+            qpos, qvel, max_speed, *sample, action, trim, table, limits, scale, obs, terms
+        )
+        named = dict(zip(REWARD_TERMS, terms.tolist(), strict=True))
+        return Tracking(obs, total, e_p, e_a, named), sane
+    n = len(qpos)
+    fields = [np.ascontiguousarray(x, dtype=np.float64) for x in sample]
+    obs, terms = np.empty((n, dim)), np.empty((n, len(REWARD_TERMS)))
+    rewards, errors, sane = np.empty(n), np.empty((n, 2)), np.empty(n, dtype=np.bool_)
+    _mujoco_batch(
+        qpos, qvel, max_speed, *fields, action, trim, table, limits, scale, obs, terms,
+        rewards, errors, sane,
+    )  # fmt: skip
+    named = {key: terms[:, k] for k, key in enumerate(REWARD_TERMS)}
+    return Tracking(obs, rewards, errors[:, 0], errors[:, 1], named), sane
+
+
 _NO_REWARD = dict.fromkeys(WEIGHT_KEYS, 1.0)
 
 
@@ -288,6 +387,23 @@ def observe(
     errors, for one world or n worlds: `tracking`'s, the reward aside."""
     no_action = np.zeros(np.shape(s.p)[:-1] + (1,))  # the reward is not read
     step = tracking(s, sample, no_action, _NO_REWARD, None, (0.1, 0.1), error_scale)
+    return step.obs, step.position_error, step.attitude_error
+
+
+_NO_REWARD_TABLE = weight_table(_NO_REWARD)
+
+
+def observe_mujoco(
+    qpos: np.ndarray, qvel: np.ndarray, sample: TargetSample, error_scale: float | None = None
+) -> tuple[np.ndarray, Any, Any]:
+    """`observe` of the free body in MuJoCo's (qpos, qvel), one world or n worlds:
+    `tracking_mujoco`'s observation and errors, the reward aside (a reset's first
+    observation: the same kernel as the steps')."""
+    n = qpos.shape[:-1]
+    table = np.broadcast_to(_NO_REWARD_TABLE, n + _NO_REWARD_TABLE.shape)
+    no_action, limits = np.zeros(n + (1,)), np.full(n + (2,), 0.1)
+    step, _ = tracking_mujoco(qpos, qvel, sample, no_action, table, no_action, limits,
+                              error_scale, math.inf)  # fmt: skip
     return step.obs, step.position_error, step.attitude_error
 
 
@@ -356,10 +472,11 @@ def hold_diverged(
 def sane_state(qpos: np.ndarray, qvel: np.ndarray, max_speed: float) -> Any:
     """Finite positions and every velocity component below `max_speed`, for one world
     ((nq,), (nv,): a bool) or a batch ((n, nq), (n, nv): (n,) bools)."""
-    if qpos.ndim == 1:  # one world: on Python floats (a NaN or inf speed makes the sum one)
-        v = qvel.tolist()
-        return math.isfinite(qpos.sum()) and math.isfinite(sum(v)) and max(map(abs, v)) < max_speed
-    return np.isfinite(qpos).all(axis=-1) & (np.abs(qvel) < max_speed).all(axis=-1)
+    if qpos.ndim == 1:  # one world
+        return bool(_sane(qpos, qvel, float(max_speed)))
+    sane = np.empty(len(qpos), dtype=np.bool_)
+    _sane_batch(qpos, qvel, float(max_speed), sane)
+    return sane
 
 
 def is_success(

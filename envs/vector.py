@@ -16,7 +16,7 @@ How a step runs, with no Python loop over worlds:
   mismatched world's plant is the few values `InertialEnv.plant_fields` names, per world.
 - **Targets**: each world's target is tabulated at its step times (`TargetTrack`, the rows the
   single env reads too) and a step gathers one row per world.
-- **Observation, reward, termination**: `tracking`, `sane_state` and `is_success` (the single
+- **Observation, reward, termination**: `tracking_mujoco` and `is_success` (the single
   env's too) and the vehicle's hooks on arrays with a leading world axis; the baselines take the
   (N, 33) observations as they are.
 
@@ -65,10 +65,11 @@ from inertial_gym.envs.targets import (
 from inertial_gym.envs.tracking import (
     INFO_KEYS,
     REWARD_TERMS,
+    WEIGHT_KEYS,
     hold_diverged,
-    sane_state,
     step_info,
-    tracking,
+    tracking_mujoco,
+    weight_table,
 )
 from inertial_gym.models.frames import stack_states, state_from_mujoco
 
@@ -190,7 +191,8 @@ class InertialVectorEnv(VectorEnv):
         self._trims = np.zeros((n, model.nu))  # each world's trim action (`trim_actions`)
         self._needs_reset = np.zeros(n, dtype=bool)
         self._world_index = np.arange(n)
-        self._weights = {key: np.full(n, w) for key, w in sampler.reward_weights.items()}
+        # each world's reward weights, as `tracking_mujoco` reads them (`weight_table`)
+        self._weight_table = np.repeat(weight_table(sampler.reward_weights)[None], n, axis=0)
         self._limits = {name: np.full(n, getattr(sampler, name)) for name in TASK_LIMITS}
         self._all_true = np.ones(n, dtype=bool)
         config = sampler.perturbations
@@ -256,7 +258,9 @@ class InertialVectorEnv(VectorEnv):
             plants = self.plants
             return [plants[i] for i in worlds]
         if name == "reward_weights":
-            return [{k: float(w[i]) for k, w in self._weights.items()} for i in worlds]
+            column = {key: k for k, key in enumerate(WEIGHT_KEYS)}
+            keys = self._sampler.default_reward_weights
+            return [{k: float(self._weight_table[i, column[k]]) for k in keys} for i in worlds]
         if name in TASK_LIMITS:
             return [float(self._limits[name][i]) for i in worlds]
         value = getattr(self._sampler, name)
@@ -269,8 +273,7 @@ class InertialVectorEnv(VectorEnv):
         worlds = list(worlds)
         if name == "reward_weights":
             checked = check_reward_weights(value, self._sampler.default_reward_weights)
-            for key, w in checked.items():
-                self._weights[key][worlds] = w
+            self._weight_table[worlds] = weight_table(checked)
         elif name in TASK_LIMITS:
             self._limits[name][worlds] = check_number(name, value)
         elif name in READ_ONLY_ATTRIBUTES:
@@ -420,22 +423,27 @@ class InertialVectorEnv(VectorEnv):
         self._sensordata[sel] = sensordata
         self._steps[sel] += 1
         t, qpos, qvel = (state[:, self._slices[key]] for key in ("time", "qpos", "qvel"))
-        diverged = self._diverged(reset | (t[:, 0] != expected_time), qpos, qvel)
         rows = self._target_rows(sel)
         sample = sampler.target_for_state(unpack_samples(rows), qpos, qvel)
-        true_state = state_from_mujoco(qpos[:, :7], qvel[:, :6])
-        step = tracking(
-            true_state,
+        limits = self._limits
+        step, sane = tracking_mujoco(
+            qpos,
+            qvel,
             sample,
             action,
-            {key: w[sel] for key, w in self._weights.items()},
+            self._weight_table[sel],
             self._trims[sel],
-            (self._limits["success_position_m"][sel], self._limits["success_attitude_rad"][sel]),
+            np.stack([limits["success_position_m"][sel], limits["success_attitude_rad"][sel]], -1),
             sampler.error_scale,
+            sampler.max_speed,
         )
+        # MuJoCo reset a world after a bad qpos/qvel/qacc (the backend's warning counters, or
+        # its clock went back), or the state left sane bounds: the single env's test
+        diverged = reset | (t[:, 0] != expected_time) | ~sane
         if disturbance is not None:
             obs = step.obs
             if disturbance.config.senses:
+                true_state = state_from_mujoco(qpos[:, :7], qvel[:, :6])
                 obs = sampler.sensed_observation(true_state, sample, sensordata, sel, disturbance)
             step = step._replace(obs=disturbance.delay_observation(obs, sel))
         crashed = sampler.crashed_state(qpos, qvel, sensordata)
@@ -513,11 +521,6 @@ class InertialVectorEnv(VectorEnv):
         self._rows[world] = track.rows
         self._row_start[world] = track.start
 
-    def _diverged(self, reset: np.ndarray, qpos: np.ndarray, qvel: np.ndarray) -> np.ndarray:
-        """MuJoCo reset a world after a bad qpos/qvel/qacc (the backend's warning counters, or
-        its clock went back), or the state left sane bounds: the single env's test."""
-        return reset | ~sane_state(qpos, qvel, self._sampler.max_speed)
-
     # -- resets -----------------------------------------------------------------------------
     def _reset_worlds(
         self,
@@ -531,7 +534,7 @@ class InertialVectorEnv(VectorEnv):
         Each world draws its episode with its own generator through the sampler's
         `draw_episode`, as its single env would, draw for draw; the rest runs on arrays over
         the worlds, with the single env's formulas: the start states (`start_qpos_qvel`), the
-        first observation (`tracking`, step 0 of each
+        first observation (`observe_mujoco`, step 0 of each
         world's `TargetTrack`), the info.
         """
         if len(worlds) == 0:

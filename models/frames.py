@@ -14,7 +14,7 @@ book's frames. Everything here accepts a leading batch axis.
 from __future__ import annotations
 
 import math
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import mujoco
 import numpy as np
@@ -49,6 +49,23 @@ def flip_rotation(R: np.ndarray) -> np.ndarray:
     return np.asarray(R, dtype=float) * _FLIP_ROTATION
 
 
+def quat_matrix_components(w: Any, x: Any, y: Any, z: Any) -> tuple[Any, ...]:
+    """The nine entries (row-major) of the rotation of a unit quaternion (w, x, y, z), MuJoCo's
+    convention. Plain arithmetic: floats, arrays (`quat_to_matrix`) and the compiled step
+    kernel (`inertial_gym.envs.tracking`) run this same Python."""
+    return (
+        1.0 - 2.0 * (y * y + z * z),
+        2.0 * (x * y - w * z),
+        2.0 * (x * z + w * y),
+        2.0 * (x * y + w * z),
+        1.0 - 2.0 * (x * x + z * z),
+        2.0 * (y * z - w * x),
+        2.0 * (x * z - w * y),
+        2.0 * (y * z + w * x),
+        1.0 - 2.0 * (x * x + y * y),
+    )
+
+
 def quat_to_matrix(q: np.ndarray) -> np.ndarray:
     """Rotation matrix of a unit quaternion (w, x, y, z), MuJoCo's convention; shape (..., 4)."""
     q = np.asarray(q, dtype=float)
@@ -57,13 +74,8 @@ def quat_to_matrix(q: np.ndarray) -> np.ndarray:
         mujoco.mju_quat2Mat(out, q / math.sqrt(q @ q))
         return out.reshape(3, 3)
     q = q / np.linalg.norm(q, axis=-1, keepdims=True)
-    w, x, y, z = np.moveaxis(q, -1, 0)
-    rows = [
-        [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
-        [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
-        [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
-    ]
-    return np.stack([np.stack(r, axis=-1) for r in rows], axis=-2)
+    entries = quat_matrix_components(*np.moveaxis(q, -1, 0))
+    return np.stack(entries, axis=-1).reshape(q.shape[:-1] + (3, 3))
 
 
 def matrix_to_quat(R: np.ndarray) -> np.ndarray:

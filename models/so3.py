@@ -7,12 +7,15 @@ broadcast with numpy rules, and results are float64. Angles are in radians.
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 __all__ = [
     "cross",
+    "euler_components",
+    "euler_matrix_components",
     "euler_rate_matrix",
     "euler_to_matrix",
     "exp",
@@ -229,25 +232,40 @@ def log_components(
     return f * v0, f * v1, f * v2
 
 
+def euler_matrix_components(phi: Any, theta: Any, psi: Any) -> tuple[Any, ...]:
+    """The nine entries (row-major) of R(φ, θ, ψ) = R_ψ·R_θ·R_φ, (2.1) developed: floats,
+    arrays (`euler_to_matrix`) or numba (the rolling disk's step kernels) run this Python."""
+    cf, ct, cp = np.cos(phi), np.cos(theta), np.cos(psi)
+    sf, st, sp = np.sin(phi), np.sin(theta), np.sin(psi)
+    # (2.1), developed form of e^{ψk∧}·e^{θj∧}·e^{φi∧}
+    return (
+        ct * cp,
+        -cf * sp + st * cp * sf,
+        sp * sf + st * cp * cf,
+        ct * sp,
+        cp * cf + st * sp * sf,
+        -cp * sf + st * cf * sp,
+        -st,
+        ct * sf,
+        ct * cf,
+    )
+
+
 def euler_to_matrix(angles: ArrayLike) -> Array:
     """R(φ, θ, ψ) = R_ψ·R_θ·R_φ (bank, elevation, heading in rad). (...,3) -> (...,3,3)."""
     q = np.asarray(angles, dtype=np.float64)
-    (cf, ct, cp), (sf, st, sp) = np.moveaxis(np.cos(q), -1, 0), np.moveaxis(np.sin(q), -1, 0)
-    # (2.1), developed form of e^{ψk∧}·e^{θj∧}·e^{φi∧}
-    return np.stack(
-        [
-            ct * cp,
-            -cf * sp + st * cp * sf,
-            sp * sf + st * cp * cf,
-            ct * sp,
-            cp * cf + st * sp * sf,
-            -cp * sf + st * cf * sp,
-            -st,
-            ct * sf,
-            ct * cf,
-        ],
-        axis=-1,
-    ).reshape((*q.shape[:-1], 3, 3))
+    entries = euler_matrix_components(q[..., 0], q[..., 1], q[..., 2])
+    return np.stack(entries, axis=-1).reshape((*q.shape[:-1], 3, 3))
+
+
+def euler_components(r00: Any, r10: Any, r20: Any, r21: Any, r22: Any) -> tuple[Any, Any, Any]:
+    """(φ, θ, ψ) of a rotation from the five entries (2.2) reads (floats, arrays or numba, as
+    `euler_matrix_components`); r20 is clipped to [-1, 1] so that rounding cannot push arcsin
+    out of its domain."""
+    phi = np.arctan2(r21, r22)
+    theta = -np.arcsin(np.minimum(np.maximum(r20, -1.0), 1.0))
+    psi = np.arctan2(r10, r00)
+    return phi, theta, psi
 
 
 def matrix_to_euler(R: ArrayLike) -> Array:
@@ -256,11 +274,9 @@ def matrix_to_euler(R: ArrayLike) -> Array:
     At gimbal lock (cos θ = 0, §2.2) only ψ - φ (or ψ + φ) is determined.
     """
     R = np.asarray(R, dtype=np.float64)
-    # (2.2); r31 is clipped to [-1, 1] so that rounding cannot push arcsin out of its domain
-    phi = np.arctan2(R[..., 2, 1], R[..., 2, 2])
-    theta = -np.arcsin(np.clip(R[..., 2, 0], -1.0, 1.0))
-    psi = np.arctan2(R[..., 1, 0], R[..., 0, 0])
-    return np.stack([phi, theta, psi], axis=-1)
+    # (2.2)
+    angles = euler_components(R[..., 0, 0], R[..., 1, 0], R[..., 2, 0], R[..., 2, 1], R[..., 2, 2])
+    return np.stack(angles, axis=-1)
 
 
 def euler_rate_matrix(angles: ArrayLike) -> Array:

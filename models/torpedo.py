@@ -38,13 +38,15 @@ rolls left (ω_x < 0). With D chosen below, B = D⁻¹·K has columns −(p3·x 
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, ClassVar
 
 import mujoco
+import numba
 import numpy as np
+from numba.extending import register_jitable
 
 from inertial_gym.models import so3
 from inertial_gym.models.frames import (
@@ -253,6 +255,7 @@ def hull_gains(params: TorpedoParams) -> tuple[float, float, float, float, float
     return params.drag_gain, params.sway_damping, float(D[0]), float(D[1]), float(D[2])
 
 
+@register_jitable  # numba compiles it where a compiled function calls it (`_substep`)
 def hull_components(
     v_r: Sequence[Any],
     omega_r: Sequence[Any],
@@ -332,6 +335,7 @@ def rigid_wrench(u: np.ndarray, params: TorpedoParams) -> Wrench:
     return wrench
 
 
+@register_jitable
 def substep_components(
     quat: Sequence[Any],
     v: Sequence[Any],
@@ -341,21 +345,21 @@ def substep_components(
     gains: tuple[float, float, float, float, float],
     drag_factor: Any,
     damping_factor: Any,
-    sqrt: Callable[[Any], Any],
 ) -> tuple[tuple[Any, ...], tuple[Any, ...]]:
     """MuJoCo's controls (4) and the hull's xfrc_applied (6) for the next mj_step, from the free
     joint's quaternion (w, x, y, z), world velocity v and body angular velocity omega (MuJoCo's
     frames), the inputs u0 and sin(u1:3), `hull_gains` and the plant's hull factors.
 
-    Components are floats (one world: `step_mujoco`, with math.sqrt) or (n,) arrays (the batched
-    env, np.sqrt): plain arithmetic in one order, so both give the same bits. The fins' controls
-    are `fin_ctrl`'s v|v|·sin(u_i) with the current forward speed; the hull forces
+    Components are floats (one world: `step_mujoco`'s compiled `_substep`) or (n,) arrays (the
+    batched env): plain arithmetic in one order (sqrt is exact to the bit everywhere), so both
+    give the same bits. The fins' controls are `fin_ctrl`'s v|v|·sin(u_i) with the current
+    forward speed; the hull forces
     (`hull_components`) go to xfrc_applied in the world frame at the centre of mass (the body
     origin). World (MuJoCo) <- book body is R_mj·T (T = diag(1, -1, -1), `frames`), so
     v_r = (R_mj T)^T v and a body vector x maps back as R_mj (x0, -x1, -x2).
     """
     qw, qx, qy, qz = quat
-    norm = sqrt(qw * qw + qx * qx + qy * qy + qz * qz)
+    norm = np.sqrt(qw * qw + qx * qx + qy * qy + qz * qz)
     qw, qx, qy, qz = qw / norm, qx / norm, qy / norm, qz / norm
     r00, r01, r02 = (
         1.0 - 2.0 * (qy * qy + qz * qz),
@@ -394,6 +398,24 @@ def substep_components(
     return ctrl, to_world(f_r) + to_world(tau_r)
 
 
+@numba.njit(cache=True)
+def _substep(qpos, qvel, water, u0, sin_fins, gains, drag, damping, extra, ctrl, xfrc):
+    """`substep_components` of one world, compiled, written into MjData's ctrl[:4] and the
+    vehicle's xfrc_applied row (plus `extra`, if its first entry is not NaN: no push)."""
+    v = (qvel[0] - water[0], qvel[1] - water[1], qvel[2] - water[2])
+    quat, omega = (qpos[3], qpos[4], qpos[5], qpos[6]), (qvel[3], qvel[4], qvel[5])
+    fins = (sin_fins[0], sin_fins[1], sin_fins[2])
+    c, x = substep_components(quat, v, omega, u0, fins, gains, drag, damping)
+    for k in range(4):
+        ctrl[k] = c[k]
+    push = not math.isnan(extra[0])
+    for k in range(6):
+        xfrc[k] = x[k] + extra[k] if push else x[k]
+
+
+_STILL_WATER, _NO_PUSH = np.zeros(3), np.full(6, np.nan)
+
+
 def step_mujoco(
     model: mujoco.MjModel,
     data: mujoco.MjData,
@@ -407,30 +429,22 @@ def step_mujoco(
     """nstep mj_steps with inputs u = (u0, u1, u2, u3) (rad) held, forces updated every step.
 
     Before each step the fins' controls and the hull forces are refreshed
-    (`substep_components`). MuJoCo holds both over the step (its RK4 stages included), so these
-    state-dependent forces are integrated at first order in the timestep. `hull_factors` (drag,
-    damping) scale the hull's gains (a mismatched plant). `water_velocity` (3,): a current
-    (MuJoCo's world frame): the hull and the fins see the velocity relative to the water,
-    v − c. `extra_wrench` (6,): a force and torque added to the hull's (world frame).
+    (`substep_components`, compiled: `_substep`). MuJoCo holds both over the step (its RK4
+    stages included), so these state-dependent forces are integrated at first order in the
+    timestep. `hull_factors` (drag, damping) scale the hull's gains (a mismatched plant).
+    `water_velocity` (3,): a current (MuJoCo's world frame): the hull and the fins see the
+    velocity relative to the water, v − c. `extra_wrench` (6,): a force and torque added to the
+    hull's (world frame).
     """
-    body = model.body("vehicle").id
+    xfrc = data.xfrc_applied[model.body("vehicle").id]
     u = np.asarray(u, dtype=float)
-    sin_fins = np.sin(u[None, 1:4])[0].tolist()  # as the batched env's np.sin(u[:, 1:4])
-    gains, u0 = hull_gains(params), float(u[0])
+    sin_fins = np.sin(u[None, 1:4])[0]  # as the batched env's np.sin(u[:, 1:4])
+    water = _STILL_WATER if water_velocity is None else np.asarray(water_velocity, dtype=float)
+    push = _NO_PUSH if extra_wrench is None else np.asarray(extra_wrench, dtype=float)
+    gains, u0, (drag, damping) = hull_gains(params), float(u[0]), hull_factors
+    qpos, qvel, ctrl = data.qpos, data.qvel, data.ctrl
     for _ in range(nstep):
-        v = data.qvel[0:3] if water_velocity is None else data.qvel[0:3] - water_velocity
-        ctrl, xfrc = substep_components(
-            data.qpos[3:7].tolist(),
-            v.tolist(),
-            data.qvel[3:6].tolist(),
-            u0,
-            sin_fins,
-            gains,
-            *hull_factors,
-            math.sqrt,
-        )
-        data.ctrl[:4] = ctrl
-        data.xfrc_applied[body] = xfrc if extra_wrench is None else np.asarray(xfrc) + extra_wrench
+        _substep(qpos, qvel, water, u0, sin_fins, gains, drag, damping, push, ctrl, xfrc)
         mujoco.mj_step(model, data)
 
 

@@ -40,7 +40,7 @@ def test_observation_is_in_book_frame():
     env.reset(seed=0)
     inner = env.unwrapped
     inner.set_state(np.r_[1.0, 2.0, 3.0, 1, 0, 0, 0], np.r_[0.5, 0, 0.2, 0, 0, 0.1])
-    obs = inner._observe(inner._target.at(0.0), np.zeros(inner.model.nu)).obs
+    obs = inner.observation()
     target_book = inner._target.at(0.0).p
     p_book = flip_vector([1.0, 2.0, 3.0])
     assert np.allclose(obs[0:3], target_book - p_book)  # level: R = I

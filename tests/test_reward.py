@@ -18,6 +18,7 @@ from inertial_gym.envs.tracking import (
     precision,
     tracking,
 )
+from inertial_gym.models import so3
 
 
 def test_every_version_is_registered_with_its_weights():
@@ -287,3 +288,56 @@ def test_the_compiled_formulas_are_the_stated_ones():
             assert one.attitude_error == pytest.approx(e_a, rel=0, abs=1e-12)
             np.testing.assert_array_equal(batch.obs[i], one.obs)  # the same compiled function
             assert batch.reward[i] == one.reward == sum(one.terms.values())
+
+
+def test_the_step_kernel_reads_mujoco_states_as_state_from_mujoco():
+    """`tracking_mujoco` (the conversion from MuJoCo's qpos/qvel compiled with the rest) gives
+    `tracking` of `state_from_mujoco`'s state, one world and a batch (bit for bit between the
+    two), on quaternions off the unit sphere too; its sanity is `sane_state`'s rule. 1e-12 on
+    quantities of order 1-10."""
+    from inertial_gym.envs.tracking import tracking_mujoco, weight_table
+    from inertial_gym.models.frames import state_from_mujoco
+
+    rng = np.random.default_rng(3)
+    n = 30
+    qpos = np.c_[rng.normal(size=(n, 3)), rng.normal(size=(n, 4)) * rng.uniform(0.5, 2, (n, 1))]
+    qvel = rng.normal(size=(n, 6)) * 3
+    qvel[3, 2], qvel[4, 0], qpos[5, 1] = 2e3, np.nan, np.inf  # past max_speed, not finite
+    sample = TargetSample(*rng.normal(size=(3, n, 3)), so3.exp(rng.normal(size=(n, 3))),
+                          *rng.normal(size=(2, n, 3)))  # fmt: skip
+    actions, trims = rng.uniform(-1, 1, (n, 4)), rng.uniform(-0.1, 0.1, (n, 4))
+    w = REWARD_WEIGHTS[2]
+    limits = np.full((n, 2), 0.3)
+    table = np.repeat(weight_table(w)[None], n, axis=0)
+    batch, sane = tracking_mujoco(qpos, qvel, sample, actions, table, trims, limits, 0.1, 1e3)
+    expected = (np.abs(qvel) < 1e3).all(axis=-1) & np.isfinite(qpos).all(axis=-1)
+    np.testing.assert_array_equal(sane, expected)
+    assert not sane[3:6].any() and sane[:3].all()
+    for i in np.flatnonzero(expected):
+        s = state_from_mujoco(qpos[i], qvel[i])
+        one_sample = TargetSample(*(x[i] for x in sample))
+        ref = tracking(s, one_sample, actions[i], w, trims[i], (0.3, 0.3), 0.1)
+        one, one_sane = tracking_mujoco(
+            qpos[i], qvel[i], one_sample, actions[i], table[i], trims[i], limits[i], 0.1, 1e3
+        )
+        assert one_sane
+        np.testing.assert_allclose(one.obs, ref.obs, rtol=0, atol=1e-12)
+        assert one.reward == pytest.approx(ref.reward, rel=0, abs=1e-12)
+        np.testing.assert_array_equal(batch.obs[i], one.obs)
+        assert batch.reward[i] == one.reward == sum(one.terms.values())
+
+
+def test_reward_weights_are_checked_when_assigned_and_read_only():
+    """Assigning the weights checks them as the constructor does (and the next step's reward
+    reads them); the mapping itself cannot be changed in place (the kernel reads a table)."""
+    env = gym.make("inertial_gym/Quadrotor-v2").unwrapped
+    env.reset(seed=0)
+    with pytest.raises(TypeError):
+        env.reward_weights["alive"] = 2.0
+    with pytest.raises(ValueError, match="unknown reward weights"):
+        env.reward_weights = {"alive_": 2.0}
+    env.reward_weights = {"alive": 3.0}
+    assert env.reward_weights["alive"] == 3.0 and env.reward_weights["rate"] == 0.01
+    _, reward, _, _, info = env.step(np.zeros(4, dtype=np.float32))
+    assert info["reward_terms"]["alive"] == 3.0
+    assert reward == pytest.approx(sum(info["reward_terms"].values()), rel=0, abs=1e-12)

@@ -211,7 +211,7 @@ def test_baseline_holds_steady_circle_with_no_torque():
     inner = env.unwrapped
     circle = inner._target_circle
     inner.set_state(*to_mujoco(circle.state(0.0, PARAMS), PARAMS))
-    obs = inner._observe(inner._target.at(0.0), np.zeros(inner.model.nu)).obs
+    obs = inner.observation()
     action = make_baseline(env).act(obs)
     assert np.all(np.abs(action) < 1e-3)  # target derivatives by finite differences: ~1e-9
 
@@ -237,3 +237,35 @@ def test_disk_angles_are_the_states_angles():
     v = rng.normal(size=(50, 6))
     np.testing.assert_array_equal(disk_angles(q), from_mujoco(q, v)[:, 2:5])
     np.testing.assert_array_equal(disk_angles(q[0]), from_mujoco(q[0], v[0])[2:5])
+
+
+def test_compiled_hooks_are_the_euler_formulas():
+    """The compiled crash test and target spin (`RollingDiskEnv.crashed_state`,
+    `target_for_state`) against (2.1)-(2.2) with numpy (`disk_angles`, `so3.matrix_to_euler`,
+    `so3.euler_to_matrix`), one world and a batch: 1e-12 on rotation entries; the crash test
+    on leans and heights each side of its limits."""
+    from inertial_gym.envs.targets import TargetSample
+    from inertial_gym.models.frames import flip_rotation
+
+    env = gym.make("inertial_gym/RollingDisk-v2").unwrapped
+    env.reset(seed=0)
+    rng = np.random.default_rng(5)
+    n = 64
+    quats = rng.normal(size=(n, 4)) * rng.uniform(0.5, 2.0, (n, 1))  # not normalised
+    qpos = np.c_[rng.normal(size=(n, 2)), rng.uniform(0.0, 1.2, n), quats]
+    R = so3.exp(rng.normal(size=(n, 3)) * 2)
+    sample = TargetSample(*rng.normal(size=(3, n, 3)), R, *rng.normal(size=(2, n, 3)))
+    angles = disk_angles(qpos)
+    target_mj = so3.matrix_to_euler(flip_rotation(R))
+    spun = np.stack([angles[:, 0], target_mj[:, 1], target_mj[:, 2]], axis=-1)
+    expected = flip_rotation(so3.euler_to_matrix(spun))
+    got = env.target_for_state(sample, qpos, None).R
+    np.testing.assert_allclose(got, expected, rtol=0, atol=1e-12)
+    rim = qpos[:, 2] - PARAMS.radius * np.cos(angles[:, 1])
+    fallen = (np.abs(angles[:, 1]) > env.max_lean_rad) | (rim > 0.01)
+    assert 0 < fallen.sum() < n
+    np.testing.assert_array_equal(env.crashed_state(qpos, None, None), fallen)
+    for i in range(n):
+        one = TargetSample(*(x[i] for x in sample))
+        np.testing.assert_array_equal(env.target_for_state(one, qpos[i], None).R, got[i])
+        assert env.crashed_state(qpos[i], None, None) == fallen[i]

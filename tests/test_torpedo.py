@@ -188,3 +188,31 @@ def test_touching_the_seabed_is_a_crash_from_v2_on(version):
     *_, terminated, _, info = envs.step(np.zeros((2, 4), dtype=np.float32))
     assert list(info["crashed"]) == [version >= 2, False]
     assert list(terminated) == [version >= 2, False]
+
+
+def test_compiled_substep_is_substep_components():
+    """`step_mujoco`'s compiled substep writes `substep_components`' controls and hull wrench
+    (on Python floats, as numpy runs it), bit for bit, with and without a current and a push."""
+    p = tp.TorpedoParams()
+    model = tp.build_model(p)
+    data = mujoco.MjData(model)
+    rng = np.random.default_rng(2)
+    body = model.body("vehicle").id
+    for k in range(20):
+        data.qpos[3:7] = rng.normal(size=4)
+        data.qvel[:6] = rng.normal(size=6)
+        u = rng.uniform(-1, 1, 4)
+        water = rng.normal(size=3) if k % 2 else None
+        push = rng.normal(size=6) if k % 3 else None
+        factors = tuple(rng.uniform(0.8, 1.2, 2))
+        v = data.qvel[0:3] if water is None else data.qvel[0:3] - water
+        ctrl, xfrc = tp.substep_components(
+            data.qpos[3:7].tolist(), v.tolist(), data.qvel[3:6].tolist(), float(u[0]),
+            np.sin(u[1:4]).tolist(), tp.hull_gains(p), *factors,
+        )  # fmt: skip
+        expected = np.array(xfrc) if push is None else np.array(xfrc) + push
+        qpos, qvel = data.qpos.copy(), data.qvel.copy()
+        tp.step_mujoco(model, data, u, p, 1, factors, water, push)  # writes, then steps
+        np.testing.assert_array_equal(data.ctrl[:4], ctrl)
+        np.testing.assert_array_equal(data.xfrc_applied[body], expected)
+        data.qpos[:], data.qvel[:] = qpos, qvel
