@@ -108,15 +108,16 @@ def check_actions(actions: Any, shape: tuple[int, ...]) -> np.ndarray:
     a = np.asarray(actions)
     if a.dtype.kind not in "biuf":
         raise TypeError(f"actions must hold real numbers, got dtype {a.dtype}")
-    a = a.astype(np.float64, copy=False)
     if a.shape != shape:
         raise ValueError(f"actions must have shape {shape}, got {a.shape}")
-    if not math.isfinite(a.sum()) and not np.isfinite(a).all():  # the sum: one cheap test
+    a = a.astype(np.float64, copy=False)
+    total = sum(a.tolist()) if a.ndim == 1 else a.sum()  # one cheap test (floats: faster)
+    if not math.isfinite(total) and not np.isfinite(a).all():
         if a.ndim == 1:
             raise ValueError(f"actions must be finite, got {a}")
         bad = np.flatnonzero(~np.isfinite(a).all(axis=-1)).tolist()
         raise ValueError(f"actions must be finite; not finite for worlds {bad[:10]}")
-    return a.clip(-1.0, 1.0)
+    return a.clip(-1.0, 1.0)  # a new array: the caller's is never changed
 
 
 def check_display(render_mode: str | None) -> None:

@@ -60,19 +60,23 @@ def _fallen_batch(qpos, radius, max_lean, out):
 
 
 @numba.njit(cache=True)
-def _spun_targets(qpos, R, out):
-    """`RollingDiskEnv.target_for_state` of n worlds (qpos (n, nq), R and out (n, 3, 3), book
+def _spun_target(qpos, R, out):
+    """`RollingDiskEnv.target_for_state` of one world (qpos (nq,), R and out (3, 3), book
     frames): the target's lean and heading (2.2) in ex. 20's frames (T R T, T = diag(1, -1,
     -1)), the disk's own spin, R(φ, θ, ψ) (2.1) back to the book's frames."""
     flip = (1.0, -1.0, -1.0)
+    spin = _disk_euler(qpos)[0]
+    _, theta, psi = _euler(R[0, 0], -R[1, 0], -R[2, 0], R[2, 1], R[2, 2])
+    m = _euler_matrix(spin, theta, psi)
+    for j in range(3):
+        for k in range(3):
+            out[j, k] = m[3 * j + k] * (flip[j] * flip[k])
+
+
+@numba.njit(cache=True)
+def _spun_targets(qpos, R, out):
     for i in range(qpos.shape[0]):
-        t = R[i]
-        spin = _disk_euler(qpos[i])[0]
-        _, theta, psi = _euler(t[0, 0], -t[1, 0], -t[2, 0], t[2, 1], t[2, 2])
-        m = _euler_matrix(spin, theta, psi)
-        for j in range(3):
-            for k in range(3):
-                out[i, j, k] = m[3 * j + k] * (flip[j] * flip[k])
+        _spun_target(qpos[i], R[i], out[i])
 
 
 BOOK_START = np.array([2.0, 0.0, 0.0, 0.1, 0.0, 2.5, 0.0, 0.0])
@@ -180,8 +184,8 @@ class RollingDiskEnv(InertialEnv):
     ) -> TargetSample:
         """R_d takes the disk's own spin (a symmetry of the disk); one world or a batch,
         compiled (`_spun_target`)."""
-        R = np.empty(np.shape(sample.R))
-        _spun_targets(np.atleast_2d(qpos), np.reshape(sample.R, (-1, 3, 3)), R.reshape(-1, 3, 3))
+        R = np.empty(sample.R.shape)
+        (_spun_target if qpos.ndim == 1 else _spun_targets)(qpos, sample.R, R)
         return sample._replace(R=R)
 
     def _target_for(self, circle: SteadyCircle) -> TrajectoryTarget:

@@ -58,7 +58,11 @@ TARGET_SIZE = 24
 """Length of a tabulated sample: p, p', p'' (3 each), R (9, row-major), omega, omega' (3 each)."""
 _FIELD_SLICES = (slice(0, 3), slice(3, 6), slice(6, 9), slice(9, 18), slice(18, 21), slice(21, 24))
 TABLE_STEPS = 128
-"""Env steps a `TargetTrack` tabulates at once."""
+"""Env steps a `TargetTrack` tabulates at once, after its first `FIRST_TABLE_STEPS`."""
+FIRST_TABLE_STEPS = 16
+"""Env steps the first table holds: an episode that ends early (a learner's first episodes)
+pays for a table of 16 steps, not 128 (the cost is mostly per call: 120-190 µs against
+230-390 µs for the trajectories here); a long one pays one call more."""
 
 
 def pack_samples(sample: TargetSample) -> np.ndarray:
@@ -79,8 +83,9 @@ class TargetTrack:
 
     `timestep`: MuJoCo's (s); `frame_skip`: its steps per env step. Step k's time is the sum of
     k·frame_skip timesteps added one at a time from 0, as MuJoCo adds them, so the float equals
-    MjData.time. `rows` (TABLE_STEPS, TARGET_SIZE) holds steps `start` to
-    `start + TABLE_STEPS - 1` at `times`; `advance` tabulates the next ones.
+    MjData.time. `rows` (m, TARGET_SIZE) holds steps `start` to `start + m - 1` at `times`
+    (m = `FIRST_TABLE_STEPS` for the first table, `TABLE_STEPS` after; a static target's one
+    row, broadcast to `TABLE_STEPS`); `advance` tabulates the next ones.
     """
 
     def __init__(
@@ -89,8 +94,8 @@ class TargetTrack:
         self.target, self.timestep, self.frame_skip = target, timestep, frame_skip
         self.static = isinstance(target, StaticTarget)
         self.start = 0
-        self.times = np.concatenate([[0.0], self._step_times(0.0, TABLE_STEPS - 1)])
-        self.rows = self._rows()
+        self.times = np.concatenate([[0.0], self._step_times(0.0, FIRST_TABLE_STEPS - 1)])
+        self._tabulate()
 
     def _step_times(self, first: float, n: int) -> np.ndarray:
         """The times of the n env steps after time `first` (np.cumsum adds in sequence)."""
@@ -98,29 +103,33 @@ class TargetTrack:
         substeps[0] = first
         return np.cumsum(substeps)[self.frame_skip :: self.frame_skip]
 
-    def _rows(self) -> np.ndarray:
+    def _tabulate(self) -> None:
+        """`rows` at `times`, and their fields (`unpack_samples`) for `sample` to index."""
         if self.static:
             row = pack_samples(TargetSample(*(x[None] for x in self.target.at(0.0))))
-            return np.broadcast_to(row, (TABLE_STEPS, TARGET_SIZE))
-        return pack_samples(self.target.at_times(self.times))
+            self.rows = np.broadcast_to(row, (TABLE_STEPS, TARGET_SIZE))
+        else:
+            self.rows = pack_samples(self.target.at_times(self.times))
+        self._fields = unpack_samples(self.rows)
 
     def advance(self) -> None:
         """Tabulate the next `TABLE_STEPS` steps."""
+        self.start += len(self.times)
         self.times = self._step_times(self.times[-1], TABLE_STEPS)
-        self.start += TABLE_STEPS
-        self.rows = self._rows()
+        self._tabulate()
 
     def sample(self, step: int, time: float) -> TargetSample:
         """The sample of env step `step` (0: the reset) at MjData.time `time`. A static target
         needs no table; a time off the table (a state set by hand) is evaluated directly."""
         if self.static:
             return self.target.at(time)
-        while step >= self.start + TABLE_STEPS:
+        while step >= self.start + len(self.times):
             self.advance()
         k = step - self.start
         if k < 0 or self.times[k] != time:
             return self.target.at(time)
-        return unpack_samples(self.rows[k])
+        p, dp, ddp, R, omega, domega = self._fields
+        return TargetSample(p[k], dp[k], ddp[k], R[k], omega[k], domega[k])
 
 
 @dataclass(frozen=True)

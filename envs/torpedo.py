@@ -173,6 +173,8 @@ class TorpedoEnv(InertialEnv):
                 self._hull_factors,
                 self._step_flow,
                 self._step_wrench,
+                gains=self._hull_gains,
+                body=self._vehicle_body,
             )
 
     def substep_controls(

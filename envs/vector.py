@@ -178,6 +178,7 @@ class InertialVectorEnv(VectorEnv):
         self._steps = np.zeros(n, dtype=np.int64)  # env steps since each world's reset
         self._rows = np.zeros((n, TABLE_STEPS, TARGET_SIZE))  # each world's target table
         self._row_start = np.zeros(n, dtype=np.int64)  # the step of the table's first row
+        self._row_count = np.zeros(n, dtype=np.int64)  # the rows of the table (`TargetTrack`)
         self._static = np.zeros(n, dtype=bool)  # static targets read row 0 forever
         self._tracks: list[Any] = [None] * n
         self._rngs: list[np.random.Generator | None] = [None] * n
@@ -506,7 +507,7 @@ class InertialVectorEnv(VectorEnv):
         """Each stepped world's target row at its step (static targets: row 0)."""
         steps = self._steps[sel]
         col = steps - self._row_start[sel]
-        late = (col >= TABLE_STEPS) & ~self._static[sel]
+        late = (col >= self._row_count[sel]) & ~self._static[sel]
         if late.any():
             worlds = self._world_index[sel][late]
             for i in worlds:
@@ -518,8 +519,7 @@ class InertialVectorEnv(VectorEnv):
     def _advance_track(self, world: int) -> None:
         track = self._tracks[world]
         track.advance()
-        self._rows[world] = track.rows
-        self._row_start[world] = track.start
+        self._set_rows(world, track)
 
     # -- resets -----------------------------------------------------------------------------
     def _reset_worlds(
@@ -603,9 +603,13 @@ class InertialVectorEnv(VectorEnv):
 
     def _set_track(self, i: int, track: TargetTrack) -> None:
         self._tracks[i] = track
-        self._rows[i] = track.rows
-        self._row_start[i] = track.start
+        self._set_rows(i, track)
         self._static[i] = track.static
+
+    def _set_rows(self, i: int, track: TargetTrack) -> None:
+        count = len(track.rows)
+        self._rows[i, :count] = track.rows
+        self._row_count[i], self._row_start[i] = count, track.start
 
     def _set_world_plant(self, i: int, plant: dict[str, float]) -> None:
         """World i's plant: its factors, and the MjModel fields they give (the sampler's

@@ -425,6 +425,9 @@ def step_mujoco(
     hull_factors: tuple[float, float] = (1.0, 1.0),
     water_velocity: np.ndarray | None = None,
     extra_wrench: np.ndarray | None = None,
+    *,
+    gains: tuple[float, float, float, float, float] | None = None,
+    body: int | None = None,
 ) -> None:
     """nstep mj_steps with inputs u = (u0, u1, u2, u3) (rad) held, forces updated every step.
 
@@ -434,14 +437,16 @@ def step_mujoco(
     timestep. `hull_factors` (drag, damping) scale the hull's gains (a mismatched plant).
     `water_velocity` (3,): a current (MuJoCo's world frame): the hull and the fins see the
     velocity relative to the water, v − c. `extra_wrench` (6,): a force and torque added to the
-    hull's (world frame).
+    hull's (world frame). `gains` (`hull_gains` of `params`) and `body` (the vehicle's body id)
+    spare an env step looking them up again.
     """
-    xfrc = data.xfrc_applied[model.body("vehicle").id]
+    xfrc = data.xfrc_applied[model.body("vehicle").id if body is None else body]
     u = np.asarray(u, dtype=float)
     sin_fins = np.sin(u[None, 1:4])[0]  # as the batched env's np.sin(u[:, 1:4])
     water = _STILL_WATER if water_velocity is None else np.asarray(water_velocity, dtype=float)
     push = _NO_PUSH if extra_wrench is None else np.asarray(extra_wrench, dtype=float)
-    gains, u0, (drag, damping) = hull_gains(params), float(u[0]), hull_factors
+    gains = hull_gains(params) if gains is None else gains
+    u0, (drag, damping) = float(u[0]), hull_factors
     qpos, qvel, ctrl = data.qpos, data.qvel, data.ctrl
     for _ in range(nstep):
         _substep(qpos, qvel, water, u0, sin_fins, gains, drag, damping, push, ctrl, xfrc)
