@@ -17,6 +17,7 @@ import math
 from typing import Any, NamedTuple
 
 import mujoco
+import numba
 import numpy as np
 
 T_FLIP = np.diag([1.0, -1.0, -1.0])
@@ -78,47 +79,52 @@ def quat_to_matrix(q: np.ndarray) -> np.ndarray:
     return np.stack(entries, axis=-1).reshape(q.shape[:-1] + (3, 3))
 
 
+@numba.njit(cache=True)
+def _shepperd(R: np.ndarray, q: np.ndarray) -> None:
+    """q (4,) = the unit quaternion (w, x, y, z), w >= 0, of one rotation R (3, 3): Shepperd's
+    method, from the largest of 4w², 4x², 4y², 4z² (trace and diagonal) for accuracy."""
+    tr = R[0, 0] + R[1, 1] + R[2, 2]
+    k, best = 0, tr
+    for i in range(3):
+        if R[i, i] > best:  # the first largest, as np.argmax
+            k, best = i + 1, R[i, i]
+    if k == 0:
+        s = 2.0 * np.sqrt(1.0 + tr)
+        q[0] = s / 4
+        q[1] = (R[2, 1] - R[1, 2]) / s
+        q[2] = (R[0, 2] - R[2, 0]) / s
+        q[3] = (R[1, 0] - R[0, 1]) / s
+    else:
+        i = k - 1
+        j, m = (i + 1) % 3, (i + 2) % 3
+        s = 2.0 * np.sqrt(1.0 + R[i, i] - R[j, j] - R[m, m])
+        q[0] = (R[m, j] - R[j, m]) / s
+        q[1 + i] = s / 4
+        q[1 + j] = (R[j, i] + R[i, j]) / s
+        q[1 + m] = (R[m, i] + R[i, m]) / s
+    if q[0] < 0:
+        for c in range(4):
+            q[c] = -q[c]
+
+
+@numba.njit(cache=True)
+def _shepperd_batch(R: np.ndarray, q: np.ndarray) -> None:
+    for n in range(R.shape[0]):
+        _shepperd(R[n], q[n])
+
+
 def matrix_to_quat(R: np.ndarray) -> np.ndarray:
-    """Unit quaternion (w, x, y, z) with w >= 0 of a rotation matrix (Shepperd's method)."""
+    """Unit quaternion (w, x, y, z) with w >= 0 of a rotation matrix: one (MuJoCo's
+    mju_mat2Quat) or a batch (..., 3, 3) (Shepperd's method, compiled: `_shepperd`)."""
     R = np.asarray(R, dtype=float)
     if R.ndim == 2:
         q = np.empty(4)
         mujoco.mju_mat2Quat(q, R.ravel())
         return q if q[0] >= 0 else -q
     batch = R.shape[:-2]
-    R = R.reshape(-1, 3, 3)
-    tr = np.trace(R, axis1=-2, axis2=-1)
-    # Candidate 4q_i^2 for each component; pick the largest for numerical safety.
-    diag = np.stack([tr, R[:, 0, 0], R[:, 1, 1], R[:, 2, 2]], axis=-1)
-    k = np.argmax(diag, axis=-1)
-    q = np.empty((R.shape[0], 4))
-    for idx in range(4):
-        sel = k == idx
-        if not np.any(sel):
-            continue
-        r = R[sel]
-        if idx == 0:
-            s = 2.0 * np.sqrt(1.0 + tr[sel])
-            q[sel] = np.stack(
-                [
-                    s / 4,
-                    (r[:, 2, 1] - r[:, 1, 2]) / s,
-                    (r[:, 0, 2] - r[:, 2, 0]) / s,
-                    (r[:, 1, 0] - r[:, 0, 1]) / s,
-                ],
-                axis=-1,
-            )
-        else:
-            i = idx - 1
-            j, m = (i + 1) % 3, (i + 2) % 3
-            s = 2.0 * np.sqrt(1.0 + r[:, i, i] - r[:, j, j] - r[:, m, m])
-            comp = np.empty((r.shape[0], 4))
-            comp[:, 0] = (r[:, m, j] - r[:, j, m]) / s
-            comp[:, 1 + i] = s / 4
-            comp[:, 1 + j] = (r[:, j, i] + r[:, i, j]) / s
-            comp[:, 1 + m] = (r[:, m, i] + r[:, i, m]) / s
-            q[sel] = comp
-    q *= np.where(q[:, :1] < 0, -1.0, 1.0)
+    flat = np.ascontiguousarray(R.reshape(-1, 3, 3))
+    q = np.empty((flat.shape[0], 4))
+    _shepperd_batch(flat, q)
     return q.reshape(*batch, 4)
 
 

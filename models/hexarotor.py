@@ -13,6 +13,7 @@ into it (a test proves that the file and the parameters agree).
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 from pathlib import Path
 
 import mujoco
@@ -65,11 +66,14 @@ class HexarotorParams(RotorcraftParams):
         """Unit force directions d(i) in the book's body frame (6, 3) (ex. 26 table)."""
         return ROTOR_DIRECTIONS.copy()
 
-    @property
+    @cached_property
     def wrench_matrix(self) -> np.ndarray:
-        """W (6, 6) with (f_r, τ_r) = W·f: column i is (d(i), q(i) ∧ d(i)), eq. (4.3)."""
+        """W (6, 6) with (f_r, τ_r) = W·f: column i is (d(i), q(i) ∧ d(i)), eq. (4.3); computed
+        once (read-only)."""
         d = self.rotor_directions
-        return np.vstack([d.T, np.cross(self.rotor_positions, d).T])
+        W = np.vstack([d.T, np.cross(self.rotor_positions, d).T])
+        W.flags.writeable = False
+        return W
 
     @property
     def hover_forces(self) -> np.ndarray:
