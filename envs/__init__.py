@@ -47,6 +47,14 @@ ALL_ENV_IDS: tuple[str, ...] = tuple(
 results and policies stay reproducible)."""
 
 
+_REGISTERED: dict[str, VehicleSpec] = {}
+
+
+def registered_vehicles() -> tuple[VehicleSpec, ...]:
+    """Every vehicle `register_vehicle` registered: the six of `VEHICLES`, then one's own."""
+    return tuple(_REGISTERED.values())
+
+
 def register_vehicle(spec: VehicleSpec) -> tuple[str, ...]:
     """Register every version of the vehicle `spec` declares with Gymnasium (single and batched
     entry points, its time limit) and return their ids; the six vehicles here are registered
@@ -63,6 +71,7 @@ def register_vehicle(spec: VehicleSpec) -> tuple[str, ...]:
                 kwargs={"version": version},
             )
         ids.append(env_id)
+    _REGISTERED[spec.env_id] = spec
     return tuple(ids)
 
 
@@ -88,5 +97,6 @@ __all__ = [
     "VehicleSpec",
     "latest",
     "register_vehicle",
+    "registered_vehicles",
     "with_version",
 ]

@@ -240,6 +240,12 @@ class InertialEnv(MujocoEnv, utils.EzPickle):
     """The flow the vehicle moves in: ``"wind"`` (its keyword `wind`, acting through
     `drag_force` with `drag_area_m2`), ``"current"`` (the torpedo: the water's velocity in its
     hull model) or None (neither keyword applies)."""
+    hyperparams: ClassVar[dict[str, dict[str, Any]]] = {}
+    """The vehicle's own training settings for its latest version, per algorithm (``"ppo"``,
+    ``"sac"``, ``"td3"``): RL Zoo keys over the hyperparameter file's default for its task
+    revision (`inertial_gym.hyperparams.zoo_table`), plus ``"plain"`` and ``"residual"``: the
+    project's keys of a plain and of a residual run (`inertial_gym.training.hyperparameters`).
+    Empty: the file's default is the vehicle's."""
     perturbation_magnitudes: ClassVar[dict[str, dict[str, Any]]] = {}
     """The robustness table's sizes for this vehicle (`inertial_gym.robustness`): its "flow"
     condition (the perturbation keyword and values of the wind, current or pushes it meets)

@@ -62,6 +62,20 @@ class ParallelepipedEnv(InertialEnv):
     params_class = ParallelepipedParams
     model_module = parallelepiped_model
     baseline_class = ParallelepipedBaseline
+    hyperparams: ClassVar[dict[str, dict[str, Any]]] = {
+        "ppo": {
+            # Residual runs: where the baseline needs no help on the mass and inertia it is trained
+            # on (the parallelepiped's error dynamics do not depend on the inertia; the torpedo's
+            # buoyancy follows its mass), an exploration noise below the deadband (log σ = -3:
+            # σ = 0.05) keeps the rollouts at the baseline. With log σ = -1.5 the first 200k steps
+            # took the parallelepiped's evaluations from the baseline's 100 % to 15 % and the
+            # torpedo's to 10 % (results/README.md).
+            "residual": {
+                "n_timesteps": 1e6,
+                "policy_kwargs": {"net_arch": [64, 64], "log_std_init": -3.0},
+            },
+        },
+    }
     perturbation_magnitudes: ClassVar[dict[str, dict[str, Any]]] = {
         "flow": {"push": {"force": 0.0, "torque": 0.1, "rate": 0.5, "duration": 0.2}},
         "lag": {"actuator_lag": 0.05},

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 
@@ -69,6 +69,15 @@ class QuadrotorEnv(InertialEnv):
     params_class = QuadrotorParams
     model_module = quadrotor_model
     baseline_class = QuadrotorBaseline
+    hyperparams: ClassVar[dict[str, dict[str, Any]]] = {
+        # normalize_until: the fraction of the run after which the VecNormalize statistics stay
+        # fixed. Two of the quadrotor's seeds declined from 100 % to 80 % (evaluations during
+        # training) between 2M and 3M steps: the best model's network kept its level under the
+        # statistics of later checkpoints but not the other way round; the statistics drift
+        # while the learning rate decays to 0 (results/README.md, "Late decline",
+        # results/learning/drift/).
+        "ppo": {"plain": {"normalize_until": 0.5}},
+    }
     perturbation_magnitudes = ROTORCRAFT_MAGNITUDES
     medium = "wind"
     drag_area_m2 = WIND_DRAG_AREA_M2

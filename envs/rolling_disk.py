@@ -134,6 +134,25 @@ class RollingDiskEnv(InertialEnv):
     params_class = RollingDiskParams
     model_module = rolling_disk_model
     baseline_class = RollingDiskBaseline
+    hyperparams: ClassVar[dict[str, dict[str, Any]]] = {
+        "ppo": {
+            # an env step is 20 MuJoCo steps: 2,200 steps/s with both cores to itself (15 min),
+            # about 1,000 with one core of two. 1M steps gave 0 %; a 3M run passed 90 % at 1.8M
+            # (results/README.md)
+            "n_timesteps": 2e6,
+            # the rolling disk's residual runs moved it off its baseline (70 % success, 0.21 m,
+            # with log σ = -1.5 or -3) until the critic learnt first: 300k steps with the
+            # actor frozen
+            "residual": {
+                "n_timesteps": 6e5,
+                "policy_kwargs": {"net_arch": [64, 64], "log_std_init": -3.0},
+                "critic_warmup": 3e5,
+            },
+        },
+        # its env steps cost 20 MuJoCo steps each (not measured with 64x64)
+        "sac": {"n_timesteps": 4e5},
+        "td3": {"n_timesteps": 4e5},
+    }
     perturbation_magnitudes: ClassVar[dict[str, dict[str, Any]]] = {
         "flow": {"push": {"force": 2.0, "torque": 0.0, "rate": 0.2, "duration": 0.2}},
         "lag": {"actuator_lag": 0.05},

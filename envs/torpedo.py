@@ -102,6 +102,25 @@ class TorpedoEnv(InertialEnv):
     model_module = torpedo_model
     max_episode_steps = 1200
     baseline_class = TorpedoBaseline
+    hyperparams: ClassVar[dict[str, dict[str, Any]]] = {
+        "ppo": {
+            # 3M steps left seed 1 at 44 % (its curve still rising) and the seeds' score at
+            # 0.85; 5M: 100 % on all 3 seeds, score 0.97 (results/README.md); about 12 min
+            # with both cores
+            "n_timesteps": 5e6,
+            # residual runs: the parallelepiped's quiet exploration (envs/parallelepiped.py).
+            # With a deadband of 0.1 (with or without a 300k-step critic warm-up or a penalty
+            # of 1 on the correction's mean square) the torpedo's residual policies put 0.16
+            # on the fourth actuator and held 0.8-2.7 cm where the baseline holds 0.1-0.3 mm;
+            # returns 5,491 against its 5,494, a difference no evaluation resolves. With 0.25
+            # it adds nothing: the baseline exactly
+            "residual": {
+                "n_timesteps": 1e6,
+                "policy_kwargs": {"net_arch": [64, 64], "log_std_init": -3.0},
+                "residual_deadband": 0.25,
+            },
+        },
+    }
     perturbation_magnitudes: ClassVar[dict[str, dict[str, Any]]] = {
         "flow": {"current": {"speed": 0.2, "gust": 0.05, "gust_time": 10.0}},
         "lag": {"actuator_lag": 0.2},

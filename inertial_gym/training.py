@@ -1,8 +1,9 @@
 """Train a stable-baselines3 policy on an inertial_gym env, plain or residual on the baseline.
 
 `train(env_id, ...)` is what `scripts/train.py` runs. Hyperparameters come from the RL Zoo's
-per-env files in `inertial_gym/hyperparams/` (`ppo.yml`, `sac.yml`, `td3.yml`; rl_zoo3 reads
-the same files with `--conf-file`), layered as: the env's entry < the file's `residual` entry
+per-env tables (`inertial_gym.hyperparams.zoo_table`: the files `ppo.yml`, `sac.yml`, `td3.yml`
+joined with each vehicle's own `hyperparams`; rl_zoo3 reads the same tables with `--conf-file
+inertial_gym.hyperparams.ppo`), layered as: the env's entry < the file's `residual` entry
 (for a residual run; `residual_v<N>` for the envs of version N where there is one, then the
 env's own in `residual_overrides`) < `overrides`. Parallel envs run in SB3's SubprocVecEnv,
 DummyVecEnv, or the native batched env (`vec_env="batched"`: all worlds in one process);
@@ -37,6 +38,7 @@ import numpy as np
 import yaml
 
 from inertial_gym.envs.wrappers import DEFAULT_RESIDUAL_SCALE, ResidualAction
+from inertial_gym.hyperparams import hyperparams_path, zoo_table
 from inertial_gym.policies import (
     build_model,
     load_model,
@@ -48,7 +50,6 @@ from inertial_gym.policies import (
     vecnormalize_path,
 )
 
-HYPERPARAMS_DIR = Path(__file__).with_name("hyperparams")
 ALGORITHMS = ("PPO", "SAC", "TD3")
 ZOO_KEYS = ("n_envs", "n_timesteps", "policy", "normalize", "env_kwargs", "noise_type", "noise_std")
 """The keys of an RL Zoo entry that are not keywords of the SB3 class (`noise_type`, `noise_std`:
@@ -70,7 +71,8 @@ deadband, penalty on the correction and baseline settings (`make_baseline`'s key
 PPO's critic warm-up (`critic_warmup_callback`), and the fraction of the run after which the
 VecNormalize statistics stay fixed (`normalize_until`, `freeze_normalization_callback`). The
 RL Zoo passes an env entry's keys to the SB3 class: a plain run's project keys live in the
-file's `plain_overrides`, a residual run's in its residual entries."""
+table's `plain_overrides`, a residual run's in its residual entries (a vehicle's own: its
+`hyperparams`' ``plain`` and ``residual``)."""
 TRAIN_SETS = ("seed", "device", "verbose", "tensorboard_log", "action_noise", "_init_setup_model")
 """The SB3 class's keywords that `train` sets itself (`action_noise` from `noise_type`)."""
 VEC_ENVS = ("subprocess", "dummy", "batched")
@@ -79,11 +81,6 @@ CURVE_FILE = "curve.json"
 
 
 # -- configuration --------------------------------------------------------------------------------
-def hyperparams_path(algo: str) -> Path:
-    """The package's RL Zoo file for `algo` (PPO, SAC or TD3)."""
-    return HYPERPARAMS_DIR / f"{algo.lower()}.yml"
-
-
 def parse_override(text: str) -> tuple[str, Any]:
     """ "learning_rate=1e-4" -> ("learning_rate", 0.0001): the value is read as YAML, so
     "policy_kwargs={net_arch: [32, 32]}" gives a dict (the RL Zoo's --hyperparams, in YAML)."""
@@ -132,8 +129,7 @@ def hyperparameters(
     if algo not in ALGORITHMS:
         raise ValueError(f"unknown algorithm {algo!r}; choose one of {ALGORITHMS}")
     path = Path(path) if path is not None else hyperparams_path(algo)
-    with open(path) as file:
-        table = yaml.safe_load(file)
+    table = zoo_table(algo, path)  # the file, and every declared env's own entry
     if env_id not in table and "default" not in table:
         raise ValueError(f"{path}: no entry for {env_id} and no default")
     config = dict(table.get(env_id, table.get("default")))

@@ -162,6 +162,7 @@ class PuckEnv(InertialEnv):
     max_episode_steps = 400
     default_start_offset_m = 1.0
     defaults: ClassVar[dict[str, Any]] = {"max_distance_m": 10.0}
+    hyperparams: ClassVar[dict[str, dict[str, Any]]] = {"ppo": {"n_timesteps": 2e5}}
 
     def action_to_ctrl(self, action: np.ndarray) -> np.ndarray:
         return action  # the gears carry the limits and the book's signs
@@ -194,6 +195,20 @@ def test_the_declaration_names_and_registers_the_vehicle():
     assert env.observation_space.shape == (39,) and env.action_space.shape == (6,)
     assert isinstance(make_baseline(env), PuckBaseline)
     assert "## Rewards" in PuckEnv.__doc__ and "{{" not in PuckEnv.__doc__
+
+
+def test_the_new_vehicle_trains_with_its_revisions_defaults_and_its_own():
+    """No line in the hyperparameter files: its entry is the default of its task revision
+    (default_v2: the batched env's 64 worlds, the decaying learning rate) with its own budget
+    over it, for this project's training and for the RL Zoo's table alike."""
+    from inertial_gym.hyperparams import zoo_table
+    from inertial_gym.training import hyperparameters
+
+    config = hyperparameters("inertial_gym/Puck-v0", "PPO")
+    assert config["n_timesteps"] == 200_000 and config["n_envs"] == 64
+    assert config["learning_rate"] == "lin_3e-4"
+    assert zoo_table("ppo")["inertial_gym/Puck-v0"]["n_timesteps"] == 2e5
+    assert hyperparameters("inertial_gym/Puck-v0", "SAC")["n_envs"] == 64  # SAC's default_v2
 
 
 def test_the_motors_push_along_the_book_axes():

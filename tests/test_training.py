@@ -169,12 +169,28 @@ def test_rl_zoo_linear_schedules():
 
 @pytest.mark.parametrize("algo", training.ALGORITHMS)
 def test_every_env_has_an_rl_zoo_entry(algo):
-    """Each package file has an entry for every env, with the RL Zoo's required keys."""
+    """The RL Zoo's table (the module --conf-file names) has an entry for every version of
+    every env, with the RL Zoo's required keys: the file's, or its revision's default with
+    the vehicle's own `hyperparams` over it."""
+    from inertial_gym.envs import ALL_ENV_IDS, VEHICLES
+    from inertial_gym.hyperparams import revision_default, zoo_table
+
+    module = importlib.import_module(f"inertial_gym.hyperparams.{algo.lower()}")
     table = yaml.safe_load(training.hyperparams_path(algo).read_text())
-    for env_id in ENV_IDS:
-        entry = table[env_id]
+    assert module.hyperparams == zoo_table(algo)
+    for env_id in ALL_ENV_IDS:
+        entry = module.hyperparams[env_id]
         assert {"n_timesteps", "policy"} <= set(entry), env_id
         training.hyperparameters(env_id, algo)  # every key is known
+    for spec in VEHICLES.values():  # the latest versions' entries live with the vehicles
+        assert spec.env_id not in table
+        own = {k: v for k, v in spec.env.hyperparams.get(algo.lower(), {}).items()
+               if k not in ("plain", "residual")}  # fmt: skip
+        expected = {**revision_default(table, spec.env.first_revision + spec.env.version), **own}
+        assert module.hyperparams[spec.env_id] == expected
+    torpedo = training.hyperparameters("inertial_gym/Torpedo-v2", "PPO")
+    assert torpedo["n_timesteps"] == 5_000_000  # the torpedo's own (envs/torpedo.py)
+    assert training.hyperparameters("inertial_gym/Torpedo-v1", "PPO")["n_timesteps"] == 600_000
 
 
 @pytest.mark.slow
@@ -334,13 +350,19 @@ def test_rl_zoo_action_noise_keys():
 @pytest.mark.slow
 def test_rl_zoo_trains_with_the_hyperparameter_file(tmp_path):
     """rl_zoo3, a real client of the envs, trains PPO on the latest quadrotor from
-    scripts/hyperparams.yml (its lin_ learning-rate schedule included)."""
+    the package's table (--conf-file inertial_gym.hyperparams.ppo: the YAML file joined with
+    the vehicles' own settings; its lin_ learning-rate schedule included)."""
     # not imported here: importing rl_zoo3 patches Gymnasium's TimeLimit for the whole process
     if importlib.util.find_spec("rl_zoo3") is None:
         pytest.skip("rl_zoo3 is not installed (the 'zoo' extra)")
     env_id = DEFAULT_ENV_ID
     command = [sys.executable, "-m", "rl_zoo3.train", "--algo", "ppo", "--env", env_id]
-    command += ["--gym-packages", "inertial_gym.envs", "--conf-file", "scripts/hyperparams.yml"]
+    command += [
+        "--gym-packages",
+        "inertial_gym.envs",
+        "--conf-file",
+        "inertial_gym.hyperparams.ppo",
+    ]
     command += ["-n", "512", "--hyperparams", "n_envs:1", "n_steps:256", "batch_size:64"]
     command += ["--log-folder", str(tmp_path), "--eval-freq", "-1", "--seed", "0"]
     done = subprocess.run(command, cwd=ROOT, capture_output=True, text=True, timeout=600)

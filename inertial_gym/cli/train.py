@@ -9,9 +9,10 @@
 `python scripts/train.py` takes the same arguments.
 
 A command line over `inertial_gym.training.train` (its docstring tells what a run writes).
-Hyperparameters: the RL Zoo files in inertial_gym/hyperparams/ (scripts/hyperparams.yml is the
-PPO one), which `python -m rl_zoo3.train --conf-file` reads too; this command adds what the RL
-Zoo cannot do: the native batched env (--vec-env batched) and residual RL (--residual).
+Hyperparameters: the RL Zoo tables of `inertial_gym.hyperparams` (its YAML files joined with the
+vehicles' own settings), which `python -m rl_zoo3.train --conf-file inertial_gym.hyperparams.ppo`
+reads too; this command adds what the RL Zoo cannot do: the native batched env (--vec-env
+batched) and residual RL (--residual).
 """
 
 from __future__ import annotations

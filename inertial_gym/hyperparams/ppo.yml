@@ -1,9 +1,11 @@
-# PPO hyperparameters of the inertial_gym envs, in the RL Zoo's per-env format (rl_zoo3 reads
-# the entry named by --env; `inertial_gym.training` reads the same file):
+# PPO hyperparameters of the inertial_gym envs, in the RL Zoo's per-env format: the revisions'
+# defaults, the residual entries and the older versions' entries; each vehicle's own settings
+# for its latest version live in its env class (`hyperparams`). `inertial_gym.hyperparams`
+# joins the two into the table rl_zoo3 and `inertial_gym.training` read:
 #
-#   python -m rl_zoo3.train --algo ppo --env inertial_gym/Quadrotor-v0 \
-#       --gym-packages inertial_gym.envs --conf-file scripts/hyperparams.yml
-#   python scripts/train.py --env inertial_gym/Quadrotor-v0            # the same entry
+#   python -m rl_zoo3.train --algo ppo --env inertial_gym/Quadrotor-v2 \
+#       --gym-packages inertial_gym.envs --conf-file inertial_gym.hyperparams.ppo
+#   python scripts/train.py --env inertial_gym/Quadrotor-v2            # the same entry
 #
 # Keys, as the RL Zoo reads them: n_envs (parallel envs), n_timesteps (env steps in all, summed
 # over the envs), policy, normalize (VecNormalize on observations and rewards; its statistics
@@ -81,35 +83,13 @@ default_v2: &default_v2
   n_timesteps: !!float 3e6
   learning_rate: lin_3e-4
 
-inertial_gym/Quadrotor-v2:
-  <<: *default_v2
-inertial_gym/Hexarotor-v2:
-  <<: *default_v2
-inertial_gym/Helicopter-v2:
-  <<: *default_v2
-inertial_gym/Parallelepiped-v2:
-  <<: *default_v2
-inertial_gym/RollingDisk-v2:
-  <<: *default_v2
-  n_timesteps: !!float 2e6  # an env step is 20 MuJoCo steps: 2,200 steps/s with both cores to
-                            # itself (15 min), about 1,000 with one core of two. 1M steps gave
-                            # 0 %; a 3M run passed 90 % at 1.8M (results/README.md)
-inertial_gym/Torpedo-v2:
-  <<: *default_v2
-  n_timesteps: !!float 5e6  # 3M steps left seed 1 at 44 % (its curve still rising) and the
-                            # seeds' score at 0.85; 5M: 100 % on all 3 seeds, score 0.97
-                            # (results/README.md); about 12 min with both cores
+# The v2 envs' entries are default_v2 with each vehicle's own settings over it (its env class's
+# `hyperparams`, e.g. the rolling disk's and the torpedo's budgets): `inertial_gym.hyperparams`
+# joins them, and the RL Zoo reads that table (--conf-file inertial_gym.hyperparams.ppo).
 
 # This project's keys for a plain run (train.py and learning_curves.py read them; the RL Zoo
-# reads only the env entries above, whose keys all go to the SB3 class). normalize_until: the
-# fraction of the run after which the VecNormalize statistics stay fixed. Two of the
-# quadrotor's seeds declined from 100 % to 80 % (evaluations during training) between 2M and
-# 3M steps: the best model's network kept its level under the statistics of later
-# checkpoints but not the other way round; the statistics drift while the learning rate
-# decays to 0 (results/README.md, "Late decline", results/learning/drift/).
-plain_overrides:
-  inertial_gym/Quadrotor-v2:
-    normalize_until: 0.5
+# reads only the env entries, whose keys all go to the SB3 class), per env: `plain_overrides`,
+# which the vehicles' `hyperparams["ppo"]["plain"]` fill (the quadrotor's normalize_until).
 
 # With --residual the policy learns a correction of at most `residual_scale` per actuator on top
 # of the baseline; a small initial exploration noise keeps the first rollouts near the baseline.
@@ -126,26 +106,5 @@ residual_v2:
   <<: *residual
   n_timesteps: !!float 3e6
   residual_deadband: 0.1
-# Per env, over the residual entry: where the baseline needs no help on the mass and inertia it
-# is trained on (the parallelepiped's error dynamics do not depend on the inertia; the torpedo's
-# buoyancy follows its mass), an exploration noise below the deadband (log σ = -3: σ = 0.05)
-# keeps the rollouts at the baseline. With log σ = -1.5 the first 200k steps took the
-# parallelepiped's evaluations from the baseline's 100 % to 15 % and the torpedo's to 10 %
-# (results/README.md).
-residual_overrides:
-  inertial_gym/Parallelepiped-v2: &quiet
-    n_timesteps: !!float 1e6
-    policy_kwargs: {net_arch: [64, 64], log_std_init: -3.0}
-  # the torpedo's residual policies, with a deadband of 0.1 (with or without a 300k-step critic
-  # warm-up or a penalty of 1 on the correction's mean square), put 0.16 on the fourth actuator
-  # and held 0.8-2.7 cm where the baseline holds 0.1-0.3 mm; returns 5,491 against its 5,494,
-  # a difference no evaluation resolves. With 0.25 it adds nothing: the baseline exactly
-  inertial_gym/Torpedo-v2:
-    <<: *quiet
-    residual_deadband: 0.25
-  # the rolling disk's residual runs moved it off its baseline (70 % success, 0.21 m, with
-  # log σ = -1.5 or -3) until the critic learnt first: 300k steps with the actor frozen
-  inertial_gym/RollingDisk-v2:
-    n_timesteps: !!float 6e5
-    policy_kwargs: {net_arch: [64, 64], log_std_init: -3.0}
-    critic_warmup: !!float 3e5
+# Per env, over the residual entry: `residual_overrides`, which the vehicles'
+# `hyperparams["ppo"]["residual"]` fill (the parallelepiped's, the torpedo's, the rolling disk's).

@@ -1,9 +1,9 @@
 # SAC hyperparameters of the inertial_gym envs, in the RL Zoo's per-env format (see
 # ppo.yml for the keys):
 #
-#   python -m rl_zoo3.train --algo sac --env inertial_gym/Torpedo-v0 \
-#       --gym-packages inertial_gym.envs --conf-file inertial_gym/hyperparams/sac.yml
-#   python scripts/train.py --env inertial_gym/Torpedo-v0 --algo SAC
+#   python -m rl_zoo3.train --algo sac --env inertial_gym/Torpedo-v2 \
+#       --gym-packages inertial_gym.envs --conf-file inertial_gym.hyperparams.sac
+#   python scripts/train.py --env inertial_gym/Torpedo-v2 --algo SAC
 
 default: &default
   n_envs: 2
@@ -71,19 +71,8 @@ default_v2: &default_v2
   buffer_size: 1000000
   gradient_steps: 4
   policy_kwargs: {net_arch: [64, 64]}
-inertial_gym/Quadrotor-v2:
-  <<: *default_v2
-inertial_gym/Hexarotor-v2:
-  <<: *default_v2
-inertial_gym/Helicopter-v2:
-  <<: *default_v2
-inertial_gym/Parallelepiped-v2:
-  <<: *default_v2
-inertial_gym/RollingDisk-v2:
-  <<: *default_v2
-  n_timesteps: !!float 4e5  # its env steps cost 20 MuJoCo steps each (not measured with 64x64)
-inertial_gym/Torpedo-v2:
-  <<: *default_v2
+# The v2 envs' entries: default_v2 with each vehicle's own settings over it (its env class's
+# `hyperparams`; --conf-file inertial_gym.hyperparams.sac for the RL Zoo).
 
 residual:
   residual_scale: 0.2

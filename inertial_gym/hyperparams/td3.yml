@@ -1,9 +1,9 @@
 # TD3 hyperparameters of the inertial_gym envs, in the RL Zoo's per-env format (see
 # ppo.yml for the keys):
 #
-#   python -m rl_zoo3.train --algo td3 --env inertial_gym/Torpedo-v0 \
-#       --gym-packages inertial_gym.envs --conf-file inertial_gym/hyperparams/td3.yml
-#   python scripts/train.py --env inertial_gym/Torpedo-v0 --algo TD3
+#   python -m rl_zoo3.train --algo td3 --env inertial_gym/Torpedo-v2 \
+#       --gym-packages inertial_gym.envs --conf-file inertial_gym.hyperparams.td3
+#   python scripts/train.py --env inertial_gym/Torpedo-v2 --algo TD3
 #
 # noise_type / noise_std: the RL Zoo's exploration noise on TD3's deterministic action
 # (normal or ornstein-uhlenbeck, σ per actuator in action units, drawn apart for each world).
@@ -75,19 +75,8 @@ default_v2: &default_v2
   gradient_steps: 8
   noise_type: normal
   noise_std: 0.1
-inertial_gym/Quadrotor-v2:
-  <<: *default_v2
-inertial_gym/Hexarotor-v2:
-  <<: *default_v2
-inertial_gym/Helicopter-v2:
-  <<: *default_v2
-inertial_gym/Parallelepiped-v2:
-  <<: *default_v2
-inertial_gym/RollingDisk-v2:
-  <<: *default_v2
-  n_timesteps: !!float 4e5  # its env steps cost 20 MuJoCo steps each
-inertial_gym/Torpedo-v2:
-  <<: *default_v2
+# The v2 envs' entries: default_v2 with each vehicle's own settings over it (its env class's
+# `hyperparams`; --conf-file inertial_gym.hyperparams.td3 for the RL Zoo).
 
 residual:
   residual_scale: 0.2

@@ -1,1 +1,0 @@
-../inertial_gym/hyperparams/ppo.yml
