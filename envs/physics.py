@@ -12,6 +12,8 @@ that differ, not a model per world.
   loop over worlds and steps is MuJoCo's C++, each step is `mj_step` itself, so a world here is
   bit-identical to the same world stepped by a single env. Per-world plant values are Batch's
   expanded model fields; MuJoCo's warning counters per world tell a divergence.
+- `DirectBackend` (CPU, float64): a few worlds by `mj_step` in the calling thread (the batched
+  env's for N = 1), the same results as `BatchBackend` without its per-call costs.
 - `inertial_gym.envs.physics_warp.WarpBackend` (GPU, float32): MuJoCo Warp.
 """
 
@@ -95,6 +97,65 @@ def default_threads() -> int:
         return len(os.sched_getaffinity(0))
     except AttributeError:  # not Linux
         return os.cpu_count() or 1
+
+
+class DirectBackend:
+    """A few worlds stepped by `mj_step` in the calling thread, one MjData (and MjModel: its
+    plant) per world: what `BatchBackend` computes, without its thread pool and its call's
+    bookkeeping, which cost more than one world's physics (the batched env takes it for N = 1:
+    a batch of one as fast as the single env). Same interface and results as `BatchBackend`.
+    """
+
+    name = "cpu"
+    nthread = 1  # the calling thread
+
+    def __init__(self, model: mujoco.MjModel, num_worlds: int):
+        self.num_worlds = num_worlds
+        self.nstate = mujoco.mj_stateSize(model, FULLPHYSICS)
+        self.nsensordata = model.nsensordata
+        self._models = [copy.copy(model) for _ in range(num_worlds)]  # mj_copyModel
+        self._data = [mujoco.MjData(m) for m in self._models]
+        self._counts = [data.warning.number for data in self._data]  # views: MjData's memory
+        self._stale: set[int] = set()
+
+    def set_plant(self, world: int, fields: Mapping[str, np.ndarray]) -> None:
+        """As `BatchBackend.set_plant`: world `world`'s model takes these field values."""
+        for name, values in fields.items():
+            getattr(self._models[world], name)[...] = values
+        self._stale.add(world)
+
+    def step(
+        self,
+        state: np.ndarray,
+        control: np.ndarray,
+        control_spec: int = CTRL,
+        worlds: np.ndarray | None = None,
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """As `BatchBackend.step` (a world MuJoCo reset stops there)."""
+        n, nstep = control.shape[:2]
+        ids = range(self.num_worlds) if worlds is None else np.asarray(worlds).tolist()
+        states, sensordata = np.empty((n, self.nstate)), np.empty((n, self.nsensordata))
+        diverged = np.zeros(n, dtype=bool)
+        for row, i in enumerate(ids):
+            model, data = self._models[i], self._data[i]
+            if i in self._stale:
+                mujoco.mj_setConst(model, data)
+                self._stale.discard(i)
+            mujoco.mj_setState(model, data, state[row], FULLPHYSICS)
+            counts, (bad_qpos, bad_qvel, bad_qacc) = self._counts[i], DIVERGENCE_WARNINGS
+            counts[bad_qpos] = counts[bad_qvel] = counts[bad_qacc] = 0
+            for j in range(nstep):
+                mujoco.mj_setState(model, data, control[row, j], control_spec)
+                mujoco.mj_step(model, data)
+                if counts[bad_qpos] or counts[bad_qvel] or counts[bad_qacc]:
+                    diverged[row] = True
+                    break
+            mujoco.mj_getState(model, data, states[row], FULLPHYSICS)
+            sensordata[row] = data.sensordata
+        return states, sensordata, diverged
+
+    def close(self) -> None:
+        self._models, self._data, self._counts = [], [], []
 
 
 class BatchBackend:

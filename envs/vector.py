@@ -53,6 +53,7 @@ from inertial_gym.envs.physics import (
     CTRL,
     XFRC_APPLIED,
     BatchBackend,
+    DirectBackend,
     get_state,
     state_slices,
 )
@@ -86,7 +87,9 @@ def _make_backend(
     name: str, model: mujoco.MjModel, num_worlds: int, nthread: int | None, device: str | None
 ) -> Any:
     """The backend `name` (one of BACKENDS, checked by the env before anything is built)."""
-    if name == "cpu":
+    if name == "cpu":  # one world: mj_step in this thread costs less than a pool's call
+        if num_worlds == 1:
+            return DirectBackend(model, num_worlds)
         return BatchBackend(model, num_worlds, nthread=nthread)
     from inertial_gym.envs.physics_warp import WarpBackend  # needs the "warp" extra
 
@@ -194,7 +197,11 @@ class InertialVectorEnv(VectorEnv):
         self._world_index = np.arange(n)
         # each world's reward weights, as `tracking_mujoco` reads them (`weight_table`)
         self._weight_table = np.repeat(weight_table(sampler.reward_weights)[None], n, axis=0)
-        self._limits = {name: np.full(n, getattr(sampler, name)) for name in TASK_LIMITS}
+        # each world's TASK_LIMITS, a column each (`_limits` holds views of them); the first two
+        # are the success thresholds `tracking_mujoco` reads
+        table = np.array([[getattr(sampler, name) for name in TASK_LIMITS]] * n, dtype=float)
+        self._limits = {name: table[:, k] for k, name in enumerate(TASK_LIMITS)}
+        self._success_limits = table[:, :2]
         self._all_true = np.ones(n, dtype=bool)
         config = sampler.perturbations
         self._disturbance = (
@@ -426,7 +433,6 @@ class InertialVectorEnv(VectorEnv):
         t, qpos, qvel = (state[:, self._slices[key]] for key in ("time", "qpos", "qvel"))
         rows = self._target_rows(sel)
         sample = sampler.target_for_state(unpack_samples(rows), qpos, qvel)
-        limits = self._limits
         step, sane = tracking_mujoco(
             qpos,
             qvel,
@@ -434,7 +440,7 @@ class InertialVectorEnv(VectorEnv):
             action,
             self._weight_table[sel],
             self._trims[sel],
-            np.stack([limits["success_position_m"][sel], limits["success_attitude_rad"][sel]], -1),
+            self._success_limits[sel],
             sampler.error_scale,
             sampler.max_speed,
         )
@@ -454,7 +460,7 @@ class InertialVectorEnv(VectorEnv):
             diverged, step, crashed, far, self._obs[sel], last_errors
         )
         self._obs[sel] = step.obs
-        self._errors[sel] = np.stack([step.position_error, step.attitude_error], axis=-1)
+        self._errors[sel, 0], self._errors[sel, 1] = step.position_error, step.attitude_error
         rewards[sel] = step.reward
         for key, value in step.terms.items():
             terms[key][sel] = value
