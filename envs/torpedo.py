@@ -15,7 +15,7 @@ from inertial_gym.envs.vector import InertialVectorEnv
 from inertial_gym.models import so3
 from inertial_gym.models import torpedo as torpedo_model
 from inertial_gym.models.frames import RigidState
-from inertial_gym.models.torpedo import TorpedoParams, hull_gains, step_mujoco, substep_components
+from inertial_gym.models.torpedo import TorpedoParams, hull_gains, step_mujoco, substep_rows
 
 
 def arc_leader(
@@ -209,22 +209,14 @@ class TorpedoEnv(InertialEnv):
         `step_mujoco` writes them) for n worlds; `plants` columns follow `mismatch_keys`;
         `flow` (n, 3): the current (MuJoCo frame), `wrench` (n, 6): a push, as `step_mujoco`
         takes them."""
-        v = qvel[:, 0:3] if flow is None else qvel[:, 0:3] - flow
-        ctrl, xfrc = substep_components(
-            qpos[:, 3:7].T,
-            v.T,
-            qvel[:, 3:6].T,
-            u[:, 0],
-            np.sin(u[:, 1:4]).T,
-            self._hull_gains,
-            plants[:, 3],
-            plants[:, 4],
-        )
-        control = np.zeros((len(qpos), self.model.nu + 6 * self.model.nbody))
-        control[:, :4] = np.stack(ctrl, axis=-1)
-        start = self.xfrc_column
-        hull = np.stack(xfrc, axis=-1)
-        control[:, start : start + 6] = hull if wrench is None else hull + wrench
+        n = len(qpos)
+        water = np.zeros((n, 3)) if flow is None else np.ascontiguousarray(flow, dtype=float)
+        push = np.full((n, 6), np.nan) if wrench is None else np.asarray(wrench, dtype=float)
+        control = np.zeros((n, self.model.nu + 6 * self.model.nbody))
+        substep_rows(
+            qpos, qvel, water, np.ascontiguousarray(u[:, 0]), np.sin(u[:, 1:4]),
+            self._hull_gains, plants[:, 3], plants[:, 4], push, control, self.xfrc_column,
+        )  # fmt: skip
         return control, CTRL | XFRC_APPLIED
 
     def _apply_plant(self, factors: dict[str, float]) -> None:

@@ -202,7 +202,6 @@ class InertialVectorEnv(VectorEnv):
         table = np.array([[getattr(sampler, name) for name in TASK_LIMITS]] * n, dtype=float)
         self._limits = {name: table[:, k] for k, name in enumerate(TASK_LIMITS)}
         self._success_limits = table[:, :2]
-        self._all_true = np.ones(n, dtype=bool)
         config = sampler.perturbations
         self._disturbance = (
             None
@@ -340,11 +339,11 @@ class InertialVectorEnv(VectorEnv):
             stepped = np.flatnonzero(~resetting)
         else:
             stepped, resetting = None, None
-        rewards = np.zeros(n)
-        terminated = np.zeros(n, dtype=bool)
-        truncated = np.zeros(n, dtype=bool)
-        flags = {key: np.zeros(n, dtype=bool) for key in ("crashed", "out_of_arena", "diverged")}
-        terms = {key: np.zeros(n) for key in REWARD_TERMS}
+        # this step's arrays, each a row of one allocation (fresh every step: the caller keeps them)
+        values, bools = np.zeros((1 + len(REWARD_TERMS), n)), np.zeros((5, n), dtype=bool)
+        rewards, terminated, truncated = values[0], bools[0], bools[1]
+        flags = dict(zip(("crashed", "out_of_arena", "diverged"), bools[2:], strict=True))
+        terms = dict(zip(REWARD_TERMS, values[1:], strict=True))
         if stepped is None or stepped.size:
             self._step_worlds(actions, stepped, rewards, terminated, truncated, flags, terms)
         infos = step_info(
@@ -356,12 +355,13 @@ class InertialVectorEnv(VectorEnv):
             flags["out_of_arena"],
             flags["diverged"],
         )
+        masks = iter(np.ones((len(INFO_KEYS) + 1 + len(REWARD_TERMS), n), dtype=bool))
         for key in INFO_KEYS:
-            infos[f"_{key}"] = self._all_true.copy()
+            infos[f"_{key}"] = next(masks)
         infos["reward_terms"] = terms
-        infos["_reward_terms"] = self._all_true.copy()
+        infos["_reward_terms"] = next(masks)
         for key in REWARD_TERMS:
-            terms[f"_{key}"] = self._all_true.copy()
+            terms[f"_{key}"] = next(masks)
         done = terminated | truncated
         if resetting is not None:  # NEXT_STEP: these worlds were reset instead of stepped
             worlds = np.flatnonzero(resetting)

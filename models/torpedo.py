@@ -413,6 +413,17 @@ def _substep(qpos, qvel, water, u0, sin_fins, gains, drag, damping, extra, ctrl,
         xfrc[k] = x[k] + extra[k] if push else x[k]
 
 
+@numba.njit(cache=True)
+def substep_rows(qpos, qvel, water, u0, sin_fins, gains, drag, damping, extra, control, xfrc_at):
+    """`_substep` of n worlds (a leading axis on every argument but `gains` and `xfrc_at`)
+    into `control` (n, ncontrol): the fins' controls in columns 0-3, the hull's wrench (plus
+    `extra`, rows not NaN) in `xfrc_at` to `xfrc_at` + 6 (the batched env's control vector)."""
+    for i in range(qpos.shape[0]):
+        row = control[i]
+        _substep(qpos[i], qvel[i], water[i], u0[i], sin_fins[i], gains, drag[i], damping[i],
+                 extra[i], row[:4], row[xfrc_at : xfrc_at + 6])  # fmt: skip
+
+
 _STILL_WATER, _NO_PUSH = np.zeros(3), np.full(6, np.nan)
 
 
