@@ -2,12 +2,15 @@
 
     python scripts/benchmark.py                          # every env, about 5 s each
     python scripts/benchmark.py --env inertial_gym/Quadrotor-v2 --seconds 5 --repeats 10
+    python scripts/benchmark.py --against 9058036        # that revision's tree too, in one run
 
 Per env: steps/s of the `gym.make` env (wrappers and TimeLimit included, resets counted) and of
 the unwrapped env, both on random actions; steps/s of `frame_skip` raw `mujoco.mj_step` calls on
 a copy of the env's model with its own MjData; their ratios; the Python cost of a step beyond the
 physics; and the baseline's cost per `predict` call (one observation) and per observation in a
 batch. Every figure is the best of `--repeats` interleaved runs, since a shared machine is noisy.
+`--against REV` measures the tree of git revision REV too, each round one run of each tree in its
+own process (`trees`), and prints both side by side.
 """
 
 from __future__ import annotations
@@ -15,17 +18,23 @@ from __future__ import annotations
 import argparse
 import copy
 import os
+import sys
 import time
 from collections.abc import Callable
+from pathlib import Path
 
-import common  # first: it picks MUJOCO_GL and checks EGL
-import gymnasium as gym
-import mujoco
-import numpy as np
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+import trees  # before inertial_gym: the other tree's process imports its own
 
-from inertial_gym.envs import ALL_ENV_IDS
-from inertial_gym.evaluation import env_ids, make_env, markdown_table
-from inertial_gym.policies import Policy, load_policy
+trees.use_requested_site()
+import common  # noqa: E402  (first of the project: it picks MUJOCO_GL and checks EGL)
+import gymnasium as gym  # noqa: E402
+import mujoco  # noqa: E402
+import numpy as np  # noqa: E402
+
+from inertial_gym.envs import ALL_ENV_IDS  # noqa: E402
+from inertial_gym.evaluation import env_ids, make_env, markdown_table  # noqa: E402
+from inertial_gym.policies import Policy, load_policy  # noqa: E402
 
 Block = Callable[[], int]
 """Runs a short block of work and returns how many items (steps, observations) it did."""
@@ -123,8 +132,9 @@ def observations(env: gym.Env, actions: np.ndarray) -> np.ndarray:
     return np.array(seen)
 
 
-def benchmark(env_id: str, seconds: float, repeats: int, batch: int, seed: int) -> list[str]:
-    """One table row of figures for `env_id`."""
+def figures(env_id: str, seconds: float, repeats: int, batch: int, seed: int) -> dict[str, float]:
+    """The rates (items/s) of `env_id`'s blocks: "make", "unwrapped", "raw" and, with a
+    baseline, "call" and "batch"."""
     env, bare, scratch = make_env(env_id), make_env(env_id).unwrapped, make_env(env_id)
     rng = np.random.default_rng(seed)
     space = env.action_space
@@ -146,7 +156,13 @@ def benchmark(env_id: str, seconds: float, repeats: int, batch: int, seed: int) 
     rate = best_rates(blocks, seconds, repeats)
     for e in (env, bare, scratch):
         e.close()
+    return rate
+
+
+def row(env_id: str, rate: dict[str, float]) -> list[str]:
+    """One table row (`HEADERS`) of `figures`."""
     us = {name: 1e6 / r for name, r in rate.items()}
+    policy = "call" in rate
     return [
         env_id,
         f"{rate['make']:,.0f}",
@@ -185,22 +201,55 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     parser.add_argument(
         "--seed", type=int, default=0, help="seed of the random actions (default: 0)"
     )
+    parser.add_argument(
+        "--against", metavar="REV", help="also measure git revision REV, round by round"
+    )
+    parser.add_argument("--child", action="store_true", help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
     if args.seconds <= 0 or args.repeats < 1 or args.batch < 1:
         parser.error("--seconds must be positive, --repeats and --batch at least 1")
     return args
 
 
+def compared(results: dict[str, list[dict]], ids: list[str]) -> tuple[list[str], list[list]]:
+    """The two trees side by side (`--against`): the best of each tree's rounds."""
+    (this, that), table = list(results), []
+    for env_id in ids:
+        best = {t: {k: max(r[env_id][k] for r in results[t]) for k in results[t][0][env_id]}
+                for t in (this, that)}  # fmt: skip
+        a, b = best[this], best[that]
+        cells = [env_id, f"{a['make']:,.0f}", f"{b['make']:,.0f}", f"{a['make'] / b['make']:.2f}"]
+        for t in (a, b):
+            cells.append(f"{1e6 / t['make'] - 1e6 / t['raw']:.1f}")
+        for t in (a, b):
+            cells.append(f"{1e6 / t['call']:.1f}" if "call" in t else "n/a")
+        table.append(cells)
+    headers = ["env", f"{this}: steps/s", f"{that}: steps/s", f"{this} / {that}"]
+    headers += [f"{t}: overhead make (µs/step)" for t in (this, that)]
+    headers += [f"{t}: baseline (µs/call)" for t in (this, that)]
+    return headers, table
+
+
 def main(argv: list[str] | None = None) -> None:
     args = parse_args(argv)
-    rows = [
-        benchmark(env_id, args.seconds, args.repeats, args.batch, args.seed)
-        for env_id in env_ids(args.env)
-    ]
+    ids = env_ids(args.env)
+    if args.child:
+        found = {e: figures(e, args.seconds, args.repeats, args.batch, args.seed) for e in ids}
+        trees.print_figures(found)
+        return
     versions = f"mujoco {mujoco.__version__}, gymnasium {gym.__version__}, numpy {np.__version__}"
     per_run = args.seconds / args.repeats
     print(f"best of {args.repeats} interleaved runs of {per_run:.2g} s per figure")
     print(f"{os.cpu_count()} CPUs; {versions}\n")
+    if args.against:  # each round one run of each tree, in its own process
+        child = ["--env", args.env, "--batch", str(args.batch), "--seed", str(args.seed)]
+        child += ["--repeats", "1", "--seconds", str(per_run)]
+        with trees.trees(args.against) as sites:
+            results = trees.measure_rounds(__file__, child, sites, args.repeats)
+        print(markdown_table(*compared(results, ids)))
+        print("\nsteps/s of the gym.make env; overhead = its step time - frame_skip x mj_step.")
+        return
+    rows = [row(e, figures(e, args.seconds, args.repeats, args.batch, args.seed)) for e in ids]
     print(markdown_table(HEADERS, rows))
     print(
         "\noverhead = env step time - frame_skip x mj_step time. The machine is shared and noisy:"

@@ -3,6 +3,7 @@
     python scripts/benchmark_batched.py                         # every env, N = 1 16 256 1024
     python scripts/benchmark_batched.py --env inertial_gym/Quadrotor-v2 --num-envs 1024 4096
     python scripts/benchmark_batched.py --backend warp --num-envs 1024 4096 8192   # on a GPU
+    python scripts/benchmark_batched.py --env inertial_gym/Quadrotor-v2 --against 9058036
 
 Per env and N: env steps per second (all worlds together) of
 - the single env (`gym.make`, one world) for reference;
@@ -16,26 +17,34 @@ Per env and N: env steps per second (all worlds together) of
   steps per call; and MuJoCo's `mujoco.rollout` with 50 env steps per call on the same threads,
   the machine's limit independent of this project's backend.
 The ratios batched / physics say how much of that the env's Python leaves to MuJoCo (goal:
->= 0.8 for large N). Every figure is the median of `--repeats` interleaved runs.
+>= 0.9 for large N). Every figure is the median of `--repeats` interleaved runs. `--against REV`
+measures the tree of git revision REV too, each round one run of each tree in its own process
+(`trees`), and prints the two batched envs side by side.
 """
 
 from __future__ import annotations
 
 import argparse
 import os
+import sys
 import time
+from pathlib import Path
 
-import common  # first: it picks MUJOCO_GL and checks EGL
-import gymnasium as gym
-import mujoco
-import numpy as np
-from mujoco import rollout
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+import trees  # before inertial_gym: the other tree's process imports its own
 
-from inertial_gym.controllers import make_baseline
-from inertial_gym.envs import ALL_ENV_IDS
-from inertial_gym.envs.physics import CTRL
-from inertial_gym.envs.vector import BACKENDS
-from inertial_gym.evaluation import env_ids, make_env, markdown_table
+trees.use_requested_site()
+import common  # noqa: E402  (first of the project: it picks MUJOCO_GL and checks EGL)
+import gymnasium as gym  # noqa: E402
+import mujoco  # noqa: E402
+import numpy as np  # noqa: E402
+from mujoco import rollout  # noqa: E402
+
+from inertial_gym.controllers import make_baseline  # noqa: E402
+from inertial_gym.envs import ALL_ENV_IDS  # noqa: E402
+from inertial_gym.envs.physics import CTRL  # noqa: E402
+from inertial_gym.envs.vector import BACKENDS  # noqa: E402
+from inertial_gym.evaluation import env_ids, make_env, markdown_table  # noqa: E402
 
 RAW_STEPS = 50
 """Env steps per call of the physics-alone figure."""
@@ -45,6 +54,9 @@ def single_rate(env_id: str, seconds: float) -> float:
     """Steps/s of one `gym.make` env flown by its baseline (step time only)."""
     env = make_env(env_id)
     policy = make_baseline(env)
+    obs, _ = env.reset(seed=0)
+    for _ in range(5):  # warm-up, as `Batched`
+        obs, *_ = env.step(policy.predict(obs)[0])
     obs, _ = env.reset(seed=0)
     steps, spent = 0, 0.0
     while spent < seconds:
@@ -75,6 +87,8 @@ class Batched:
         self.rng = np.random.default_rng(0)
         self.obs, _ = self.envs.reset(seed=0)
         self.n = n
+        for _ in range(5):  # warm-up: compiled functions load (or compile) at their first call
+            self.obs, *_ = self.envs.step(self.actions())
 
     def actions(self) -> np.ndarray:
         if self.random:
@@ -150,7 +164,7 @@ class Batched:
         self.envs.close()
 
 
-def benchmark(
+def figures(
     env_id: str,
     sizes: list[int],
     backend: str,
@@ -158,9 +172,12 @@ def benchmark(
     seconds: float,
     repeats: int,
     policy: str = "baseline",
-) -> list[list[str]]:
-    rows = []
+) -> dict[str, dict[str, float]]:
+    """{N: {figure: steps/s}}, medians of `repeats` interleaved runs: "single" (the single
+    env), "env" (the batched env), "calls" and "50" (its backend alone, the env's calls and
+    50 env steps per call), "rollout" (`mujoco.rollout`; NaN on another backend)."""
     single = float(np.median([single_rate(env_id, seconds / repeats) for _ in range(repeats)]))
+    found = {}
     for n in sizes:
         batched = Batched(env_id, n, backend, nthread, policy)
         rounds: dict[str, list[float]] = {"env": [], "calls": [], "50": [], "rollout": []}
@@ -171,28 +188,58 @@ def benchmark(
             if backend == "cpu":
                 rounds["rollout"].append(batched.rollout_rate(seconds / repeats))
         batched.close()
-        env_best, same_calls, machine = (
-            float(np.median(rounds[key])) for key in ("env", "calls", "50")
+        medians = {key: float(np.median(v)) if v else float("nan") for key, v in rounds.items()}
+        found[str(n)] = {"single": single, **medians}
+        print(f"{env_id.split('/')[-1]} N={n}: {medians['env']:,.0f} steps/s", flush=True)
+    return found
+
+
+def rows(env_id: str, found: dict[str, dict[str, float]]) -> list[list[str]]:
+    """The table's rows (`HEADERS`) of one env's `figures`."""
+    out = []
+    for n, f in found.items():
+        env, calls, machine, roll, single = (
+            f[k] for k in ("env", "calls", "50", "rollout", "single")
         )
-        rollout_rate = float(np.median(rounds["rollout"])) if rounds["rollout"] else np.nan
-        rows.append(
+        out.append(
             [
                 env_id.split("/")[-1],
-                str(n),
+                n,
                 f"{single:,.0f}",
-                f"{env_best:,.0f}",
-                f"{same_calls:,.0f}",
+                f"{env:,.0f}",
+                f"{calls:,.0f}",
                 f"{machine:,.0f}",
-                f"{env_best / same_calls:.2f}",
-                f"{env_best / machine:.2f}",
-                f"{rollout_rate:,.0f}",
-                f"{env_best / rollout_rate:.2f}",
-                f"{env_best / single:.1f}",
-                f"{1e6 / env_best - 1e6 / same_calls:.2f}",
+                f"{env / calls:.2f}",
+                f"{env / machine:.2f}",
+                f"{roll:,.0f}",
+                f"{env / roll:.2f}",
+                f"{env / single:.1f}",
+                f"{1e6 / env - 1e6 / calls:.2f}",
             ]
         )
-        print(f"{rows[-1][0]} N={n}: {env_best:,.0f} steps/s", flush=True)
-    return rows
+    return out
+
+
+def compared(results: dict[str, list[dict]], ids: list[str]) -> tuple[list[str], list[list[str]]]:
+    """The two trees' batched env side by side (`--against`): medians over the rounds."""
+    (this, that), table = list(results), []
+
+    def median(tree: str, env_id: str, n: str, key: str) -> float:
+        return float(np.median([r[env_id][n][key] for r in results[tree]]))
+
+    for env_id in ids:
+        for n in results[this][0][env_id]:
+            a, b = (median(t, env_id, n, "env") for t in (this, that))
+            ca, cb = (median(t, env_id, n, "calls") for t in (this, that))
+            sa, sb = (median(t, env_id, n, "single") for t in (this, that))
+            table.append(
+                [env_id.split("/")[-1], n, f"{a:,.0f}", f"{b:,.0f}", f"{a / b:.2f}",
+                 f"{a / ca:.2f}", f"{b / cb:.2f}", f"{a / sa:.2f}", f"{b / sb:.2f}"]
+            )  # fmt: skip
+    headers = ["env", "N", f"{this}: batched", f"{that}: batched", f"{this} / {that}"]
+    headers += [f"{t}: batched / env's calls" for t in (this, that)]
+    headers += [f"{t}: batched / single" for t in (this, that)]
+    return headers, table
 
 
 HEADERS = [
@@ -226,6 +273,10 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
         choices=("baseline", "random"),
         help="what flies the worlds (default: the baseline; random: episodes end early)",
     )
+    parser.add_argument(
+        "--against", metavar="REV", help="also measure git revision REV, round by round"
+    )
+    parser.add_argument("--child", action="store_true", help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
     if args.seconds <= 0 or args.repeats < 1 or min(args.num_envs) < 1:
         parser.error("--seconds must be positive, --repeats and --num-envs at least 1")
@@ -234,23 +285,38 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
 
 def main(argv: list[str] | None = None) -> None:
     args = parse_args(argv)
+    ids = env_ids(args.env)
+
+    def measure(seconds: float, repeats: int) -> dict[str, dict]:
+        return {
+            env_id: figures(
+                env_id, args.num_envs, args.backend, args.nthread, seconds, repeats, args.policy
+            )
+            for env_id in ids
+        }
+
+    if args.child:
+        trees.print_figures(measure(args.seconds, args.repeats))
+        return
     versions = f"mujoco {mujoco.__version__}, gymnasium {gym.__version__}, numpy {np.__version__}"
     print(f"backend {args.backend}; {os.cpu_count()} CPUs; {versions}")
     print(f"median of {args.repeats} interleaved runs of {args.seconds / args.repeats:.2g} s")
     print(f"policy: {args.policy}\n")
-    rows = []
-    for env_id in env_ids(args.env):
-        rows += benchmark(
-            env_id,
-            args.num_envs,
-            args.backend,
-            args.nthread,
-            args.seconds,
-            args.repeats,
-            args.policy,
-        )
+    if args.against:  # each round one run of each tree, in its own process
+        child = ["--env", args.env, "--num-envs", *map(str, args.num_envs)]
+        child += ["--backend", args.backend, "--policy", args.policy, "--repeats", "1"]
+        child += ["--seconds", str(args.seconds / args.repeats)]
+        child += [] if args.nthread is None else ["--nthread", str(args.nthread)]
+        with trees.trees(args.against) as sites:
+            results = trees.measure_rounds(__file__, child, sites, args.repeats)
+        print()
+        print(markdown_table(*compared(results, ids)))
+        print("\nsteps/s of the batched env, all worlds together; each tree's ratios to its own")
+        print("backend's calls and single env in the same processes.")
+        return
+    found = measure(args.seconds, args.repeats)
     print()
-    print(markdown_table(HEADERS, rows))
+    print(markdown_table(HEADERS, [row for env_id in ids for row in rows(env_id, found[env_id])]))
     print(
         "\nsteps/s: env steps of all worlds together. physics: the backend alone on the same"
         "\nworlds, with the env's calls or 50 env steps per call. env's Python = 1/batched -"

@@ -19,32 +19,16 @@ median of the rounds (and each round's figures).
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import statistics
-import subprocess
 import sys
-import tempfile
 import time
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[1]
-SITE_VARIABLE = "INERTIAL_GYM_BENCHMARK_SITE"
-"""Set by --against in the child processes: the folder the other tree is installed in."""
-REFERENCE = "Hopper-v5"
-
-
-def _use_site(site: str) -> None:
-    """Import inertial_gym from `site` rather than this checkout (its editable install's finder
-    comes before sys.path, so it is dropped)."""
-    sys.meta_path[:] = [f for f in sys.meta_path if "editable" not in repr(f).lower()]
-    sys.path.insert(0, site)
-
-
-if os.environ.get(SITE_VARIABLE):
-    _use_site(os.environ[SITE_VARIABLE])
-
 sys.path.insert(0, str(Path(__file__).resolve().parent))
+import trees  # before inertial_gym: the other tree's process imports its own
+
+trees.use_requested_site()
 import common  # noqa: E402  (first of the project: it picks MUJOCO_GL and checks EGL)
 import gymnasium as gym  # noqa: E402
 import mujoco  # noqa: E402
@@ -52,6 +36,7 @@ import numpy as np  # noqa: E402
 
 from inertial_gym.envs import ALL_ENV_IDS, ENV_IDS  # noqa: E402
 
+REFERENCE = "Hopper-v5"
 _inside = [0.0]
 
 
@@ -95,35 +80,6 @@ def measure(env_ids: list[str], steps: int, seed: int) -> dict[str, list[float]]
     mujoco.mj_step = _timed(mujoco.mj_step)
     mujoco.mj_rnePostConstraint = _timed(mujoco.mj_rnePostConstraint)
     return {env_id: list(overhead(env_id, steps, seed)) for env_id in [REFERENCE, *env_ids]}
-
-
-def _child(args: argparse.Namespace, site: str | None) -> dict[str, list[float]]:
-    """One round in a fresh process (this tree, or the one installed at `site`)."""
-    env = {**os.environ, SITE_VARIABLE: site or ""}
-    command = [sys.executable, __file__, "--child", "--steps", str(args.steps)]
-    command += ["--seed", str(args.seed), "--env", *args.env]
-    out = subprocess.run(command, env=env, capture_output=True, text=True, check=False)
-    if out.returncode != 0:
-        raise SystemExit(f"error: a measuring process failed:\n{out.stderr.strip()}")
-    result = json.loads(out.stdout.strip().splitlines()[-1])
-    if site and not result["source"].startswith(site):
-        raise SystemExit(f"error: the other tree's process imported {result['source']}")
-    return result["figures"]
-
-
-def _install(rev: str, folder: Path) -> str:
-    """The tree of `rev`, installed (no dependencies: this environment's) under `folder`."""
-    tree, site = folder / "tree", folder / "site"
-    run = {"check": True, "capture_output": True, "text": True}
-    try:
-        subprocess.run(
-            ["git", "-C", str(ROOT), "worktree", "add", "--detach", str(tree), rev], **run
-        )
-        pip = [sys.executable, "-m", "pip", "install", "-q", "--no-deps", "--no-build-isolation"]
-        subprocess.run([*pip, "--target", str(site), str(tree)], **run)
-    except subprocess.CalledProcessError as error:
-        raise SystemExit(f"error: cannot build {rev}: {error.stderr.strip()}") from None
-    return str(site)
 
 
 def _median(rounds: list[dict[str, list[float]]], env_id: str, k: int) -> float:
@@ -184,29 +140,11 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
 def main(argv: list[str] | None = None) -> None:
     args = parse_args(argv)
     if args.child:
-        import inertial_gym
-
-        figures = measure(args.env, args.steps, args.seed)
-        print(json.dumps({"source": str(Path(inertial_gym.__file__).parent), "figures": figures}))
+        trees.print_figures(measure(args.env, args.steps, args.seed))
         return
-    with tempfile.TemporaryDirectory(prefix="inertial-gym-benchmark-") as folder:
-        trees = {"this tree": None}
-        if args.against:
-            trees[args.against] = _install(args.against, Path(folder))
-        results: dict[str, list] = {name: [] for name in trees}
-        try:
-            for k in range(args.rounds):
-                for name, site in trees.items():
-                    results[name].append(_child(args, site))
-                    print(f"round {k + 1}/{args.rounds}: {name} measured", file=sys.stderr)
-        finally:
-            if args.against:
-                tree = str(Path(folder) / "tree")
-                subprocess.run(
-                    ["git", "-C", str(ROOT), "worktree", "remove", "--force", tree],
-                    capture_output=True,
-                    check=False,
-                )
+    argv = ["--steps", str(args.steps), "--seed", str(args.seed), "--env", *args.env]
+    with trees.trees(args.against) as sites:
+        results = trees.measure_rounds(__file__, argv, sites, args.rounds)
     print(
         f"median of {args.rounds} rounds, {args.steps} steps per env per round; "
         f"{os.cpu_count()} CPUs, mujoco {mujoco.__version__}, gymnasium {gym.__version__}\n"

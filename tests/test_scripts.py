@@ -149,6 +149,27 @@ def test_benchmark_overhead_against_a_revision_measures_both_trees() -> None:
     assert "HEAD: overhead" in result.stdout and "this tree / HEAD" in result.stdout
 
 
+@pytest.mark.slow  # builds the tree of HEAD with pip
+@pytest.mark.parametrize(
+    ("script", "args", "column"),
+    [
+        ("benchmark.py", ["--seconds", "0.1", "--batch", "8"], "HEAD: steps/s"),
+        ("benchmark_batched.py", ["--num-envs", "2", "--seconds", "0.2"], "HEAD: batched"),
+    ],
+)
+def test_benchmarks_against_a_revision_print_both_trees(script, args, column) -> None:
+    """`--against REV`: each round measures this tree and REV's in their own processes; the
+    table has both, and their ratio."""
+    result = run_script(
+        script, "--env", "inertial_gym/Quadrotor-v2", *args, "--repeats", "2", "--against", "HEAD"
+    )
+    header = next(line for line in result.stdout.splitlines() if line.startswith("| env "))
+    assert column in header and "this tree / HEAD" in header
+    row = next(line for line in result.stdout.splitlines() if "Quadrotor-v2" in line)
+    assert row.count("|") == header.count("|")
+    assert result.stderr.count("measured") == 4  # 2 rounds x 2 trees
+
+
 def test_benchmark_batched_prints_its_table() -> None:
     result = run_script(
         "benchmark_batched.py",
