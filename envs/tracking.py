@@ -3,10 +3,14 @@ the single env) or n worlds (a leading axis n: the batched env): the observation
 the errors, the sanity of a state, success.
 
 The observation, the reward's terms and the errors are one function of one world, `_world`,
-compiled by numba (with `precision` and `so3.log_components`, the same Python functions the
-rest of the package runs): the single env calls it on its world, the batched env runs it over
-its worlds (`_batch`). A step then pays one call (a few µs) instead of some forty numpy calls
-on 3-vectors; a process compiles it once (numba caches it beside this file).
+compiled by numba (with `precision`, `so3.log_components` and `frames.quat_matrix_components`,
+the same Python functions the rest of the package runs). A step starts from MuJoCo's qpos and
+qvel: `tracking_mujoco` converts them to the book's frames (`_free_body`), runs `_world` and
+tests the state's sanity (`_sane`) in one call, which the single env makes on its world and
+the batched env over its worlds (`_mujoco_batch`); `tracking` takes a book-frame state instead
+(the reset's trim, the sensed observations). A step then pays one call (a few µs) instead of
+some forty numpy calls on 3-vectors; a process compiles it once (numba caches it beside this
+file).
 """
 
 from __future__ import annotations
