@@ -149,25 +149,29 @@ def test_benchmark_overhead_against_a_revision_measures_both_trees() -> None:
     assert "HEAD: overhead" in result.stdout and "this tree / HEAD" in result.stdout
 
 
-@pytest.mark.slow  # builds the tree of HEAD with pip
-@pytest.mark.parametrize(
-    ("script", "args", "column"),
-    [
-        ("benchmark.py", ["--seconds", "0.1", "--batch", "8"], "HEAD: steps/s"),
-        ("benchmark_batched.py", ["--num-envs", "2", "--seconds", "0.2"], "HEAD: batched"),
-    ],
-)
-def test_benchmarks_against_a_revision_print_both_trees(script, args, column) -> None:
-    """`--against REV`: each round measures this tree and REV's in their own processes; the
-    table has both, and their ratio."""
-    result = run_script(
-        script, "--env", "inertial_gym/Quadrotor-v2", *args, "--repeats", "2", "--against", "HEAD"
-    )
-    header = next(line for line in result.stdout.splitlines() if line.startswith("| env "))
-    assert column in header and "this tree / HEAD" in header
-    row = next(line for line in result.stdout.splitlines() if "Quadrotor-v2" in line)
-    assert row.count("|") == header.count("|")
-    assert result.stderr.count("measured") == 4  # 2 rounds x 2 trees
+def test_benchmarks_against_a_revision_tabulate_both_trees() -> None:
+    """`--against REV` (benchmark.py, benchmark_batched.py): the rounds' figures of both trees
+    side by side, with their ratio (the rounds themselves run through scripts/trees.py, whose
+    whole path the benchmark_overhead test above runs against HEAD)."""
+    from conftest import load_script
+
+    env_id = "inertial_gym/Quadrotor-v2"
+    single = {"make": 8e3, "unwrapped": 9e3, "raw": 4e4, "call": 1e4}
+    results = {
+        "this tree": [{env_id: single}, {env_id: {**single, "make": 1e4}}],
+        "REV": [{env_id: {**single, "make": 5e3}}] * 2,
+    }
+    headers, rows = load_script("benchmark").compared(results, [env_id])
+    assert "this tree / REV" in headers and len(rows[0]) == len(headers)
+    assert rows[0][1:4] == ["10,000", "5,000", "2.00"]  # the best round of each tree
+    batched = {"2": {"env": 6e3, "calls": 8e3, "50": 9e3, "rollout": 9e3, "single": 3e3}}
+    results = {
+        "this tree": [{env_id: batched}] * 3,
+        "REV": [{env_id: {"2": {**batched["2"], "env": 3e3}}}] * 3,
+    }
+    headers, rows = load_script("benchmark_batched").compared(results, [env_id])
+    assert "this tree / REV" in headers and len(rows[0]) == len(headers)
+    assert rows[0][:5] == ["Quadrotor-v2", "2", "6,000", "3,000", "2.00"]
 
 
 def test_benchmark_batched_prints_its_table() -> None:
