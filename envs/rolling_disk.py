@@ -195,7 +195,7 @@ class RollingDiskEnv(InertialEnv):
         if qpos.ndim == 1:
             return _fallen(qpos, radius, lean)
         fallen = np.empty(len(qpos), dtype=np.bool_)
-        _fallen_batch(qpos, radius, lean, fallen)
+        _fallen_batch(np.ascontiguousarray(qpos), radius, lean, fallen)
         return fallen
 
     def target_for_state(
@@ -204,7 +204,10 @@ class RollingDiskEnv(InertialEnv):
         """R_d takes the disk's own spin (a symmetry of the disk); one world or a batch,
         compiled (`_spun_target`)."""
         R = np.empty(sample.R.shape)
-        (_spun_target if qpos.ndim == 1 else _spun_targets)(qpos, sample.R, R)
+        if qpos.ndim == 1:
+            _spun_target(qpos, sample.R, R)
+        else:  # C-contiguous batches: one compiled signature
+            _spun_targets(np.ascontiguousarray(qpos), np.ascontiguousarray(sample.R), R)
         return sample._replace(R=R)
 
     def _target_for(self, circle: SteadyCircle) -> TrajectoryTarget:

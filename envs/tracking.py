@@ -278,6 +278,13 @@ def _sane_batch(qpos, qvel, max_speed, sane):
         sane[i] = _sane(qpos[i], qvel[i], max_speed)
 
 
+def _kernel_array(x: Any) -> np.ndarray:
+    """`x` as the compiled kernels take a batch's arrays: float64, C-contiguous and writable
+    (a copy only where it is not), so that numba compiles each kernel for one signature (its
+    first call in a process, without a cache, costs seconds)."""
+    return np.require(x, np.float64, ("C", "W"))
+
+
 def weight_table(weights: dict[str, Any]) -> np.ndarray:
     """The reward weights (floats, or (n,) arrays) as `tracking`'s kernel reads them: (10,) in
     `WEIGHT_KEYS` order, or (n, 10)."""
@@ -330,12 +337,12 @@ def tracking(
         total, e_p, e_a = _world(*s, *sample, action, trim, table, bounds, scale, obs, terms)
         return Tracking(obs, total, e_p, e_a, dict(zip(REWARD_TERMS, terms.tolist(), strict=True)))
     n = len(s.p)
-    fields = [np.ascontiguousarray(x, dtype=np.float64) for x in (*s, *sample)]
+    fields = [_kernel_array(x) for x in (*s, *sample)]
     limit_columns = [np.broadcast_to(np.asarray(x, dtype=np.float64), (n,)) for x in limits]
     bounds = np.stack(limit_columns, axis=-1)
-    table = np.ascontiguousarray(np.broadcast_to(table, (n, len(WEIGHT_KEYS))))
-    actions = np.ascontiguousarray(np.broadcast_to(action, (n, action.shape[-1])))
-    trims = np.ascontiguousarray(np.broadcast_to(trim, (n, trim.shape[-1])))
+    table = _kernel_array(np.broadcast_to(table, (n, len(WEIGHT_KEYS))))
+    actions = _kernel_array(np.broadcast_to(action, (n, action.shape[-1])))
+    trims = _kernel_array(np.broadcast_to(trim, (n, trim.shape[-1])))
     obs, terms = np.empty((n, dim)), np.empty((n, len(REWARD_TERMS)))
     rewards, errors = np.empty(n), np.empty((n, 2))
     _batch(*fields, actions, trims, table, bounds, scale, obs, terms, rewards, errors)
@@ -370,9 +377,10 @@ def tracking_mujoco(
         named = dict(zip(REWARD_TERMS, terms.tolist(), strict=True))
         return Tracking(obs, total, e_p, e_a, named), sane
     n = len(qpos)
-    fields = [np.ascontiguousarray(x, dtype=np.float64) for x in sample]
+    arrays = [_kernel_array(x) for x in (qpos, qvel, *sample, action, trim, table, limits)]
     obs, terms = np.empty((n, dim)), np.empty((n, len(REWARD_TERMS)))
     rewards, errors, sane = np.empty(n), np.empty((n, 2)), np.empty(n, dtype=np.bool_)
+    qpos, qvel, *fields, action, trim, table, limits = arrays
     _mujoco_batch(
         qpos, qvel, max_speed, *fields, action, trim, table, limits, scale, obs, terms,
         rewards, errors, sane,
@@ -404,7 +412,7 @@ def observe_mujoco(
     `tracking_mujoco`'s observation and errors, the reward aside (a reset's first
     observation: the same kernel as the steps')."""
     n = qpos.shape[:-1]
-    table = np.broadcast_to(_NO_REWARD_TABLE, n + _NO_REWARD_TABLE.shape)
+    table = np.tile(_NO_REWARD_TABLE, n + (1,))
     no_action, limits = np.zeros(n + (1,)), np.full(n + (2,), 0.1)
     step, _ = tracking_mujoco(qpos, qvel, sample, no_action, table, no_action, limits,
                               error_scale, math.inf)  # fmt: skip
