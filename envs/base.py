@@ -830,7 +830,7 @@ class InertialEnv(MujocoEnv, utils.EzPickle):
         if self._track is None:
             raise ResetNeeded("Cannot call env.observation() before calling env.reset()")
         data = self.data
-        sample = self.target_for_state(self._target.at(data.time), data.qpos, data.qvel)
+        sample = self.target_for_state(self._target_sample(), data.qpos, data.qvel)
         return observe_mujoco(data.qpos, data.qvel, sample, self.error_scale)[0]
 
     def sensed_observation(

@@ -19,7 +19,7 @@ from inertial_gym.models.frames import (
     RigidState,
     flip_rotation,
     flip_vector,
-    quat_matrix_components,
+    unit_quat_matrix_components,
 )
 from inertial_gym.models.rolling_disk import (
     RollingDiskParams,
@@ -32,16 +32,13 @@ from inertial_gym.models.rolling_disk import (
 
 _euler = numba.njit(cache=True)(so3.euler_components)
 _euler_matrix = numba.njit(cache=True)(so3.euler_matrix_components)
-_quat_matrix = numba.njit(cache=True)(quat_matrix_components)
 
 
 @numba.njit(cache=True)
 def _disk_euler(qpos):
     """`disk_angles` of one world: (2.2) of the free joint's rotation, MuJoCo's (ex. 20's)
     frames, the quaternion normalised first (as `frames.quat_to_matrix`)."""
-    w, x, y, z = qpos[3], qpos[4], qpos[5], qpos[6]
-    norm = np.sqrt(w * w + x * x + y * y + z * z)
-    m = _quat_matrix(w / norm, x / norm, y / norm, z / norm)
+    m = unit_quat_matrix_components(qpos[3], qpos[4], qpos[5], qpos[6])
     return _euler(m[0], m[3], m[6], m[7], m[8])
 
 

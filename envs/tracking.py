@@ -24,7 +24,7 @@ import numpy as np
 from inertial_gym.controllers.base import OBSERVATION_DIMS
 from inertial_gym.envs.targets import TargetSample
 from inertial_gym.models import so3
-from inertial_gym.models.frames import RigidState, quat_matrix_components
+from inertial_gym.models.frames import RigidState, unit_quat_matrix_components
 
 REWARD_WEIGHTS: dict[int, dict[str, float]] = {
     0: {
@@ -137,7 +137,6 @@ class Tracking(NamedTuple):
 
 _log = numba.njit(cache=True)(so3.log_components)
 _precision = numba.njit(cache=True)(precision)
-_quat_matrix = numba.njit(cache=True)(quat_matrix_components)
 
 
 @numba.njit(cache=True)
@@ -223,8 +222,7 @@ def _free_body(qpos, qvel, p, R, v_r, w):
     """`frames.state_from_mujoco` of one world's free joint (qpos[:7], qvel[:6]) into p, R,
     v_r, w: the book's frames, p = T p_mj, R = T R_mj T, v_r = Rᵀ T v_mj (4.2 i), w = T ω_mj
     (T = diag(1, -1, -1)); the quaternion normalised first, as `frames.quat_to_matrix`."""
-    norm = math.sqrt(qpos[3] * qpos[3] + qpos[4] * qpos[4] + qpos[5] * qpos[5] + qpos[6] * qpos[6])
-    m = _quat_matrix(qpos[3] / norm, qpos[4] / norm, qpos[5] / norm, qpos[6] / norm)
+    m = unit_quat_matrix_components(qpos[3], qpos[4], qpos[5], qpos[6])
     flip = (1.0, -1.0, -1.0)
     for j in range(3):
         p[j] = qpos[j] * flip[j]

@@ -19,6 +19,7 @@ from typing import Any, NamedTuple
 import mujoco
 import numba
 import numpy as np
+from numba.extending import register_jitable
 
 T_FLIP = np.diag([1.0, -1.0, -1.0])
 _FLIP = np.array([1.0, -1.0, -1.0])
@@ -50,10 +51,11 @@ def flip_rotation(R: np.ndarray) -> np.ndarray:
     return np.asarray(R, dtype=float) * _FLIP_ROTATION
 
 
+@register_jitable  # numba compiles it where a compiled function calls it
 def quat_matrix_components(w: Any, x: Any, y: Any, z: Any) -> tuple[Any, ...]:
     """The nine entries (row-major) of the rotation of a unit quaternion (w, x, y, z), MuJoCo's
-    convention. Plain arithmetic: floats, arrays (`quat_to_matrix`) and the compiled step
-    kernel (`inertial_gym.envs.tracking`) run this same Python."""
+    convention. Plain arithmetic: floats, arrays (`quat_to_matrix`) and the compiled kernels
+    (`unit_quat_matrix_components`) run this same Python."""
     return (
         1.0 - 2.0 * (y * y + z * z),
         2.0 * (x * y - w * z),
@@ -65,6 +67,15 @@ def quat_matrix_components(w: Any, x: Any, y: Any, z: Any) -> tuple[Any, ...]:
         2.0 * (y * z + w * x),
         1.0 - 2.0 * (x * x + y * y),
     )
+
+
+@register_jitable
+def unit_quat_matrix_components(w: Any, x: Any, y: Any, z: Any) -> tuple[Any, ...]:
+    """`quat_matrix_components` of the quaternion (w, x, y, z) normalised first, as
+    `quat_to_matrix` normalises: the rotation of a free joint's qpos[3:7] in the compiled step
+    kernels (`inertial_gym.envs.tracking`, the rolling disk's hooks, the torpedo's substeps)."""
+    norm = np.sqrt(w * w + x * x + y * y + z * z)
+    return quat_matrix_components(w / norm, x / norm, y / norm, z / norm)
 
 
 def quat_to_matrix(q: np.ndarray) -> np.ndarray:

@@ -52,6 +52,7 @@ from inertial_gym.models import so3
 from inertial_gym.models.frames import (
     RigidState,
     flip_vector,
+    unit_quat_matrix_components,
 )
 from inertial_gym.models.mjcf import vehicle_spec
 from inertial_gym.models.rigid_body import RigidBodyMixin, Wrench, rk4
@@ -358,24 +359,7 @@ def substep_components(
     origin). World (MuJoCo) <- book body is R_mj·T (T = diag(1, -1, -1), `frames`), so
     v_r = (R_mj T)^T v and a body vector x maps back as R_mj (x0, -x1, -x2).
     """
-    qw, qx, qy, qz = quat
-    norm = np.sqrt(qw * qw + qx * qx + qy * qy + qz * qz)
-    qw, qx, qy, qz = qw / norm, qx / norm, qy / norm, qz / norm
-    r00, r01, r02 = (
-        1.0 - 2.0 * (qy * qy + qz * qz),
-        2.0 * (qx * qy - qw * qz),
-        2.0 * (qx * qz + qw * qy),
-    )
-    r10, r11, r12 = (
-        2.0 * (qx * qy + qw * qz),
-        1.0 - 2.0 * (qx * qx + qz * qz),
-        2.0 * (qy * qz - qw * qx),
-    )
-    r20, r21, r22 = (
-        2.0 * (qx * qz - qw * qy),
-        2.0 * (qy * qz + qw * qx),
-        1.0 - 2.0 * (qx * qx + qy * qy),
-    )
+    r00, r01, r02, r10, r11, r12, r20, r21, r22 = unit_quat_matrix_components(*quat)
     v0, v1, v2 = v
     v_r = (
         r00 * v0 + r10 * v1 + r20 * v2,
