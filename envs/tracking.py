@@ -280,6 +280,13 @@ def _kernel_array(x: Any) -> np.ndarray:
     """`x` as the compiled kernels take a batch's arrays: float64, C-contiguous and writable
     (a copy only where it is not), so that numba compiles each kernel for one signature (its
     first call in a process, without a cache, costs seconds)."""
+    if (
+        type(x) is np.ndarray
+        and x.dtype == np.float64
+        and x.flags.c_contiguous
+        and x.flags.writeable
+    ):
+        return x  # the common case, without np.require's cost (~3 us a call)
     return np.require(x, np.float64, ("C", "W"))
 
 

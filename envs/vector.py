@@ -79,6 +79,9 @@ TASK_LIMITS = ("success_position_m", "success_attitude_rad", "max_distance_m")
 PER_WORLD_ATTRIBUTES = frozenset({"plant", "reward_weights", *TASK_LIMITS})
 """The single-env attributes a batched env keeps per world (`get_world_attr`); ``plant`` is
 drawn at each reset (`mismatch`) and read-only."""
+_INFO_MASKS = [f"_{key}" for key in (*INFO_KEYS, "reward_terms")]
+_TERM_MASKS = [f"_{key}" for key in REWARD_TERMS]
+_MASK_KEYS = _INFO_MASKS + _TERM_MASKS  # a step's info's masks, in one (k, N) allocation
 READ_ONLY_ATTRIBUTES = frozenset({"plant", "frame_skip", "mismatch", "model", "data", "params"})
 """Attributes a batched env fixed at construction (its backend and arrays depend on them)."""
 
@@ -168,6 +171,7 @@ class InertialVectorEnv(VectorEnv):
 
         n, model = self.num_envs, sampler.model
         self._slices = state_slices(model)
+        self._time_column = self._slices["time"].start
         self._frame_skip = sampler.frame_skip
         self._timestep = model.opt.timestep
         # a CTRL | XFRC_APPLIED control vector: ctrl, then every body's xfrc_applied
@@ -332,36 +336,33 @@ class InertialVectorEnv(VectorEnv):
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
         actions = check_actions(actions, self.action_space.shape)
         n = self.num_envs
-        resetting = (
-            self._needs_reset.copy() if self.autoreset_mode == AutoresetMode.NEXT_STEP else None
-        )
-        if resetting is not None and resetting.any():
+        stepped = resetting = None
+        if self.autoreset_mode == AutoresetMode.NEXT_STEP and self._needs_reset.any():
+            resetting = self._needs_reset.copy()
             stepped = np.flatnonzero(~resetting)
-        else:
-            stepped, resetting = None, None
-        # this step's arrays, each a row of one allocation (fresh every step: the caller keeps them)
-        values, bools = np.zeros((1 + len(REWARD_TERMS), n)), np.zeros((5, n), dtype=bool)
+        # this step's arrays, each a row of one allocation (fresh every step: the caller keeps
+        # them): the reward and its terms, the time and the errors; the flags; the info's masks
+        values, bools = np.zeros((4 + len(REWARD_TERMS), n)), np.zeros((5, n), dtype=bool)
         rewards, terminated, truncated = values[0], bools[0], bools[1]
         flags = dict(zip(("crashed", "out_of_arena", "diverged"), bools[2:], strict=True))
-        terms = dict(zip(REWARD_TERMS, values[1:], strict=True))
+        terms = dict(zip(REWARD_TERMS, values[4:], strict=True))
         if stepped is None or stepped.size:
             self._step_worlds(actions, stepped, rewards, terminated, truncated, flags, terms)
+        values[1] = self._state[:, self._time_column]
+        values[2:4] = self._errors.T
         infos = step_info(
-            self._state[:, self._slices["time"]][:, 0].copy(),
-            self._errors[:, 0].copy(),
-            self._errors[:, 1].copy(),
+            values[1],
+            values[2],
+            values[3],
             (self._limits["success_position_m"], self._limits["success_attitude_rad"]),
             flags["crashed"],
             flags["out_of_arena"],
             flags["diverged"],
         )
-        masks = iter(np.ones((len(INFO_KEYS) + 1 + len(REWARD_TERMS), n), dtype=bool))
-        for key in INFO_KEYS:
-            infos[f"_{key}"] = next(masks)
+        masks = np.ones((len(_MASK_KEYS), n), dtype=bool)
+        infos.update(zip(_INFO_MASKS, masks, strict=False))
         infos["reward_terms"] = terms
-        infos["_reward_terms"] = next(masks)
-        for key in REWARD_TERMS:
-            terms[f"_{key}"] = next(masks)
+        terms.update(zip(_TERM_MASKS, masks[len(_INFO_MASKS) :], strict=True))
         done = terminated | truncated
         if resetting is not None:  # NEXT_STEP: these worlds were reset instead of stepped
             worlds = np.flatnonzero(resetting)
@@ -413,7 +414,7 @@ class InertialVectorEnv(VectorEnv):
         sel = slice(None) if stepped is None else stepped
         action = actions[sel]
         before = self._state[sel]
-        expected_time = before[:, self._slices["time"]][:, 0].copy()
+        expected_time = before[:, self._time_column].copy()
         for _ in range(self._frame_skip):  # MuJoCo adds the timestep once per mj_step
             expected_time += self._timestep
         disturbance, sampler = self._disturbance, self._sampler
@@ -430,7 +431,7 @@ class InertialVectorEnv(VectorEnv):
         self._state[sel] = state
         self._sensordata[sel] = sensordata
         self._steps[sel] += 1
-        t, qpos, qvel = (state[:, self._slices[key]] for key in ("time", "qpos", "qvel"))
+        qpos, qvel = state[:, self._slices["qpos"]], state[:, self._slices["qvel"]]
         rows = self._target_rows(sel)
         sample = sampler.target_for_state(unpack_samples(rows), qpos, qvel)
         step, sane = tracking_mujoco(
@@ -446,7 +447,7 @@ class InertialVectorEnv(VectorEnv):
         )
         # MuJoCo reset a world after a bad qpos/qvel/qacc (the backend's warning counters, or
         # its clock went back), or the state left sane bounds: the single env's test
-        diverged = reset | (t[:, 0] != expected_time) | ~sane
+        diverged = reset | (state[:, self._time_column] != expected_time) | ~sane
         if disturbance is not None:
             obs = step.obs
             if disturbance.config.senses:
