@@ -66,6 +66,7 @@ from inertial_gym.envs.tracking import (
     tracking_mujoco,
     weight_table,
 )
+from inertial_gym.models.floor import FLOOR, FloorClearance, contacts_disabled
 from inertial_gym.models.frames import (
     RigidState,
     flip_rotation,
@@ -436,9 +437,13 @@ class InertialEnv(MujocoEnv, utils.EzPickle):
         self._target_mocap = int(model.body("target").mocapid[0])
         try:
             self._contact_sensor: int | None = int(model.sensor(CONTACT_SENSOR).adr[0])
-        except KeyError:  # nothing can touch the floor in this model
+        except KeyError:  # nothing can touch the floor in this model, or contacts are off
             self._contact_sensor = None
         body = model.body("vehicle").id
+        has_floor = any(model.geom(g).name == FLOOR for g in range(model.ngeom))
+        self._floor = (
+            FloorClearance(model, body) if has_floor and contacts_disabled(model) else None
+        )
         self._vehicle_body = body
         self._nominal_plant = {
             "mass": model.body_mass[body].copy(),
@@ -522,8 +527,12 @@ class InertialEnv(MujocoEnv, utils.EzPickle):
         self, qpos: np.ndarray, qvel: np.ndarray, sensordata: np.ndarray
     ) -> np.ndarray:
         """Crashed, for one world (qpos (nq,)) or a batch ((n, nq), ...): anything touches the
-        floor (the ``contacts`` sensor; only the vehicle's collision geoms and the floor can
-        touch). A vehicle whose normal state touches the floor overrides this."""
+        floor. With MuJoCo's contacts off (the flying vehicles), a collision geom of the
+        vehicle reaches the floor (`FloorClearance` of qpos); with them on, the ``contacts``
+        sensor (only the vehicle's collision geoms and the floor can touch). A vehicle whose
+        normal state touches the floor overrides this."""
+        if self._floor is not None:
+            return self._floor(qpos) <= 0.0
         if self._contact_sensor is None:
             return np.zeros(qpos.shape[:-1], dtype=bool)
         return sensordata[..., self._contact_sensor] > 0

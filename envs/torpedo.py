@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from typing import Any, ClassVar
 
+import mujoco
 import numpy as np
 
 from inertial_gym.controllers.torpedo import TorpedoBaseline
@@ -153,6 +154,8 @@ class TorpedoEnv(InertialEnv):
 
     def __init__(self, params: TorpedoParams | None = None, **kwargs: Any) -> None:
         super().__init__(params, **kwargs)
+        if self.task_revision < 2:  # v0 and v1 slide along the seabed, as they always did
+            self.model.opt.disableflags &= ~int(mujoco.mjtDisableBit.mjDSBL_CONTACT)
         self._hull_factors = (1.0, 1.0)
         self._hull_gains = hull_gains(self.params)
 

@@ -9,7 +9,12 @@
        bodies since MuJoCo 4.0) follows ex. 25's equations (4.2) to 3e-10 relative over 10 s of
        tumbling flight, 1.4e-7 m; Euler and implicitfast, first order, are 0.4-0.5 m off in the
        same run (scripts/agreement.py, vehicle helicopter). -->
-  <option timestep="0.01" integrator="RK4" gravity="0 0 -9.81"/>
+  <!-- Contacts off: an episode ends at the first touch of the floor, so contact forces never
+       act in flight; the crash test is the closed-form clearance of models/floor.py
+       (with contacts on, every RK4 stage runs the collision and constraint stages). -->
+  <option timestep="0.01" integrator="RK4" gravity="0 0 -9.81">
+    <flag contact="disable"/>
+  </option>
 
   <!-- The shared scene (sky, floor, sun, render settings); class "scene" below sizes it. -->
   <include file="scene.xml"/>

@@ -10,7 +10,12 @@
        dt = 0.01 s over 10 s of tumbling flight; scripts/agreement.py prints the table. The
        platform of ex. 26.3 turns the body at up to 2.3 rad/s: h|ω| = 0.023 rad a step, well
        inside RK4's accuracy, where implicitfast would damp the tumbling (MUJOCO-NOTES). -->
-  <option timestep="0.01" integrator="RK4" gravity="0 0 -9.81"/>
+  <!-- Contacts off: an episode ends at the first touch of the floor, so contact forces never
+       act in flight; the crash test is the closed-form clearance of models/floor.py
+       (with contacts on, every RK4 stage runs the collision and constraint stages). -->
+  <option timestep="0.01" integrator="RK4" gravity="0 0 -9.81">
+    <flag contact="disable"/>
+  </option>
 
   <!-- The shared scene (sky, floor, sun, render settings); class "scene" below sizes it. -->
   <include file="scene.xml"/>

@@ -6,6 +6,8 @@ from pathlib import Path
 
 import mujoco
 
+from inertial_gym.models.floor import FLOOR
+
 CONTACT_SENSOR = "contacts"
 """The sensor that counts contacts with the floor (see `vehicle_spec`)."""
 
@@ -27,18 +29,20 @@ def vehicle_spec(
       vector, which does not hold the warm start). The solver still converges to its tolerance;
       only rolling contact (the rolling disk) uses it, at ~1e-15 m per step of difference.
     - A contact sensor ``contacts`` (`CONTACT_SENSOR`) counting the contacts with the geom
-      ``floor``, when there is one: an env's crash test reads it, so a batched env, which sees
-      sensor data but not MjData.ncon, makes the same test.
+      ``floor``, when there is one and contacts are on: an env's crash test reads it, so a
+      batched env, which sees sensor data but not MjData.ncon, makes the same test. (With
+      contacts off, ``<flag contact="disable"/>``, the crash test is `floor.FloorClearance`.)
     """
     spec = mujoco.MjSpec.from_file(str(xml_path))
     spec.option.gravity = [0.0, 0.0, -gravity]
     spec.option.disableflags |= mujoco.mjtDisableBit.mjDSBL_WARMSTART
-    if any(geom.name == "floor" for geom in spec.geoms):
+    contacts = not spec.option.disableflags & mujoco.mjtDisableBit.mjDSBL_CONTACT
+    if contacts and any(geom.name == FLOOR for geom in spec.geoms):
         sensor = spec.add_sensor(
             name=CONTACT_SENSOR,
             type=mujoco.mjtSensor.mjSENS_CONTACT,
             objtype=mujoco.mjtObj.mjOBJ_GEOM,
-            objname="floor",
+            objname=FLOOR,
         )
         sensor.intprm[0] = 1 << int(mujoco.mjtConDataField.mjCONDATA_FOUND)  # data="found"
         sensor.intprm[2] = 1  # num="1": one reading, > 0 when anything touches the floor

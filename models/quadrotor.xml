@@ -6,7 +6,12 @@
   <!-- RK4: the dynamics are smooth (no contact in flight), so MuJoCo's RK4 (4th order for free
        bodies since MuJoCo 4.0) follows the book's equations (4.2) to ~5e-10 relative at the book's
        dt = 0.01 s over 10 s of tumbling flight; scripts/agreement.py prints the table. -->
-  <option timestep="0.01" integrator="RK4" gravity="0 0 -9.81"/>
+  <!-- Contacts off: an episode ends at the first touch of the floor, so contact forces never
+       act in flight; the crash test is the closed-form clearance of models/floor.py
+       (with contacts on, every RK4 stage runs the collision and constraint stages). -->
+  <option timestep="0.01" integrator="RK4" gravity="0 0 -9.81">
+    <flag contact="disable"/>
+  </option>
 
   <!-- The shared scene (sky, floor, sun, render settings); class "scene" below sizes it. -->
   <include file="scene.xml"/>

@@ -11,7 +11,12 @@
        fastest time constants (sway 0.0125 s, roll 0.044 s) stay inside the explicit stability
        limit 2*dt; against (4.2) the error is 0.3 % of the distance run (tests/test_torpedo.py).
        RK4 beat Euler and implicitfast by ~10-40 % there (no contacts in the water). -->
-  <option timestep="0.01" integrator="RK4" gravity="0 0 -9.81"/>
+  <!-- Contacts off: an episode ends at the first touch of the floor, so contact forces never
+       act in flight; the crash test is the closed-form clearance of models/floor.py
+       (with contacts on, every RK4 stage runs the collision and constraint stages). -->
+  <option timestep="0.01" integrator="RK4" gravity="0 0 -9.81">
+    <flag contact="disable"/>
+  </option>
 
   <!-- Its own world under water, not models/scene.xml: a sea sky, the sand `seabed` 16 m
        deep, the water surface and a sun that follows the vehicle. -->

@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 
 from inertial_gym.envs import VEHICLES
+from inertial_gym.models.floor import contacts_disabled
 from inertial_gym.models.mjcf import CONTACT_SENSOR
 
 SPECS = {spec.name: spec for spec in VEHICLES.values()}
@@ -134,7 +135,7 @@ def test_shared_names(name):
     """The names the code reads are in the compiled model (once: MuJoCo's compiler refuses two
     objects of a kind with one name), in their places; the scene's come first (the floor is
     geom 0, the sun light 0, as when each file had its own), and the crash test's contact sensor
-    watches the floor."""
+    watches the floor where contacts are on."""
     model = SPECS[name].env.model_module.build_model(SPECS[name].env.params_class())
     shared = {
         mujoco.mjtObj.mjOBJ_BODY: ["vehicle", "target"],
@@ -161,7 +162,10 @@ def test_shared_names(name):
         assert model.mat_texid[model.material("grid").id, 1] == model.texture("grid").id
         assert model.texture("sky").type[0] == mujoco.mjtTexture.mjTEXTURE_SKYBOX
         assert model.body_mocapid[1] == 0 and vehicle == 2  # world, target, vehicle as before
-        assert model.sensor(CONTACT_SENSOR).objid[0] == floor.id
+        if contacts_disabled(model):  # the crash test is the floor's clearance, no sensor
+            assert mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SENSOR, CONTACT_SENSOR) < 0
+        else:
+            assert model.sensor(CONTACT_SENSOR).objid[0] == floor.id
 
 
 @pytest.mark.parametrize("name", sorted(SPECS))
