@@ -3,10 +3,11 @@ fly with MuJoCo's contacts off.
 
 Why: a flying vehicle's episode ends when it first touches the floor, so MuJoCo's contact
 dynamics never act in one; yet with contacts on, every RK4 stage runs the collision pipeline
-and the constraint stage: 20-30 % of a flying vehicle's mj_step (the quadrotor hovering:
-28.3 us against 21.9 with contacts off, the helicopter 26.9 against 22.5; interleaved, one run). The MJCF of those vehicles turns contacts off (``<flag
-contact="disable"/>``; flight is bit for bit the same, nothing touches in flight) and the env
-asks this module instead whether a collision geom of the vehicle reaches the floor.
+and the constraint stage: 20-30 % of a flying vehicle's mj_step (the quadrotor hovering: 28.3
+us against 21.9 with contacts off, the helicopter 26.9 against 22.5; interleaved, one run).
+The MJCF of those vehicles turns contacts off (``<flag contact="disable"/>``; flight is bit
+for bit the same, nothing touches in flight) and the env asks this module instead whether a
+collision geom of the vehicle reaches the floor.
 
 The distance of a convex geom from the plane n·x = d is its centre's height n·c − d less its
 support extent along n (u: n in the geom's frame, s: MuJoCo's geom_size):
