@@ -39,6 +39,13 @@ import yaml
 
 from inertial_gym.envs.wrappers import DEFAULT_RESIDUAL_SCALE, ResidualAction
 from inertial_gym.hyperparams import hyperparams_path, zoo_table
+from inertial_gym.libraries import (
+    algorithm_class,
+    is_sbx,
+    library_versions,
+    sb3_copy,
+    unknown_arguments,
+)
 from inertial_gym.policies import (
     build_model,
     load_model,
@@ -113,12 +120,14 @@ def hyperparameters(
     residual: bool = False,
     overrides: dict[str, Any] | None = None,
     path: Path | None = None,
+    library: str = "sb3",
 ) -> dict[str, Any]:
-    """The run's hyperparameters: the RL Zoo entry of `env_id` (or the file's `default`), then
-    the file's residual entry for a residual run (`residual_v<N>` for an env of version N where
-    the file has one, else `residual`) and the env's own in `residual_overrides` (a plain run:
-    the env's own in `plain_overrides`), then `overrides`; each layer replaces whole
-    keys, as the RL Zoo's --hyperparams does, but for `env_kwargs`, merged key by key.
+    """The run's hyperparameters: the RL Zoo entry of `env_id` (or the file's `default`), for
+    `library` "sbx" the env's own in `sbx_overrides`, then the file's residual entry for a
+    residual run (`residual_v<N>` for an env of version N where the file has one, else
+    `residual`) and the env's own in `residual_overrides` (a plain run: the env's own in
+    `plain_overrides`), then `overrides`; each layer replaces whole keys, as the RL Zoo's
+    --hyperparams does, but for `env_kwargs`, merged key by key.
 
     Returns the entry's keys: the RL Zoo's own (`ZOO_KEYS`, `n_timesteps` as an int),
     `residual_scale`, `residual_deadband`, `residual_penalty` and `residual_baseline` (None for
@@ -138,6 +147,8 @@ def hyperparameters(
     own = (table.get("residual_overrides") or {}).get(env_id)
     plain = (table.get("plain_overrides") or {}).get(env_id)
     layers = [dict(entry or {}), dict(own or {})] if residual else [dict(plain or {})]
+    if library != "sb3":
+        layers.insert(0, dict((table.get(f"{library}_overrides") or {}).get(env_id) or {}))
     for layer in [*layers, dict(overrides or {})]:
         own_kwargs = layer.pop("env_kwargs", None)
         if not isinstance(own_kwargs, dict | None):
@@ -391,19 +402,30 @@ def check_algo_kwargs(kwargs: dict[str, Any], algo: str = "PPO") -> None:
 
 
 def check_run(
-    env_id: str, algo: str, config: dict[str, Any], vec_env: str, checkpoint: Path | None = None
+    env_id: str,
+    algo: str,
+    config: dict[str, Any],
+    vec_env: str,
+    checkpoint: Path | None = None,
+    library: str = "sb3",
 ) -> None:
     """What would otherwise fail after the run directory is made: the env keywords, on an env
     of the run's kind (`make_envs`, a world or two) built and reset in this process (a
     SubprocVecEnv's worker would hide the error behind a broken pipe), then the SB3 class
     built on it with the run's keywords, and for a resumed run the checkpoint's weights
     loaded into that network (a resumed run keeps its network: other policy_kwargs would be
-    ignored). ValueError saying which input is at fault."""
+    ignored). ValueError saying which input is at fault. `library`: "sb3" or "sbx"
+    (`inertial_gym.libraries`; sbx's checkpoints are its own zips, loaded by the run)."""
     import warnings
 
-    import stable_baselines3
-
     from inertial_gym.policies import load_model, load_weights
+
+    algo_class = algorithm_class(library, algo)
+    unknown = unknown_arguments(algo_class, algo_kwargs(config))
+    if unknown:
+        raise ValueError(f"{library}'s {algo} takes no hyperparameters {unknown}")
+    if library != "sb3" and config["critic_warmup"]:
+        raise ValueError("critic_warmup freezes SB3's PyTorch actor: train it with library sb3")
 
     n_envs = min(int(config["n_envs"]), 2)  # SB3 wants n_steps * n_envs > 1
     kind = "batched" if vec_env == "batched" else "dummy"
@@ -426,15 +448,13 @@ def check_run(
         with warnings.catch_warnings():  # the real run warns, with its own n_envs
             warnings.simplefilter("ignore")
             try:
-                model = getattr(stable_baselines3, algo)(
-                    config["policy"], venv, device="cpu", verbose=0, **kwargs
-                )
+                model = algo_class(config["policy"], venv, device="cpu", verbose=0, **kwargs)
             except (AssertionError, KeyError, TypeError, ValueError) as error:
                 raise ValueError(
-                    f"stable_baselines3.{algo} refuses these hyperparameters "
+                    f"{algo_class.__module__.split('.')[0]}.{algo} refuses these hyperparameters "
                     f"({type(error).__name__}: {error})"
                 ) from None
-        if checkpoint is not None:
+        if checkpoint is not None and library == "sb3":
             space = venv.observation_space, venv.action_space
             saved = load_model(checkpoint, *space, env_id, algorithm=algo)
             try:
@@ -511,8 +531,9 @@ def latest_checkpoint(run_dir: Path) -> tuple[Path, int] | None:
 
 
 def save_policy(model: Any, vec_normalize: Any, path: Path, metadata: dict[str, Any]) -> None:
-    """The SB3 zip at `path` with its VecNormalize statistics and metadata next to it."""
-    model.save(path)
+    """The SB3 zip at `path` with its VecNormalize statistics and metadata next to it (an sbx
+    model as the SB3 model it equals, `libraries.sb3_copy`)."""
+    (sb3_copy(model) if is_sbx(model) else model).save(path)
     if vec_normalize is not None:
         vec_normalize.save(vecnormalize_path(path))
     write_metadata(path, metadata)
@@ -574,14 +595,20 @@ def _normalising(statistics: Any, venv: Any) -> Any:
     return statistics
 
 
-def save_best_statistics_callback(run_dir: Path, vec_normalize: Any, metadata: dict[str, Any]):
+def save_best_statistics_callback(
+    run_dir: Path, vec_normalize: Any, metadata: dict[str, Any], save_model: bool = False
+):
     """An SB3 callback for EvalCallback's `callback_on_new_best`: with each new best model
-    (run_dir/best_model.zip), its VecNormalize statistics and its metadata beside it."""
+    (run_dir/best_model.zip), its VecNormalize statistics and its metadata beside it;
+    `save_model`: the model too, as `save_policy` saves it (an sbx run's: EvalCallback's own
+    save would write sbx's pickled zip)."""
     from stable_baselines3.common.callbacks import BaseCallback
 
     class SaveBestStatistics(BaseCallback):
         def _on_step(self) -> bool:
             best = run_dir / "best_model.zip"
+            if save_model:
+                (sb3_copy(self.model) if is_sbx(self.model) else self.model).save(best)
             if vec_normalize is not None:
                 vec_normalize.save(vecnormalize_path(best))
             write_metadata(best, {**metadata, "trained_timesteps": int(self.model.num_timesteps)})
@@ -643,13 +670,17 @@ def train(
     progress: bool = True,
     torch_threads: int = 1,
     command: str | None = None,
+    library: str = "sb3",
 ) -> Path:
     """Train `algo` on `env_id` with `hyperparameters(env_id, algo, residual, overrides,
     hyperparams)`; returns the run directory. `eval_freq` and `checkpoint_freq` count env steps
     summed over the parallel envs; `resume` goes on from the newest checkpoint of `out`;
     `init_from` (a policy zip that train saved, with its .yml: `initial_policy` checks it)
     starts a new run from its network weights and its VecNormalize statistics, with this run's
-    hyperparameters: staged training, e.g. a nominal policy fine-tuned under perturbations."""
+    hyperparameters: staged training, e.g. a nominal policy fine-tuned under perturbations.
+    `library`: the algorithm's, "sb3" (stable-baselines3, PyTorch) or "sbx" (JAX; the
+    "sbx" extra), whose policies are saved as the SB3 models they equal
+    (`inertial_gym.libraries`)."""
     import torch
     from stable_baselines3.common.vec_env import VecNormalize
 
@@ -660,14 +691,16 @@ def train(
     ):
         if int(value) < 1:
             raise ValueError(f"{key} must be at least 1, got {value}")
-    config = hyperparameters(env_id, algo, residual, overrides, hyperparams)
+    config = hyperparameters(env_id, algo, residual, overrides, hyperparams, library)
     torch.set_num_threads(torch_threads)
     run_dir = Path(out or f"runs/{policy_stem(env_id, algo, residual)}")
     checkpoint = latest_checkpoint(run_dir) if resume else None
     if resume and checkpoint is None:
         raise ValueError(f"resume: no checkpoint in {run_dir / 'checkpoints'}")
-    check_run(env_id, algo, config, vec_env, checkpoint[0] if checkpoint else None)
+    check_run(env_id, algo, config, vec_env, checkpoint[0] if checkpoint else None, library)
     source, source_statistics = None, None
+    if init_from is not None and library != "sb3":
+        raise ValueError("init_from starts SB3's PyTorch network from saved weights: library sb3")
     if init_from is not None:
         init_from = Path(init_from)
         try:
@@ -690,10 +723,14 @@ def train(
     )
     vec_normalize = venv if isinstance(venv, VecNormalize) else None
     noise = action_noise(config, int(np.prod(venv.action_space.shape)), venv.num_envs)
+    normalize = vec_normalize is not None
     metadata = _run_metadata(
-        env_id, algo, config, kwargs, vec_normalize is not None, vec_env, seed, init_from, command
+        env_id, algo, config, kwargs, normalize, vec_env, seed, init_from, command, library
     )
-    model = _model(algo, config, venv, seed, run_dir, kwargs, noise, checkpoint, source, init_from)
+    algo_class = algorithm_class(library, algo)
+    model = _model(
+        algo_class, config, venv, seed, run_dir, kwargs, noise, checkpoint, source, init_from
+    )
     callbacks = _callbacks(
         config,
         vec_normalize,
@@ -702,6 +739,7 @@ def train(
         metadata,
         checkpoint,
         (int(eval_freq), int(eval_episodes), int(checkpoint_freq)),
+        library,
     )
     total = config["n_timesteps"]
     done = model.num_timesteps if checkpoint is not None else 0
@@ -772,14 +810,22 @@ def _run_metadata(
     seed: int,
     init_from: Path | None,
     command: str | None,
+    library: str = "sb3",
 ) -> dict[str, Any]:
     """What the policy's .yml says of its run (`write_metadata`)."""
     import stable_baselines3
     import torch
 
+    versions = {
+        "stable_baselines3": stable_baselines3.__version__,
+        "torch": torch.__version__.split("+")[0],
+    }
+    if library == "sbx":
+        versions.update(library_versions("sbx"))
     return {
         "env": env_id,
         "algo": algo,
+        "library": library,
         "residual_scale": config["residual_scale"],
         "residual_deadband": config["residual_deadband"],
         "residual_baseline": config["residual_baseline"],
@@ -797,15 +843,12 @@ def _run_metadata(
         "algo_kwargs": kwargs,
         "action_noise": {k: config[k] for k in ("noise_type", "noise_std") if k in config} or None,
         "command": command or " ".join(["python", "scripts/train.py", *sys.argv[1:]]),
-        "versions": {
-            "stable_baselines3": stable_baselines3.__version__,
-            "torch": torch.__version__.split("+")[0],
-        },
+        "versions": versions,
     }
 
 
 def _model(
-    algo: str,
+    algo_class: type,
     config: dict[str, Any],
     venv: Any,
     seed: int,
@@ -816,13 +859,11 @@ def _model(
     source: Any,
     init_from: Path | None,
 ) -> Any:
-    """The SB3 model: loaded from the checkpoint (resume), or new, with the source policy's
-    weights when one is given (the optimiser and the schedules are this run's)."""
-    import stable_baselines3
-
-    algo_class = getattr(stable_baselines3, algo)
+    """The model of `algo_class` (SB3's or sbx's): loaded from the checkpoint (resume), or new,
+    with the source policy's weights when one is given (the optimiser and the schedules are
+    this run's)."""
     if checkpoint is not None:
-        model = algo_class.load(checkpoint[0], env=venv, device="cpu")
+        model = algo_class.load(checkpoint[0], env=venv, device="cpu")  # the run's own file
         if noise is not None:  # SB3 does not save the noise process with the model
             model.action_noise = noise
         print(f"resuming {run_dir} from {checkpoint[0].name} ({checkpoint[1]} steps)")
@@ -852,10 +893,13 @@ def _callbacks(
     metadata: dict[str, Any],
     checkpoint: tuple[Path, int] | None,
     frequencies: tuple[int, int, int],
+    library: str = "sb3",
 ) -> Any:
     """The run's callbacks: the critic's warm-up and the statistics' freeze (when configured),
     the evaluations (best model, its statistics, the learning curve) and the checkpoints;
-    `frequencies`: eval_freq, eval_episodes and checkpoint_freq in env steps of all envs."""
+    `frequencies`: eval_freq, eval_episodes and checkpoint_freq in env steps of all envs.
+    An sbx run's best model is saved as SB3's (`save_best_statistics_callback`)."""
+    own_save = library != "sb3"
     from stable_baselines3.common.callbacks import CallbackList, CheckpointCallback, EvalCallback
 
     eval_freq, eval_episodes, checkpoint_freq = frequencies
@@ -871,11 +915,11 @@ def _callbacks(
                 eval_env,
                 n_eval_episodes=eval_episodes,
                 eval_freq=max(eval_freq // n_envs, 1),
-                best_model_save_path=str(run_dir),
+                best_model_save_path=None if own_save else str(run_dir),
                 log_path=str(run_dir / "eval"),
                 deterministic=True,
                 callback_on_new_best=save_best_statistics_callback(
-                    run_dir, vec_normalize, metadata
+                    run_dir, vec_normalize, metadata, save_model=own_save
                 ),
                 callback_after_eval=learning_curve_callback(run_dir, checkpoint),
                 verbose=0,

@@ -3,6 +3,8 @@
     python scripts/learning_curves.py --env inertial_gym/Quadrotor-v2 --seeds 0 1 2
     python scripts/learning_curves.py --env inertial_gym/Quadrotor-v2 --seeds 0 --timesteps 1e6
     python scripts/learning_curves.py --no-train            # only re-read the runs, redraw
+    python scripts/learning_curves.py --lib sbx --seeds 0 1 2 3 4 --eval-freq 100000 \
+        --out results/one_minute                            # sbx's PPO (the "sbx" extra)
 
 Each seed is one `inertial_gym.training.train` run on the native batched env with the package's
 hyperparameters (`--set` overrides them), in RUNS/<vehicle>_<algo>_seed<k>; a run that stopped
@@ -12,11 +14,12 @@ curves. Each run's best model (the best evaluation return during training, as tr
 is then evaluated with the baseline and random actions on the 50 seeds of
 `inertial_gym.learning.EVALUATION_SEEDS` (nominal plant), which no training run uses.
 
-Writes, in OUT: <vehicle>_<algo>.json (the curves, their mean ± std over seeds, the final
-evaluation), <vehicle>_<algo>.png (success rate and return against env steps and wall clock) and
-README.md (one table of every env's JSON in OUT); in POLICIES (default results/policies, where
-scripts/evaluate.py reads them): <vehicle>_<algo>.zip, the best seed's model, with its
-VecNormalize statistics and metadata.
+`--lib sbx` trains with sbx (JAX) and its settings (`sbx_overrides`); its runs and files are
+named <vehicle>_<algo>_sbx. Writes, in OUT: <vehicle>_<algo>.json (the curves, their mean ± std
+over seeds, the final evaluation), <vehicle>_<algo>.png (success rate and return against env
+steps and wall clock) and README.md (one table of every env's JSON in OUT); in POLICIES
+(default results/policies, where scripts/evaluate.py reads them): <vehicle>_<algo>.zip, the best
+seed's model, with its VecNormalize statistics and metadata.
 """
 
 from __future__ import annotations
@@ -32,13 +35,14 @@ import yaml
 
 from inertial_gym import learning, training
 from inertial_gym.envs import ALL_ENV_IDS, DEFAULT_ENV_ID
+from inertial_gym.libraries import LIBRARIES
 from inertial_gym.plots import plot_learning_curves
 from inertial_gym.policies import policy_metadata_path, policy_stem, vecnormalize_path
 
 
 def run_seed(args, env_id: str, seed: int, run_dir: Path) -> None:
     """Train one seed unless its run is finished; resume it if it has a checkpoint."""
-    config = training.hyperparameters(env_id, args.algo, overrides=args.overrides)
+    config = training.hyperparameters(env_id, args.algo, overrides=args.overrides, library=args.lib)
     total = int(args.timesteps or config["n_timesteps"])
     done = training.latest_checkpoint(run_dir)
     if (run_dir / "model.zip").is_file() and learning.load_curve(run_dir):
@@ -59,7 +63,8 @@ def run_seed(args, env_id: str, seed: int, run_dir: Path) -> None:
         eval_episodes=args.eval_episodes,
         checkpoint_freq=args.checkpoint_freq,
         progress=not args.no_progress,
-        command=f"python scripts/learning_curves.py --env {env_id} --seeds {seed}",
+        command=f"python scripts/learning_curves.py --env {env_id} --seeds {seed} --lib {args.lib}",
+        library=args.lib,
     )
     print(f"{run_dir}: trained in {time.perf_counter() - started:.0f} s")
 
@@ -80,16 +85,22 @@ def run_info(run_dir: Path, curve: list[dict]) -> dict:
     }
 
 
+def run_stem(args, env_id: str) -> str:
+    """How the runs and files of `env_id` are named: <vehicle>_<algo>[_sbx]."""
+    stem = policy_stem(env_id, args.algo, False)
+    return stem if args.lib == "sb3" else f"{stem}_{args.lib}"
+
+
 def finished_runs(args, env_id: str) -> dict[str, Path]:
     """The seeds' run directories in RUNS that hold a finished model, by name (``seed k``)."""
-    stem = policy_stem(env_id, args.algo, False)
+    stem = run_stem(args, env_id)
     runs = {f"seed {seed}": args.runs / f"{stem}_seed{seed}" for seed in args.seeds}
     return {name: path for name, path in runs.items() if (path / "model.zip").is_file()}
 
 
 def missing_runs_error(args, env_ids: list[str]) -> str:
     """The error line of envs with no finished run: where their runs were looked for."""
-    stems = [policy_stem(env_id, args.algo, False) for env_id in env_ids]
+    stems = [run_stem(args, env_id) for env_id in env_ids]
     seeds = ",".join(str(seed) for seed in args.seeds)
     seeds = f"{{{seeds}}}" if len(args.seeds) > 1 else seeds
     looked = ", ".join(f"{args.runs}/{stem}_seed{seeds}/model.zip" for stem in stems)
@@ -100,6 +111,7 @@ def main(argv: list[str] | None = None) -> None:
     parser = common.script_parser(__doc__)
     common.add_env_argument(parser, ALL_ENV_IDS, [DEFAULT_ENV_ID], nargs="+", what="the envs")
     parser.add_argument("--algo", default="PPO", choices=training.ALGORITHMS)
+    parser.add_argument("--lib", default="sb3", choices=LIBRARIES, help="sb3 or sbx (JAX)")
     parser.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
     parser.add_argument("--timesteps", type=float, help="env steps per run (default: the YAML's)")
     parser.add_argument("--set", nargs="*", default=[], metavar="KEY=VALUE")
@@ -111,6 +123,11 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--policies", type=Path, default=Path("results/policies"))
     parser.add_argument("--no-train", action="store_true", help="only read the runs there are")
     parser.add_argument("--no-progress", action="store_true")
+    parser.add_argument(
+        "--machine",
+        default="Each run had one core of the 2-core machine, another run on the other.",
+        help="how the runs shared the machine (OUT/README.md says it)",
+    )
     args = parser.parse_args(argv)
     args.overrides = dict(training.parse_override(text) for text in args.set)
     if args.no_train:
@@ -121,7 +138,7 @@ def main(argv: list[str] | None = None) -> None:
     args.policies.mkdir(parents=True, exist_ok=True)
 
     for env_id in args.env:
-        stem = policy_stem(env_id, args.algo, False)
+        stem = run_stem(args, env_id)
         if not args.no_train:
             for seed in args.seeds:
                 run_seed(args, env_id, seed, args.runs / f"{stem}_seed{seed}")
@@ -146,6 +163,7 @@ def main(argv: list[str] | None = None) -> None:
         result = {
             "env": env_id,
             "algo": args.algo,
+            "library": args.lib,
             "evaluation_seeds": [learning.EVALUATION_SEEDS[0], learning.EVALUATION_SEEDS[-1]],
             "runs": info,
             "best": best,
@@ -154,8 +172,10 @@ def main(argv: list[str] | None = None) -> None:
             "evaluation": evaluation,
         }
         (args.out / f"{stem}.json").write_text(json.dumps(result, indent=1))
+        label = "" if args.lib == "sb3" else f" ({args.lib})"
         plot_learning_curves(
-            f"{env_id}, {args.algo}: evaluations during training ({args.eval_episodes} episodes)",
+            f"{env_id}, {args.algo}{label}: evaluations during training "
+            f"({args.eval_episodes} episodes)",
             curves,
             summary,
             args.out / f"{stem}.png",
@@ -183,7 +203,7 @@ def main(argv: list[str] | None = None) -> None:
         "evaluation during training with at least 90 % success, in env steps and minutes of "
         "its run (evaluations included); score: (R − R_random)/(R_baseline − R_random); failed: "
         "episodes that crashed, left the arena or diverged, of 50. "
-        "Each run had one core of the 2-core machine, another run on the other.\n\n" + table + "\n"
+        f"{args.machine}\n\n" + table + "\n"
     )
     print(f"written: {args.out}")
 

@@ -131,6 +131,14 @@ def test_config_layers_and_overrides():
     quad = training.hyperparameters("inertial_gym/Quadrotor-v2")  # plain_overrides' layer
     assert quad["normalize_until"] == 0.5 and "normalize_until" not in training.algo_kwargs(quad)
     assert v2["normalize_until"] is None  # plain_overrides are a plain run's
+    fast = training.hyperparameters("inertial_gym/Quadrotor-v2", library="sbx")  # sbx_overrides
+    assert (fast["learning_rate"], fast["n_epochs"], fast["n_timesteps"]) == (3e-3, 5, 10**6)
+    assert fast["normalize_until"] == 0.5 and fast["n_envs"] == quad["n_envs"]
+    assert quad["learning_rate"] == "lin_3e-4"  # SB3's run keeps its own
+    over = training.hyperparameters(
+        "inertial_gym/Quadrotor-v2", overrides={"n_epochs": 7}, library="sbx"
+    )
+    assert over["n_epochs"] == 7  # the run's overrides come last
     plain = training.hyperparameters("inertial_gym/Torpedo-v0")
     assert plain["residual_scale"] is None and plain["n_timesteps"] == 600_000
     assert training.parse_override("learning_rate=1e-4") == ("learning_rate", 1e-4)
@@ -173,7 +181,7 @@ def test_every_env_has_an_rl_zoo_entry(algo):
     every env, with the RL Zoo's required keys: the file's, or its revision's default with
     the vehicle's own `hyperparams` over it."""
     from inertial_gym.envs import ALL_ENV_IDS, VEHICLES
-    from inertial_gym.hyperparams import revision_default, zoo_table
+    from inertial_gym.hyperparams import RUN_KEYS, revision_default, zoo_table
 
     module = importlib.import_module(f"inertial_gym.hyperparams.{algo.lower()}")
     table = yaml.safe_load(training.hyperparams_path(algo).read_text())
@@ -185,7 +193,7 @@ def test_every_env_has_an_rl_zoo_entry(algo):
     for spec in VEHICLES.values():  # the latest versions' entries live with the vehicles
         assert spec.env_id not in table
         own = {k: v for k, v in spec.env.hyperparams.get(algo.lower(), {}).items()
-               if k not in ("plain", "residual")}  # fmt: skip
+               if k not in RUN_KEYS}  # fmt: skip
         expected = {**revision_default(table, spec.env.first_revision + spec.env.version), **own}
         assert module.hyperparams[spec.env_id] == expected
     torpedo = training.hyperparameters("inertial_gym/Torpedo-v2", "PPO")

@@ -26,6 +26,7 @@ from inertial_gym import robustness, training
 from inertial_gym.cli.common import add_env_argument, command_line, script_parser
 from inertial_gym.envs import ALL_ENV_IDS, DEFAULT_ENV_ID, VEHICLES, with_version
 from inertial_gym.envs.tracking import LATEST_VERSION
+from inertial_gym.libraries import LIBRARIES
 from inertial_gym.policies import policy_stem
 
 
@@ -33,6 +34,13 @@ def parse_args(argv: list[str] | None = None, prog: str | None = None):
     parser = script_parser(__doc__, prog)
     add_env_argument(parser, ALL_ENV_IDS, DEFAULT_ENV_ID)
     parser.add_argument("--algo", default="PPO", choices=training.ALGORITHMS)
+    parser.add_argument(
+        "--lib",
+        default="sb3",
+        choices=LIBRARIES,
+        help="the algorithm's library: stable-baselines3 (sb3, PyTorch; default) or sbx (JAX, "
+        "PPO: the 'sbx' extra); either saves an SB3 policy",
+    )
     parser.add_argument(
         "--residual", action="store_true", help="learn a bounded correction to the baseline"
     )
@@ -170,7 +178,8 @@ def main(argv: list[str] | None = None, prog: str | None = None) -> Path:
             progress=not args.no_progress,
             torch_threads=args.torch_threads,
             command=command_line("train.py", argv, prog),
+            library=args.lib,
         )
-    except (ValueError, OSError, yaml.YAMLError) as error:
+    except (ValueError, OSError, ImportError, yaml.YAMLError) as error:
         print("error:", " ".join(str(error).split()), file=sys.stderr)  # one line
         sys.exit(2)

@@ -20,9 +20,10 @@ from typing import Any
 import yaml
 
 HYPERPARAMS_DIR = Path(__file__).parent
-RUN_KEYS = ("plain", "residual")
+RUN_KEYS = ("plain", "residual", "sbx")
 """The keys of a vehicle's `hyperparams` entry that are not the RL Zoo's: the project's keys
-of a plain run and of a residual run (`plain_overrides`, `residual_overrides` in the table)."""
+of a plain run and of a residual run, and what differs for the sbx library's algorithm
+(`plain_overrides`, `residual_overrides`, `sbx_overrides` in the table)."""
 
 
 def hyperparams_path(algo: str) -> Path:
@@ -43,7 +44,8 @@ def zoo_table(algo: str, path: Path | str | None = None) -> dict[str, Any]:
     """The hyperparameter table of `algo`: the file's (`path`, default `hyperparams_path`),
     with an entry for every registered env version it lacks (`register_vehicle`): its task
     revision's default, and for a vehicle's latest version the env class's `hyperparams` over
-    it; the class's ``plain``/``residual`` keys go to `plain_overrides`/`residual_overrides`.
+    it; the class's ``plain``/``residual``/``sbx`` keys go to `plain_overrides`/
+    `residual_overrides`/`sbx_overrides`.
     What the file writes for an env id stays as written."""
     from inertial_gym.envs import registered_vehicles, with_version
 

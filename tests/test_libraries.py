@@ -1,0 +1,107 @@
+"""sbx (JAX) next to stable-baselines3: its PPO saved as the SB3 model it equals, trained by
+`inertial_gym.training.train(library="sbx")` and loaded by `load_policy`."""
+
+from __future__ import annotations
+
+import zipfile
+
+import gymnasium as gym
+import numpy as np
+import pytest
+import yaml
+
+import inertial_gym.envs  # noqa: F401 (registers the envs)
+from inertial_gym import training
+from inertial_gym.libraries import algorithm_class, sb3_copy, unknown_arguments
+from inertial_gym.policies import load_policy, policy_metadata_path
+
+sbx = pytest.importorskip("sbx")  # the "sbx" extra (the test extra has it)
+torch = pytest.importorskip("torch")
+
+ENV_ID = "inertial_gym/Quadrotor-v2"
+ACTION_ATOL = 1e-5  # float32 networks: the two libraries' sums round apart by ~4e-7
+
+
+def _observations(n=200):
+    return np.random.default_rng(0).normal(size=(n, 39)) * 3.0
+
+
+@pytest.mark.parametrize(
+    "policy_kwargs",
+    [
+        {"net_arch": [64, 64], "log_std_init": -0.5},
+        {"net_arch": {"pi": [32], "vf": [16, 16]}, "activation_fn": None},
+    ],
+)
+def test_sb3_copy_acts_and_values_as_sbx(policy_kwargs):
+    """The SB3 copy of an sbx PPO (after a few updates, so no weight is at its initial value)
+    gives its deterministic actions, its action means and its values, on 200 observations."""
+    kwargs = dict(policy_kwargs)
+    if "activation_fn" in kwargs:
+        import flax.linen
+
+        kwargs["activation_fn"] = flax.linen.relu
+    model = sbx.PPO(
+        "MlpPolicy", gym.make(ENV_ID), n_steps=64, batch_size=32, policy_kwargs=kwargs, seed=0
+    )
+    model.learn(128)
+    copy = sb3_copy(model)
+    obs = _observations()
+    np.testing.assert_allclose(
+        copy.predict(obs, deterministic=True)[0],
+        model.predict(obs, deterministic=True)[0],
+        rtol=0,
+        atol=ACTION_ATOL,
+    )
+    tensor = torch.tensor(obs, dtype=torch.float32)
+    mean = model.policy.actor_state.apply_fn(model.policy.actor_state.params, obs).mean()
+    own_mean = copy.policy.get_distribution(tensor).distribution.mean.detach().numpy()
+    np.testing.assert_allclose(own_mean, np.asarray(mean), rtol=0, atol=ACTION_ATOL)
+    value = np.asarray(model.policy.vf_state.apply_fn(model.policy.vf_state.params, obs))
+    own_value = copy.policy.predict_values(tensor).detach().numpy()
+    scale = np.abs(value).max()
+    np.testing.assert_allclose(own_value, value, rtol=0, atol=ACTION_ATOL * max(scale, 1.0))
+
+
+def test_libraries_refuse_what_they_cannot_do():
+    with pytest.raises(ValueError, match="unknown library"):
+        algorithm_class("tf", "PPO")
+    with pytest.raises(ValueError, match="SAC cannot be saved"):
+        algorithm_class("sbx", "SAC")
+    assert unknown_arguments(sbx.PPO, {"n_steps": 8, "stats_window_size": 10}) == [
+        "stats_window_size"
+    ]
+    config = training.hyperparameters(ENV_ID, "PPO", False, {"stats_window_size": 10})
+    with pytest.raises(ValueError, match=r"sbx's PPO takes no hyperparameters \['stats_window"):
+        training.check_run(ENV_ID, "PPO", config, "batched", library="sbx")
+
+
+def test_train_with_sbx_saves_sb3_policies(tmp_path):
+    """A short sbx run on the batched env: its final and best policies are SB3 zips (a
+    policy.pth of weights) that load_policy loads, and the metadata names the library and its
+    versions."""
+    run = training.train(
+        ENV_ID,
+        "PPO",
+        overrides={"n_envs": 4, "n_steps": 32, "batch_size": 64, "n_epochs": 2, "n_timesteps": 256},
+        vec_env="batched",
+        out=tmp_path / "run",
+        eval_freq=128,
+        eval_episodes=2,
+        checkpoint_freq=10_000,
+        progress=False,
+        library="sbx",
+    )
+    env = gym.make(ENV_ID)
+    for name in ("model.zip", "best_model.zip"):
+        path = run / name
+        with zipfile.ZipFile(path) as archive:
+            assert "policy.pth" in archive.namelist()
+        metadata = yaml.safe_load(policy_metadata_path(path).read_text())
+        assert metadata["library"] == "sbx"
+        assert set(metadata["versions"]) >= {"sbx", "jax", "stable_baselines3"}
+        policy = load_policy(env, str(path))
+        obs, _ = env.reset(seed=0)
+        assert env.action_space.contains(policy.predict(obs, deterministic=True)[0])
+    curve = (run / training.CURVE_FILE).read_text()
+    assert '"success"' in curve
