@@ -76,10 +76,9 @@ class QuadrotorEnv(InertialEnv):
         # statistics of later checkpoints but not the other way round; the statistics drift
         # while the learning rate decays to 0 (results/README.md, "Late decline",
         # results/learning/drift/).
-        # sbx (`train --lib sbx`): the one-minute run. Its jit-compiled updates take a larger
-        # step than SB3's defaults well: lr 3e-3 with 5 epochs reached 90 % success at 600k
-        # steps on each of 5 seeds in an exploration sweep (results/README.md, "PPO in one
-        # minute"), where lr 3e-4 and 10 epochs need 0.9-1.25M.
+        # sbx (`train --lib sbx`): the one-minute run. lr 3e-3 held and 5 epochs: 90 % success
+        # at 0.6-0.8M steps, 35-53 s, on 5 seeds, where lr 3e-4 decayed and 10 epochs need
+        # 0.9-1.25M (results/README.md, "PPO in one minute: sbx").
         "ppo": {
             "plain": {"normalize_until": 0.5},
             "sbx": {"learning_rate": 0.003, "n_epochs": 5, "n_timesteps": 1_000_000},

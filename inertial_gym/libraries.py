@@ -12,6 +12,8 @@ from __future__ import annotations
 
 import importlib
 import inspect
+import os
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -37,6 +39,8 @@ def algorithm_class(library: str, algo: str) -> type:
             f"library {library!r} needs {module_name}: pip install 'inertial-gym[{extra}]' "
             f"({error})"
         ) from None
+    if library == "sbx":
+        use_compilation_cache()
     cls = getattr(module, algo, None)
     if not isinstance(cls, type):
         raise ValueError(f"{module_name} has no algorithm {algo!r}")
@@ -46,6 +50,36 @@ def algorithm_class(library: str, algo: str) -> type:
             "train it with library='sb3'"
         )
     return cls
+
+
+def compilation_cache_dir() -> Path:
+    """Where JAX keeps the sbx runs' compiled functions between processes: $XDG_CACHE_HOME (or
+    ~/.cache)/inertial_gym/jax."""
+    base = os.environ.get("XDG_CACHE_HOME") or str(Path.home() / ".cache")
+    return Path(base) / "inertial_gym" / "jax"
+
+
+def use_compilation_cache() -> None:
+    """JAX's persistent compilation cache for sbx: an sbx PPO run jit-compiles about 60
+    functions, 5-6 s of a one-minute run, which a later run then loads. A cache the user
+    chose (JAX_COMPILATION_CACHE_DIR, or jax's config) is kept."""
+    import jax
+
+    if os.environ.get("JAX_COMPILATION_CACHE_DIR") or jax.config.jax_compilation_cache_dir:
+        return
+    jax.config.update("jax_compilation_cache_dir", str(compilation_cache_dir()))
+    jax.config.update("jax_persistent_cache_min_compile_time_secs", 0.0)  # the small ones too
+
+
+def sbx_policy(algo_class: type, policy: Any) -> Any:
+    """The policy `train` gives `algo_class`: for sbx's PPO and its MlpPolicy,
+    `sbx_policies.PooledNoisePPOPolicy`; any other as given."""
+    sbx_ppo = algo_class.__name__ == "PPO" and is_sbx_class(algo_class)
+    if policy != "MlpPolicy" or not sbx_ppo:
+        return policy
+    from inertial_gym.sbx_policies import PooledNoisePPOPolicy
+
+    return PooledNoisePPOPolicy
 
 
 def unknown_arguments(cls: type, kwargs: dict[str, Any]) -> list[str]:
@@ -65,9 +99,14 @@ def library_versions(library: str) -> dict[str, str]:
     return {"sbx": sbx.__version__, "jax": jax.__version__}
 
 
+def is_sbx_class(cls: type) -> bool:
+    """`cls` is one of sbx's (JAX) algorithms."""
+    return cls.__module__.split(".")[0] == "sbx"
+
+
 def is_sbx(model: Any) -> bool:
     """`model` is one of sbx's (JAX) algorithms."""
-    return type(model).__module__.split(".")[0] == "sbx"
+    return is_sbx_class(type(model))
 
 
 def _dense_layers(params: dict[str, Any]) -> list[tuple[np.ndarray, np.ndarray]]:

@@ -44,6 +44,7 @@ from inertial_gym.libraries import (
     is_sbx,
     library_versions,
     sb3_copy,
+    sbx_policy,
     unknown_arguments,
 )
 from inertial_gym.policies import (
@@ -870,7 +871,7 @@ def _model(
         return model
     tensorboard = importlib.util.find_spec("tensorboard") is not None
     model = algo_class(
-        config["policy"],
+        sbx_policy(algo_class, config["policy"]),
         venv,
         seed=seed,
         device="cpu",

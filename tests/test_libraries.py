@@ -105,3 +105,25 @@ def test_train_with_sbx_saves_sb3_policies(tmp_path):
         assert env.action_space.contains(policy.predict(obs, deterministic=True)[0])
     curve = (run / training.CURVE_FILE).read_text()
     assert '"success"' in curve
+
+
+def test_pooled_noise_keys_are_fresh_and_seeded():
+    """The pooled policy's noise keys (`sbx_policies`): a new key at every step, none repeated
+    over two pools, the same sequence for the same seed; train gives it to sbx's PPO."""
+    from inertial_gym.libraries import sbx_policy
+    from inertial_gym.sbx_policies import NOISE_POOL, PooledNoisePPOPolicy
+
+    assert sbx_policy(sbx.PPO, "MlpPolicy") is PooledNoisePPOPolicy
+    assert sbx_policy(sbx.SAC, "MlpPolicy") == "MlpPolicy"
+
+    def keys(seed):
+        model = sbx.PPO(PooledNoisePPOPolicy, gym.make(ENV_ID), n_steps=8, batch_size=8, seed=seed)
+        drawn = []
+        for _ in range(NOISE_POOL + 10):
+            model.policy.reset_noise()
+            drawn.append(tuple(np.asarray(model.policy.noise_key).tolist()))
+        return drawn
+
+    first = keys(0)
+    assert len(set(first)) == len(first)
+    assert keys(0) == first and keys(1) != first

@@ -44,6 +44,6 @@ versions:
   torch: 2.13.0
   sbx: 0.28.0
   jax: 0.10.2
-trained_timesteps: 899712
+trained_timesteps: 999680
 run_timesteps: 1003520
-run_wall_clock_s: 92.8
+run_wall_clock_s: 77.5
