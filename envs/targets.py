@@ -85,7 +85,7 @@ class TargetTrack:
     k·frame_skip timesteps added one at a time from 0, as MuJoCo adds them, so the float equals
     MjData.time. `rows` (m, TARGET_SIZE) holds steps `start` to `start + m - 1` at `times`
     (m = `FIRST_TABLE_STEPS` for the first table, `TABLE_STEPS` after; a static target's one
-    row, broadcast to `TABLE_STEPS`); `advance` tabulates the next ones.
+    row, broadcast to `TABLE_STEPS`, its `times` [0]); `advance` tabulates the next ones.
     """
 
     def __init__(
@@ -94,7 +94,10 @@ class TargetTrack:
         self.target, self.timestep, self.frame_skip = target, timestep, frame_skip
         self.static = isinstance(target, StaticTarget)
         self.start = 0
-        self.times = np.concatenate([[0.0], self._step_times(0.0, FIRST_TABLE_STEPS - 1)])
+        if self.static:  # one row, read at every step: no step times to tabulate
+            self.times = np.zeros(1)
+        else:
+            self.times = np.concatenate([[0.0], self._step_times(0.0, FIRST_TABLE_STEPS - 1)])
         self._tabulate()
 
     def _step_times(self, first: float, n: int) -> np.ndarray:

@@ -139,7 +139,11 @@ _log = numba.njit(cache=True)(so3.log_components)
 _precision = numba.njit(cache=True)(precision)
 
 
-@numba.njit(cache=True)
+SCRATCH_SIZE = 33
+"""The floats `_mujoco_world_into` works in: p, R, v_r, w of the state, then diff, att, m."""
+
+
+@numba.njit(cache=True, inline="always")
 def _rt(R: np.ndarray, x: np.ndarray, out: np.ndarray, at: int) -> None:
     """out[at:at + 3] = Rᵀ x."""
     for k in range(3):
@@ -152,15 +156,26 @@ def _world(p, R, v_r, w, tp, tdp, tddp, tR, tw, tdw, action, trim, wt, limits, s
     `tracking`); book frames throughout, R world <- body, the arguments in `RigidState`'s then
     `TargetSample`'s order. Numba compiles it; `_batch` runs it over a batch, the single env
     calls it on its one world."""
-    diff = np.empty(3)
+    diff, m, att = np.empty(3), np.empty((3, 3)), np.empty(3)
+    return _world_into(p, R, v_r, w, tp, tdp, tddp, tR, tw, tdw, action, trim, wt, limits,
+                       scale, o, terms, diff, m, att)  # fmt: skip
+
+
+@numba.njit(cache=True, inline="always")
+def _world_into(
+    p, R, v_r, w, tp, tdp, tddp, tR, tw, tdw, action, trim, wt, limits, scale, o, terms, diff,
+    m, att,
+):  # fmt: skip
+    """`_world` with its scratch arrays given (diff (3,), m (3, 3), att (3,)): a batch
+    allocates them once, not per world. The helpers of a world's step are inlined into the
+    batch loop (``inline="always"``): 2.2 -> 1.1 ms for 4096 worlds, bit for bit the same,
+    for ~3 s more of numba's first compile (then cached)."""
     for k in range(3):
         diff[k] = tp[k] - p[k]
     # Log(R_d Rᵀ): the geodesic from R to R_d (§1.6), as `so3.log` (`so3.log_components`)
-    m = np.empty((3, 3))
     for j in range(3):
         for k in range(3):
             m[j, k] = tR[j, 0] * R[k, 0] + tR[j, 1] * R[k, 1] + tR[j, 2] * R[k, 2]
-    att = np.empty(3)
     att[0], att[1], att[2] = _log(
         m[0, 0], m[0, 1], m[0, 2], m[1, 0], m[1, 1], m[1, 2], m[2, 0], m[2, 1], m[2, 2]
     )
@@ -210,14 +225,15 @@ def _batch(
     rewards, errors,
 ):  # fmt: skip
     """`_world` on each of n worlds (the same arguments with a leading world axis)."""
+    diff, m, att = np.empty(3), np.empty((3, 3)), np.empty(3)
     for i in range(p.shape[0]):
-        rewards[i], errors[i, 0], errors[i, 1] = _world(
+        rewards[i], errors[i, 0], errors[i, 1] = _world_into(
             p[i], R[i], v_r[i], w[i], tp[i], tdp[i], tddp[i], tR[i], tw[i], tdw[i], actions[i],
-            trims[i], wt[i], limits[i], scale, obs[i], terms[i],
+            trims[i], wt[i], limits[i], scale, obs[i], terms[i], diff, m, att,
         )  # fmt: skip
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _free_body(qpos, qvel, p, R, v_r, w):
     """`frames.state_from_mujoco` of one world's free joint (qpos[:7], qvel[:6]) into p, R,
     v_r, w: the book's frames, p = T p_mj, R = T R_mj T, v_r = Rᵀ T v_mj (4.2 i), w = T ω_mj
@@ -233,7 +249,7 @@ def _free_body(qpos, qvel, p, R, v_r, w):
         v_r[k] = R[0, k] * qvel[0] - R[1, k] * qvel[1] - R[2, k] * qvel[2]
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _sane(qpos, qvel, max_speed):
     """Finite positions and every velocity component below `max_speed` (`sane_state`)."""
     for x in qpos:
@@ -250,10 +266,23 @@ def _mujoco_world(
     qpos, qvel, max_speed, tp, tdp, tddp, tR, tw, tdw, action, trim, wt, limits, scale, o, terms
 ):  # fmt: skip
     """`_world` of the free body in (qpos, qvel) (`_free_body`), and `_sane` of the state."""
-    p, R, v_r, w = np.empty(3), np.empty((3, 3)), np.empty(3), np.empty(3)
+    scratch = np.empty(SCRATCH_SIZE)
+    return _mujoco_world_into(qpos, qvel, max_speed, tp, tdp, tddp, tR, tw, tdw, action, trim,
+                              wt, limits, scale, o, terms, scratch)  # fmt: skip
+
+
+@numba.njit(cache=True, inline="always")
+def _mujoco_world_into(
+    qpos, qvel, max_speed, tp, tdp, tddp, tR, tw, tdw, action, trim, wt, limits, scale, o, terms,
+    scratch,
+):  # fmt: skip
+    """`_mujoco_world` with its scratch (`SCRATCH_SIZE`,) given: p, R, v_r, w, then
+    `_world_into`'s diff, att and m, as views (a batch allocates it once)."""
+    p, R, v_r, w = scratch[0:3], scratch[3:12].reshape((3, 3)), scratch[12:15], scratch[15:18]
+    diff, att, m = scratch[18:21], scratch[21:24], scratch[24:33].reshape((3, 3))
     _free_body(qpos, qvel, p, R, v_r, w)
-    total, e_p, e_a = _world(p, R, v_r, w, tp, tdp, tddp, tR, tw, tdw, action, trim, wt, limits,
-                             scale, o, terms)  # fmt: skip
+    total, e_p, e_a = _world_into(p, R, v_r, w, tp, tdp, tddp, tR, tw, tdw, action, trim, wt,
+                                  limits, scale, o, terms, diff, m, att)  # fmt: skip
     return total, e_p, e_a, _sane(qpos, qvel, max_speed)
 
 
@@ -263,10 +292,11 @@ def _mujoco_batch(
     terms, rewards, errors, sane,
 ):  # fmt: skip
     """`_mujoco_world` on each of n worlds (the same arguments with a leading world axis)."""
+    scratch = np.empty(SCRATCH_SIZE)
     for i in range(qpos.shape[0]):
-        rewards[i], errors[i, 0], errors[i, 1], sane[i] = _mujoco_world(
+        rewards[i], errors[i, 0], errors[i, 1], sane[i] = _mujoco_world_into(
             qpos[i], qvel[i], max_speed, tp[i], tdp[i], tddp[i], tR[i], tw[i], tdw[i],
-            actions[i], trims[i], wt[i], limits[i], scale, obs[i], terms[i],
+            actions[i], trims[i], wt[i], limits[i], scale, obs[i], terms[i], scratch,
         )  # fmt: skip
 
 

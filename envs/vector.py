@@ -615,7 +615,10 @@ class InertialVectorEnv(VectorEnv):
 
     def _set_rows(self, i: int, track: TargetTrack) -> None:
         count = len(track.rows)
-        self._rows[i, :count] = track.rows
+        if track.static:  # static targets read row 0 only (`_target_rows`)
+            self._rows[i, 0] = track.rows[0]
+        else:
+            self._rows[i, :count] = track.rows
         self._row_count[i], self._row_start[i] = count, track.start
 
     def _set_world_plant(self, i: int, plant: dict[str, float]) -> None:

@@ -254,6 +254,8 @@ def euler_matrix_components(phi: Any, theta: Any, psi: Any) -> tuple[Any, ...]:
 def euler_to_matrix(angles: ArrayLike) -> Array:
     """R(φ, θ, ψ) = R_ψ·R_θ·R_φ (bank, elevation, heading in rad). (...,3) -> (...,3,3)."""
     q = np.asarray(angles, dtype=np.float64)
+    if q.shape == (3,):  # one rotation (an episode's draw): the same functions on its 3 floats,
+        return np.array(euler_matrix_components(*q.tolist())).reshape(3, 3)  # 4x cheaper
     entries = euler_matrix_components(q[..., 0], q[..., 1], q[..., 2])
     return np.stack(entries, axis=-1).reshape((*q.shape[:-1], 3, 3))
 
