@@ -66,7 +66,7 @@ from inertial_gym.envs.tracking import (
     tracking_mujoco,
     weight_table,
 )
-from inertial_gym.models.floor import FLOOR, FloorClearance, contacts_disabled
+from inertial_gym.models.floor import floor_clearance
 from inertial_gym.models.frames import (
     RigidState,
     flip_rotation,
@@ -440,10 +440,7 @@ class InertialEnv(MujocoEnv, utils.EzPickle):
         except KeyError:  # nothing can touch the floor in this model, or contacts are off
             self._contact_sensor = None
         body = model.body("vehicle").id
-        has_floor = any(model.geom(g).name == FLOOR for g in range(model.ngeom))
-        self._floor = (
-            FloorClearance(model, body) if has_floor and contacts_disabled(model) else None
-        )
+        self._floor = floor_clearance(model, body)
         self._vehicle_body = body
         self._nominal_plant = {
             "mass": model.body_mass[body].copy(),

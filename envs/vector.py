@@ -81,7 +81,7 @@ PER_WORLD_ATTRIBUTES = frozenset({"plant", "reward_weights", *TASK_LIMITS})
 drawn at each reset (`mismatch`) and read-only."""
 _INFO_MASKS = [f"_{key}" for key in (*INFO_KEYS, "reward_terms")]
 _TERM_MASKS = [f"_{key}" for key in REWARD_TERMS]
-_MASK_KEYS = _INFO_MASKS + _TERM_MASKS  # a step's info's masks, in one (k, N) allocation
+"""A step's info's masks (in one allocation, `step`): the info's keys', the reward terms'."""
 READ_ONLY_ATTRIBUTES = frozenset({"plant", "frame_skip", "mismatch", "model", "data", "params"})
 """Attributes a batched env fixed at construction (its backend and arrays depend on them)."""
 
@@ -359,10 +359,11 @@ class InertialVectorEnv(VectorEnv):
             flags["out_of_arena"],
             flags["diverged"],
         )
-        masks = np.ones((len(_MASK_KEYS), n), dtype=bool)
-        infos.update(zip(_INFO_MASKS, masks, strict=False))
+        masks = np.ones((len(_INFO_MASKS) + len(_TERM_MASKS), n), dtype=bool)
+        info_masks, term_masks = masks[: len(_INFO_MASKS)], masks[len(_INFO_MASKS) :]
+        infos.update(zip(_INFO_MASKS, info_masks, strict=True))
         infos["reward_terms"] = terms
-        terms.update(zip(_TERM_MASKS, masks[len(_INFO_MASKS) :], strict=True))
+        terms.update(zip(_TERM_MASKS, term_masks, strict=True))
         done = terminated | truncated
         if resetting is not None:  # NEXT_STEP: these worlds were reset instead of stepped
             worlds = np.flatnonzero(resetting)

@@ -138,6 +138,12 @@ def sb3_state_dict(model: Any) -> dict[str, Any]:
     return {key: torch.tensor(np.ascontiguousarray(value)) for key, value in state.items()}
 
 
+def save_sb3(model: Any, path: Any) -> None:
+    """`model` saved as an SB3 zip at `path`: an sbx model as the SB3 model it equals
+    (`sb3_copy`), an SB3 model as it is."""
+    (sb3_copy(model) if is_sbx(model) else model).save(path)
+
+
 TORCH_ACTIVATIONS = {"tanh": "Tanh", "relu": "ReLU", "elu": "ELU", "gelu": "GELU", "silu": "SiLU"}
 """sbx's activations (jax functions, by name) and torch's modules of the same function."""
 

@@ -41,9 +41,8 @@ from inertial_gym.envs.wrappers import DEFAULT_RESIDUAL_SCALE, ResidualAction
 from inertial_gym.hyperparams import hyperparams_path, zoo_table
 from inertial_gym.libraries import (
     algorithm_class,
-    is_sbx,
     library_versions,
-    sb3_copy,
+    save_sb3,
     sbx_policy,
     unknown_arguments,
 )
@@ -533,8 +532,8 @@ def latest_checkpoint(run_dir: Path) -> tuple[Path, int] | None:
 
 def save_policy(model: Any, vec_normalize: Any, path: Path, metadata: dict[str, Any]) -> None:
     """The SB3 zip at `path` with its VecNormalize statistics and metadata next to it (an sbx
-    model as the SB3 model it equals, `libraries.sb3_copy`)."""
-    (sb3_copy(model) if is_sbx(model) else model).save(path)
+    model as the SB3 model it equals, `libraries.save_sb3`)."""
+    save_sb3(model, path)
     if vec_normalize is not None:
         vec_normalize.save(vecnormalize_path(path))
     write_metadata(path, metadata)
@@ -609,7 +608,7 @@ def save_best_statistics_callback(
         def _on_step(self) -> bool:
             best = run_dir / "best_model.zip"
             if save_model:
-                (sb3_copy(self.model) if is_sbx(self.model) else self.model).save(best)
+                save_sb3(self.model, best)
             if vec_normalize is not None:
                 vec_normalize.save(vecnormalize_path(best))
             write_metadata(best, {**metadata, "trained_timesteps": int(self.model.num_timesteps)})

@@ -91,6 +91,13 @@ def _clearance_batch(qpos, normal, offset, types, sizes, positions, rotations, o
         out[i] = _clearance(qpos[i], normal, offset, types, sizes, positions, rotations)
 
 
+def floor_clearance(model: mujoco.MjModel, body: int) -> FloorClearance | None:
+    """The crash test of a model whose contacts are off and that has a floor: the clearance of
+    free body `body` (`FloorClearance`); None otherwise (the contact sensor's, if any, or none)."""
+    has_floor = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, FLOOR) >= 0
+    return FloorClearance(model, body) if has_floor and contacts_disabled(model) else None
+
+
 class FloorClearance:
     """The floor and the collision geoms of the free body `body` that can touch it (MuJoCo's
     contype/conaffinity filter), read from `model` once; calling it on qpos ((nq,) or (n, nq),

@@ -12,13 +12,11 @@ import pytest
 
 from inertial_gym.controllers import make_baseline
 from inertial_gym.envs import VEHICLES
-from inertial_gym.models.floor import FLOOR, FloorClearance, contacts_disabled
+from inertial_gym.models.floor import FLOOR, FloorClearance, contacts_disabled, floor_clearance
 
 
 def _flies(model):
-    return (
-        contacts_disabled(model) and mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, FLOOR) >= 0
-    )
+    return floor_clearance(model, model.body("vehicle").id) is not None
 
 
 FLYING = [env_id for env_id, spec in VEHICLES.items() if _flies(spec.env().model)]
