@@ -101,8 +101,8 @@ def library_versions(library: str) -> dict[str, str]:
 
 
 def is_sbx_class(cls: type) -> bool:
-    """`cls` is one of sbx's (JAX) algorithms."""
-    return cls.__module__.split(".")[0] == "sbx"
+    """`cls` is one of sbx's (JAX) algorithms, or a subclass of one (`inertial_gym.zoo`'s)."""
+    return any(base.__module__.split(".")[0] == "sbx" for base in cls.__mro__)
 
 
 def is_sbx(model: Any) -> bool:

@@ -168,3 +168,35 @@ def test_pooled_noise_keys_are_fresh_and_seeded():
     first = keys(0)
     assert len(set(first)) == len(first)
     assert keys(0) == first and keys(1) != first
+
+
+@pytest.mark.parametrize("algo", ["sac", "ppo"])
+def test_zoo_classes_save_sb3_zips_that_act_as_the_sbx_model(tmp_path, algo):
+    """inertial_gym.zoo's classes (what the RL Zoo runs for sbx) are sbx's algorithms that
+    save the SB3 model they equal: an SB3 zip of weights, SB3's class when loaded, the same
+    deterministic actions; loading one of them back as sbx refuses with the way to go on."""
+    from inertial_gym.zoo import zoo_algorithms
+
+    cls = zoo_algorithms()[algo]
+    assert issubclass(cls, getattr(sbx, algo.upper()))
+    kwargs = {"learning_starts": 64, "batch_size": 32} if algo == "sac" else {"n_steps": 64}
+    model = cls("MlpPolicy", gym.make(ENV_ID), policy_kwargs={"net_arch": [16]}, seed=0, **kwargs)
+    if algo == "ppo":  # the policy train gives sbx's PPO
+        from inertial_gym.sbx_policies import PooledNoisePPOPolicy
+
+        assert isinstance(model.policy, PooledNoisePPOPolicy)
+    model.learn(128)
+    model.save(tmp_path / "model")
+    with zipfile.ZipFile(tmp_path / "model.zip") as archive:
+        assert "policy.pth" in archive.namelist()
+    loaded = load_policy(gym.make(ENV_ID), str(tmp_path / "model.zip"))
+    assert type(loaded.model).__module__.startswith("stable_baselines3.")
+    obs = _observations()
+    np.testing.assert_allclose(
+        loaded.model.predict(obs, deterministic=True)[0],
+        model.predict(obs, deterministic=True)[0],
+        rtol=0,
+        atol=ACTION_ATOL,
+    )
+    with pytest.raises(ValueError, match="resume=True"):
+        cls.load(tmp_path / "model.zip")

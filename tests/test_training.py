@@ -392,17 +392,20 @@ def test_rl_zoo_action_noise_keys():
         training.hyperparameters(QUAD, "PPO", overrides={"noise_type": "normal"})
 
 
-def _zoo_train(tmp_path: Path, algo: str, settings: list[str]) -> tuple[Path, str]:
-    """rl_zoo3.train of `algo` on the latest quadrotor from the package's table (--conf-file
+def _zoo_train(
+    tmp_path: Path, algo: str, settings: list[str], runner: str = "rl_zoo3.train"
+) -> tuple[Path, str]:
+    """`python -m runner` (rl_zoo3.train, or inertial_gym.zoo: the same with sbx's classes) of
+    `algo` on the latest quadrotor from the package's table (--conf-file
     inertial_gym.hyperparams.<algo>) with `settings` over it (-n and --hyperparams); returns
     the run's saved model and its config.yml's text. Skips without rl_zoo3 (the 'zoo' extra)."""
     # not imported here: importing rl_zoo3 patches Gymnasium's TimeLimit for the whole process
     if importlib.util.find_spec("rl_zoo3") is None:
         pytest.skip("rl_zoo3 is not installed (the 'zoo' extra)")
-    command = [sys.executable, "-m", "rl_zoo3.train", "--algo", algo, "--env", DEFAULT_ENV_ID]
+    command = [sys.executable, "-m", runner, "--algo", algo, "--env", DEFAULT_ENV_ID]
     command += ["--gym-packages", "inertial_gym.envs"]
-    command += ["--conf-file", f"inertial_gym.hyperparams.{algo}", *settings]
-    command += ["--log-folder", str(tmp_path), "--eval-freq", "-1", "--seed", "0"]
+    command += ["--conf-file", f"inertial_gym.hyperparams.{algo}"]
+    command += ["--log-folder", str(tmp_path), "--eval-freq", "-1", "--seed", "0", *settings]
     done = subprocess.run(command, cwd=ROOT, capture_output=True, text=True, timeout=600)
     assert done.returncode == 0, done.stdout[-2000:] + done.stderr[-2000:]
     name = DEFAULT_ENV_ID.replace("/", "-")
@@ -438,6 +441,22 @@ def test_rl_zoo_trains_sac_with_the_off_policy_settings(tmp_path):
         assert re.search(rf"- {key}\n\s+- {value}\n|{key}: {value}\n", config), key
     policy = policies.load_policy(gym.make(DEFAULT_ENV_ID), str(model))
     assert type(policy.model).__name__ == "SAC" and policy.obs_rms is not None
+
+
+@pytest.mark.slow
+def test_rl_zoo_runs_sbx_sac_through_the_package_runner(tmp_path):
+    """python -m inertial_gym.zoo: the RL Zoo's own run (its files, its VecNormalize) of sbx's
+    SAC with sac.yml's -v2 entry; its final and best models are SB3 zips that load_policy
+    reads."""
+    pytest.importorskip("sbx")
+    settings = ["-n", "400", "--hyperparams", "n_envs:2", "learning_starts:100"]
+    settings += ["gradient_steps:1", "--eval-freq", "100", "--eval-episodes", "1"]
+    model, config = _zoo_train(tmp_path, "sac", settings, runner="inertial_gym.zoo")
+    assert re.search(r"- n_steps\n\s+- 10\n|n_steps: 10\n", config)
+    for path in (model, model.parent / "best_model.zip"):
+        policy = policies.load_policy(gym.make(DEFAULT_ENV_ID), str(path))
+        assert type(policy.model).__module__ == "stable_baselines3.sac.sac"
+        assert policy.obs_rms is not None and policy.obs_rms.count > 256
 
 
 def _committed(policy: str, plant: str, env_id: str = DEFAULT_ENV_ID) -> list[dict]:
