@@ -204,6 +204,50 @@ def learning_summary(results: Sequence[dict[str, Any]]) -> str:
     return markdown_table(headers, rows)
 
 
+def algorithm_label(result: dict[str, Any]) -> str:
+    """How tables and figures name the algorithm of one of `scripts/learning_curves.py`'s
+    results: "SAC (sbx)", "PPO (sb3)"."""
+    return f"{result['algo']} ({result.get('library', 'sb3')})"
+
+
+def algorithms_summary(results: Sequence[dict[str, Any]]) -> str:
+    """One row per env and algorithm of `scripts/learning_curves.py`'s results: the training
+    seeds, the best models' success rate and score over them (mean ± std, and the lowest
+    success), when their evaluations during training first reached ≥ 90 % (the median's env
+    steps, the range of minutes, how many seeds did)."""
+    headers = [
+        "env",
+        "algorithm",
+        "seeds",
+        "success: mean ± std (min)",
+        "score: mean ± std",
+        "first ≥ 90 %: steps (median), min (range)",
+    ]
+    rows = []
+    for result in sorted(results, key=lambda r: (r["env"], algorithm_label(r))):
+        seeds = [result["evaluation"][name] for name in result["runs"]]
+        reached = [run["first_90"] for run in result["runs"].values() if run["first_90"]]
+        minutes = [r["wall_s"] / 60 for r in reached]
+        first = (
+            f"{np.median([r['steps'] for r in reached]) / 1e6:.2f}M, "
+            f"{min(minutes):.1f}–{max(minutes):.1f} ({len(reached)} of {len(seeds)})"
+            if reached
+            else "never"
+        )
+        success = [100 * s["success"] for s in seeds]
+        rows.append(
+            [
+                result["env"].removeprefix("inertial_gym/"),
+                algorithm_label(result),
+                str(len(seeds)),
+                f"{_mean_std(success, '{:.0f} %')} ({min(success):.0f} %)",
+                _mean_std([s["score"] for s in seeds], "{:.2f}"),
+                first,
+            ]
+        )
+    return markdown_table(headers, rows)
+
+
 def _final_error_key(records: Sequence[dict[str, Any]]) -> str:
     """The record key of an env's final error: the position's, or the attitude's where the env
     has no position task (every final position error 0, the parallelepiped)."""

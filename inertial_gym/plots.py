@@ -151,3 +151,47 @@ def plot_learning_curves(
     fig.tight_layout()
     fig.savefig(path, dpi=90)
     plt.close(fig)
+
+
+def plot_algorithms(title: str, results: dict[str, dict[str, Any]], path: Path) -> None:
+    """Every algorithm's learning curve on one env (`results`: label -> one of
+    `scripts/learning_curves.py`'s results): success rate and return against env steps and
+    against wall clock (log scale), the mean over its training seeds with a ± std band, and the
+    baseline's return on the final evaluation's episodes (dashed)."""
+    plt = pyplot()
+    fig, axes = plt.subplots(2, 2, figsize=(12, 7), sharex="col", sharey="row")
+    for index, (label, result) in enumerate(results.items()):
+        summary = result["mean_over_seeds"]
+        for row, key in enumerate(("success", "return")):
+            mean, std = np.array(summary[f"{key}_mean"]), np.array(summary[f"{key}_std"])
+            for col, x in enumerate(
+                (np.array(summary["steps"]) / 1e6, np.array(summary["wall_s_mean"]) / 60.0)
+            ):
+                ax = axes[row, col]
+                seeds = len(result["runs"])
+                name = f"{label}, {seeds} seed{'s' if seeds > 1 else ''}"
+                ax.plot(x, mean, color=f"C{index}", lw=2, label=name)
+                low, high = mean - std, mean + std
+                if key == "success":
+                    low, high = np.clip(low, 0, 1), np.clip(high, 0, 1)
+                ax.fill_between(x, low, high, color=f"C{index}", alpha=0.15)
+    baseline = next(iter(results.values()))["evaluation"]["baseline"]["return_mean"]
+    for col in range(2):
+        axes[1, col].axhline(baseline, color="k", ls="--", lw=1, label="baseline")
+        axes[0, col].axhline(0.9, color="0.5", ls=":", lw=1)
+        axes[1, col].set_xlabel(("env steps (millions)", "wall clock (min, log scale)")[col])
+        for row in range(2):
+            axes[row, col].grid(True, alpha=0.3)
+    axes[0, 1].set_xscale("log")  # runs of 1 and of 30 minutes on one axis
+    low, high = axes[1, 1].get_xlim()
+    ticks = [t for t in (0.25, 0.5, 1, 2, 5, 10, 20, 50, 100) if low <= t <= high]
+    axes[1, 1].set_xticks(ticks, [f"{t:g}" for t in ticks])
+    axes[1, 1].xaxis.set_minor_formatter(plt.NullFormatter())
+    axes[0, 0].set_ylabel("success rate")
+    axes[1, 0].set_ylabel("return")
+    axes[0, 0].legend(fontsize=8)
+    axes[1, 0].legend(fontsize=8, loc="lower right")
+    fig.suptitle(title)
+    fig.tight_layout()
+    fig.savefig(path, dpi=90)
+    plt.close(fig)

@@ -14,6 +14,11 @@ curves. Each run's best model (the best evaluation return during training, as tr
 is then evaluated with the baseline and random actions on the 50 seeds of
 `inertial_gym.learning.EVALUATION_SEEDS` (nominal plant), which no training run uses.
 
+A seed whose run folder is gone (RUNS is not committed) but which OUT's JSON already holds is
+kept from that JSON as it is (its curve, its run's figures, its best model's evaluation) and not
+trained again, so that more seeds can be added to a committed result; if it stays the best
+seed, POLICIES keeps the policy it has.
+
 `--lib sbx` trains with sbx (JAX) and its settings (`sbx_overrides`); its runs and files are
 named <vehicle>_<algo>_sbx. Writes, in OUT: <vehicle>_<algo>.json (the curves, their mean ± std
 over seeds, the final evaluation), <vehicle>_<algo>.png (success rate and return against env
@@ -98,6 +103,19 @@ def finished_runs(args, env_id: str) -> dict[str, Path]:
     return {name: path for name, path in runs.items() if (path / "model.zip").is_file()}
 
 
+def previous_result(args, env_id: str) -> dict:
+    """OUT's JSON of `env_id` (empty: none)."""
+    path = args.out / f"{run_stem(args, env_id)}.json"
+    return json.loads(path.read_text()) if path.is_file() else {}
+
+
+def kept_seeds(args, runs: dict[str, Path], previous: dict) -> list[str]:
+    """The seeds of SEEDS that have no run folder in RUNS but a result in OUT's JSON
+    (`previous`): their curve, run and evaluation are taken from it as they are."""
+    names = (f"seed {seed}" for seed in args.seeds)
+    return [name for name in names if name not in runs and name in previous.get("runs", {})]
+
+
 def missing_runs_error(args, env_ids: list[str]) -> str:
     """The error line of envs with no finished run: where their runs were looked for."""
     stems = [run_stem(args, env_id) for env_id in env_ids]
@@ -131,7 +149,12 @@ def main(argv: list[str] | None = None) -> None:
     args = parser.parse_args(argv)
     args.overrides = dict(training.parse_override(text) for text in args.set)
     if args.no_train:
-        missing = [env_id for env_id in args.env if not finished_runs(args, env_id)]
+        missing = [
+            env_id
+            for env_id in args.env
+            if not finished_runs(args, env_id)
+            and not kept_seeds(args, {}, previous_result(args, env_id))
+        ]
         if missing:
             sys.exit(missing_runs_error(args, missing))
     args.out.mkdir(parents=True, exist_ok=True)
@@ -139,15 +162,28 @@ def main(argv: list[str] | None = None) -> None:
 
     for env_id in args.env:
         stem = run_stem(args, env_id)
-        if not args.no_train:
-            for seed in args.seeds:
-                run_seed(args, env_id, seed, args.runs / f"{stem}_seed{seed}")
-        runs = finished_runs(args, env_id)
-        curves = {name: learning.load_curve(path) for name, path in runs.items()}
-        summary = learning.aggregate(list(curves.values()))
         previous_path = args.out / f"{stem}.json"
-        previous = json.loads(previous_path.read_text()) if previous_path.is_file() else {}
-        info = {name: run_info(path, curves[name]) for name, path in runs.items()}
+        previous = previous_result(args, env_id)
+        if not args.no_train:
+            kept = kept_seeds(args, finished_runs(args, env_id), previous)
+            for seed in args.seeds:
+                run_dir = args.runs / f"{stem}_seed{seed}"
+                if f"seed {seed}" not in kept or run_dir.exists():  # a started run goes on
+                    run_seed(args, env_id, seed, run_dir)
+        runs = finished_runs(args, env_id)
+        kept = kept_seeds(args, runs, previous)
+        if kept:
+            print(f"{env_id}: {', '.join(kept)} kept from {previous_path} (no run folder)")
+        names = sorted({*runs, *kept}, key=lambda name: int(name.split()[-1]))
+        curves = {
+            name: learning.load_curve(runs[name]) if name in runs else previous["curves"][name]
+            for name in names
+        }
+        summary = learning.aggregate(list(curves.values()))
+        info = {
+            name: run_info(runs[name], curves[name]) if name in runs else previous["runs"][name]
+            for name in names
+        }
         known = {  # an unchanged best model keeps its evaluation (the same seeds)
             name: summary
             for name, summary in previous.get("evaluation", {}).items()
@@ -156,10 +192,12 @@ def main(argv: list[str] | None = None) -> None:
             == info.get(name, {}).get("best_steps")
         }
         print(f"{env_id}: evaluating {len(set(runs) - set(known))} best models on fresh seeds")
-        evaluation = learning.evaluate(
-            env_id, {name: str(path / "best_model.zip") for name, path in runs.items()}, known=known
-        )
-        best = max(runs, key=lambda n: (evaluation[n]["success"], evaluation[n]["return_mean"]))
+        specs = {  # a kept seed's evaluation is known: its spec is not loaded
+            name: str(runs[name] / "best_model.zip") if name in runs else str(previous_path)
+            for name in names
+        }
+        evaluation = learning.evaluate(env_id, specs, known=known)
+        best = max(names, key=lambda n: (evaluation[n]["success"], evaluation[n]["return_mean"]))
         result = {
             "env": env_id,
             "algo": args.algo,
@@ -170,6 +208,7 @@ def main(argv: list[str] | None = None) -> None:
             "curves": curves,
             "mean_over_seeds": summary,
             "evaluation": evaluation,
+            "machine": args.machine,
         }
         (args.out / f"{stem}.json").write_text(json.dumps(result, indent=1))
         label = "" if args.lib == "sb3" else f" ({args.lib})"
@@ -180,12 +219,15 @@ def main(argv: list[str] | None = None) -> None:
             summary,
             args.out / f"{stem}.png",
         )
-        source = runs[best] / "best_model.zip"
         target = args.policies / f"{stem}.zip"
-        shutil.copy(source, target)
-        shutil.copy(vecnormalize_path(source), vecnormalize_path(target))
-        shutil.copy(policy_metadata_path(source), policy_metadata_path(target))
-        for name in (*runs, "baseline"):
+        if best in runs:
+            source = runs[best] / "best_model.zip"
+            shutil.copy(source, target)
+            shutil.copy(vecnormalize_path(source), vecnormalize_path(target))
+            shutil.copy(policy_metadata_path(source), policy_metadata_path(target))
+        elif previous.get("best") != best or not target.is_file():
+            sys.exit(f"error: the best seed, {best}, has no run folder nor policy in {target}")
+        for name in (*names, "baseline"):
             s = evaluation[name]
             print(
                 f"  {name:9s} success {100 * s['success']:5.1f} %  score {s['score']:.2f}  "

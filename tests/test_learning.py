@@ -7,6 +7,7 @@ import json
 import os
 import pickle
 import re
+import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -157,6 +158,19 @@ def test_learning_curves_script_trains_evaluates_and_writes_its_results(tmp_path
     assert again.returncode == 0, again.stderr[-3000:]
     assert "finished (8,192 steps)" in again.stdout
     assert "evaluating 0 best models" in again.stdout  # the unchanged best model's evaluation
+    # a seed added to a result whose run folder is gone: the old seed is kept, not retrained
+    shutil.rmtree(tmp_path / "runs" / "parallelepiped_ppo_seed3")
+    at = command.index("--seeds") + 2
+    more = [*command[:at], "4", *command[at:]]
+    added = subprocess.run(more, capture_output=True, text=True, env=env, timeout=600)
+    assert added.returncode == 0, added.stderr[-3000:]
+    assert "seed 3 kept from" in added.stdout and "evaluating 1 best models" in added.stdout
+    merged = json.loads((tmp_path / "out" / "parallelepiped_ppo.json").read_text())
+    assert list(merged["runs"]) == ["seed 3", "seed 4"]
+    for key in ("curves", "runs"):
+        assert merged[key]["seed 3"] == result[key]["seed 3"]
+    assert merged["evaluation"]["seed 3"] == result["evaluation"]["seed 3"]
+    assert len(merged["mean_over_seeds"]["steps"]) == 2
 
 
 def test_replace_summary_rewrites_only_the_marked_block():
@@ -309,3 +323,27 @@ def test_sweep_table_evaluates_each_run_once(short_run, tmp_path):
     _script("sweep_table.py", short_run, "--out", out)
     again = json.loads(out.read_text())
     assert again["runs"][0]["evaluation"]["return_mean"] == 12345.0 and again["about"] == "a test"
+
+
+def test_the_algorithms_table_and_figures_are_those_of_the_committed_results(tmp_path):
+    """scripts/compare_algorithms.py on the committed results: a figure per env, a row per env
+    and algorithm, each with its seeds' lowest success, and results/algorithms/README.md is
+    what it writes (they cannot drift apart)."""
+    from conftest import load_script
+
+    compare = load_script("compare_algorithms")
+    sources = [str(ROOT / "results" / name) for name in ("learning", "one_minute", "offpolicy")]
+    compare.main(["--results", *sources, "--out", str(tmp_path)])
+    written = (tmp_path / "README.md").read_text()
+    assert written == (ROOT / "results" / "algorithms" / "README.md").read_text()
+    results = compare.read_results([Path(s) for s in sources])
+    for result in results:
+        env = result["env"].removeprefix("inertial_gym/")
+        seeds = [result["evaluation"][name]["success"] for name in result["runs"]]
+        row = f"| {env} | {learning.algorithm_label(result)} | {len(seeds)} |"
+        line = next(line for line in re.sub(" +", " ", written).splitlines() if row in line)
+        assert f"({100 * min(seeds):.0f} %)" in line
+    from inertial_gym.envs import ENV_IDS
+
+    assert {result["env"] for result in results} == set(ENV_IDS)  # every env's latest version
+    assert len(list(tmp_path.glob("*.png"))) == len(ENV_IDS)
