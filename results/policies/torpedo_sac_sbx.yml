@@ -20,7 +20,7 @@ env_kwargs:
 n_timesteps: 1000000
 n_envs: 64
 vec_env: batched
-seed: 0
+seed: 1
 init_from: null
 algo_kwargs:
   learning_rate: 0.0003
@@ -38,13 +38,13 @@ algo_kwargs:
     use_sde: false
   n_steps: 10
 action_noise: null
-command: python scripts/learning_curves.py --env inertial_gym/Torpedo-v2 --seeds 0
+command: python scripts/learning_curves.py --env inertial_gym/Torpedo-v2 --seeds 1
   --lib sbx
 versions:
   stable_baselines3: 2.9.2
   torch: 2.13.0
   sbx: 0.28.0
   jax: 0.10.2
-trained_timesteps: 599808
+trained_timesteps: 699776
 run_timesteps: 1000000
-run_wall_clock_s: 563.0
+run_wall_clock_s: 566.3
