@@ -63,10 +63,11 @@ inertial_gym/Torpedo-v1:
 # baseline's return, hovering where they start: the action reaches the position through four
 # integrations (torque, rate, tilt, velocity), about 25 steps of 0.02 s, too far for one-step
 # bootstrapping from a critic that errs by about 0.9 per step. With 10-step returns sbx's SAC
-# (--lib sbx) passes 90 % success in training after 0.4-0.7M steps, 4-8 minutes of one core, on
-# every env; its best models: the quadrotor 99 % +- 2 % over 5 seeds, the others 92-100 % (one
-# seed; results/offpolicy/, results/README.md "SAC on every env"). SB3's SAC runs the same
-# entries (and rl_zoo3 --algo sac), 3-4 times slower here.
+# (--lib sbx) passes 90 % success in training after 0.3-0.9M steps, 2.5-12 minutes of one
+# core; its best models: the quadrotor 99 % +- 2 % over 5 seeds, the hexarotor, box, helicopter
+# and torpedo 92-100 % on each of 3, the rolling disk 100 %, 0 % and 96 % (one seed never
+# stands; results/offpolicy/, results/README.md "SAC on every env"). SB3's SAC runs the same
+# entries (and rl_zoo3 --algo sac; python -m inertial_gym.zoo --algo sac runs sbx's).
 default_v2: &default_v2
   <<: *default
   n_envs: 64
