@@ -146,9 +146,6 @@ class RollingDiskEnv(InertialEnv):
                 "critic_warmup": 3e5,
             },
         },
-        # its env steps cost 20 MuJoCo steps each: TD3's run is shortened (SAC's -v2 default,
-        # 1M steps with 10-step returns, is results/offpolicy's)
-        "td3": {"n_timesteps": 4e5},
     }
     perturbation_magnitudes: ClassVar[dict[str, dict[str, Any]]] = {
         "flow": {"push": {"force": 2.0, "torque": 0.0, "rate": 0.2, "duration": 0.2}},

@@ -153,14 +153,21 @@ def plot_learning_curves(
     plt.close(fig)
 
 
-def plot_algorithms(title: str, results: dict[str, dict[str, Any]], path: Path) -> None:
+def plot_algorithms(
+    title: str,
+    results: dict[str, dict[str, Any]],
+    path: Path,
+    colors: dict[str, str] | None = None,
+) -> None:
     """Every algorithm's learning curve on one env (`results`: label -> one of
     `scripts/learning_curves.py`'s results): success rate and return against env steps and
     against wall clock (log scale), the mean over its training seeds with a ± std band, and the
-    baseline's return on the final evaluation's episodes (dashed)."""
+    baseline's return on the final evaluation's episodes (dashed). `colors`: label -> colour,
+    so that an algorithm keeps its colour from one env's figure to the next."""
     plt = pyplot()
     fig, axes = plt.subplots(2, 2, figsize=(12, 7), sharex="col", sharey="row")
     for index, (label, result) in enumerate(results.items()):
+        color = (colors or {}).get(label, f"C{index}")
         summary = result["mean_over_seeds"]
         for row, key in enumerate(("success", "return")):
             mean, std = np.array(summary[f"{key}_mean"]), np.array(summary[f"{key}_std"])
@@ -170,11 +177,11 @@ def plot_algorithms(title: str, results: dict[str, dict[str, Any]], path: Path) 
                 ax = axes[row, col]
                 seeds = len(result["runs"])
                 name = f"{label}, {seeds} seed{'s' if seeds > 1 else ''}"
-                ax.plot(x, mean, color=f"C{index}", lw=2, label=name)
+                ax.plot(x, mean, color=color, lw=2, label=name)
                 low, high = mean - std, mean + std
                 if key == "success":
                     low, high = np.clip(low, 0, 1), np.clip(high, 0, 1)
-                ax.fill_between(x, low, high, color=f"C{index}", alpha=0.15)
+                ax.fill_between(x, low, high, color=color, alpha=0.15)
     baseline = next(iter(results.values()))["evaluation"]["baseline"]["return_mean"]
     for col in range(2):
         axes[1, col].axhline(baseline, color="k", ls="--", lw=1, label="baseline")

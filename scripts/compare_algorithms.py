@@ -52,12 +52,15 @@ def main(argv: list[str] | None = None) -> None:
         if label in by_env[result["env"]]:
             raise SystemExit(f"{result['env']}: two results of {label} in {args.results}")
         by_env[result["env"]][label] = result
+    labels = sorted({label for shown in by_env.values() for label in shown})
+    colors = {label: f"C{index}" for index, label in enumerate(labels)}
     for env_id, shown in sorted(by_env.items()):
         vehicle = env_name(env_id)
         plot_algorithms(
             f"{env_id}: evaluations during training, mean ± std over training seeds",
             dict(sorted(shown.items())),
             args.out / f"{vehicle}.png",
+            colors,
         )
         print(f"{env_id}: {', '.join(sorted(shown))} -> {args.out / vehicle}.png")
     setups = sorted(

@@ -59,20 +59,22 @@ inertial_gym/Torpedo-v1:
   n_timesteps: !!float 6e5
 
 # v2: the reward of REWARD_WEIGHTS[2] (see the envs' Version History), on the native batched
-# env (train.py's default): 64 worlds, 8 gradient steps per env step of the 64 worlds, buffer
-# 1e6, learning rate 1e-3, Gaussian exploration noise of σ 0.1 per world and actuator (the RL
-# Zoo's noise_type/noise_std; without them SB3's TD3 explores with none), MLP 64x64, about what
-# 15 minutes of one core of this 2-core machine runs. On the quadrotor
-# (results/sweeps/quadrotor_offpolicy.json, trial T2): 1,030 steps/s, return 2,218 (score
-# 0.49) on the 50 fresh episodes after 0.7M steps in 11 minutes, the best off-policy result in
-# the budget (SAC's best 1,896 in 15 minutes; 4 gradient steps, T1: 2,091 at 1.0M), no success:
-# PPO passes 90 % in 3 minutes and stays the chosen algorithm.
+# env (train.py's default): SAC's v2 settings (sac.yml: 64 worlds, 16 gradient steps per env
+# step of the 64 worlds, 10-step returns from a 200k-step buffer, raw rewards, 1M steps) with
+# Gaussian exploration noise of σ 0.1 per world and actuator (the RL Zoo's noise_type/noise_std;
+# without them SB3's TD3 explores with none), learning rate 1e-3, MLP 64x64. With one-step
+# returns TD3 stopped, as SAC did, at half the baseline's return (results/README.md, "SAC and
+# TD3"). With 10-step returns sbx's TD3 (--lib sbx) learns every env, the rolling disk on each
+# seed (where one SAC seed in three never stands): results/offpolicy/*_td3_sbx.json,
+# results/README.md "TD3 with 10-step returns".
 default_v2: &default_v2
   <<: *default
   n_envs: 64
-  n_timesteps: !!float 9e5
-  buffer_size: 1000000
-  gradient_steps: 8
+  n_timesteps: !!float 1e6
+  normalize: {norm_obs: true, norm_reward: false}
+  buffer_size: 200000
+  gradient_steps: 16
+  n_steps: 10
   noise_type: normal
   noise_std: 0.1
 # The v2 envs' entries: default_v2 with each vehicle's own settings over it (its env class's
