@@ -17,7 +17,7 @@ is then evaluated with the baseline and random actions on the 50 seeds of
 A seed whose run folder is gone (RUNS is not committed) but which OUT's JSON already holds is
 kept from that JSON as it is (its curve, its run's figures, its best model's evaluation) and not
 trained again, so that more seeds can be added to a committed result; if it stays the best
-seed, POLICIES keeps the policy it has.
+seed, POLICIES keeps the policy it has (a warning says so where that is not its policy).
 
 `--lib sbx` trains with sbx (JAX) and its settings (`sbx_overrides`); its runs and files are
 named <vehicle>_<algo>_sbx. Writes, in OUT: <vehicle>_<algo>.json (the curves, their mean ± std
@@ -226,7 +226,7 @@ def main(argv: list[str] | None = None) -> None:
             shutil.copy(vecnormalize_path(source), vecnormalize_path(target))
             shutil.copy(policy_metadata_path(source), policy_metadata_path(target))
         elif previous.get("best") != best or not target.is_file():
-            sys.exit(f"error: the best seed, {best}, has no run folder nor policy in {target}")
+            print(f"  warning: {target} is not {best}'s policy: its run folder is gone")
         for name in (*names, "baseline"):
             s = evaluation[name]
             print(
