@@ -109,7 +109,7 @@ def summary_rows(result: dict[str, Any]) -> list[list[str]]:
                 str(s["failed"]),
             ]
         )
-    seeds = [result["evaluation"][name] for name in result["runs"]]
+    seeds, _ = _seeds_and_first_90(result)
     if len(seeds) > 1:
         rows.append(
             [
@@ -164,6 +164,14 @@ def _error(value: float) -> str:
     return f"{value:.2g} m"
 
 
+def _seeds_and_first_90(result: dict[str, Any]) -> tuple[list[dict], list[dict]]:
+    """A result's best models' evaluations, one per training seed, and the first evaluations
+    during training at ≥ 90 % of the seeds that reached one."""
+    seeds = [result["evaluation"][name] for name in result["runs"]]
+    reached = [run["first_90"] for run in result["runs"].values() if run["first_90"]]
+    return seeds, reached
+
+
 def learning_summary(results: Sequence[dict[str, Any]]) -> str:
     """One row per env of `scripts/learning_curves.py`'s results: success and normalised score
     over the seeds (mean ± std, and the best seed's), where the seeds' evaluations first reached
@@ -179,9 +187,8 @@ def learning_summary(results: Sequence[dict[str, Any]]) -> str:
     ]
     rows = []
     for result in results:
-        seeds = [result["evaluation"][name] for name in result["runs"]]
+        seeds, reached = _seeds_and_first_90(result)
         best = result["evaluation"][result["best"]]
-        reached = [run["first_90"] for run in result["runs"].values() if run["first_90"]]
         first = (
             f"{np.median([r['steps'] for r in reached]) / 1e6:.2f}M, "
             f"{np.median([r['wall_s'] for r in reached]) / 60:.1f} "
@@ -225,8 +232,7 @@ def algorithms_summary(results: Sequence[dict[str, Any]]) -> str:
     ]
     rows = []
     for result in sorted(results, key=lambda r: (r["env"], algorithm_label(r))):
-        seeds = [result["evaluation"][name] for name in result["runs"]]
-        reached = [run["first_90"] for run in result["runs"].values() if run["first_90"]]
+        seeds, reached = _seeds_and_first_90(result)
         minutes = [r["wall_s"] / 60 for r in reached]
         first = (
             f"{np.median([r['steps'] for r in reached]) / 1e6:.2f}M, "

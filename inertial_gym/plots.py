@@ -168,6 +168,8 @@ def plot_algorithms(
     fig, axes = plt.subplots(2, 2, figsize=(12, 7), sharex="col", sharey="row")
     for index, (label, result) in enumerate(results.items()):
         color = (colors or {}).get(label, f"C{index}")
+        seeds = len(result["runs"])
+        name = f"{label}, {seeds} seed{'s' if seeds > 1 else ''}"
         summary = result["mean_over_seeds"]
         for row, key in enumerate(("success", "return")):
             mean, std = np.array(summary[f"{key}_mean"]), np.array(summary[f"{key}_std"])
@@ -175,8 +177,6 @@ def plot_algorithms(
                 (np.array(summary["steps"]) / 1e6, np.array(summary["wall_s_mean"]) / 60.0)
             ):
                 ax = axes[row, col]
-                seeds = len(result["runs"])
-                name = f"{label}, {seeds} seed{'s' if seeds > 1 else ''}"
                 ax.plot(x, mean, color=color, lw=2, label=name)
                 low, high = mean - std, mean + std
                 if key == "success":

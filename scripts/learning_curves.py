@@ -103,9 +103,14 @@ def finished_runs(args, env_id: str) -> dict[str, Path]:
     return {name: path for name, path in runs.items() if (path / "model.zip").is_file()}
 
 
+def result_path(args, env_id: str) -> Path:
+    """Where OUT keeps the JSON of `env_id`: <vehicle>_<algo>[_sbx].json."""
+    return args.out / f"{run_stem(args, env_id)}.json"
+
+
 def previous_result(args, env_id: str) -> dict:
     """OUT's JSON of `env_id` (empty: none)."""
-    path = args.out / f"{run_stem(args, env_id)}.json"
+    path = result_path(args, env_id)
     return json.loads(path.read_text()) if path.is_file() else {}
 
 
@@ -162,7 +167,7 @@ def main(argv: list[str] | None = None) -> None:
 
     for env_id in args.env:
         stem = run_stem(args, env_id)
-        previous_path = args.out / f"{stem}.json"
+        previous_path = result_path(args, env_id)
         previous = previous_result(args, env_id)
         if not args.no_train:
             kept = kept_seeds(args, finished_runs(args, env_id), previous)
@@ -210,7 +215,7 @@ def main(argv: list[str] | None = None) -> None:
             "evaluation": evaluation,
             "machine": args.machine,
         }
-        (args.out / f"{stem}.json").write_text(json.dumps(result, indent=1))
+        previous_path.write_text(json.dumps(result, indent=1))
         label = "" if args.lib == "sb3" else f" ({args.lib})"
         plot_learning_curves(
             f"{env_id}, {args.algo}{label}: evaluations during training "
