@@ -130,6 +130,19 @@ def missing_runs_error(args, env_ids: list[str]) -> str:
     return f"error: no finished run of {', '.join(env_ids)} (looked for {looked}); nothing written"
 
 
+def machine_notes(results: list[dict], default: str) -> str:
+    """How the runs shared the machine, from each result's own sentence (`--machine` when it
+    was written; `default` for a result without one): the sentence, or each env's where they
+    differ."""
+    envs: dict[str, list[str]] = {}
+    for result in results:
+        name = result["env"].removeprefix("inertial_gym/")
+        envs.setdefault(result.get("machine", default), []).append(name)
+    if len(envs) == 1:
+        return next(iter(envs))
+    return " ".join(f"{', '.join(names)}: {sentence}" for sentence, names in envs.items())
+
+
 def main(argv: list[str] | None = None) -> None:
     parser = common.script_parser(__doc__)
     common.add_env_argument(parser, ALL_ENV_IDS, [DEFAULT_ENV_ID], nargs="+", what="the envs")
@@ -250,7 +263,7 @@ def main(argv: list[str] | None = None) -> None:
         "evaluation during training with at least 90 % success, in env steps and minutes of "
         "its run (evaluations included); score: (R − R_random)/(R_baseline − R_random); failed: "
         "episodes that crashed, left the arena or diverged, of 50. "
-        f"{args.machine}\n\n" + table + "\n"
+        f"{machine_notes(results, args.machine)}\n\n" + table + "\n"
     )
     print(f"written: {args.out}")
 
