@@ -411,14 +411,20 @@ class InertialVectorEnv(VectorEnv):
         flags: dict[str, np.ndarray],
         terms: dict[str, np.ndarray],
     ) -> None:
-        """Step the worlds `stepped` (None: all) and write their results into the arrays."""
-        sel = slice(None) if stepped is None else stepped
+        """Step the worlds `stepped` (None: all) and write their results into the arrays.
+
+        A batch of one world (N = 1, no perturbations) is indexed by the int 0, not a slice:
+        every formula then takes its one-world branch, the single env's (`tracking_mujoco`,
+        `crashed_state`, `hold_diverged`), which costs a fraction of the batched branch's
+        allocations and checks at N = 1; the values are the same (tests/test_vector.py)."""
+        disturbance, sampler = self._disturbance, self._sampler
+        one = self.num_envs == 1 and stepped is None and disturbance is None
+        sel: Any = 0 if one else slice(None) if stepped is None else stepped
         action = actions[sel]
         before = self._state[sel]
-        expected_time = before[:, self._time_column].copy()
+        expected_time = before[..., self._time_column].copy()
         for _ in range(self._frame_skip):  # MuJoCo adds the timestep once per mj_step
             expected_time += self._timestep
-        disturbance, sampler = self._disturbance, self._sampler
         if disturbance is None:
             ctrl, wrench, flow = sampler.action_to_ctrl(action), None, None
         else:  # the single env's formulas (`InertialEnv.step`) on the stepped worlds
@@ -426,13 +432,17 @@ class InertialVectorEnv(VectorEnv):
                 action, before[:, self._slices["qvel"]][:, :3], sel, sampler.wind_drag
             )
             ctrl = sampler.action_to_ctrl(applied)
-        state, sensordata, reset = self._physics(before, ctrl, stepped, wrench, flow)
+        if one:
+            state, sensordata, reset = self._physics(before[None], ctrl[None], None)
+            state, sensordata, reset = state[0], sensordata[0], reset[0]
+        else:
+            state, sensordata, reset = self._physics(before, ctrl, stepped, wrench, flow)
         if disturbance is not None:
             disturbance.advance(sel, self._world_index[sel])
         self._state[sel] = state
         self._sensordata[sel] = sensordata
         self._steps[sel] += 1
-        qpos, qvel = state[:, self._slices["qpos"]], state[:, self._slices["qvel"]]
+        qpos, qvel = state[..., self._slices["qpos"]], state[..., self._slices["qvel"]]
         rows = self._target_rows(sel)
         sample = sampler.target_for_state(unpack_samples(rows), qpos, qvel)
         step, sane = tracking_mujoco(
@@ -448,7 +458,7 @@ class InertialVectorEnv(VectorEnv):
         )
         # MuJoCo reset a world after a bad qpos/qvel/qacc (the backend's warning counters, or
         # its clock went back), or the state left sane bounds: the single env's test
-        diverged = reset | (state[:, self._time_column] != expected_time) | ~sane
+        diverged = reset | (state[..., self._time_column] != expected_time) | np.logical_not(sane)
         if disturbance is not None:
             obs = step.obs
             if disturbance.config.senses:
@@ -511,8 +521,15 @@ class InertialVectorEnv(VectorEnv):
             reset |= reset_now
         return state, sensordata, reset
 
-    def _target_rows(self, sel: slice | np.ndarray) -> np.ndarray:
-        """Each stepped world's target row at its step (static targets: row 0)."""
+    def _target_rows(self, sel: int | slice | np.ndarray) -> np.ndarray:
+        """Each stepped world's target row at its step (static targets: row 0); one world's
+        row (TARGET_SIZE,) for an int `sel`."""
+        if type(sel) is int:  # one world: the same rule on scalars
+            if self._static[sel]:
+                return self._rows[sel, 0]
+            if self._steps[sel] - self._row_start[sel] >= self._row_count[sel]:
+                self._advance_track(sel)
+            return self._rows[sel, self._steps[sel] - self._row_start[sel]]
         steps = self._steps[sel]
         col = steps - self._row_start[sel]
         late = (col >= self._row_count[sel]) & ~self._static[sel]

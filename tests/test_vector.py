@@ -27,6 +27,7 @@ from inertial_gym.envs.conformance import (
     run_side_by_side,
 )
 from inertial_gym.envs.physics import state_slices
+from inertial_gym.envs.tracking import REWARD_TERMS
 from inertial_gym.envs.vector import INFO_KEYS, InertialVectorEnv
 
 
@@ -94,27 +95,38 @@ def test_bad_input_is_refused_and_changes_nothing():
         )
 
 
-def test_diverged_world_ends_with_a_flag_and_resets_clean():
+@pytest.mark.parametrize("n", [3, 1])  # N = 1: the one-world branch (`_step_worlds`)
+def test_diverged_world_ends_with_a_flag_and_resets_clean(n):
     envs = gym.make_vec(
-        "inertial_gym/Hexarotor-v0", num_envs=3, vectorization_mode="vector_entry_point"
+        "inertial_gym/Hexarotor-v0", num_envs=n, vectorization_mode="vector_entry_point"
     )
     obs0, _ = envs.reset(seed=1)
     u = envs.unwrapped
     qvel = state_slices(u.sampler.model)["qvel"]
-    u._state[1, qvel] = 1e6  # a blown-up world
-    last_obs = u._obs[1].copy()
-    obs, reward, terminated, truncated, info = envs.step(np.zeros((3, 6)))
-    assert terminated.tolist() == [False, True, False] and info["diverged"].tolist() == [
-        False,
-        True,
-        False,
-    ]
-    np.testing.assert_array_equal(obs[1], last_obs)  # the last sane observation
-    assert reward[1] == 0.0
-    obs, reward, terminated, truncated, info = envs.step(np.zeros((3, 6)))
-    assert not terminated.any() and info["time"][1] == 0.0  # world 1 was reset, cleanly
+    blown = n // 2
+    u._state[blown, qvel] = 1e6  # a blown-up world
+    last_obs = u._obs[blown].copy()
+    only_blown = [i == blown for i in range(n)]
+    obs, reward, terminated, truncated, info = envs.step(np.zeros((n, 6)))
+    assert terminated.tolist() == only_blown and info["diverged"].tolist() == only_blown
+    assert not info["crashed"].any() and not info["out_of_arena"].any()
+    np.testing.assert_array_equal(obs[blown], last_obs)  # the last sane observation
+    assert reward[blown] == 0.0
+    assert all(info["reward_terms"][key][blown] == 0.0 for key in REWARD_TERMS)
+    obs, reward, terminated, truncated, info = envs.step(np.zeros((n, 6)))
+    assert not terminated.any() and info["time"][blown] == 0.0  # the world was reset, cleanly
     assert np.isfinite(u._state).all()
-    assert "plant" in info and info["_plant"].tolist() == [False, True, False]
+    assert "plant" in info and info["_plant"].tolist() == only_blown
+
+
+@pytest.mark.parametrize("env_id", list(ENV_IDS))
+def test_a_batch_of_one_is_the_single_env(env_id):
+    """N = 1 steps its world through the one-world branch of every formula (`_step_worlds`,
+    the single env's): the same physics states bit for bit, observations, rewards and infos,
+    through crashes, arena exits, truncations and auto-resets."""
+    batched, sync = batched_and_single(env_id, 1, max_episode_steps=40)
+    ended = run_side_by_side(batched, sync, steps=130, seed=7, scale=0.5)
+    assert ended >= 3  # 130 steps of at most 40 each
 
 
 def test_reset_mask_resets_only_the_marked_worlds():
