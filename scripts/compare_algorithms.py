@@ -63,12 +63,19 @@ def main(argv: list[str] | None = None) -> None:
             colors,
         )
         print(f"{env_id}: {', '.join(sorted(shown))} -> {args.out / vehicle}.png")
-    setups = sorted(
-        {
-            (learning.algorithm_label(r), Path(r["source"]).name, r.get("machine", "not recorded"))
-            for r in results
-        }
-    )
+    setups: dict[tuple[str, str, str], list[str]] = {}
+    for r in results:
+        machine = r.get("machine", "not recorded")
+        key = (learning.algorithm_label(r), Path(r["source"]).name, machine)
+        setups.setdefault(key, []).append(r["env"].removeprefix("inertial_gym/"))
+    labels_seen = [label for label, _, _ in setups]
+
+    def setup_line(label: str, folder: str, machine: str) -> str:
+        """One setup's sentence; its envs named where the algorithm has several setups."""
+        envs = sorted(setups[label, folder, machine])
+        where = f" {', '.join(envs)}:" if labels_seen.count(label) > 1 else ""
+        return f"- {label}, [{folder}/](../{folder}/README.md):{where} {machine}"
+
     (args.out / "README.md").write_text(
         "# Every algorithm on every env\n\n"
         "Written by `python scripts/compare_algorithms.py` from the results of "
@@ -81,12 +88,7 @@ def main(argv: list[str] | None = None) -> None:
         "(20 episodes), in env steps and minutes of its run, evaluations included.\n\n"
         + learning.algorithms_summary(results)
         + "\n\nHow the runs shared the machine (minutes are comparable only between runs "
-        "that shared it alike):\n\n"
-        + "\n".join(
-            f"- {label}, [{folder}/](../{folder}/README.md): {machine}"
-            for label, folder, machine in setups
-        )
-        + "\n"
+        "that shared it alike):\n\n" + "\n".join(setup_line(*key) for key in sorted(setups)) + "\n"
     )
     print(f"written: {args.out}/README.md")
 
