@@ -17,7 +17,10 @@ Per env and N: env steps per second (all worlds together) of
   steps per call; and MuJoCo's `mujoco.rollout` with 50 env steps per call on the same threads,
   the machine's limit independent of this project's backend.
 The ratios batched / physics say how much of that the env's Python leaves to MuJoCo (goal:
->= 0.9 for large N). Every figure is the median of `--repeats` interleaved runs. `--against REV`
+>= 0.9 for large N). Every figure is the median of `--repeats` interleaved runs, and every ratio
+the median of the rounds' own ratios (a round measures the four back to back, so a slow spell of
+the machine moves both sides of a ratio together: many short rounds, e.g. `--seconds 8
+--repeats 16`, make the ratios steadier than the rates). `--against REV`
 measures the tree of git revision REV too, each round one run of each tree in its own process
 (`trees`), and prints the two batched envs side by side.
 """
@@ -175,7 +178,8 @@ def figures(
 ) -> dict[str, dict[str, float]]:
     """{N: {figure: steps/s}}, medians of `repeats` interleaved runs: "single" (the single
     env), "env" (the batched env), "calls" and "50" (its backend alone, the env's calls and
-    50 env steps per call), "rollout" (`mujoco.rollout`; NaN on another backend)."""
+    50 env steps per call), "rollout" (`mujoco.rollout`; NaN on another backend); and
+    "env/calls", "env/50", "env/rollout": the median over the rounds of each round's ratio."""
     single = float(np.median([single_rate(env_id, seconds / repeats) for _ in range(repeats)]))
     found = {}
     for n in sizes:
@@ -189,7 +193,15 @@ def figures(
                 rounds["rollout"].append(batched.rollout_rate(seconds / repeats))
         batched.close()
         medians = {key: float(np.median(v)) if v else float("nan") for key, v in rounds.items()}
-        found[str(n)] = {"single": single, **medians}
+        # each round's own ratios (its four figures measured back to back), then their median:
+        # a slow spell that spans one round moves its figures together, not one against another
+        paired = {
+            f"env/{key}": float(np.median(np.divide(rounds["env"], rounds[key])))
+            if rounds[key]
+            else float("nan")
+            for key in ("calls", "50", "rollout")
+        }
+        found[str(n)] = {"single": single, **medians, **paired}
         print(f"{env_id.split('/')[-1]} N={n}: {medians['env']:,.0f} steps/s", flush=True)
     return found
 
@@ -201,6 +213,7 @@ def rows(env_id: str, found: dict[str, dict[str, float]]) -> list[list[str]]:
         env, calls, machine, roll, single = (
             f[k] for k in ("env", "calls", "50", "rollout", "single")
         )
+        ratios = [f.get(f"env/{k}", env / f[k]) for k in ("calls", "50", "rollout")]
         out.append(
             [
                 env_id.split("/")[-1],
@@ -209,10 +222,10 @@ def rows(env_id: str, found: dict[str, dict[str, float]]) -> list[list[str]]:
                 f"{env:,.0f}",
                 f"{calls:,.0f}",
                 f"{machine:,.0f}",
-                f"{env / calls:.2f}",
-                f"{env / machine:.2f}",
+                f"{ratios[0]:.2f}",
+                f"{ratios[1]:.2f}",
                 f"{roll:,.0f}",
-                f"{env / roll:.2f}",
+                f"{ratios[2]:.2f}",
                 f"{env / single:.1f}",
                 f"{1e6 / env - 1e6 / calls:.2f}",
             ]
