@@ -21,7 +21,7 @@ from __future__ import annotations
 
 import copy
 import difflib
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from types import MappingProxyType, ModuleType
@@ -116,6 +116,16 @@ ROTORCRAFT_MAGNITUDES: dict[str, dict[str, Any]] = {
 
 ALL_WORLDS = slice(None)
 """The single env's one world, as `Disturbances` selects worlds."""
+
+
+def draw_uniform(rng: np.random.Generator, bounds: Sequence[tuple[float, float]]) -> np.ndarray:
+    """``rng.uniform(low, high)`` for each (low, high) of `bounds` in turn, from one call of the
+    generator: the same doubles bit for bit (numpy's uniform is low + (high − low)·random(), its
+    doubles drawn in order; tests/test_envs.py checks it) for a fraction of the cost, since a
+    scalar `uniform` call costs about as much as `random(k)` for a small k. Episode draws use
+    it for their runs of uniform draws."""
+    low, high = np.array(bounds, dtype=np.float64).T
+    return low + (high - low) * rng.random(len(low))
 
 
 def _generator_at(state: dict[str, Any]) -> np.random.Generator:

@@ -7,7 +7,12 @@ from typing import Any, ClassVar
 import numpy as np
 
 from inertial_gym.controllers.quadrotor import QuadrotorBaseline
-from inertial_gym.envs.base import ROTORCRAFT_MAGNITUDES, WIND_DRAG_AREA_M2, InertialEnv
+from inertial_gym.envs.base import (
+    ROTORCRAFT_MAGNITUDES,
+    WIND_DRAG_AREA_M2,
+    InertialEnv,
+    draw_uniform,
+)
 from inertial_gym.envs.spec import VehicleSpec
 from inertial_gym.envs.targets import (
     StaticTarget,
@@ -96,17 +101,17 @@ class QuadrotorEnv(InertialEnv):
     def _sample_task(self, scenario: str) -> tuple[RigidState, Any]:
         if scenario == "book":
             return course_start(), TrajectoryTarget(docking_platform, level, vectorized=True)
-        rng = self.np_random
-        target_p = np.array([rng.uniform(-2, 2), rng.uniform(-2, 2), -rng.uniform(1.5, 3.5)])
-        target_R = so3.euler_to_matrix(np.array([0.0, 0.0, rng.uniform(-np.pi, np.pi)]))
-        p = target_p + rng.uniform(-self.start_offset_m, self.start_offset_m, 3)
+        offset = (-self.start_offset_m, self.start_offset_m)
+        u = draw_uniform(
+            self.np_random,
+            [(-2, 2), (-2, 2), (1.5, 3.5), (-np.pi, np.pi), *[offset] * 3,  # target, start offset
+             (-0.3, 0.3), (-0.3, 0.3), (-np.pi, np.pi), *[(-0.5, 0.5)] * 3, *[(-0.3, 0.3)] * 3],
+        )  # fmt: skip
+        target_p = np.array([u[0], u[1], -u[2]])
+        target_R = so3.euler_to_matrix(np.array([0.0, 0.0, u[3]]))
+        p = target_p + u[4:7]
         p[2] = min(p[2], -1.0)  # z down: at least 1 m above the floor
-        angles = np.array(
-            [rng.uniform(-0.3, 0.3), rng.uniform(-0.3, 0.3), rng.uniform(-np.pi, np.pi)]
-        )
-        start = RigidState(
-            p, so3.euler_to_matrix(angles), rng.uniform(-0.5, 0.5, 3), rng.uniform(-0.3, 0.3, 3)
-        )
+        start = RigidState(p, so3.euler_to_matrix(u[7:10]), u[10:13], u[13:16])
         return start, StaticTarget(target_p, target_R)
 
 

@@ -8,7 +8,7 @@ import mujoco
 import numpy as np
 
 from inertial_gym.controllers.torpedo import TorpedoBaseline
-from inertial_gym.envs.base import MISMATCH_KEYS, InertialEnv
+from inertial_gym.envs.base import MISMATCH_KEYS, InertialEnv, draw_uniform
 from inertial_gym.envs.physics import CTRL, XFRC_APPLIED
 from inertial_gym.envs.spec import VehicleSpec
 from inertial_gym.envs.targets import TrajectoryTarget
@@ -231,18 +231,18 @@ class TorpedoEnv(InertialEnv):
         if scenario == "book":
             start = RigidState(np.array([-6.0, 4.0, 7.0]), np.eye(3), np.zeros(3), np.zeros(3))
             return start, arc_leader(np.array([0.0, 0.0, 5.0]), 0.0, 1.0, -0.1)
-        rng = self.np_random
-        heading = rng.uniform(-np.pi, np.pi)
-        leader_start = np.array([0.0, 0.0, 8.0 + rng.uniform(-3.0, 3.0)])
-        target = arc_leader(leader_start, heading, rng.uniform(0.8, 1.2), rng.uniform(-0.05, 0.05))
-        behind = -rng.uniform(2.0, 6.0)
-        side = rng.uniform(-self.start_offset_m, self.start_offset_m)
-        offset = so3.euler_to_matrix(np.array([0.0, 0.0, heading])) @ np.array([behind, side, 0.0])
-        p = leader_start + offset + np.array([0.0, 0.0, rng.uniform(-2.0, 2.0)])
-        angles = np.array(
-            [rng.uniform(-0.1, 0.1), rng.uniform(-0.1, 0.1), heading + rng.uniform(-0.5, 0.5)]
-        )
-        v_r = np.array([rng.uniform(0.3, 1.2), 0.0, 0.0])
+        heading, depth, speed, turn, behind, side, dz, roll, pitch, yaw, surge = draw_uniform(
+            self.np_random,
+            [(-np.pi, np.pi), (-3.0, 3.0), (0.8, 1.2), (-0.05, 0.05), (2.0, 6.0),
+             (-self.start_offset_m, self.start_offset_m), (-2.0, 2.0), (-0.1, 0.1),
+             (-0.1, 0.1), (-0.5, 0.5), (0.3, 1.2)],
+        ).tolist()  # fmt: skip
+        leader_start = np.array([0.0, 0.0, 8.0 + depth])
+        target = arc_leader(leader_start, heading, speed, turn)
+        offset = so3.euler_to_matrix(np.array([0.0, 0.0, heading])) @ np.array([-behind, side, 0.0])
+        p = leader_start + offset + np.array([0.0, 0.0, dz])
+        angles = np.array([roll, pitch, heading + yaw])
+        v_r = np.array([surge, 0.0, 0.0])
         return RigidState(p, so3.euler_to_matrix(angles), v_r, np.zeros(3)), target
 
 

@@ -11,6 +11,7 @@ from gymnasium.utils.env_checker import check_env
 import inertial_gym.envs
 import inertial_gym.envs.tracking
 from inertial_gym.controllers import make_baseline
+from inertial_gym.envs.base import draw_uniform
 from inertial_gym.models.frames import flip_rotation, flip_vector, quat_to_matrix
 
 ENV_IDS = list(inertial_gym.envs.ENV_IDS)
@@ -271,3 +272,16 @@ def test_sane_state_decides_one_world_as_a_batch():
         False,
         True,
     ]
+
+
+def test_draw_uniform_is_the_generators_own_uniform_calls_bit_for_bit():
+    """`draw_uniform` (one `random(k)` call) gives what k calls of `rng.uniform(low, high)`
+    give, and leaves the generator where they leave it: episode draws made with it are the
+    draws made before it, bit for bit (the committed results' episodes)."""
+    bounds = [(-2, 2), (1.5, 3.5), (-np.pi, np.pi), (0, 2 * np.pi), (0, 1), (-0.05, 0.05)] * 5
+    bounds += [(-1e-3, 1e-3), (0.8, 1.2), (-7.25, 0.5)]
+    for seed in range(300):
+        a, b = np.random.default_rng(seed), np.random.default_rng(seed)
+        one_by_one = np.array([a.uniform(low, high) for low, high in bounds])
+        np.testing.assert_array_equal(draw_uniform(b, bounds), one_by_one)
+        assert a.random() == b.random()
