@@ -11,7 +11,7 @@ evaluation worlds 10000 + k, ...). `scripts/learning_curves.py` is the command l
 from __future__ import annotations
 
 import json
-from collections.abc import Sequence
+from collections.abc import Callable, Hashable, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -215,6 +215,18 @@ def algorithm_label(result: dict[str, Any]) -> str:
     """How tables and figures name the algorithm of one of `scripts/learning_curves.py`'s
     results: "SAC (sbx)", "PPO (sb3)"."""
     return f"{result['algo']} ({result.get('library', 'sb3')})"
+
+
+def envs_by(
+    results: Sequence[dict[str, Any]], key: Callable[[dict[str, Any]], Hashable]
+) -> dict[Hashable, list[str]]:
+    """The envs of `scripts/learning_curves.py`'s results (names without "inertial_gym/")
+    grouped by ``key(result)``, e.g. how the runs shared the machine; groups and names in the
+    results' order."""
+    groups: dict[Hashable, list[str]] = {}
+    for result in results:
+        groups.setdefault(key(result), []).append(result["env"].removeprefix("inertial_gym/"))
+    return groups
 
 
 def algorithms_summary(results: Sequence[dict[str, Any]]) -> str:

@@ -213,7 +213,7 @@ def rows(env_id: str, found: dict[str, dict[str, float]]) -> list[list[str]]:
         env, calls, machine, roll, single = (
             f[k] for k in ("env", "calls", "50", "rollout", "single")
         )
-        ratios = [f.get(f"env/{k}", env / f[k]) for k in ("calls", "50", "rollout")]
+        ratios = [f[f"env/{k}"] for k in ("calls", "50", "rollout")]
         out.append(
             [
                 env_id.split("/")[-1],
@@ -234,20 +234,26 @@ def rows(env_id: str, found: dict[str, dict[str, float]]) -> list[list[str]]:
 
 
 def compared(results: dict[str, list[dict]], ids: list[str]) -> tuple[list[str], list[list[str]]]:
-    """The two trees' batched env side by side (`--against`): medians over the rounds."""
+    """The two trees' batched env side by side (`--against`): medians over the rounds of the
+    rates, and of each round's own ratios (a round runs both trees, one after the other)."""
     (this, that), table = list(results), []
 
     def median(tree: str, env_id: str, n: str, key: str) -> float:
         return float(np.median([r[env_id][n][key] for r in results[tree]]))
 
+    def ratio(tree: str, key: str, other: str, other_key: str, env_id: str, n: str) -> float:
+        pairs = zip(results[tree], results[other], strict=True)
+        return float(np.median([a[env_id][n][key] / b[env_id][n][other_key] for a, b in pairs]))
+
     for env_id in ids:
         for n in results[this][0][env_id]:
             a, b = (median(t, env_id, n, "env") for t in (this, that))
-            ca, cb = (median(t, env_id, n, "calls") for t in (this, that))
-            sa, sb = (median(t, env_id, n, "single") for t in (this, that))
+            own = [
+                ratio(t, "env", t, k, env_id, n) for k in ("calls", "single") for t in (this, that)
+            ]
             table.append(
-                [env_id.split("/")[-1], n, f"{a:,.0f}", f"{b:,.0f}", f"{a / b:.2f}",
-                 f"{a / ca:.2f}", f"{b / cb:.2f}", f"{a / sa:.2f}", f"{b / sb:.2f}"]
+                [env_id.split("/")[-1], n, f"{a:,.0f}", f"{b:,.0f}",
+                 f"{ratio(this, 'env', that, 'env', env_id, n):.2f}", *(f"{x:.2f}" for x in own)]
             )  # fmt: skip
     headers = ["env", "N", f"{this}: batched", f"{that}: batched", f"{this} / {that}"]
     headers += [f"{t}: batched / env's calls" for t in (this, that)]

@@ -63,11 +63,14 @@ def main(argv: list[str] | None = None) -> None:
             colors,
         )
         print(f"{env_id}: {', '.join(sorted(shown))} -> {args.out / vehicle}.png")
-    setups: dict[tuple[str, str, str], list[str]] = {}
-    for r in results:
-        machine = r.get("machine", "not recorded")
-        key = (learning.algorithm_label(r), Path(r["source"]).name, machine)
-        setups.setdefault(key, []).append(r["env"].removeprefix("inertial_gym/"))
+    setups = learning.envs_by(
+        results,
+        lambda r: (
+            learning.algorithm_label(r),
+            Path(r["source"]).name,
+            r.get("machine", "not recorded"),
+        ),
+    )
     labels_seen = [label for label, _, _ in setups]
 
     def setup_line(label: str, folder: str, machine: str) -> str:

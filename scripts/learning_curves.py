@@ -134,10 +134,7 @@ def machine_notes(results: list[dict], default: str) -> str:
     """How the runs shared the machine, from each result's own sentence (`--machine` when it
     was written; `default` for a result without one): the sentence, or each env's where they
     differ."""
-    envs: dict[str, list[str]] = {}
-    for result in results:
-        name = result["env"].removeprefix("inertial_gym/")
-        envs.setdefault(result.get("machine", default), []).append(name)
+    envs = learning.envs_by(results, lambda result: result.get("machine", default))
     if len(envs) == 1:
         return next(iter(envs))
     return " ".join(f"{', '.join(names)}: {sentence}" for sentence, names in envs.items())
@@ -180,7 +177,7 @@ def main(argv: list[str] | None = None) -> None:
 
     for env_id in args.env:
         stem = run_stem(args, env_id)
-        previous_path = result_path(args, env_id)
+        json_path = result_path(args, env_id)
         previous = previous_result(args, env_id)
         if not args.no_train:
             kept = kept_seeds(args, finished_runs(args, env_id), previous)
@@ -191,7 +188,7 @@ def main(argv: list[str] | None = None) -> None:
         runs = finished_runs(args, env_id)
         kept = kept_seeds(args, runs, previous)
         if kept:
-            print(f"{env_id}: {', '.join(kept)} kept from {previous_path} (no run folder)")
+            print(f"{env_id}: {', '.join(kept)} kept from {json_path} (no run folder)")
         names = sorted({*runs, *kept}, key=lambda name: int(name.split()[-1]))
         curves = {
             name: learning.load_curve(runs[name]) if name in runs else previous["curves"][name]
@@ -211,7 +208,7 @@ def main(argv: list[str] | None = None) -> None:
         }
         print(f"{env_id}: evaluating {len(set(runs) - set(known))} best models on fresh seeds")
         specs = {  # a kept seed's evaluation is known: its spec is not loaded
-            name: str(runs[name] / "best_model.zip") if name in runs else str(previous_path)
+            name: str(runs[name] / "best_model.zip") if name in runs else str(json_path)
             for name in names
         }
         evaluation = learning.evaluate(env_id, specs, known=known)
@@ -228,7 +225,7 @@ def main(argv: list[str] | None = None) -> None:
             "evaluation": evaluation,
             "machine": args.machine,
         }
-        previous_path.write_text(json.dumps(result, indent=1))
+        json_path.write_text(json.dumps(result, indent=1))
         label = "" if args.lib == "sb3" else f" ({args.lib})"
         plot_learning_curves(
             f"{env_id}, {args.algo}{label}: evaluations during training "
