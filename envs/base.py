@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import copy
 import difflib
+import functools
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -124,8 +125,18 @@ def draw_uniform(rng: np.random.Generator, bounds: Sequence[tuple[float, float]]
     doubles drawn in order; tests/test_envs.py checks it) for a fraction of the cost, since a
     scalar `uniform` call costs about as much as `random(k)` for a small k. Episode draws use
     it for their runs of uniform draws."""
+    low, width = _uniform_bounds(tuple(bounds))
+    return low + width * rng.random(len(low))
+
+
+@functools.lru_cache(maxsize=64)
+def _uniform_bounds(bounds: tuple[tuple[float, float], ...]) -> tuple[np.ndarray, np.ndarray]:
+    """(low, high − low) of `draw_uniform`'s bounds, kept for the next episode's draw (its
+    conversion cost more than the draw); read-only arrays."""
     low, high = np.array(bounds, dtype=np.float64).T
-    return low + (high - low) * rng.random(len(low))
+    width = high - low
+    low.flags.writeable = width.flags.writeable = False
+    return low, width
 
 
 def _generator_at(state: dict[str, Any]) -> np.random.Generator:
@@ -539,7 +550,7 @@ class InertialEnv(MujocoEnv, utils.EzPickle):
         sensor (only the vehicle's collision geoms and the floor can touch). A vehicle whose
         normal state touches the floor overrides this."""
         if self._floor is not None:
-            return self._floor(qpos) <= 0.0
+            return self._floor.touches(qpos)
         if self._contact_sensor is None:
             return np.zeros(qpos.shape[:-1], dtype=bool)
         return sensordata[..., self._contact_sensor] > 0

@@ -108,12 +108,13 @@ class TargetTrack:
 
     def _tabulate(self) -> None:
         """`rows` at `times`, and their fields (`unpack_samples`) for `sample` to index."""
-        if self.static:
-            row = pack_samples(TargetSample(*(x[None] for x in self.target.at(0.0))))
+        if self.static:  # `sample` reads the target itself: no fields to index
+            p, dp, ddp, R, omega, domega = self.target.at(0.0)
+            row = np.concatenate([p, dp, ddp, R.reshape(9), omega, domega])  # `pack_samples`
             self.rows = np.broadcast_to(row, (TABLE_STEPS, TARGET_SIZE))
         else:
             self.rows = pack_samples(self.target.at_times(self.times))
-        self._fields = unpack_samples(self.rows)
+            self._fields = unpack_samples(self.rows)
 
     def advance(self) -> None:
         """Tabulate the next `TABLE_STEPS` steps."""

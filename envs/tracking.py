@@ -10,7 +10,9 @@ tests the state's sanity (`_sane`) in one call, which the single env makes on it
 the batched env over its worlds (`_mujoco_batch`); `tracking` takes a book-frame state instead
 (the reset's trim, the sensed observations). A step then pays one call (a few µs) instead of
 some forty numpy calls on 3-vectors; a process compiles it once (numba caches it beside this
-file).
+file). The kernels use numpy's error model (a division by zero gives inf or NaN, as in numpy,
+not a ZeroDivisionError; no divisor here can be zero: the scales are checked > 0): the same
+bits, without a test before each division (the batch of 4096 worlds 1.51 -> 1.34 ms).
 """
 
 from __future__ import annotations
@@ -135,22 +137,22 @@ class Tracking(NamedTuple):
     """The reward's terms (`REWARD_TERMS`), whose sum is the reward."""
 
 
-_log = numba.njit(cache=True)(so3.log_components)
-_precision = numba.njit(cache=True)(precision)
+_log = numba.njit(cache=True, error_model="numpy")(so3.log_components)
+_precision = numba.njit(cache=True, error_model="numpy")(precision)
 
 
 SCRATCH_SIZE = 33
 """The floats `_mujoco_world_into` works in: p, R, v_r, w of the state, then diff, att, m."""
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True, error_model="numpy", inline="always")
 def _rt(R: np.ndarray, x: np.ndarray, out: np.ndarray, at: int) -> None:
     """out[at:at + 3] = Rᵀ x."""
     for k in range(3):
         out[at + k] = R[0, k] * x[0] + R[1, k] * x[1] + R[2, k] * x[2]
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, error_model="numpy")
 def _world(p, R, v_r, w, tp, tdp, tddp, tR, tw, tdw, action, trim, wt, limits, scale, o, terms):
     """One world's observation (into `o`), reward terms (into `terms`), reward and errors (see
     `tracking`); book frames throughout, R world <- body, the arguments in `RigidState`'s then
@@ -161,7 +163,7 @@ def _world(p, R, v_r, w, tp, tdp, tddp, tR, tw, tdw, action, trim, wt, limits, s
                        scale, o, terms, diff, m, att)  # fmt: skip
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True, error_model="numpy", inline="always")
 def _world_into(
     p, R, v_r, w, tp, tdp, tddp, tR, tw, tdw, action, trim, wt, limits, scale, o, terms, diff,
     m, att,
@@ -219,7 +221,7 @@ def _world_into(
     return total, e_p, e_a
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, error_model="numpy")
 def _batch(
     p, R, v_r, w, tp, tdp, tddp, tR, tw, tdw, actions, trims, wt, limits, scale, obs, terms,
     rewards, errors,
@@ -233,7 +235,7 @@ def _batch(
         )  # fmt: skip
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True, error_model="numpy", inline="always")
 def _free_body(qpos, qvel, p, R, v_r, w):
     """`frames.state_from_mujoco` of one world's free joint (qpos[:7], qvel[:6]) into p, R,
     v_r, w: the book's frames, p = T p_mj, R = T R_mj T, v_r = Rᵀ T v_mj (4.2 i), w = T ω_mj
@@ -249,7 +251,7 @@ def _free_body(qpos, qvel, p, R, v_r, w):
         v_r[k] = R[0, k] * qvel[0] - R[1, k] * qvel[1] - R[2, k] * qvel[2]
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True, error_model="numpy", inline="always")
 def _sane(qpos, qvel, max_speed):
     """Finite positions and every velocity component below `max_speed` (`sane_state`)."""
     for x in qpos:
@@ -261,7 +263,7 @@ def _sane(qpos, qvel, max_speed):
     return True
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, error_model="numpy")
 def _mujoco_world(
     qpos, qvel, max_speed, tp, tdp, tddp, tR, tw, tdw, action, trim, wt, limits, scale, o, terms
 ):  # fmt: skip
@@ -271,7 +273,7 @@ def _mujoco_world(
                               wt, limits, scale, o, terms, scratch)  # fmt: skip
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True, error_model="numpy", inline="always")
 def _mujoco_world_into(
     qpos, qvel, max_speed, tp, tdp, tddp, tR, tw, tdw, action, trim, wt, limits, scale, o, terms,
     scratch,
@@ -286,7 +288,7 @@ def _mujoco_world_into(
     return total, e_p, e_a, _sane(qpos, qvel, max_speed)
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, error_model="numpy")
 def _mujoco_batch(
     qpos, qvel, max_speed, tp, tdp, tddp, tR, tw, tdw, actions, trims, wt, limits, scale, obs,
     terms, rewards, errors, sane,
@@ -300,7 +302,7 @@ def _mujoco_batch(
         )  # fmt: skip
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, error_model="numpy")
 def _sane_batch(qpos, qvel, max_speed, sane):
     for i in range(qpos.shape[0]):
         sane[i] = _sane(qpos[i], qvel[i], max_speed)

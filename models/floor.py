@@ -91,6 +91,30 @@ def _clearance_batch(qpos, normal, offset, types, sizes, positions, rotations, o
         out[i] = _clearance(qpos[i], normal, offset, types, sizes, positions, rotations)
 
 
+@numba.njit(cache=True)
+def _touches_batch(qpos, normal, offset, reach, types, sizes, positions, rotations, out):
+    """`_clearance` <= 0 of each world, skipped where the body's origin is more than `reach`
+    above the plane (no geom can then touch it: a geom's points lie within `reach` of it)."""
+    for i in range(qpos.shape[0]):
+        q = qpos[i]
+        height = normal[0] * q[0] + normal[1] * q[1] + normal[2] * q[2] - offset
+        if height > reach:
+            out[i] = False
+        else:
+            out[i] = _clearance(q, normal, offset, types, sizes, positions, rotations) <= 0.0
+
+
+def _bounding_radius(kind: int, s: np.ndarray) -> float:
+    """The radius of a sphere about the geom's centre that holds it (MuJoCo's geom_size `s`)."""
+    if kind == _BOX:
+        return float(np.sqrt(s[0] ** 2 + s[1] ** 2 + s[2] ** 2))
+    if kind == _CYLINDER:
+        return float(np.sqrt(s[0] ** 2 + s[1] ** 2))
+    if kind == _CAPSULE:
+        return float(s[0] + s[1])
+    return float(max(s[0], s[1], s[2]) if kind == _ELLIPSOID else s[0])
+
+
 def floor_clearance(model: mujoco.MjModel, body: int) -> FloorClearance | None:
     """The crash test of a model whose contacts are off and that has a floor: the clearance of
     free body `body` (`FloorClearance`); None otherwise (the contact sensor's, if any, or none)."""
@@ -131,6 +155,22 @@ class FloorClearance:
         self.rotations = np.empty((len(geoms), 3, 3))
         for row, g in enumerate(geoms):
             mujoco.mju_quat2Mat(self.rotations[row].reshape(9), model.geom_quat[g])
+        # the farthest any point of the geoms lies from the body's origin (each geom's centre
+        # distance plus its bounding sphere), with a margin for rounding: `touches` skips the
+        # geoms of a body whose origin is higher than this above the floor
+        radii = [_bounding_radius(int(t), s) for t, s in zip(self.types, self.sizes, strict=True)]
+        centres = np.linalg.norm(self.positions, axis=1)
+        self.reach = float(max(centres + radii, default=0.0)) + 1e-6
+
+    def touches(self, qpos: np.ndarray) -> Any:
+        """Clearance <= 0 (a geom in or on the floor), a bool or (n,) bools: `__call__`'s
+        test, without the geoms' distances where the body is higher than `reach`."""
+        parts = (self.types, self.sizes, self.positions, self.rotations)
+        qpos = np.ascontiguousarray(qpos, dtype=np.float64)
+        out = np.empty(qpos.shape[:-1], dtype=np.bool_)
+        _touches_batch(qpos.reshape(-1, qpos.shape[-1]), self.normal, self.offset, self.reach,
+                       *parts, out.reshape(-1))  # fmt: skip
+        return bool(out) if qpos.ndim == 1 else out
 
     def __call__(self, qpos: np.ndarray) -> Any:
         parts = (self.normal, self.offset, self.types, self.sizes, self.positions, self.rotations)

@@ -57,8 +57,18 @@ def _check_against_mujoco(model, body, seed):
         mujoco.mj_forward(model, data)
         expected = _mujoco_clearance(model, data, clearance)
         assert clearance(q) == batch[row]  # the batch is the one-world call, bit for bit
+        assert clearance.touches(q) == (batch[row] <= 0.0)
         np.testing.assert_allclose(batch[row], expected, rtol=0, atol=DISTANCE_ATOL)
     assert (batch < 0).any() and (batch > 0).any()  # both sides of the floor were tried
+    # `touches` is the clearance's sign; it skips the geoms only where `reach` proves them
+    # clear: no geom is ever farther below the origin's height than `reach`
+    np.testing.assert_array_equal(clearance.touches(qpos), batch <= 0.0)
+    height = qpos[:, :3] @ clearance.normal - clearance.offset
+    assert (batch >= height - clearance.reach).all()
+    assert (height <= clearance.reach).any()  # some of these poses take the geoms' branch
+    lifted = qpos.copy()
+    lifted[:, :3] += (clearance.reach + 0.01 - height)[:, None] * clearance.normal  # early
+    assert not clearance.touches(lifted).any() and (clearance(lifted) > 0).all()
 
 
 @pytest.mark.parametrize("env_id", FLYING)
