@@ -158,6 +158,19 @@ class EpisodeDraw(NamedTuple):
     """The generator's state before the task was drawn (a copy redraws the target from it)."""
 
 
+class EpisodeDraws(NamedTuple):
+    """W episodes' draws (`InertialEnv.draw_episodes`), each world's from its own generator
+    and in `EpisodeDraw`'s order."""
+
+    starts: RigidState
+    """The start states, a leading world axis (W, ...)."""
+    targets: Sequence[Any]
+    """The W targets: a list, or a `StaticTargets` (W poses as arrays)."""
+    plants: list[dict[str, float]]
+    perturbations: list[dict[str, Any]]
+    task_rng_states: list[dict[str, Any]]
+
+
 @dataclass
 class Episode:
     """A single env's episode in mid-flight: what `InertialEnv.episode` returns and
@@ -290,6 +303,9 @@ class InertialEnv(MujocoEnv, utils.EzPickle):
                 cls.version = LATEST_VERSION - cls.first_revision
             cls.vehicle = cls.model_module.__name__.rpartition(".")[2]
             cls.env_id = f"inertial_gym/{cls.__name__.removesuffix('Env')}-v{cls.version}"
+            base = InertialEnv
+            if cls._sample_task is base._sample_task and cls._sample_tasks is base._sample_tasks:
+                raise TypeError(f"{cls.__name__} must define _sample_task or _sample_tasks")
         if cls.__doc__:
             cls.__doc__ = expand(cls.__doc__, cls, {**COMMON_ARGUMENTS, **cls.defaults})
 
@@ -530,7 +546,28 @@ class InertialEnv(MujocoEnv, utils.EzPickle):
         raise NotImplementedError
 
     def _sample_task(self, scenario: str) -> tuple[RigidState, Any]:
-        raise NotImplementedError
+        """One episode's start state (book frames) and target, drawn from `np_random` only. A
+        vehicle defines this or `_sample_tasks`; by default, `_sample_tasks` of one world."""
+        starts, targets = self._sample_tasks(scenario, [self.np_random])
+        return RigidState(*(x[0] for x in starts)), targets[0]
+
+    def _sample_tasks(
+        self, scenario: str, rngs: Sequence[np.random.Generator]
+    ) -> tuple[RigidState, Sequence[Any]]:
+        """W episodes' start states (a leading world axis) and targets, world i's drawn from
+        `rngs[i]` alone, as `_sample_task` draws one from `np_random`: a vehicle may define
+        this instead, its draws made per world and the rest on arrays over the worlds (the
+        batched env's resets draw many at once). By default, `_sample_task` world by world."""
+        own, starts, targets = self._np_random, [], []
+        try:
+            for rng in rngs:
+                self._np_random = rng
+                start, target = self._sample_task(scenario)
+                starts.append(start)
+                targets.append(target)
+        finally:
+            self._np_random = own
+        return stack_states(starts), targets
 
     substep_controls: Any = None
     """A vehicle whose forces depend on the state within an env step (the torpedo's hull and
@@ -585,11 +622,11 @@ class InertialEnv(MujocoEnv, utils.EzPickle):
         self._check_scenario(options.get("scenario", self.scenario))
 
     def reset_model(self) -> np.ndarray:
-        draw = self.draw_episode(self._episode_scenario)
-        self._target, self.perturbation = draw.target, draw.perturbation
-        self._task_rng_state = draw.task_rng_state
-        self.set_plant_factors(draw.plant)
-        qpos, qvel = self.start_qpos_qvel(stack_states([draw.start]))
+        draws = self.draw_episodes(self._episode_scenario, [self.np_random])  # a batch of one
+        self._target, self.perturbation = draws.targets[0], draws.perturbations[0]
+        self._task_rng_state = draws.task_rng_states[0]
+        self.set_plant_factors(draws.plants[0])
+        qpos, qvel = self.start_qpos_qvel(draws.starts)
         self.set_state(qpos[0], qvel[0])
         self._warnings_at_reset = self._divergence_warning_count()
         self._track = TargetTrack(self._target, self.model.opt.timestep, self.frame_skip)
@@ -606,25 +643,32 @@ class InertialEnv(MujocoEnv, utils.EzPickle):
         return self._last_obs
 
     def draw_episode(self, scenario: str, rng: np.random.Generator | None = None) -> EpisodeDraw:
-        """An episode's draws from `rng` (default: `np_random`), in order: the start and the
-        target (`_sample_task`), then the plant's factors (after the task: the same seed, the
-        same task), then the perturbations' (`Perturbations.draw`; {} when off). The batched
-        env draws each world's with the world's generator, draw for draw its single env's."""
-        if rng is None:
-            return self._draw(scenario)
-        own, self._np_random = self._np_random, rng  # the vehicle's _sample_task reads np_random
+        """An episode's draws from `rng` (default: `np_random`): `draw_episodes` of one world."""
+        draws = self.draw_episodes(scenario, [self.np_random if rng is None else rng])
+        start = RigidState(*(x[0] for x in draws.starts))
+        return EpisodeDraw(
+            start, draws.targets[0], draws.plants[0], draws.perturbations[0],
+            draws.task_rng_states[0],
+        )  # fmt: skip
+
+    def draw_episodes(self, scenario: str, rngs: Sequence[np.random.Generator]) -> EpisodeDraws:
+        """W episodes' draws, world i's from `rngs[i]` alone and in this order: the start and
+        the target (`_sample_tasks`), then the plant's factors (after the task: the same seed,
+        the same task), then the perturbations' (`Perturbations.draw`; {} when off). The
+        batched env draws its resetting worlds' with their generators at once, each draw for
+        draw its single env's."""
+        task_rng_states = [rng.bit_generator.state for rng in rngs]  # copies
+        starts, targets = self._sample_tasks(scenario, rngs)
+        config, own = self.perturbations, self._np_random
+        plants, perturbations = [], []
         try:
-            return self._draw(scenario)
+            for rng in rngs:
+                self._np_random = rng  # `_sample_plant` reads np_random
+                plants.append(self._sample_plant())
+                perturbations.append({} if config is None else config.draw(rng))
         finally:
             self._np_random = own
-
-    def _draw(self, scenario: str) -> EpisodeDraw:
-        task_rng_state = self.np_random.bit_generator.state  # a copy
-        start, target = self._sample_task(scenario)
-        plant = self._sample_plant()
-        config = self.perturbations
-        perturbation = {} if config is None else config.draw(self.np_random)
-        return EpisodeDraw(start, target, plant, perturbation, task_rng_state)
+        return EpisodeDraws(starts, targets, plants, perturbations, task_rng_states)
 
     def hover_actions(self, samples: TargetSample) -> np.ndarray:
         """The hover actions (W, nu) of W episodes (samples: their targets at step 0, a leading

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from typing import Any, ClassVar
 
 import numpy as np
@@ -15,7 +16,7 @@ from inertial_gym.envs.base import (
 )
 from inertial_gym.envs.spec import VehicleSpec
 from inertial_gym.envs.targets import (
-    StaticTarget,
+    StaticTargets,
     TrajectoryTarget,
     course_start,
     docking_platform,
@@ -24,7 +25,7 @@ from inertial_gym.envs.targets import (
 from inertial_gym.envs.vector import InertialVectorEnv
 from inertial_gym.models import quadrotor as quadrotor_model
 from inertial_gym.models import so3
-from inertial_gym.models.frames import RigidState
+from inertial_gym.models.frames import RigidState, stack_states
 from inertial_gym.models.quadrotor import QuadrotorParams
 from inertial_gym.models.verification import quadrotor_case
 
@@ -98,21 +99,25 @@ class QuadrotorEnv(InertialEnv):
         omega = self.params.omega_max * (action + 1.0) / 2.0
         return omega * omega  # the actuators take omega|omega| (see quadrotor.xml)
 
-    def _sample_task(self, scenario: str) -> tuple[RigidState, Any]:
+    def _sample_tasks(
+        self, scenario: str, rngs: Sequence[np.random.Generator]
+    ) -> tuple[RigidState, Sequence[Any]]:
+        n = len(rngs)
         if scenario == "book":
-            return course_start(), TrajectoryTarget(docking_platform, level, vectorized=True)
+            starts = stack_states([course_start()] * n)
+            return starts, [TrajectoryTarget(docking_platform, level, vectorized=True)] * n
         offset = (-self.start_offset_m, self.start_offset_m)
-        u = draw_uniform(
-            self.np_random,
-            [(-2, 2), (-2, 2), (1.5, 3.5), (-np.pi, np.pi), *[offset] * 3,  # target, start offset
-             (-0.3, 0.3), (-0.3, 0.3), (-np.pi, np.pi), *[(-0.5, 0.5)] * 3, *[(-0.3, 0.3)] * 3],
-        )  # fmt: skip
-        target_p = np.array([u[0], u[1], -u[2]])
-        target_R = so3.euler_to_matrix(np.array([0.0, 0.0, u[3]]))
-        p = target_p + u[4:7]
-        p[2] = min(p[2], -1.0)  # z down: at least 1 m above the floor
-        start = RigidState(p, so3.euler_to_matrix(u[7:10]), u[10:13], u[13:16])
-        return start, StaticTarget(target_p, target_R)
+        bounds = [(-2, 2), (-2, 2), (1.5, 3.5), (-np.pi, np.pi), *[offset] * 3,  # target, offset
+                  (-0.3, 0.3), (-0.3, 0.3), (-np.pi, np.pi), *[(-0.5, 0.5)] * 3,
+                  *[(-0.3, 0.3)] * 3]  # fmt: skip
+        u = np.stack([draw_uniform(rng, bounds) for rng in rngs])  # each world's 16 draws
+        target_p = np.stack([u[:, 0], u[:, 1], -u[:, 2]], axis=-1)
+        zero = np.zeros(n)
+        target_R = so3.euler_to_matrix(np.stack([zero, zero, u[:, 3]], axis=-1))
+        p = target_p + u[:, 4:7]
+        p[:, 2] = np.minimum(p[:, 2], -1.0)  # z down: at least 1 m above the floor
+        start = RigidState(p, so3.euler_to_matrix(u[:, 7:10]), u[:, 10:13], u[:, 13:16])
+        return start, StaticTargets(target_p, target_R)
 
 
 class QuadrotorVectorEnv(InertialVectorEnv):

@@ -13,7 +13,7 @@ targets agree to the bit, and a batched step needs no call per world.
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import NamedTuple
 
@@ -52,6 +52,28 @@ class StaticTarget:
 
     def at(self, t: float) -> TargetSample:
         return self._sample
+
+
+class StaticTargets(Sequence):
+    """W fixed poses, positions (W, 3) and rotations (W, 3, 3): what a vehicle's `_sample_tasks`
+    draws for W episodes at once. Item i is world i's `StaticTarget`; `rows` packs them all as
+    their tracks' rows (`TargetTrack`), without a target object per world."""
+
+    def __init__(self, positions: np.ndarray, rotations: np.ndarray) -> None:
+        self.positions, self.rotations = np.asarray(positions, float), np.asarray(rotations, float)
+
+    def __len__(self) -> int:
+        return len(self.positions)
+
+    def __getitem__(self, i: int) -> StaticTarget:  # type: ignore[override]
+        return StaticTarget(self.positions[i], self.rotations[i])
+
+    def rows(self) -> np.ndarray:
+        """(W, TARGET_SIZE): each world's `TargetTrack` row, bit for bit (`pack_samples`)."""
+        rows = np.zeros((len(self), TARGET_SIZE))
+        rows[:, _FIELD_SLICES[0]] = self.positions
+        rows[:, _FIELD_SLICES[3]] = self.rotations.reshape(-1, 9)
+        return rows
 
 
 TARGET_SIZE = 24

@@ -22,7 +22,8 @@ How a step runs, with no Python loop over worlds:
 
 Resets (at the start and as worlds end) draw each world's episode, the task and the plant,
 with one single env of the vehicle, the *sampler*, given each world's own generator
-(`InertialEnv.draw_episode`): draw for draw the single env's. The rest of a reset runs on
+(`InertialEnv.draw_episodes`, all the resetting worlds at once): draw for draw the single
+env's. The rest of a reset runs on
 arrays over the worlds being reset, with the single env's formulas: the start states, the
 first observation and the infos. The batched env calls the sampler through its public names
 only (see `inertial_gym.envs.base`); `call_world` hands it a world's `Episode` and takes it
@@ -60,6 +61,7 @@ from inertial_gym.envs.physics import (
 from inertial_gym.envs.targets import (
     TABLE_STEPS,
     TARGET_SIZE,
+    StaticTargets,
     TargetTrack,
     unpack_samples,
 )
@@ -72,7 +74,7 @@ from inertial_gym.envs.tracking import (
     tracking_mujoco,
     weight_table,
 )
-from inertial_gym.models.frames import stack_states, state_from_mujoco
+from inertial_gym.models.frames import state_from_mujoco
 
 BACKENDS = ("cpu", "warp")
 TASK_LIMITS = ("success_position_m", "success_attitude_rad", "max_distance_m")
@@ -556,36 +558,36 @@ class InertialVectorEnv(VectorEnv):
     ) -> dict[str, Any]:
         """Reset `worlds` (seeded by `seeds`) and add their reset infos to `infos`.
 
-        Each world draws its episode with its own generator through the sampler's
-        `draw_episode`, as its single env would, draw for draw; the rest runs on arrays over
-        the worlds, with the single env's formulas: the start states (`start_qpos_qvel`), the
-        first observation (`observe_mujoco`, step 0 of each
-        world's `TargetTrack`), the info.
+        Each world draws its episode with its own generator, as its single env would, draw
+        for draw: the sampler's `draw_episodes` of all of them at once (a vehicle whose
+        `_sample_tasks` works on arrays transforms their draws together); the rest runs on
+        arrays over the worlds, with the single env's formulas: the start states
+        (`start_qpos_qvel`), the first observation (`observe_mujoco`, step 0 of each world's
+        `TargetTrack`), the info.
         """
         if len(worlds) == 0:
             return infos
         sampler = self._sampler
         scenario = options.get("scenario", sampler.scenario)
-        starts, plants, draws = [], [], []
-        for i, seed in zip(worlds.tolist(), seeds, strict=True):
+        ids = worlds.tolist()
+        for i, seed in zip(ids, seeds, strict=True):
             if seed is not None or self._rngs[i] is None:
                 self._rngs[i], _ = seeding.np_random(seed)
-            draw = sampler.draw_episode(scenario, self._rngs[i])
-            draws.append(draw.perturbation)
-            self._task_rng_states[i] = draw.task_rng_state
+        draws = sampler.draw_episodes(scenario, [self._rngs[i] for i in ids])
+        plants = draws.plants
+        for j, i in enumerate(ids):
+            self._task_rng_states[i] = draws.task_rng_states[j]
             self._scenarios[i] = scenario
-            self._set_track(i, TargetTrack(draw.target, self._timestep, self._frame_skip))
-            self._set_world_plant(i, draw.plant)
-            starts.append(draw.start)
-            plants.append(draw.plant)
-        qpos, qvel = sampler.start_qpos_qvel(stack_states(starts))
+        self._set_targets(worlds, draws.targets)
+        self._set_world_plants(worlds, plants)
+        qpos, qvel = sampler.start_qpos_qvel(draws.starts)
         self._steps[worlds] = 0
         first = unpack_samples(self._target_rows(worlds))
         hover = sampler.hover_actions(first)
         self._trims[worlds] = sampler.trim_actions(hover)
         disturbance = self._disturbance
         if disturbance is not None:
-            disturbance.reset(worlds.tolist(), draws, hover)
+            disturbance.reset(ids, draws.perturbations, hover)
         state = np.repeat(self._reset_state[None], len(worlds), axis=0)
         state[:, self._slices["qpos"]] = qpos
         state[:, self._slices["qvel"]] = qvel
@@ -603,7 +605,7 @@ class InertialVectorEnv(VectorEnv):
             "plant": {key: np.array([p[key] for p in plants]) for key in sampler.mismatch_keys},
         }
         if disturbance is not None:
-            values["perturbation"] = disturbance.infos(worlds.tolist())
+            values["perturbation"] = disturbance.infos(ids)
         return self._add_infos(infos, values, worlds)
 
     def _add_infos(
@@ -626,6 +628,29 @@ class InertialVectorEnv(VectorEnv):
             infos[key], infos[f"_{key}"] = array, mask
         return infos
 
+    def _set_targets(self, worlds: np.ndarray, targets: Sequence[Any]) -> None:
+        """The resetting worlds' targets (`EpisodeDraws.targets`): each one's track, or for a
+        batch of static poses (`StaticTargets`) their rows at once, each world's track made
+        only when it is asked for (`_track`)."""
+        if not isinstance(targets, StaticTargets):
+            for i, target in zip(worlds.tolist(), targets, strict=True):
+                self._set_track(i, TargetTrack(target, self._timestep, self._frame_skip))
+            return
+        self._rows[worlds, 0] = targets.rows()
+        self._static[worlds], self._row_start[worlds] = True, 0
+        self._row_count[worlds] = TABLE_STEPS  # as a static track's broadcast rows
+        for j, i in enumerate(worlds.tolist()):
+            self._tracks[i] = (targets, j)
+
+    def _track(self, i: int) -> TargetTrack | None:
+        """World i's track (None before its first reset), made now for a static pose of a
+        batch draw (`_set_targets`): the track its single env would hold."""
+        track = self._tracks[i]
+        if isinstance(track, tuple):
+            targets, j = track
+            track = self._tracks[i] = TargetTrack(targets[j], self._timestep, self._frame_skip)
+        return track
+
     def _set_track(self, i: int, track: TargetTrack) -> None:
         self._tracks[i] = track
         self._set_rows(i, track)
@@ -638,6 +663,16 @@ class InertialVectorEnv(VectorEnv):
         else:
             self._rows[i, :count] = track.rows
         self._row_count[i], self._row_start[i] = count, track.start
+
+    def _set_world_plants(self, worlds: np.ndarray, plants: list[dict[str, float]]) -> None:
+        """`_set_world_plant` of each resetting world: the factors as one write when the
+        worlds share the nominal model."""
+        if self._per_world_plant:
+            for i, plant in zip(worlds.tolist(), plants, strict=True):
+                self._set_world_plant(i, plant)
+            return
+        keys = self._sampler.mismatch_keys
+        self._plant_arrays[worlds] = [[plant[key] for key in keys] for plant in plants]
 
     def _set_world_plant(self, i: int, plant: dict[str, float]) -> None:
         """World i's plant: its factors, and the MjModel fields they give (the sampler's
@@ -676,7 +711,8 @@ class InertialVectorEnv(VectorEnv):
         for name in TASK_LIMITS:
             setattr(sampler, name, float(self._limits[name][i]))
         disturbance = self._disturbance
-        if self._tracks[i] is None:  # not reset yet: there is no episode to carry on
+        track = self._track(i)
+        if track is None:  # not reset yet: there is no episode to carry on
             return
         sampler.load_episode(
             Episode(
@@ -685,7 +721,7 @@ class InertialVectorEnv(VectorEnv):
                 self._scenarios[i],
                 self._state[i].copy(),
                 self.plants[i],
-                self._tracks[i],
+                track,
                 int(self._steps[i]),
                 self._trims[i].copy(),
                 tuple(self._errors[i].tolist()),

@@ -7,7 +7,8 @@ import pytest
 
 from inertial_gym.controllers import make_baseline
 from inertial_gym.envs import VEHICLES
-from inertial_gym.envs.base import COMMON_ARGUMENTS
+from inertial_gym.envs.base import COMMON_ARGUMENTS, InertialEnv
+from inertial_gym.models import quadrotor as quadrotor_model
 
 SPECS = list(VEHICLES.values())
 SECTIONS = (
@@ -73,3 +74,12 @@ def test_baseline_settings_are_keywords(spec):
     assert getattr(cls(space, **{name: changed}), name) == changed
     with pytest.raises(TypeError, match=name):
         cls(space, no_such_gain=1.0)
+
+
+def test_a_vehicle_without_a_task_is_refused():
+    """A vehicle must draw its episodes: `_sample_task` or `_sample_tasks` (each defaults to
+    the other), else the class statement fails, not its first reset."""
+    with pytest.raises(TypeError, match="_sample_task or _sample_tasks"):
+
+        class NoTaskEnv(InertialEnv):
+            model_module = quadrotor_model

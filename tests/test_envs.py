@@ -12,6 +12,7 @@ import inertial_gym.envs
 import inertial_gym.envs.tracking
 from inertial_gym.controllers import make_baseline
 from inertial_gym.envs.base import draw_uniform
+from inertial_gym.envs.targets import TargetTrack
 from inertial_gym.models.frames import flip_rotation, flip_vector, quat_to_matrix
 
 ENV_IDS = list(inertial_gym.envs.ENV_IDS)
@@ -285,3 +286,27 @@ def test_draw_uniform_is_the_generators_own_uniform_calls_bit_for_bit():
         one_by_one = np.array([a.uniform(low, high) for low, high in bounds])
         np.testing.assert_array_equal(draw_uniform(b, bounds), one_by_one)
         assert a.random() == b.random()
+
+
+@pytest.mark.parametrize("scenario", ["default", "book"])
+def test_episodes_drawn_together_are_each_worlds_own_draws(env_id, scenario):
+    """`draw_episodes` of W worlds at once (the batched env's resets; a vehicle's
+    `_sample_tasks` may transform their draws on arrays) gives each world what `draw_episode`
+    draws from its generator alone (a batch of one, the single env's reset), bit for bit: the
+    start, the target's track rows, the plant, and the generator left at the same place."""
+    env = gym.make(env_id, scenario=scenario, mismatch={"mass": (0.8, 1.2)}).unwrapped
+    seeds = range(7)
+    draws = env.draw_episodes(scenario, [np.random.default_rng(s) for s in seeds])
+    alone = [np.random.default_rng(s) for s in seeds]
+    for j, rng in enumerate(alone):
+        one = env.draw_episode(scenario, rng)
+        for together, single in zip(draws.starts, one.start, strict=True):
+            np.testing.assert_array_equal(together[j], single)
+        tracks = [TargetTrack(t, 0.01, 2) for t in (draws.targets[j], one.target)]
+        np.testing.assert_array_equal(tracks[0].rows, tracks[1].rows)
+        assert draws.plants[j] == one.plant
+        assert draws.task_rng_states[j] == one.task_rng_state
+    # the generators given to the batch were left where each world's own draw left its own
+    batch_rngs = [np.random.default_rng(s) for s in seeds]
+    env.draw_episodes(scenario, batch_rngs)
+    assert [r.random() for r in batch_rngs] == [r.random() for r in alone]

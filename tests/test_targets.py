@@ -6,8 +6,17 @@ import gymnasium as gym
 import numpy as np
 import pytest
 
-from inertial_gym.envs.targets import TrajectoryTarget, docking_attitude, docking_platform, level
+from inertial_gym.envs.targets import (
+    TARGET_SIZE,
+    StaticTargets,
+    TargetTrack,
+    TrajectoryTarget,
+    docking_attitude,
+    docking_platform,
+    level,
+)
 from inertial_gym.envs.torpedo import arc_leader
+from inertial_gym.models import so3
 
 
 def _targets() -> dict[str, TrajectoryTarget]:
@@ -34,3 +43,17 @@ def test_vectorized_stencil_matches_scalar_calls(name):
         for field, x, y in zip(a._fields, a, b, strict=True):
             np.testing.assert_allclose(x, y, rtol=0, atol=1e-8, err_msg=f"{name}: {field}")
         assert vectorized.position(t).shape == (3,) and vectorized.rotation(t).shape == (3, 3)
+
+
+def test_static_targets_rows_are_each_targets_track_rows():
+    """`StaticTargets.rows` (a batch draw's poses packed at once) equals the row of each
+    world's own `TargetTrack`, bit for bit, and item i is world i's `StaticTarget`."""
+    rng = np.random.default_rng(3)
+    positions, rotations = rng.normal(size=(5, 3)), so3.exp(rng.normal(size=(5, 3)))
+    targets = StaticTargets(positions, rotations)
+    rows = targets.rows()
+    assert len(targets) == 5 and rows.shape == (5, TARGET_SIZE)
+    for i in range(5):
+        track = TargetTrack(targets[i], 0.01, 2)
+        np.testing.assert_array_equal(rows[i], track.rows[0])
+        np.testing.assert_array_equal(targets[i].at(3.0).R, rotations[i])
