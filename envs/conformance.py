@@ -144,11 +144,20 @@ def batched_and_single(
 
 
 def run_side_by_side(
-    batched: gym.vector.VectorEnv, single: gym.vector.VectorEnv, steps: int, seed: int, scale: float
+    batched: gym.vector.VectorEnv,
+    single: gym.vector.VectorEnv,
+    steps: int,
+    seed: int,
+    scale: float,
+    ends: list[int] | None = None,
+    stagger: int = 0,
 ) -> int:
     """Reset both with `seed` and step them with the same clipped Gaussian actions (σ = `scale`),
     asserting after each step: the physics states bit for bit, observations, rewards and infos
-    to `ATOL`, the same terminations and truncations. Returns how many episodes ended."""
+    to `ATOL`, the same terminations and truncations. Returns how many episodes ended; `ends`,
+    if given, gets each step's count. `stagger`: before each of the first `stagger` steps k,
+    world k alone is reset again (``reset_mask``), so that time limits end the episodes of
+    those worlds one step apart."""
     obs_b, info_b = batched.reset(seed=seed)
     obs_s, info_s = single.reset(seed=seed)
     np.testing.assert_allclose(obs_b, obs_s, rtol=0, atol=ATOL, err_msg="reset")
@@ -156,6 +165,12 @@ def run_side_by_side(
     rng = np.random.default_rng(seed)
     ended = 0
     for k in range(steps):
+        if k < stagger:
+            mask = np.arange(batched.num_envs) == k
+            obs_b, info_b = batched.reset(options={"reset_mask": mask})
+            obs_s, info_s = single.reset(options={"reset_mask": mask})
+            np.testing.assert_allclose(obs_b, obs_s, rtol=0, atol=ATOL, err_msg=f"reset {k}")
+            assert_same_infos(info_b, info_s, f"reset {k}")
         actions = np.clip(scale * rng.standard_normal(batched.action_space.shape), -1, 1)
         out_b, out_s = batched.step(actions), single.step(actions)
         states = batched.unwrapped.physics_states
@@ -167,7 +182,10 @@ def run_side_by_side(
         np.testing.assert_array_equal(out_b[2], out_s[2], err_msg=f"terminated, step {k}")
         np.testing.assert_array_equal(out_b[3], out_s[3], err_msg=f"truncated, step {k}")
         assert_same_infos(out_b[4], out_s[4], f"step {k}")
-        ended += int(np.sum(out_b[2] | out_b[3]))
+        ended_now = int(np.sum(out_b[2] | out_b[3]))
+        ended += ended_now
+        if ends is not None:
+            ends.append(ended_now)
     return ended
 
 

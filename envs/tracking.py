@@ -24,7 +24,7 @@ import numba
 import numpy as np
 
 from inertial_gym.controllers.base import OBSERVATION_DIMS
-from inertial_gym.envs.targets import TargetSample
+from inertial_gym.envs.targets import TargetSample, pack_samples
 from inertial_gym.models import so3
 from inertial_gym.models.frames import RigidState, unit_quat_matrix_components
 
@@ -290,15 +290,23 @@ def _mujoco_world_into(
 
 @numba.njit(cache=True, error_model="numpy")
 def _mujoco_batch(
-    qpos, qvel, max_speed, tp, tdp, tddp, tR, tw, tdw, actions, trims, wt, limits, scale, obs,
+    states, qpos_at, nq, qvel_at, nv, max_speed, rows, actions, trims, wt, limits, scale, obs,
     terms, rewards, errors, sane,
 ):  # fmt: skip
-    """`_mujoco_world` on each of n worlds (the same arguments with a leading world axis)."""
-    scratch = np.empty(SCRATCH_SIZE)
-    for i in range(qpos.shape[0]):
+    """`_mujoco_world` on each of n worlds, read in place from their state vectors (n, nstate:
+    qpos at columns qpos_at to qpos_at + nq, qvel at qvel_at to qvel_at + nv) and their
+    targets' rows (n, TARGET_SIZE: `pack_samples`); the other arguments with a leading world
+    axis."""
+    scratch, tR = np.empty(SCRATCH_SIZE), np.empty((3, 3))
+    for i in range(states.shape[0]):
+        row = rows[i]
+        for j in range(3):
+            for k in range(3):
+                tR[j, k] = row[9 + 3 * j + k]
         rewards[i], errors[i, 0], errors[i, 1], sane[i] = _mujoco_world_into(
-            qpos[i], qvel[i], max_speed, tp[i], tdp[i], tddp[i], tR[i], tw[i], tdw[i],
-            actions[i], trims[i], wt[i], limits[i], scale, obs[i], terms[i], scratch,
+            states[i, qpos_at : qpos_at + nq], states[i, qvel_at : qvel_at + nv], max_speed,
+            row[0:3], row[3:6], row[6:9], tR, row[18:21], row[21:24], actions[i], trims[i],
+            wt[i], limits[i], scale, obs[i], terms[i], scratch,
         )  # fmt: skip
 
 
@@ -413,13 +421,36 @@ def tracking_mujoco(
         )
         named = dict(zip(REWARD_TERMS, terms.tolist(), strict=True))
         return Tracking(obs, total, e_p, e_a, named), sane
-    n = len(qpos)
-    arrays = [_kernel_array(x) for x in (qpos, qvel, *sample, action, trim, table, limits)]
+    nq = qpos.shape[-1]
+    states = np.concatenate([qpos, qvel], axis=-1)
+    return tracking_states(states, (0, nq, nq, qvel.shape[-1]), pack_samples(sample), action,
+                           table, trim, limits, error_scale, max_speed)  # fmt: skip
+
+
+def tracking_states(
+    states: np.ndarray,
+    columns: tuple[int, int, int, int],
+    rows: np.ndarray,
+    action: np.ndarray,
+    table: np.ndarray,
+    trim: np.ndarray,
+    limits: np.ndarray,
+    error_scale: float | None,
+    max_speed: float,
+) -> tuple[Tracking, np.ndarray]:
+    """`tracking_mujoco` of n worlds given as their state vectors (n, nstate), qpos and qvel
+    at `columns` (qpos's first column, nq, qvel's first column, nv), and their targets as
+    rows (n, TARGET_SIZE; `targets.pack_samples`): the batched env's step, which has both as
+    arrays already, so the kernel reads them in place."""
+    scale = -1.0 if error_scale is None else float(error_scale)
+    n = len(states)
+    dim = OBSERVATION_DIMS[error_scale is not None]
+    arrays = [_kernel_array(x) for x in (states, rows, action, trim, table, limits)]
     obs, terms = np.empty((n, dim)), np.empty((n, len(REWARD_TERMS)))
     rewards, errors, sane = np.empty(n), np.empty((n, 2)), np.empty(n, dtype=np.bool_)
-    qpos, qvel, *fields, action, trim, table, limits = arrays
+    states, rows, action, trim, table, limits = arrays
     _mujoco_batch(
-        qpos, qvel, max_speed, *fields, action, trim, table, limits, scale, obs, terms,
+        states, *columns, max_speed, rows, action, trim, table, limits, scale, obs, terms,
         rewards, errors, sane,
     )  # fmt: skip
     named = {key: terms[:, k] for k, key in enumerate(REWARD_TERMS)}

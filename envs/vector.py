@@ -63,6 +63,7 @@ from inertial_gym.envs.targets import (
     TARGET_SIZE,
     StaticTargets,
     TargetTrack,
+    pack_samples,
     unpack_samples,
 )
 from inertial_gym.envs.tracking import (
@@ -72,6 +73,7 @@ from inertial_gym.envs.tracking import (
     hold_diverged,
     step_info,
     tracking_mujoco,
+    tracking_states,
     weight_table,
 )
 from inertial_gym.models.frames import state_from_mujoco
@@ -173,6 +175,11 @@ class InertialVectorEnv(VectorEnv):
 
         n, model = self.num_envs, sampler.model
         self._slices = state_slices(model)
+        qpos_columns, qvel_columns = self._slices["qpos"], self._slices["qvel"]
+        self._state_columns = (qpos_columns.start, model.nq, qvel_columns.start, model.nv)
+        # a vehicle whose observation compares the state with a target it changes (the rolling
+        # disk's symmetry): its step packs that target's rows again (`tracking_states`)
+        self._reshapes_targets = type(sampler).target_for_state is not InertialEnv.target_for_state
         self._time_column = self._slices["time"].start
         self._frame_skip = sampler.frame_skip
         self._timestep = model.opt.timestep
@@ -181,11 +188,11 @@ class InertialVectorEnv(VectorEnv):
         self._per_world_plant = bool(sampler.mismatch)
         self.backend = _make_backend(backend, model, n, nthread, device)
         self._state = np.zeros((n, self.backend.nstate))
-        self._sensordata = np.zeros((n, model.nsensordata))
         self._obs = np.zeros((n, self.single_observation_space.shape[0]))
         self._errors = np.zeros((n, 2))  # position (m) and attitude (rad) errors of the last obs
         self._steps = np.zeros(n, dtype=np.int64)  # env steps since each world's reset
         self._rows = np.zeros((n, TABLE_STEPS, TARGET_SIZE))  # each world's target table
+        self._static_rows = np.zeros((n, TARGET_SIZE))  # a static target's one row, instead
         self._row_start = np.zeros(n, dtype=np.int64)  # the step of the table's first row
         self._row_count = np.zeros(n, dtype=np.int64)  # the rows of the table (`TargetTrack`)
         self._static = np.zeros(n, dtype=bool)  # static targets read row 0 forever
@@ -342,6 +349,13 @@ class InertialVectorEnv(VectorEnv):
         if self.autoreset_mode == AutoresetMode.NEXT_STEP and self._needs_reset.any():
             resetting = self._needs_reset.copy()
             stepped = np.flatnonzero(~resetting)
+            if self._disturbance is None and 8 * (n - stepped.size) <= n and stepped.size:
+                # a few worlds are being reset: all are stepped, and those few's results are
+                # dropped (zeroed below; their reset writes their state, observation and
+                # errors): arrays over all worlds cost less than gathers over all but a few,
+                # and the others' steps are the same (each world's physics and formulas are
+                # its own). Not with perturbations: a world's step advances their draws.
+                stepped = None
         # this step's arrays, each a row of one allocation (fresh every step: the caller keeps
         # them): the reward and its terms, the time and the errors; the flags; the info's masks
         values, bools = np.zeros((4 + len(REWARD_TERMS), n)), np.zeros((5, n), dtype=bool)
@@ -350,6 +364,8 @@ class InertialVectorEnv(VectorEnv):
         terms = dict(zip(REWARD_TERMS, values[4:], strict=True))
         if stepped is None or stepped.size:
             self._step_worlds(actions, stepped, rewards, terminated, truncated, flags, terms)
+            if stepped is None and resetting is not None:  # the dropped results (above)
+                values[:, resetting], bools[:, resetting] = 0.0, False
         values[1] = self._state[:, self._time_column]
         values[2:4] = self._errors.T
         infos = step_info(
@@ -442,22 +458,19 @@ class InertialVectorEnv(VectorEnv):
         if disturbance is not None:
             disturbance.advance(sel, self._world_index[sel])
         self._state[sel] = state
-        self._sensordata[sel] = sensordata
         self._steps[sel] += 1
         qpos, qvel = state[..., self._slices["qpos"]], state[..., self._slices["qvel"]]
         rows = self._target_rows(sel)
         sample = sampler.target_for_state(unpack_samples(rows), qpos, qvel)
-        step, sane = tracking_mujoco(
-            qpos,
-            qvel,
-            sample,
-            action,
-            self._weight_table[sel],
-            self._trims[sel],
-            self._success_limits[sel],
-            sampler.error_scale,
-            sampler.max_speed,
-        )
+        task = (self._weight_table[sel], self._trims[sel], self._success_limits[sel],
+                sampler.error_scale, sampler.max_speed)  # fmt: skip
+        if one:
+            step, sane = tracking_mujoco(qpos, qvel, sample, action, *task)
+        else:  # the kernel reads the states and the rows in place (`tracking_states`)
+            if self._reshapes_targets:
+                rows = pack_samples(sample)
+            states = self._state if stepped is None else self._state[sel]
+            step, sane = tracking_states(states, self._state_columns, rows, action, *task)
         # MuJoCo reset a world after a bad qpos/qvel/qacc (the backend's warning counters, or
         # its clock went back), or the state left sane bounds: the single env's test
         diverged = reset | (state[..., self._time_column] != expected_time) | np.logical_not(sane)
@@ -469,10 +482,11 @@ class InertialVectorEnv(VectorEnv):
             step = step._replace(obs=disturbance.delay_observation(obs, sel))
         crashed = sampler.crashed_state(qpos, qvel, sensordata)
         far = step.position_error > self._limits["max_distance_m"][sel]
-        last_errors = (self._errors[sel, 0], self._errors[sel, 1])
-        step, crashed, far = hold_diverged(
-            diverged, step, crashed, far, self._obs[sel], last_errors
-        )
+        if np.any(diverged):  # (`hold_diverged` would return the step as it is otherwise)
+            last_errors = (self._errors[sel, 0], self._errors[sel, 1])
+            step, crashed, far = hold_diverged(
+                diverged, step, crashed, far, self._obs[sel], last_errors
+            )
         self._obs[sel] = step.obs
         self._errors[sel, 0], self._errors[sel, 1] = step.position_error, step.attitude_error
         rewards[sel] = step.reward
@@ -524,24 +538,29 @@ class InertialVectorEnv(VectorEnv):
         return state, sensordata, reset
 
     def _target_rows(self, sel: int | slice | np.ndarray) -> np.ndarray:
-        """Each stepped world's target row at its step (static targets: row 0); one world's
-        row (TARGET_SIZE,) for an int `sel`."""
+        """Each stepped world's target row at its step (a static target's one row, from
+        `_static_rows`: a gather from the (N, TABLE_STEPS, TARGET_SIZE) tables would touch a
+        page per world); one world's row (TARGET_SIZE,) for an int `sel`."""
         if type(sel) is int:  # one world: the same rule on scalars
             if self._static[sel]:
-                return self._rows[sel, 0]
+                return self._static_rows[sel]
             if self._steps[sel] - self._row_start[sel] >= self._row_count[sel]:
                 self._advance_track(sel)
             return self._rows[sel, self._steps[sel] - self._row_start[sel]]
-        steps = self._steps[sel]
-        col = steps - self._row_start[sel]
-        late = (col >= self._row_count[sel]) & ~self._static[sel]
+        worlds = self._world_index[sel]
+        static = self._static[worlds]
+        out = self._static_rows[worlds]  # a copy; the moving targets' rows replace theirs
+        if static.all():
+            return out
+        moving = worlds[~static]
+        col = self._steps[moving] - self._row_start[moving]
+        late = col >= self._row_count[moving]
         if late.any():
-            worlds = self._world_index[sel][late]
-            for i in worlds:
+            for i in moving[late]:
                 self._advance_track(int(i))
-            col = steps - self._row_start[sel]
-        col = np.where(self._static[sel], 0, col)
-        return self._rows[self._world_index[sel], col]
+            col = self._steps[moving] - self._row_start[moving]
+        out[~static] = self._rows[moving, col]
+        return out
 
     def _advance_track(self, world: int) -> None:
         track = self._tracks[world]
@@ -636,7 +655,7 @@ class InertialVectorEnv(VectorEnv):
             for i, target in zip(worlds.tolist(), targets, strict=True):
                 self._set_track(i, TargetTrack(target, self._timestep, self._frame_skip))
             return
-        self._rows[worlds, 0] = targets.rows()
+        self._static_rows[worlds] = targets.rows()
         self._static[worlds], self._row_start[worlds] = True, 0
         self._row_count[worlds] = TABLE_STEPS  # as a static track's broadcast rows
         for j, i in enumerate(worlds.tolist()):
@@ -659,7 +678,7 @@ class InertialVectorEnv(VectorEnv):
     def _set_rows(self, i: int, track: TargetTrack) -> None:
         count = len(track.rows)
         if track.static:  # static targets read row 0 only (`_target_rows`)
-            self._rows[i, 0] = track.rows[0]
+            self._static_rows[i] = track.rows[0]
         else:
             self._rows[i, :count] = track.rows
         self._row_count[i], self._row_start[i] = count, track.start
@@ -694,7 +713,6 @@ class InertialVectorEnv(VectorEnv):
         self._task_rng_states[i] = episode.task_rng_state
         self._scenarios[i] = episode.scenario
         self._state[i] = episode.physics
-        self._sensordata[i] = sampler.data.sensordata
         self._obs[i] = episode.last_obs
         self._errors[i] = episode.errors
         self._steps[i] = episode.steps

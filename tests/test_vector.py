@@ -129,6 +129,19 @@ def test_a_batch_of_one_is_the_single_env(env_id):
     assert ended >= 3  # 130 steps of at most 40 each
 
 
+@pytest.mark.parametrize("env_id", list(ENV_IDS))
+def test_a_few_worlds_resetting_while_the_rest_step(env_id):
+    """When at most an eighth of the worlds are being reset (NEXT_STEP), the batched env steps
+    all of them and drops those few's results (`step`): the others' steps and the reset
+    worlds' new episodes are still the single envs', bit for bit. Eight of 16 worlds start
+    a step apart, so their time limits end them one at a time."""
+    n, ends = 16, []
+    batched, sync = batched_and_single(env_id, n, max_episode_steps=20)
+    run_side_by_side(batched, sync, steps=60, seed=3, scale=0.5, ends=ends, stagger=8)
+    assert sum(0 < k <= n // 8 for k in ends) >= 7, ends  # the next steps reset these few
+    assert any(k > n // 8 for k in ends), ends  # and these many (the other worlds)
+
+
 def test_reset_mask_resets_only_the_marked_worlds():
     envs = gym.make_vec(
         "inertial_gym/Quadrotor-v0", num_envs=3, vectorization_mode="vector_entry_point"
@@ -226,8 +239,9 @@ def test_render_shows_world_zero_with_its_target():
     assert frame.shape == (48, 64, 3) and frame.std() > 0
     sampler = envs.unwrapped.sampler
     target = sampler.model.body("target").mocapid[0]
-    world0 = envs.unwrapped._rows[0, 0, :3] * np.array([1.0, -1.0, -1.0])  # T p, world 0's
-    np.testing.assert_allclose(sampler.data.mocap_pos[target], world0)
+    shown = sampler.data.mocap_pos[target].copy()
+    world0 = envs.unwrapped.call_world("target", [0])[0].p * np.array([1.0, -1.0, -1.0])  # T p
+    np.testing.assert_allclose(shown, world0)
     envs.close()
 
 
