@@ -673,11 +673,35 @@ class InertialEnv(MujocoEnv, utils.EzPickle):
     def hover_actions(self, samples: TargetSample) -> np.ndarray:
         """The hover actions (W, nu) of W episodes (samples: their targets at step 0, a leading
         world axis): what the baseline, designed with `params`, commands on the target and
-        moving with it (`on_target`): the hover or cruise action, which is not a = 0 on
-        every vehicle. A lagged or delayed actuator starts from it; the effort penalty counts
-        from it from revision 1 on (`trim_actions`)."""
+        moving with it (`baseline_hover_actions`): the hover or cruise action, which is not
+        a = 0 on every vehicle. A lagged or delayed actuator starts from it; the effort
+        penalty counts from it from revision 1 on (`trim_actions`). Where the vehicle knows
+        it in closed form (`rest_trim`: a target at rest), that instead: each world's value
+        depends on its own target alone, whatever the batch."""
+        rest = self.rest_trim(samples)
+        if rest is None:
+            return self.baseline_hover_actions(samples)
+        rows, action = rest
+        hover = np.empty((len(rows), len(action)))
+        hover[rows] = action
+        if not rows.all():
+            moving = TargetSample(*(x[~rows] for x in samples))
+            hover[~rows] = self.baseline_hover_actions(moving)
+        return hover
+
+    def baseline_hover_actions(self, samples: TargetSample) -> np.ndarray:
+        """The baseline's command on each target, moving with it (`on_target`), clipped to
+        the action space (see `hover_actions`)."""
         obs, *_ = observe(on_target(samples), samples)
         return np.clip(self._trim_policy.act(obs), -1.0, 1.0)
+
+    def rest_trim(self, samples: TargetSample) -> tuple[np.ndarray, np.ndarray] | None:
+        """The vehicle's hover action in closed form where it has one: (rows (W,) bools: the
+        targets it holds for, the action (nu,) there), or None (the baseline's everywhere).
+        It must equal `baseline_hover_actions` there to rounding (tests/test_reward.py); the
+        baseline costs ~0.3 ms a call (1 ms just after a batch's physics), a batched reset's
+        largest part."""
+        return None
 
     def trim_actions(self, hover: np.ndarray) -> np.ndarray:
         """The actions (W, nu) the effort penalty counts from, given the episodes'

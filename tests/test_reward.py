@@ -10,7 +10,7 @@ import pytest
 from inertial_gym.controllers import make_baseline
 from inertial_gym.controllers.base import OBSERVATION_DIMS
 from inertial_gym.envs import ALL_ENV_IDS, ENV_IDS, with_version
-from inertial_gym.envs.targets import TargetSample
+from inertial_gym.envs.targets import TargetSample, pack_samples, unpack_samples
 from inertial_gym.envs.tracking import (
     REWARD_TERMS,
     REWARD_WEIGHTS,
@@ -341,3 +341,30 @@ def test_reward_weights_are_checked_when_assigned_and_read_only():
     _, reward, _, _, info = env.step(np.zeros(4, dtype=np.float32))
     assert info["reward_terms"]["alive"] == 3.0
     assert reward == pytest.approx(sum(info["reward_terms"].values()), rel=0, abs=1e-12)
+
+
+def test_a_closed_form_trim_is_the_baselines_command():
+    """Where a vehicle gives its hover action in closed form (`rest_trim`), it is what the
+    baseline commands on those targets (`baseline_hover_actions`) to rounding (actions are
+    O(1): 1e-12), on both scenarios' first targets, mixed in one batch; the other rows keep
+    the baseline's own values. At least one vehicle has one (the quadrotor)."""
+    claimed = 0
+    for env_id in ENV_IDS:
+        env = gym.make(env_id).unwrapped
+        rows = []
+        for scenario in ("default", "book"):
+            for seed in range(10):
+                env.reset(seed=seed, options={"scenario": scenario})
+                rows.append(pack_samples(TargetSample(*(x[None] for x in env._target_sample()))))
+        samples = unpack_samples(np.concatenate(rows))
+        hover, baseline = env.hover_actions(samples), env.baseline_hover_actions(samples)
+        rest = env.rest_trim(samples)
+        if rest is None:
+            np.testing.assert_array_equal(hover, baseline)
+            continue
+        at_rest, action = rest
+        claimed += int(at_rest.sum())
+        np.testing.assert_allclose(hover[at_rest], baseline[at_rest], rtol=0, atol=1e-12)
+        np.testing.assert_array_equal(hover[at_rest], np.broadcast_to(action, hover[at_rest].shape))
+        np.testing.assert_array_equal(hover[~at_rest], baseline[~at_rest])
+    assert claimed >= 10
