@@ -485,6 +485,18 @@ class WarpBackend:
                 self._batch_field(name)
         self._write_row(world, scratch)
 
+    def step_held(
+        self,
+        state: np.ndarray,
+        control: np.ndarray,
+        nstep: int,
+        control_spec: int = CTRL,
+        worlds: np.ndarray | None = None,
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """`step` with `control` (n, ncontrol) held for `nstep` steps (as the CPU backends')."""
+        held = np.repeat(np.asarray(control)[:, None, :], nstep, axis=1)
+        return self.step(state, held, control_spec, worlds)
+
     def step(
         self,
         state: np.ndarray,

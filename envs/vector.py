@@ -513,16 +513,16 @@ class InertialVectorEnv(VectorEnv):
         every step instead: `InertialEnv.substep_controls`, which also takes the `flow`);
         returns the states, the sensor data and whether MuJoCo reset a world in a step."""
         hook = self._sampler.substep_controls
-        if hook is None:
+        if hook is None:  # held controls: one backend call for the env step (`step_held`)
+            spec, control = CTRL, ctrl
+            if wrench is not None:
+                spec, control = CTRL | XFRC_APPLIED, np.zeros(ctrl.shape[:-1] + (self._ncontrol,))
+                control[..., : ctrl.shape[-1]] = ctrl
+                start = self._sampler.xfrc_column
+                control[..., start : start + 6] = wrench if ctrl.ndim == 2 else wrench[:, None]
             if ctrl.ndim == 2:
-                ctrl = np.repeat(ctrl[:, None, :], self._frame_skip, axis=1)
-            if wrench is None:
-                return self.backend.step(state, ctrl, CTRL, worlds)
-            control = np.zeros(ctrl.shape[:2] + (self._ncontrol,))
-            control[..., : ctrl.shape[-1]] = ctrl
-            start = self._sampler.xfrc_column
-            control[..., start : start + 6] = wrench[:, None, :]
-            return self.backend.step(state, control, CTRL | XFRC_APPLIED, worlds)
+                return self.backend.step_held(state, control, self._frame_skip, spec, worlds)
+            return self.backend.step(state, control, spec, worlds)
         reset = np.zeros(len(state), dtype=bool)
         for j in range(self._frame_skip):
             qpos, qvel = state[:, self._slices["qpos"]], state[:, self._slices["qvel"]]

@@ -12,10 +12,12 @@ Per env and N: env steps per second (all worlds together) of
   policy's do) or random actions (`--policy random`: episodes end every few hundred steps, as
   early in RL training, so resets weigh in); the policy's time is not counted, only `step`;
 - the physics alone, on the same worlds: the env's backend with the env's own calls (one call
-  of `frame_skip` steps per env step; the torpedo: one call per MuJoCo step, its forces depend
-  on the state), the limit of an env that takes new actions every step; the backend with 50 env
-  steps per call; and MuJoCo's `mujoco.rollout` with 50 env steps per call on the same threads,
-  the machine's limit independent of this project's backend.
+  of `frame_skip` steps per env step, the controls held: `step_held`; the torpedo: one call per
+  MuJoCo step, its forces depend on the state), the limit of an env that takes new actions
+  every step; the backend with 50 env steps per call (held: one `Batch.step` of 50·frame_skip
+  mj_steps, the fastest way MuJoCo steps these worlds); and MuJoCo's `mujoco.rollout` with 50
+  env steps per call on the same threads, the machine's limit independent of this project's
+  backend.
 The ratios batched / physics say how much of that the env's Python leaves to MuJoCo (goal:
 >= 0.9 for large N). Every figure is the median of `--repeats` interleaved runs, and every ratio
 the median of the rounds' own ratios (a round measures the four back to back, so a slow spell of
@@ -122,12 +124,22 @@ class Batched:
             nstep, calls_per_env_step = fs, 1
         else:
             nstep, calls_per_env_step = 1, fs
-        control = np.repeat(ctrl[:, None, :], nstep, axis=1)
         state = u.physics_states
+        if u.sampler.substep_controls is None:  # held controls, as the env's calls hold them
+
+            def call() -> None:
+                u.backend.step_held(state, ctrl, nstep, CTRL)
+
+        else:
+            control = np.repeat(ctrl[:, None, :], nstep, axis=1)
+
+            def call() -> None:
+                u.backend.step(state, control, CTRL)
+
         calls, spent = 0, 0.0
         while spent < seconds or calls < 1:
             start = time.perf_counter()
-            u.backend.step(state, control, CTRL)
+            call()
             spent += time.perf_counter() - start
             calls += 1
         return calls / calls_per_env_step * self.n / spent

@@ -89,3 +89,42 @@ def test_direct_backend_flags_a_divergence_as_the_batch_backend():
     np.testing.assert_array_equal(outs[0][2], [False, True, False])
     for a, b in zip(*outs, strict=True):
         np.testing.assert_array_equal(a, b)
+
+
+@pytest.mark.parametrize("env_id", ENV_IDS)
+def test_held_controls_are_the_steps_with_those_controls(env_id):
+    """`step_held` (controls written once, mj_step(nstep): the env's step without a lag) of
+    both backends gives what `step` gives with the controls repeated each step, to the bit:
+    states, sensor data, flags; all worlds and a subset, with and without a wrench."""
+    model, state = _worlds(env_id)
+    rng = np.random.default_rng(1)
+    low, high = model.actuator_ctrlrange.T
+    ncontrol = model.nu + 6 * model.nbody
+    for spec, width in ((CTRL, model.nu), (CTRL | XFRC_APPLIED, ncontrol)):
+        for worlds in (None, np.array([0, 2])):
+            n = NUM_WORLDS if worlds is None else len(worlds)
+            control = rng.normal(size=(n, width))
+            control[:, : model.nu] = rng.uniform(low, high, (n, model.nu))
+            rows = state if worlds is None else state[worlds]
+            repeated = np.repeat(control[:, None], NSTEP, axis=1)
+            for backend in (BatchBackend(model, NUM_WORLDS, nthread=2), DirectBackend(model, 3)):
+                expected = [a.copy() for a in backend.step(rows, repeated, spec, worlds)]
+                held = backend.step_held(rows, control, NSTEP, spec, worlds)
+                for a, b in zip(held, expected, strict=True):
+                    np.testing.assert_array_equal(a, b)
+                assert not np.array_equal(held[0], rows)  # it stepped
+
+
+def test_held_controls_flag_a_divergence():
+    """A world MuJoCo resets inside mj_step is flagged by `step_held` of both backends, which
+    agree on every world's state (the reset world goes on from its reset state)."""
+    model, state = _worlds(ENV_IDS[0])
+    state[1, state_slices(model)["qvel"]] = 1e300
+    control = np.zeros((NUM_WORLDS, model.nu))
+    outs = [
+        backend.step_held(state, control, NSTEP, CTRL)
+        for backend in (BatchBackend(model, NUM_WORLDS, nthread=2), DirectBackend(model, 3))
+    ]
+    np.testing.assert_array_equal(outs[0][2], [False, True, False])
+    for a, b in zip(*outs, strict=True):
+        np.testing.assert_array_equal(a, b)
