@@ -349,10 +349,11 @@ class InertialVectorEnv(VectorEnv):
         if self.autoreset_mode == AutoresetMode.NEXT_STEP and self._needs_reset.any():
             resetting = self._needs_reset.copy()
             stepped = np.flatnonzero(~resetting)
-            if self._disturbance is None and 8 * (n - stepped.size) <= n and stepped.size:
-                # a few worlds are being reset: all are stepped, and those few's results are
-                # dropped (zeroed below; their reset writes their state, observation and
-                # errors): arrays over all worlds cost less than gathers over all but a few,
+            if self._disturbance is None and 64 * (n - stepped.size) <= n:
+                # at most 1/64 of the worlds are being reset: all are stepped, and those few's
+                # results are dropped (zeroed below; their reset writes their state,
+                # observation and errors): arrays over all worlds cost less than gathers over
+                # all but a few (at 4096 worlds ~0.5 ms a step against ~0.1 ms of physics),
                 # and the others' steps are the same (each world's physics and formulas are
                 # its own). Not with perturbations: a world's step advances their draws.
                 stepped = None

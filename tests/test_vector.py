@@ -131,15 +131,15 @@ def test_a_batch_of_one_is_the_single_env(env_id):
 
 @pytest.mark.parametrize("env_id", list(ENV_IDS))
 def test_a_few_worlds_resetting_while_the_rest_step(env_id):
-    """When at most an eighth of the worlds are being reset (NEXT_STEP), the batched env steps
-    all of them and drops those few's results (`step`): the others' steps and the reset
-    worlds' new episodes are still the single envs', bit for bit. Eight of 16 worlds start
-    a step apart, so their time limits end them one at a time."""
-    n, ends = 16, []
-    batched, sync = batched_and_single(env_id, n, max_episode_steps=20)
-    run_side_by_side(batched, sync, steps=60, seed=3, scale=0.5, ends=ends, stagger=8)
-    assert sum(0 < k <= n // 8 for k in ends) >= 7, ends  # the next steps reset these few
-    assert any(k > n // 8 for k in ends), ends  # and these many (the other worlds)
+    """When at most 1/64 of the worlds are being reset (NEXT_STEP), the batched env steps all
+    of them and drops those few's results (`step`): the others' steps and the reset worlds'
+    new episodes are still the single envs', bit for bit. Eight of 64 worlds start a step
+    apart, so their time limits end them one at a time."""
+    n, ends = 64, []
+    batched, sync = batched_and_single(env_id, n, max_episode_steps=12)
+    run_side_by_side(batched, sync, steps=30, seed=3, scale=0.5, ends=ends, stagger=8)
+    assert sum(0 < k <= n // 64 for k in ends) >= 7, ends  # the next steps reset these few
+    assert any(k > n // 64 for k in ends), ends  # and these many (the other worlds)
 
 
 def test_reset_mask_resets_only_the_marked_worlds():
