@@ -165,12 +165,14 @@ class FloorClearance:
     def touches(self, qpos: np.ndarray) -> Any:
         """Clearance <= 0 (a geom in or on the floor), a bool or (n,) bools: `__call__`'s
         test, without the geoms' distances where the body is higher than `reach`."""
+        if qpos.ndim == 1:  # one world: the clearance itself costs no more
+            return self(qpos) <= 0.0
         parts = (self.types, self.sizes, self.positions, self.rotations)
         qpos = np.ascontiguousarray(qpos, dtype=np.float64)
         out = np.empty(qpos.shape[:-1], dtype=np.bool_)
         _touches_batch(qpos.reshape(-1, qpos.shape[-1]), self.normal, self.offset, self.reach,
                        *parts, out.reshape(-1))  # fmt: skip
-        return bool(out) if qpos.ndim == 1 else out
+        return out
 
     def __call__(self, qpos: np.ndarray) -> Any:
         parts = (self.normal, self.offset, self.types, self.sizes, self.positions, self.rotations)

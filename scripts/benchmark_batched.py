@@ -125,7 +125,8 @@ class Batched:
         else:
             nstep, calls_per_env_step = 1, fs
         state = u.physics_states
-        if u.sampler.substep_controls is None:  # held controls, as the env's calls hold them
+        held = u.sampler.substep_controls is None and hasattr(u.backend, "step_held")
+        if held:  # held controls, as the env's calls hold them (a tree before d32097d: `step`)
 
             def call() -> None:
                 u.backend.step_held(state, ctrl, nstep, CTRL)
