@@ -15,19 +15,20 @@ How a step runs, with no Python loop over worlds:
   the env keeps: `mujoco.batch` on a thread pool ("cpu", float64) or MuJoCo Warp ("warp"). A
   mismatched world's plant is the few values `InertialEnv.plant_fields` names, per world.
 - **Targets**: each world's target is tabulated at its step times (`TargetTrack`, the rows the
-  single env reads too) and a step gathers one row per world.
-- **Observation, reward, termination**: `tracking_mujoco` and `is_success` (the single
-  env's too) and the vehicle's hooks on arrays with a leading world axis; the baselines take the
-  (N, 33) observations as they are.
+  single env reads too) and a step gathers one row per world; a static target's one row is
+  kept apart from the tables (a batch draw's `StaticTargets` write them all at once).
+- **Observation, reward, termination**: `tracking_states` (the compiled kernel of
+  `tracking_mujoco`, the single env's, reading the states and target rows in place),
+  `is_success` and the vehicle's hooks on arrays with a leading world axis; the baselines
+  take the (N, 33) observations as they are.
 
 Resets (at the start and as worlds end) draw each world's episode, the task and the plant,
 with one single env of the vehicle, the *sampler*, given each world's own generator
 (`InertialEnv.draw_episodes`, all the resetting worlds at once): draw for draw the single
-env's. The rest of a reset runs on
-arrays over the worlds being reset, with the single env's formulas: the start states, the
-first observation and the infos. The batched env calls the sampler through its public names
-only (see `inertial_gym.envs.base`); `call_world` hands it a world's `Episode` and takes it
-back.
+env's. The rest of a reset runs on arrays over the worlds being reset, with the single env's
+formulas: the start states, the trim, the first observation and the infos. The batched env
+calls the sampler through its public names only (see `inertial_gym.envs.base`); `call_world`
+hands it a world's `Episode` and takes it back.
 """
 
 from __future__ import annotations
@@ -192,7 +193,7 @@ class InertialVectorEnv(VectorEnv):
         self._errors = np.zeros((n, 2))  # position (m) and attitude (rad) errors of the last obs
         self._steps = np.zeros(n, dtype=np.int64)  # env steps since each world's reset
         self._rows = np.zeros((n, TABLE_STEPS, TARGET_SIZE))  # each world's target table
-        self._static_rows = np.zeros((n, TARGET_SIZE))  # a static target's one row, instead
+        self._static_rows = np.zeros((n, TARGET_SIZE))  # a static target's row, not in a table
         self._row_start = np.zeros(n, dtype=np.int64)  # the step of the table's first row
         self._row_count = np.zeros(n, dtype=np.int64)  # the rows of the table (`TargetTrack`)
         self._static = np.zeros(n, dtype=bool)  # static targets read row 0 forever
