@@ -442,9 +442,10 @@ class InertialVectorEnv(VectorEnv):
         sel: Any = 0 if one else slice(None) if stepped is None else stepped
         action = actions[sel]
         before = self._state[sel]
-        expected_time = before[..., self._time_column].copy()
-        for _ in range(self._frame_skip):  # MuJoCo adds the timestep once per mj_step
-            expected_time += self._timestep
+        # MuJoCo adds the timestep once per mj_step (one world: the same sums on a float)
+        expected_time = float(before[self._time_column]) if one else before[:, self._time_column]
+        for _ in range(self._frame_skip):
+            expected_time = expected_time + self._timestep
         if disturbance is None:
             ctrl, wrench, flow = sampler.action_to_ctrl(action), None, None
         else:  # the single env's formulas (`InertialEnv.step`) on the stepped worlds
@@ -484,7 +485,7 @@ class InertialVectorEnv(VectorEnv):
             step = step._replace(obs=disturbance.delay_observation(obs, sel))
         crashed = sampler.crashed_state(qpos, qvel, sensordata)
         far = step.position_error > self._limits["max_distance_m"][sel]
-        if np.any(diverged):  # (`hold_diverged` would return the step as it is otherwise)
+        if diverged if one else diverged.any():  # (else `hold_diverged` returns the step)
             last_errors = (self._errors[sel, 0], self._errors[sel, 1])
             step, crashed, far = hold_diverged(
                 diverged, step, crashed, far, self._obs[sel], last_errors
