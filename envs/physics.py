@@ -24,7 +24,8 @@ from __future__ import annotations
 import copy
 import ctypes
 import os
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
+from typing import Any
 
 import mujoco
 import numpy as np
@@ -86,11 +87,20 @@ def _component_columns(model: mujoco.MjModel, part: int, whole: int) -> slice | 
     return columns
 
 
-def _as_array(columns: slice | np.ndarray) -> np.ndarray:
-    """Columns as an index array (a slice's range)."""
-    if isinstance(columns, slice):
-        return np.arange(columns.start, columns.stop, dtype=np.intp)
-    return columns
+def _reset_by_mujoco(counts: np.ndarray) -> bool:
+    """A world's warning counters (MjData.warning.number) say MuJoCo reset it in mj_step."""
+    bad_qpos, bad_qvel, bad_qacc = DIVERGENCE_WARNINGS
+    return bool(counts[bad_qpos] or counts[bad_qvel] or counts[bad_qacc])
+
+
+def _write(rows: np.ndarray, ids: np.ndarray | None, columns: slice | np.ndarray, values) -> None:
+    """rows[ids, columns] = values: every row (ids None) or those of `ids`."""
+    if ids is None:
+        rows[:, columns] = values
+    elif isinstance(columns, slice):
+        rows[ids, columns] = values
+    else:
+        rows[np.ix_(ids, columns)] = values
 
 
 def get_state(model: mujoco.MjModel, data: mujoco.MjData) -> np.ndarray:
@@ -141,27 +151,16 @@ class DirectBackend:
         worlds: np.ndarray | None = None,
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """As `BatchBackend.step` (a world MuJoCo reset stops there)."""
-        n, nstep = control.shape[:2]
-        ids = range(self.num_worlds) if worlds is None else np.asarray(worlds).tolist()
-        states, sensordata = np.empty((n, self.nstate)), np.empty((n, self.nsensordata))
-        diverged = np.zeros(n, dtype=bool)
-        for row, i in enumerate(ids):
-            model, data = self._models[i], self._data[i]
-            if i in self._stale:
-                mujoco.mj_setConst(model, data)
-                self._stale.discard(i)
-            mujoco.mj_setState(model, data, state[row], FULLPHYSICS)
-            counts, (bad_qpos, bad_qvel, bad_qacc) = self._counts[i], DIVERGENCE_WARNINGS
-            counts[bad_qpos] = counts[bad_qvel] = counts[bad_qacc] = 0
-            for j in range(nstep):
+
+        def advance(row: int, model: mujoco.MjModel, data: mujoco.MjData, counts) -> bool:
+            for j in range(control.shape[1]):
                 mujoco.mj_setState(model, data, control[row, j], control_spec)
                 mujoco.mj_step(model, data)
-                if counts[bad_qpos] or counts[bad_qvel] or counts[bad_qacc]:
-                    diverged[row] = True
-                    break
-            mujoco.mj_getState(model, data, states[row], FULLPHYSICS)
-            sensordata[row] = data.sensordata
-        return states, sensordata, diverged
+                if _reset_by_mujoco(counts):
+                    return True
+            return False
+
+        return self._run(state, worlds, advance)
 
     def step_held(
         self,
@@ -173,21 +172,32 @@ class DirectBackend:
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """As `BatchBackend.step_held`: `mj_step(nstep)` with the inputs set once, the single
         env's own call."""
-        n = control.shape[0]
+
+        def advance(row: int, model: mujoco.MjModel, data: mujoco.MjData, counts) -> bool:
+            mujoco.mj_setState(model, data, control[row], control_spec)
+            mujoco.mj_step(model, data, nstep)
+            return _reset_by_mujoco(counts)
+
+        return self._run(state, worlds, advance)
+
+    def _run(
+        self, state: np.ndarray, worlds: np.ndarray | None, advance: Callable[..., bool]
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Each world of `worlds` (default all) from its row of `state`, its derived constants
+        brought up to date and its warning counters zeroed, stepped by `advance(row, model,
+        data, counts)` (True: MuJoCo reset it); the states, sensor data and those flags."""
+        n = len(state)
         ids = range(self.num_worlds) if worlds is None else np.asarray(worlds).tolist()
         states, sensordata = np.empty((n, self.nstate)), np.empty((n, self.nsensordata))
         diverged = np.zeros(n, dtype=bool)
-        bad_qpos, bad_qvel, bad_qacc = DIVERGENCE_WARNINGS
         for row, i in enumerate(ids):
             model, data, counts = self._models[i], self._data[i], self._counts[i]
             if i in self._stale:
                 mujoco.mj_setConst(model, data)
                 self._stale.discard(i)
             mujoco.mj_setState(model, data, state[row], FULLPHYSICS)
-            mujoco.mj_setState(model, data, control[row], control_spec)
-            counts[bad_qpos] = counts[bad_qvel] = counts[bad_qacc] = 0
-            mujoco.mj_step(model, data, nstep)
-            diverged[row] = bool(counts[bad_qpos] or counts[bad_qvel] or counts[bad_qacc])
+            counts[list(DIVERGENCE_WARNINGS)] = 0
+            diverged[row] = advance(row, model, data, counts)
             mujoco.mj_getState(model, data, states[row], FULLPHYSICS)
             sensordata[row] = data.sensordata
         return states, sensordata, diverged
@@ -221,8 +231,7 @@ class BatchBackend:
         self._plant_fields: dict[str, None] = {}  # the expanded fields, in order of use
         self._stale: set[int] = set()  # worlds whose derived constants need mj_setConst
         self._outputs: dict[tuple[int, int], dict] = {}
-        self._columns_array = _as_array(self._columns)
-        self._input_columns: dict[int, tuple] = {}  # `step_held`'s, by spec
+        self._input_columns: dict[int, slice | np.ndarray] = {}  # `step_held`'s, by spec
         self._sensordata = np.empty((num_worlds, self.nsensordata))  # bound in `_new_batch`
         self._pid = os.getpid()
         self._batch: batch.Batch | None = self._new_batch()
@@ -275,22 +284,8 @@ class BatchBackend:
         `control_spec` keep the value of the world's previous call (zero if never set). The
         output arrays are reused by the next call of the same shape: copy what must outlive it.
         """
-        b = self._live_batch()
-        if self._stale:
-            b.set_const(np.fromiter(sorted(self._stale), dtype=np.int32))
-            self._stale.clear()
+        b, ids = self._load(state, worlds)
         n, nstep = control.shape[:2]
-        ids = None if worlds is None else np.asarray(worlds, dtype=np.int32)
-        rows, warning = b.state, b.warning
-        if ids is None:
-            rows[:, self._columns] = state
-            warning[:, DIVERGENCE_WARNINGS, _NUMBER] = 0
-        else:
-            if isinstance(self._columns, slice):
-                rows[ids, self._columns] = state
-            else:
-                rows[np.ix_(ids, self._columns)] = state
-            warning[np.ix_(ids, DIVERGENCE_WARNINGS, [_NUMBER])] = 0
         out = self._outputs.get((n, nstep))
         if out is None:
             out = {
@@ -306,9 +301,7 @@ class BatchBackend:
             ids=ids,
             out=out,
         )
-        stepped = warning if ids is None else warning[ids]
-        diverged = stepped[:, DIVERGENCE_WARNINGS, _NUMBER].any(axis=1)
-        return out[FULLPHYSICS][:, -1], out["sensordata"][:, -1], diverged
+        return out[FULLPHYSICS][:, -1], out["sensordata"][:, -1], self._reset_worlds(b, ids)
 
     def step_held(
         self,
@@ -325,32 +318,40 @@ class BatchBackend:
         from its reset state to the end of the call, as the single env's mj_step(nstep)
         does (`step` stops it there); it is flagged either way. The returned arrays are
         fresh."""
+        b, ids = self._load(state, worlds)
+        columns = self._input_columns.get(control_spec)
+        if columns is None:
+            columns = _component_columns(self._model, control_spec, INTEGRATION)
+            self._input_columns[control_spec] = columns
+        _write(b.state, ids, columns, control)
+        b.step(ids, nstep)
+        if ids is None:  # copies: the batch's rows and bound sensors change at its next call
+            states, sensordata = b.state[:, self._columns].copy(), self._sensordata.copy()
+        else:
+            states, sensordata = b.state[ids][:, self._columns], self._sensordata[ids]
+        return states, sensordata, self._reset_worlds(b, ids)
+
+    def _load(self, state: np.ndarray, worlds: np.ndarray | None) -> tuple[batch.Batch, Any]:
+        """The batch, its stale worlds' derived constants brought up to date, with `state`
+        written into the rows of `worlds` (default all) and their warning counters zeroed;
+        the worlds as `Batch` ids (None: all)."""
         b = self._live_batch()
         if self._stale:
             b.set_const(np.fromiter(sorted(self._stale), dtype=np.int32))
             self._stale.clear()
-        if control_spec not in self._input_columns:  # the inputs' columns, then with the state's
-            columns = _component_columns(self._model, control_spec, INTEGRATION)
-            both = np.r_[self._columns_array, _as_array(columns)]
-            self._input_columns[control_spec] = (columns, both)
-        columns, both_columns = self._input_columns[control_spec]
-        rows, warning = b.state, b.warning
-        if worlds is None:
-            rows[:, self._columns] = state
-            rows[:, columns] = control
-            warning[:, DIVERGENCE_WARNINGS, _NUMBER] = 0
-            b.step(None, nstep)
-            states, sensordata = rows[:, self._columns], self._sensordata
-            counts = warning[:, DIVERGENCE_WARNINGS, _NUMBER]
+        ids = None if worlds is None else np.asarray(worlds, dtype=np.int32)
+        _write(b.state, ids, self._columns, state)
+        if ids is None:
+            b.warning[:, DIVERGENCE_WARNINGS, _NUMBER] = 0
         else:
-            ids = np.asarray(worlds, dtype=np.int32)
-            rows[np.ix_(ids, both_columns)] = np.concatenate([state, control], axis=1)
-            warning[np.ix_(ids, DIVERGENCE_WARNINGS, [_NUMBER])] = 0
-            b.step(ids, nstep)
-            states = rows[np.ix_(ids, self._columns_array)]
-            sensordata = self._sensordata[ids]
-            counts = warning[ids][:, DIVERGENCE_WARNINGS, _NUMBER]
-        return states, np.array(sensordata), counts.any(axis=1)
+            b.warning[np.ix_(ids, DIVERGENCE_WARNINGS, [_NUMBER])] = 0
+        return b, ids
+
+    @staticmethod
+    def _reset_worlds(b: batch.Batch, ids: np.ndarray | None) -> np.ndarray:
+        """Which of the stepped worlds MuJoCo reset (their warning counters rose)."""
+        stepped = b.warning if ids is None else b.warning[ids]
+        return stepped[:, DIVERGENCE_WARNINGS, _NUMBER].any(axis=1)
 
     def close(self) -> None:
         if self._batch is not None and os.getpid() != self._pid:
