@@ -70,10 +70,8 @@ class StaticTargets(Sequence):
 
     def rows(self) -> np.ndarray:
         """(W, TARGET_SIZE): each world's `TargetTrack` row, bit for bit (`pack_samples`)."""
-        rows = np.zeros((len(self), TARGET_SIZE))
-        rows[:, _FIELD_SLICES[0]] = self.positions
-        rows[:, _FIELD_SLICES[3]] = self.rotations.reshape(-1, 9)
-        return rows
+        zero = np.zeros_like(self.positions)  # a fixed pose's rates, as `StaticTarget`'s
+        return pack_samples(TargetSample(self.positions, zero, zero, self.rotations, zero, zero))
 
 
 TARGET_SIZE = 24
@@ -131,8 +129,7 @@ class TargetTrack:
     def _tabulate(self) -> None:
         """`rows` at `times`, and their fields (`unpack_samples`) for `sample` to index."""
         if self.static:  # `sample` reads the target itself: no fields to index
-            p, dp, ddp, R, omega, domega = self.target.at(0.0)
-            row = np.concatenate([p, dp, ddp, R.reshape(9), omega, domega])  # `pack_samples`
+            row = pack_samples(TargetSample(*(x[None] for x in self.target.at(0.0))))
             self.rows = np.broadcast_to(row, (TABLE_STEPS, TARGET_SIZE))
         else:
             self.rows = pack_samples(self.target.at_times(self.times))
