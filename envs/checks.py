@@ -111,8 +111,8 @@ def check_actions(actions: Any, shape: tuple[int, ...]) -> np.ndarray:
     if a.shape != shape:
         raise ValueError(f"actions must have shape {shape}, got {a.shape}")
     a = a.astype(np.float64, copy=False)
-    total = sum(a.ravel().tolist()) if a.size <= 64 else a.sum()  # one cheap test (floats:
-    # faster for a few numbers)
+    # one cheap test: a few numbers summed as floats cost less than numpy's sum
+    total = sum(a.ravel().tolist()) if a.size <= 64 else a.sum()
     if not math.isfinite(total) and not np.isfinite(a).all():
         if a.ndim == 1:
             raise ValueError(f"actions must be finite, got {a}")
