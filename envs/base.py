@@ -11,7 +11,7 @@ subclass gives its model, its action-to-control map and its tasks (`action_to_ct
 
 The batched env (`inertial_gym.envs.vector`) uses a single env through public names only: the
 vehicle's task over arrays with a leading world axis (`action_to_ctrl`, `crashed_state`,
-`target_for_state`, `substep_controls`, `wind_drag`, `sensed_observation`), an
+`target_rows_for_state`, `substep_controls`, `wind_drag`, `sensed_observation`), an
 episode's start (`draw_episode` with the world's generator, `start_qpos_qvel`,
 `hover_actions`, `trim_actions`, `reset_observations`, `set_plant_factors`) and, for
 `call_world`, the episode as a whole (`episode`, `load_episode`, which copies use too).
@@ -53,7 +53,7 @@ from inertial_gym.envs.perturbations import (
     check_perturbations,
 )
 from inertial_gym.envs.physics import DIVERGENCE_WARNINGS, FULLPHYSICS, get_state
-from inertial_gym.envs.targets import TargetSample, TargetTrack
+from inertial_gym.envs.targets import TargetSample, TargetTrack, pack_samples, unpack_samples
 from inertial_gym.envs.tracking import (
     ERROR_SCALE,
     LATEST_VERSION,
@@ -505,7 +505,7 @@ class InertialEnv(MujocoEnv, utils.EzPickle):
         self._target: Any = None
         self._track: TargetTrack | None = None
         self._task_rng_state: dict[str, Any] | None = None  # the generator before the task draw
-        self._shown: TargetSample | None = None  # the target the last observation compared with
+        self._shown: np.ndarray | None = None  # the row of the target the last observation read
         self._steps = 0  # env steps since the reset: the row of the target's track
         self._episode_scenario = scenario
         self._last_obs = np.zeros(self.observation_dim)
@@ -595,16 +595,24 @@ class InertialEnv(MujocoEnv, utils.EzPickle):
     def _crashed(self) -> bool:
         return bool(self.crashed_state(self.data.qpos, self.data.qvel, self.data.sensordata))
 
+    def target_rows_for_state(
+        self, rows: np.ndarray, qpos: np.ndarray, qvel: np.ndarray
+    ) -> np.ndarray:
+        """The target the observation compares the state with, as rows ((TARGET_SIZE,) of one
+        world, (n, TARGET_SIZE) of a batch: `pack_samples`, what a step reads from the
+        tracks): the rows themselves, unless the vehicle has a symmetry that makes some of the
+        target moot (new rows then: the tracks' are not written)."""
+        return rows
+
     def target_for_state(
         self, sample: TargetSample, qpos: np.ndarray, qvel: np.ndarray
     ) -> TargetSample:
-        """The target the observation compares the state with (one world or a batch): the
-        sample itself, unless the vehicle has a symmetry that makes some of it moot."""
-        return sample
-
-    def _target_sample(self) -> TargetSample:
-        """The target at this step, from its track (the same rows the batched env reads)."""
-        return self._track.sample(self._steps, self.data.time)
+        """`target_rows_for_state` of a sample (one world or a batch)."""
+        if type(self).target_rows_for_state is InertialEnv.target_rows_for_state:
+            return sample
+        one = qpos.ndim == 1
+        rows = pack_samples(TargetSample(*(x[None] for x in sample)) if one else sample)
+        return unpack_samples(self.target_rows_for_state(rows[0] if one else rows, qpos, qvel))
 
     # -- Gymnasium API --------------------------------------------------------------------------
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
@@ -631,15 +639,15 @@ class InertialEnv(MujocoEnv, utils.EzPickle):
         self._warnings_at_reset = self._divergence_warning_count()
         self._track = TargetTrack(self._target, self.model.opt.timestep, self.frame_skip)
         self._steps = 0
-        sample = self._target_sample()
-        hover = self.hover_actions(TargetSample(*(x[None] for x in sample)))
+        data = self.data
+        row = self._track.row(0, data.time)
+        hover = self.hover_actions(unpack_samples(row[None]))
         self._trim = self.trim_actions(hover)[0]
         if self._disturbance is not None:
             self._disturbance.reset([0], [self.perturbation], hover)
-        data = self.data
-        obs, errors = self.reset_observations(sample, data.qpos, data.qvel, ALL_WORLDS)
+        obs, errors = self.reset_observations(row, data.qpos, data.qvel, ALL_WORLDS)
         self._last_obs, self._errors = obs, (float(errors[0]), float(errors[1]))
-        self._shown = self.target_for_state(sample, data.qpos, data.qvel)
+        self._shown = self.target_rows_for_state(row, data.qpos, data.qvel)
         return self._last_obs
 
     def draw_episode(self, scenario: str, rng: np.random.Generator | None = None) -> EpisodeDraw:
@@ -695,12 +703,16 @@ class InertialEnv(MujocoEnv, utils.EzPickle):
         obs, *_ = observe(on_target(samples), samples)
         return np.clip(self._trim_policy.act(obs), -1.0, 1.0)
 
+    rest_trim_atol: ClassVar[float] = 1e-12
+    """How far `rest_trim` may be from the baseline's command where it holds (actions are
+    O(1)): rounding, unless the closed form is exact where the baseline's numbers are not."""
+
     def rest_trim(self, samples: TargetSample) -> tuple[np.ndarray, np.ndarray] | None:
         """The vehicle's hover action in closed form where it has one: (rows (W,) bools: the
         targets it holds for, the action (nu,) there), or None (the baseline's everywhere).
-        It must equal `baseline_hover_actions` there to rounding (tests/test_reward.py); the
-        baseline costs ~0.3 ms a call (1 ms just after a batch's physics), a batched reset's
-        largest part."""
+        It must equal `baseline_hover_actions` there to `rest_trim_atol` (tests/test_reward.py);
+        the baseline costs ~0.3 ms a call (1 ms just after a batch's physics), the largest part
+        of a reset."""
         return None
 
     def trim_actions(self, hover: np.ndarray) -> np.ndarray:
@@ -710,25 +722,25 @@ class InertialEnv(MujocoEnv, utils.EzPickle):
 
     def reset_observations(
         self,
-        first: TargetSample,
+        first: np.ndarray,
         qpos: np.ndarray,
         qvel: np.ndarray,
         sel: Any,
         disturbance: Disturbances | None = None,
     ) -> tuple[np.ndarray, np.ndarray]:
         """The first observations (m, dim) and errors (m, 2) of m worlds `sel` just reset to
-        (qpos, qvel) (m, nq), (m, nv), their targets at step 0 `first`, for the batched env and
-        the single env alike (one world: no world axis, (dim,) and (2,)). With perturbations
-        the observation is the sensed state's, and it fills each world's delay line
-        (`Disturbances`)."""
+        (qpos, qvel) (m, nq), (m, nv), their targets' rows at step 0 `first` (m, TARGET_SIZE),
+        for the batched env and the single env alike (one world: no world axis, (dim,) and
+        (2,)). With perturbations the observation is the sensed state's, and it fills each
+        world's delay line (`Disturbances`)."""
         disturbance = self._disturbance if disturbance is None else disturbance
-        sample = self.target_for_state(first, qpos, qvel)
-        obs, *errors = observe_mujoco(qpos, qvel, sample, self.error_scale)
+        rows = self.target_rows_for_state(first, qpos, qvel)
+        obs, *errors = observe_mujoco(qpos, qvel, rows, self.error_scale)
         if disturbance is not None:
             true_state = state_from_mujoco(qpos[..., :7], qvel[..., :6])
             one = qpos.ndim == 1
             batch = RigidState(*(x[None] for x in true_state)) if one else true_state
-            samples = TargetSample(*(x[None] for x in sample)) if one else sample
+            samples = unpack_samples(rows[None] if one else rows)
             sensed = obs[None] if one else obs
             if disturbance.config.senses:
                 sensed = self.sensed_observation(batch, samples, None, sel, disturbance)
@@ -769,7 +781,7 @@ class InertialEnv(MujocoEnv, utils.EzPickle):
             self._step_mujoco_simulation(self.action_to_ctrl(applied[0]), self.frame_skip)
             disturbance.advance(ALL_WORLDS, np.zeros(1, dtype=np.int64))
         self._steps += 1
-        step, sane = self._observe(self._target_sample(), action)
+        step, sane = self._observe(self._track.row(self._steps, self.data.time), action)
         diverged = not sane or self._divergence_warning_count() != self._warnings_at_reset
         crashed = self._crashed()
         far = step.position_error > self.max_distance_m
@@ -820,7 +832,8 @@ class InertialEnv(MujocoEnv, utils.EzPickle):
         self.perturbation = episode.perturbation
         self._disturbance = episode.disturbance
         data = self.data  # the target, as a step compares the state with it
-        self._shown = self.target_for_state(self._target_sample(), data.qpos, data.qvel)
+        row = self._track.row(self._steps, data.time)
+        self._shown = self.target_rows_for_state(row, data.qpos, data.qvel)
 
     # -- copies (copy.deepcopy, pickle) ----------------------------------------------------------
     def __getstate__(self) -> dict[str, Any]:
@@ -887,19 +900,19 @@ class InertialEnv(MujocoEnv, utils.EzPickle):
         """The vehicle's state in the book's frames (see `inertial_gym.models.frames`)."""
         return state_from_mujoco(self.data.qpos[:7], self.data.qvel[:6])
 
-    def _observe(self, sample: TargetSample, action: np.ndarray) -> tuple[Tracking, bool]:
-        """A step's observation (book frames), reward, errors and reward terms, and whether
-        the state is sane (`tracking_mujoco`, as the batched env's); records the target
-        compared with (`target`). With perturbations, the observation reads the sensed state
-        and leaves the delay line (`Disturbances`); the reward and the errors read the true
-        state."""
+    def _observe(self, row: np.ndarray, action: np.ndarray) -> tuple[Tracking, bool]:
+        """A step's observation (book frames), reward, errors and reward terms against the
+        target's row (its track's), and whether the state is sane (`tracking_mujoco`, as the
+        batched env's); records the target compared with (`target`). With perturbations, the
+        observation reads the sensed state and leaves the delay line (`Disturbances`); the
+        reward and the errors read the true state."""
         data = self.data
         qpos, qvel = data.qpos, data.qvel
-        sample = self.target_for_state(sample, qpos, qvel)
+        row = self.target_rows_for_state(row, qpos, qvel)
         step, sane = tracking_mujoco(
             qpos,
             qvel,
-            sample,
+            row,
             action,
             self._weight_table,
             self._trim,
@@ -913,10 +926,10 @@ class InertialEnv(MujocoEnv, utils.EzPickle):
             if disturbance.config.senses:
                 true_state = self.rigid_state()
                 batch = RigidState(*(x[None] for x in true_state))
-                samples = TargetSample(*(x[None] for x in sample))
+                samples = unpack_samples(row[None])
                 obs = self.sensed_observation(batch, samples, data.sensordata[None], ALL_WORLDS)[0]
             step = step._replace(obs=disturbance.delay_observation(obs[None], ALL_WORLDS)[0])
-        self._shown = sample  # the marker moves there when a frame is drawn (`render`)
+        self._shown = row  # the marker moves there when a frame is drawn (`render`)
         return step, sane
 
     def observation(self) -> np.ndarray:
@@ -925,8 +938,9 @@ class InertialEnv(MujocoEnv, utils.EzPickle):
         if self._track is None:
             raise ResetNeeded("Cannot call env.observation() before calling env.reset()")
         data = self.data
-        sample = self.target_for_state(self._target_sample(), data.qpos, data.qvel)
-        return observe_mujoco(data.qpos, data.qvel, sample, self.error_scale)[0]
+        row = self._track.row(self._steps, data.time)
+        row = self.target_rows_for_state(row, data.qpos, data.qvel)
+        return observe_mujoco(data.qpos, data.qvel, row, self.error_scale)[0]
 
     def sensed_observation(
         self,
@@ -959,18 +973,19 @@ class InertialEnv(MujocoEnv, utils.EzPickle):
     def target(self) -> TargetSample | None:
         """The target (book frames) the last observation compared the state with (None before
         the first reset); the ``target`` mocap body shows it in every rendered frame."""
-        return self._shown
+        return None if self._shown is None else unpack_samples(self._shown)
 
     def render(self) -> Any:
         """MujocoEnv's render, the target marker first moved to `target` (a step does not move
         it: nothing but a frame reads it)."""
-        if self._shown is not None:
-            self.show_target(self._shown)
+        sample = self.target()
+        if sample is not None:
+            self.show_target(sample)
         return super().render()
 
     def show_target(self, sample: TargetSample) -> None:
-        """Move the target marker (the mocap body ``target``) to the sample's pose."""
-        self._shown = sample
+        """Move the target marker (the mocap body ``target``) to the sample's pose (one world)."""
+        self._shown = pack_samples(TargetSample(*(x[None] for x in sample)))[0]
         self.data.mocap_pos[self._target_mocap] = flip_vector(sample.p)
         self.data.mocap_quat[self._target_mocap] = matrix_to_quat(flip_rotation(sample.R))
 

@@ -57,23 +57,25 @@ def _fallen_batch(qpos, radius, max_lean, out):
 
 
 @numba.njit(cache=True)
-def _spun_target(qpos, R, out):
-    """`RollingDiskEnv.target_for_state` of one world (qpos (nq,), R and out (3, 3), book
-    frames): the target's lean and heading (2.2) in ex. 20's frames (T R T, T = diag(1, -1,
-    -1)), the disk's own spin, R(φ, θ, ψ) (2.1) back to the book's frames."""
+def _spun_target(qpos, row, out):
+    """`RollingDiskEnv.target_rows_for_state` of one world (qpos (nq,), the target's row and
+    out (TARGET_SIZE,), book frames): the row, its R (columns 9-17, row-major) replaced by the
+    target's lean and heading (2.2) in ex. 20's frames (T R T, T = diag(1, -1, -1)) with the
+    disk's own spin, R(φ, θ, ψ) (2.1) back to the book's frames."""
     flip = (1.0, -1.0, -1.0)
+    out[:] = row
     spin = _disk_euler(qpos)[0]
-    _, theta, psi = _euler(R[0, 0], -R[1, 0], -R[2, 0], R[2, 1], R[2, 2])
+    _, theta, psi = _euler(row[9], -row[12], -row[15], row[16], row[17])
     m = _euler_matrix(spin, theta, psi)
     for j in range(3):
         for k in range(3):
-            out[j, k] = m[3 * j + k] * (flip[j] * flip[k])
+            out[9 + 3 * j + k] = m[3 * j + k] * (flip[j] * flip[k])
 
 
 @numba.njit(cache=True)
-def _spun_targets(qpos, R, out):
+def _spun_targets(qpos, rows, out):
     for i in range(qpos.shape[0]):
-        _spun_target(qpos[i], R[i], out[i])
+        _spun_target(qpos[i], rows[i], out[i])
 
 
 BOOK_START = np.array([2.0, 0.0, 0.0, 0.1, 0.0, 2.5, 0.0, 0.0])
@@ -179,6 +181,17 @@ class RollingDiskEnv(InertialEnv):
     def action_to_ctrl(self, action: np.ndarray) -> np.ndarray:
         return action * np.array([self.params.drive_torque_max, self.params.steer_torque_max])
 
+    rest_trim_atol = 1e-5
+    """The baseline commands 0 on its circles only as well as its target's rates, taken by the
+    tracks' 5-point stencils, allow: up to 1.8e-6 over 400 episodes."""
+
+    def rest_trim(self, samples: TargetSample) -> tuple[np.ndarray, np.ndarray] | None:
+        """Zero torques on every target: each is a steady circle of ex. 20.7 (both scenarios),
+        a motion the free disk keeps (`SteadyCircle`: theta'' = 0 by (20.7), phi'' = psi'' = 0
+        when theta' = 0), so the baseline's command on it is no torque (its numerical value
+        is within `rest_trim_atol` of 0)."""
+        return np.ones(len(samples.p), dtype=bool), np.zeros(2)
+
     def crashed_state(
         self, qpos: np.ndarray, qvel: np.ndarray, sensordata: np.ndarray
     ) -> np.ndarray:
@@ -192,31 +205,40 @@ class RollingDiskEnv(InertialEnv):
         _fallen_batch(np.ascontiguousarray(qpos), radius, lean, fallen)
         return fallen
 
-    def target_for_state(
-        self, sample: TargetSample, qpos: np.ndarray, qvel: np.ndarray
-    ) -> TargetSample:
-        """R_d takes the disk's own spin (a symmetry of the disk); one world or a batch,
-        compiled (`_spun_target`)."""
-        R = np.empty(sample.R.shape)
+    def target_rows_for_state(
+        self, rows: np.ndarray, qpos: np.ndarray, qvel: np.ndarray
+    ) -> np.ndarray:
+        """R_d takes the disk's own spin (a symmetry of the disk); one world's row or a batch's
+        rows, compiled (`_spun_target`)."""
+        out = np.empty(rows.shape)
         if qpos.ndim == 1:
-            _spun_target(qpos, sample.R, R)
+            _spun_target(qpos, rows, out)
         else:  # C-contiguous batches: one compiled signature
-            _spun_targets(np.ascontiguousarray(qpos), np.ascontiguousarray(sample.R), R)
-        return sample._replace(R=R)
+            _spun_targets(np.ascontiguousarray(qpos), np.ascontiguousarray(rows), out)
+        return out
 
     def _target_for(self, circle: SteadyCircle) -> TrajectoryTarget:
         """The target riding `circle`, in the book's chapter frames; kept as `_target_circle`."""
         p = self.params
         self._target_circle = circle
 
-        def position(t: float | np.ndarray) -> np.ndarray:
-            x = circle.state(t, p)  # scalar or (n,) times
+        def position_of(x: np.ndarray) -> np.ndarray:
             return flip_vector(np.stack([x[..., 0], x[..., 1], p.radius * np.cos(x[..., 3])], -1))
 
-        def rotation(t: float | np.ndarray) -> np.ndarray:
-            return flip_rotation(so3.euler_to_matrix(circle.state(t, p)[..., 2:5]))
+        def rotation_of(x: np.ndarray) -> np.ndarray:
+            return flip_rotation(so3.euler_to_matrix(x[..., 2:5]))
 
-        return TrajectoryTarget(position, rotation, vectorized=True)
+        def position(t: float | np.ndarray) -> np.ndarray:
+            return position_of(circle.state(t, p))  # scalar or (n,) times
+
+        def rotation(t: float | np.ndarray) -> np.ndarray:
+            return rotation_of(circle.state(t, p))
+
+        def pose(t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:  # one state for both
+            x = circle.state(t, p)
+            return position_of(x), rotation_of(x)
+
+        return TrajectoryTarget(position, rotation, vectorized=True, pose=pose)
 
     def _sample_task(self, scenario: str) -> tuple[RigidState, Any]:
         p = self.params

@@ -127,13 +127,13 @@ class TargetTrack:
         return np.cumsum(substeps)[self.frame_skip :: self.frame_skip]
 
     def _tabulate(self) -> None:
-        """`rows` at `times`, and their fields (`unpack_samples`) for `sample` to index."""
-        if self.static:  # `sample` reads the target itself: no fields to index
+        """`rows` at `times` (a static target's one row, broadcast)."""
+        if self.static:
             row = pack_samples(TargetSample(*(x[None] for x in self.target.at(0.0))))
             self.rows = np.broadcast_to(row, (TABLE_STEPS, TARGET_SIZE))
+            self._row = row[0]  # writable, as the kernels take their arrays (`row`)
         else:
             self.rows = pack_samples(self.target.at_times(self.times))
-            self._fields = unpack_samples(self.rows)
 
     def advance(self) -> None:
         """Tabulate the next `TABLE_STEPS` steps."""
@@ -141,18 +141,19 @@ class TargetTrack:
         self.times = self._step_times(self.times[-1], TABLE_STEPS)
         self._tabulate()
 
-    def sample(self, step: int, time: float) -> TargetSample:
-        """The sample of env step `step` (0: the reset) at MjData.time `time`. A static target
-        needs no table; a time off the table (a state set by hand) is evaluated directly."""
+    def row(self, step: int, time: float) -> np.ndarray:
+        """The target at env step `step` (0: the reset), MjData.time `time`, as its row
+        (TARGET_SIZE,) (`pack_samples`): the table's own (a view, not to be written), as a
+        step's kernel reads it. A static target needs no table; a time off the table (a state
+        set by hand) is evaluated directly."""
         if self.static:
-            return self.target.at(time)
+            return self._row
         while step >= self.start + len(self.times):
             self.advance()
         k = step - self.start
         if k < 0 or self.times[k] != time:
-            return self.target.at(time)
-        p, dp, ddp, R, omega, domega = self._fields
-        return TargetSample(p[k], dp[k], ddp[k], R[k], omega[k], domega[k])
+            return pack_samples(TargetSample(*(x[None] for x in self.target.at(time))))[0]
+        return self.rows[k]
 
 
 @dataclass(frozen=True)

@@ -24,7 +24,7 @@ import numba
 import numpy as np
 
 from inertial_gym.controllers.base import OBSERVATION_DIMS
-from inertial_gym.envs.targets import TargetSample, pack_samples
+from inertial_gym.envs.targets import TargetSample
 from inertial_gym.models import so3
 from inertial_gym.models.frames import RigidState, unit_quat_matrix_components
 
@@ -263,23 +263,14 @@ def _sane(qpos, qvel, max_speed):
     return True
 
 
-@numba.njit(cache=True, error_model="numpy")
-def _mujoco_world(
-    qpos, qvel, max_speed, tp, tdp, tddp, tR, tw, tdw, action, trim, wt, limits, scale, o, terms
-):  # fmt: skip
-    """`_world` of the free body in (qpos, qvel) (`_free_body`), and `_sane` of the state."""
-    scratch = np.empty(SCRATCH_SIZE)
-    return _mujoco_world_into(qpos, qvel, max_speed, tp, tdp, tddp, tR, tw, tdw, action, trim,
-                              wt, limits, scale, o, terms, scratch)  # fmt: skip
-
-
 @numba.njit(cache=True, error_model="numpy", inline="always")
 def _mujoco_world_into(
     qpos, qvel, max_speed, tp, tdp, tddp, tR, tw, tdw, action, trim, wt, limits, scale, o, terms,
     scratch,
 ):  # fmt: skip
-    """`_mujoco_world` with its scratch (`SCRATCH_SIZE`,) given: p, R, v_r, w, then
-    `_world_into`'s diff, att and m, as views (a batch allocates it once)."""
+    """`_world` of the free body in (qpos, qvel) (`_free_body`), and `_sane` of the state,
+    with its scratch (`SCRATCH_SIZE`,) given: p, R, v_r, w, then `_world_into`'s diff, att and
+    m, as views (a batch allocates it once)."""
     p, R, v_r, w = scratch[0:3], scratch[3:12].reshape((3, 3)), scratch[12:15], scratch[15:18]
     diff, att, m = scratch[18:21], scratch[21:24], scratch[24:33].reshape((3, 3))
     _free_body(qpos, qvel, p, R, v_r, w)
@@ -288,25 +279,42 @@ def _mujoco_world_into(
     return total, e_p, e_a, _sane(qpos, qvel, max_speed)
 
 
+@numba.njit(cache=True, error_model="numpy", inline="always")
+def _row_world_into(
+    qpos, qvel, max_speed, row, tR, action, trim, wt, limits, scale, o, terms, scratch
+):  # fmt: skip
+    """`_mujoco_world_into` of a target given as its row (TARGET_SIZE,) (`pack_samples`), R
+    copied into tR (3, 3)."""
+    for j in range(3):
+        for k in range(3):
+            tR[j, k] = row[9 + 3 * j + k]
+    return _mujoco_world_into(qpos, qvel, max_speed, row[0:3], row[3:6], row[6:9], tR,
+                              row[18:21], row[21:24], action, trim, wt, limits, scale, o, terms,
+                              scratch)  # fmt: skip
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _mujoco_row(qpos, qvel, max_speed, row, action, trim, wt, limits, scale, o, terms):
+    """`_row_world_into` of one world: the single env's step."""
+    scratch, tR = np.empty(SCRATCH_SIZE), np.empty((3, 3))
+    return _row_world_into(qpos, qvel, max_speed, row, tR, action, trim, wt, limits, scale, o,
+                           terms, scratch)  # fmt: skip
+
+
 @numba.njit(cache=True, error_model="numpy")
 def _mujoco_batch(
     states, qpos_at, nq, qvel_at, nv, max_speed, rows, actions, trims, wt, limits, scale, obs,
     terms, rewards, errors, sane,
 ):  # fmt: skip
-    """`_mujoco_world` on each of n worlds, read in place from their state vectors (n, nstate:
-    qpos at columns qpos_at to qpos_at + nq, qvel at qvel_at to qvel_at + nv) and their
-    targets' rows (n, TARGET_SIZE: `pack_samples`); the other arguments with a leading world
-    axis."""
+    """`_row_world_into` of each of n worlds, read in place from their state vectors (n,
+    nstate: qpos at columns qpos_at to qpos_at + nq, qvel at qvel_at to qvel_at + nv) and
+    their targets' rows (n, TARGET_SIZE); the other arguments with a leading world axis."""
     scratch, tR = np.empty(SCRATCH_SIZE), np.empty((3, 3))
     for i in range(states.shape[0]):
-        row = rows[i]
-        for j in range(3):
-            for k in range(3):
-                tR[j, k] = row[9 + 3 * j + k]
-        rewards[i], errors[i, 0], errors[i, 1], sane[i] = _mujoco_world_into(
+        rewards[i], errors[i, 0], errors[i, 1], sane[i] = _row_world_into(
             states[i, qpos_at : qpos_at + nq], states[i, qvel_at : qvel_at + nv], max_speed,
-            row[0:3], row[3:6], row[6:9], tR, row[18:21], row[21:24], actions[i], trims[i],
-            wt[i], limits[i], scale, obs[i], terms[i], scratch,
+            rows[i], tR, actions[i], trims[i], wt[i], limits[i], scale, obs[i], terms[i],
+            scratch,
         )  # fmt: skip
 
 
@@ -398,7 +406,7 @@ def tracking(
 def tracking_mujoco(
     qpos: np.ndarray,
     qvel: np.ndarray,
-    sample: TargetSample,
+    rows: np.ndarray,
     action: np.ndarray,
     table: np.ndarray,
     trim: np.ndarray,
@@ -407,24 +415,25 @@ def tracking_mujoco(
     max_speed: float,
 ) -> tuple[Tracking, Any]:
     """`tracking` of the vehicle's free body in MuJoCo's (qpos, qvel) ((nq,), (nv,): one
-    world; (n, nq), (n, nv): n worlds), the conversion to the book's frames
-    (`frames.state_from_mujoco`) compiled with it, and `sane_state` of the same state: what a
-    step of either env computes, in one call. `table`: `weight_table`'s (10,) or (n, 10);
-    `trim` (nu,) or (n, nu); `limits`: the success thresholds (m, rad), (2,) or (n, 2), all
-    float64. Returns (the `Tracking`, the sanity: a bool or (n,) bools)."""
-    scale = -1.0 if error_scale is None else float(error_scale)
-    dim = OBSERVATION_DIMS[error_scale is not None]
+    world; (n, nq), (n, nv): n worlds) against its targets' rows ((TARGET_SIZE,) or (n,
+    TARGET_SIZE): `targets.pack_samples`, as the tracks hold them), the conversion to the
+    book's frames (`frames.state_from_mujoco`) compiled with it, and `sane_state` of the same
+    state: what a step of either env computes, in one call. `table`: `weight_table`'s (10,)
+    or (n, 10); `trim` (nu,) or (n, nu); `limits`: the success thresholds (m, rad), (2,) or
+    (n, 2), all float64. Returns (the `Tracking`, the sanity: a bool or (n,) bools)."""
     if qpos.ndim == 1:  # one world
+        scale = -1.0 if error_scale is None else float(error_scale)
+        dim = OBSERVATION_DIMS[error_scale is not None]
         obs, terms = np.empty(dim), np.empty(len(REWARD_TERMS))
-        total, e_p, e_a, sane = _mujoco_world(
-            qpos, qvel, max_speed, *sample, action, trim, table, limits, scale, obs, terms
+        total, e_p, e_a, sane = _mujoco_row(
+            qpos, qvel, max_speed, rows, action, trim, table, limits, scale, obs, terms
         )
         named = dict(zip(REWARD_TERMS, terms.tolist(), strict=True))
         return Tracking(obs, total, e_p, e_a, named), sane
     nq = qpos.shape[-1]
     states = np.concatenate([qpos, qvel], axis=-1)
-    return tracking_states(states, (0, nq, nq, qvel.shape[-1]), pack_samples(sample), action,
-                           table, trim, limits, error_scale, max_speed)  # fmt: skip
+    return tracking_states(states, (0, nq, nq, qvel.shape[-1]), rows, action, table, trim,
+                           limits, error_scale, max_speed)  # fmt: skip
 
 
 def tracking_states(
@@ -474,15 +483,15 @@ _NO_REWARD_TABLE = weight_table(_NO_REWARD)
 
 
 def observe_mujoco(
-    qpos: np.ndarray, qvel: np.ndarray, sample: TargetSample, error_scale: float | None = None
+    qpos: np.ndarray, qvel: np.ndarray, rows: np.ndarray, error_scale: float | None = None
 ) -> tuple[np.ndarray, Any, Any]:
-    """`observe` of the free body in MuJoCo's (qpos, qvel), one world or n worlds:
-    `tracking_mujoco`'s observation and errors, the reward aside (a reset's first
-    observation: the same kernel as the steps')."""
+    """`observe` of the free body in MuJoCo's (qpos, qvel) against its targets' rows, one
+    world or n worlds: `tracking_mujoco`'s observation and errors, the reward aside (a
+    reset's first observation: the same kernel as the steps')."""
     n = qpos.shape[:-1]
     table = np.tile(_NO_REWARD_TABLE, n + (1,))
     no_action, limits = np.zeros(n + (1,)), np.full(n + (2,), 0.1)
-    step, _ = tracking_mujoco(qpos, qvel, sample, no_action, table, no_action, limits,
+    step, _ = tracking_mujoco(qpos, qvel, rows, no_action, table, no_action, limits,
                               error_scale, math.inf)  # fmt: skip
     return step.obs, step.position_error, step.attitude_error
 

@@ -64,7 +64,6 @@ from inertial_gym.envs.targets import (
     TARGET_SIZE,
     StaticTargets,
     TargetTrack,
-    pack_samples,
     unpack_samples,
 )
 from inertial_gym.envs.tracking import (
@@ -178,9 +177,6 @@ class InertialVectorEnv(VectorEnv):
         self._slices = state_slices(model)
         qpos_columns, qvel_columns = self._slices["qpos"], self._slices["qvel"]
         self._state_columns = (qpos_columns.start, model.nq, qvel_columns.start, model.nv)
-        # a vehicle whose observation compares the state with a target it changes (the rolling
-        # disk's symmetry): its step packs that target's rows again (`tracking_states`)
-        self._reshapes_targets = type(sampler).target_for_state is not InertialEnv.target_for_state
         self._time_column = self._slices["time"].start
         self._frame_skip = sampler.frame_skip
         self._timestep = model.opt.timestep
@@ -463,15 +459,12 @@ class InertialVectorEnv(VectorEnv):
         self._state[sel] = state
         self._steps[sel] += 1
         qpos, qvel = state[..., self._slices["qpos"]], state[..., self._slices["qvel"]]
-        rows = self._target_rows(sel)
-        sample = sampler.target_for_state(unpack_samples(rows), qpos, qvel)
+        rows = sampler.target_rows_for_state(self._target_rows(sel), qpos, qvel)
         task = (self._weight_table[sel], self._trims[sel], self._success_limits[sel],
                 sampler.error_scale, sampler.max_speed)  # fmt: skip
         if one:
-            step, sane = tracking_mujoco(qpos, qvel, sample, action, *task)
+            step, sane = tracking_mujoco(qpos, qvel, rows, action, *task)
         else:  # the kernel reads the states and the rows in place (`tracking_states`)
-            if self._reshapes_targets:
-                rows = pack_samples(sample)
             states = self._state if stepped is None else self._state[sel]
             step, sane = tracking_states(states, self._state_columns, rows, action, *task)
         # MuJoCo reset a world after a bad qpos/qvel/qacc (the backend's warning counters, or
@@ -481,6 +474,7 @@ class InertialVectorEnv(VectorEnv):
             obs = step.obs
             if disturbance.config.senses:
                 true_state = state_from_mujoco(qpos[:, :7], qvel[:, :6])
+                sample = unpack_samples(rows)
                 obs = sampler.sensed_observation(true_state, sample, sensordata, sel, disturbance)
             step = step._replace(obs=disturbance.delay_observation(obs, sel))
         crashed = sampler.crashed_state(qpos, qvel, sensordata)
@@ -604,8 +598,8 @@ class InertialVectorEnv(VectorEnv):
         self._set_world_plants(worlds, plants)
         qpos, qvel = sampler.start_qpos_qvel(draws.starts)
         self._steps[worlds] = 0
-        first = unpack_samples(self._target_rows(worlds))
-        hover = sampler.hover_actions(first)
+        first = self._target_rows(worlds)
+        hover = sampler.hover_actions(unpack_samples(first))
         self._trims[worlds] = sampler.trim_actions(hover)
         disturbance = self._disturbance
         if disturbance is not None:

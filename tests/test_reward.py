@@ -96,7 +96,7 @@ def test_on_target_with_the_trim_earns_every_bonus(env_id):
     action there."""
     env = gym.make(env_id).unwrapped
     env.reset(seed=1)
-    sample = env._target_sample()
+    sample = env.target()  # step 0's
     batch = TargetSample(*(x[None] for x in sample))
     trim = env._trim
     np.testing.assert_array_equal(trim, env.trim_actions(env.hover_actions(batch))[0])
@@ -109,7 +109,9 @@ def test_on_target_with_the_trim_earns_every_bonus(env_id):
     )
     assert reward == pytest.approx(expected + w["attitude_precision"], abs=1e-9)
     baseline = make_baseline(env)
-    np.testing.assert_allclose(trim, np.clip(baseline.act(obs), -1, 1), atol=1e-12)
+    # the baseline's command to rounding, or to the vehicle's closed form's `rest_trim_atol`
+    atol = max(1e-12, env.rest_trim_atol)
+    np.testing.assert_allclose(trim, np.clip(baseline.act(obs), -1, 1), rtol=0, atol=atol)
     # away from the target: less, and the success bonus is gone
     off = s._replace(p=s.p + np.array([0.15, 0.0, 0.0]))
     _, reward_off, e_off, *_ = tracking(off, sample, trim, w, trim, (0.1, 0.1))
@@ -309,7 +311,8 @@ def test_the_step_kernel_reads_mujoco_states_as_state_from_mujoco():
     w = REWARD_WEIGHTS[2]
     limits = np.full((n, 2), 0.3)
     table = np.repeat(weight_table(w)[None], n, axis=0)
-    batch, sane = tracking_mujoco(qpos, qvel, sample, actions, table, trims, limits, 0.1, 1e3)
+    rows = pack_samples(sample)  # the targets as the tracks hold them
+    batch, sane = tracking_mujoco(qpos, qvel, rows, actions, table, trims, limits, 0.1, 1e3)
     expected = (np.abs(qvel) < 1e3).all(axis=-1) & np.isfinite(qpos).all(axis=-1)
     np.testing.assert_array_equal(sane, expected)
     assert not sane[3:6].any() and sane[:3].all()
@@ -318,7 +321,7 @@ def test_the_step_kernel_reads_mujoco_states_as_state_from_mujoco():
         one_sample = TargetSample(*(x[i] for x in sample))
         ref = tracking(s, one_sample, actions[i], w, trims[i], (0.3, 0.3), 0.1)
         one, one_sane = tracking_mujoco(
-            qpos[i], qvel[i], one_sample, actions[i], table[i], trims[i], limits[i], 0.1, 1e3
+            qpos[i], qvel[i], rows[i], actions[i], table[i], trims[i], limits[i], 0.1, 1e3
         )
         assert one_sane
         np.testing.assert_allclose(one.obs, ref.obs, rtol=0, atol=1e-12)
@@ -345,9 +348,11 @@ def test_reward_weights_are_checked_when_assigned_and_read_only():
 
 def test_a_closed_form_trim_is_the_baselines_command():
     """Where a vehicle gives its hover action in closed form (`rest_trim`), it is what the
-    baseline commands on those targets (`baseline_hover_actions`) to rounding (actions are
-    O(1): 1e-12), on both scenarios' first targets, mixed in one batch; the other rows keep
-    the baseline's own values. At least one vehicle has one (the quadrotor)."""
+    baseline commands on those targets (`baseline_hover_actions`) to the vehicle's
+    `rest_trim_atol` (rounding, 1e-12, unless it says why not: the rolling disk's zero torque
+    is exact where the baseline's is its stencils' 1e-6), on both scenarios' first targets,
+    mixed in one batch; the other rows keep the baseline's own values. At least one vehicle
+    has one (the quadrotor)."""
     claimed = 0
     for env_id in ENV_IDS:
         env = gym.make(env_id).unwrapped
@@ -355,7 +360,7 @@ def test_a_closed_form_trim_is_the_baselines_command():
         for scenario in ("default", "book"):
             for seed in range(10):
                 env.reset(seed=seed, options={"scenario": scenario})
-                rows.append(pack_samples(TargetSample(*(x[None] for x in env._target_sample()))))
+                rows.append(pack_samples(TargetSample(*(x[None] for x in env.target()))))
         samples = unpack_samples(np.concatenate(rows))
         hover, baseline = env.hover_actions(samples), env.baseline_hover_actions(samples)
         rest = env.rest_trim(samples)
@@ -364,7 +369,9 @@ def test_a_closed_form_trim_is_the_baselines_command():
             continue
         at_rest, action = rest
         claimed += int(at_rest.sum())
-        np.testing.assert_allclose(hover[at_rest], baseline[at_rest], rtol=0, atol=1e-12)
+        atol = env.rest_trim_atol
+        assert atol <= 1e-5
+        np.testing.assert_allclose(hover[at_rest], baseline[at_rest], rtol=0, atol=atol)
         np.testing.assert_array_equal(hover[at_rest], np.broadcast_to(action, hover[at_rest].shape))
         np.testing.assert_array_equal(hover[~at_rest], baseline[~at_rest])
     assert claimed >= 10

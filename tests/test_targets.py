@@ -7,13 +7,17 @@ import numpy as np
 import pytest
 
 from inertial_gym.envs.targets import (
+    FIRST_TABLE_STEPS,
+    TABLE_STEPS,
     TARGET_SIZE,
     StaticTargets,
+    TargetSample,
     TargetTrack,
     TrajectoryTarget,
     docking_attitude,
     docking_platform,
     level,
+    pack_samples,
 )
 from inertial_gym.envs.torpedo import arc_leader
 from inertial_gym.models import so3
@@ -57,3 +61,30 @@ def test_static_targets_rows_are_each_targets_track_rows():
         track = TargetTrack(targets[i], 0.01, 2)
         np.testing.assert_array_equal(rows[i], track.rows[0])
         np.testing.assert_array_equal(targets[i].at(3.0).R, rotations[i])
+
+
+@pytest.mark.parametrize("name", list(_targets()))
+def test_track_tables_follow_each_other_and_keep_the_rows(name):
+    """A track's tables hold `FIRST_TABLE_STEPS`, then `TABLE_STEPS` steps each, one after
+    the other at MuJoCo's step times; every row equals the target tabulated over all those
+    times in one call, bit for bit (a row does not depend on the table it sits in), and `row`
+    reads them step after step."""
+    target = _targets()[name]
+    track = TargetTrack(target, 0.01, 2)
+    sizes, times, rows = [len(track.rows)], [track.times], [track.rows]
+    while track.start + len(track.times) < 600:
+        start = track.start + len(track.times)
+        track.advance()
+        assert track.start == start
+        sizes.append(len(track.rows))
+        times.append(track.times)
+        rows.append(track.rows)
+    assert sizes[:3] == [FIRST_TABLE_STEPS, TABLE_STEPS, TABLE_STEPS]
+    times, rows = np.concatenate(times), np.concatenate(rows)
+    np.testing.assert_array_equal(np.diff(times) > 0, True)
+    np.testing.assert_array_equal(rows, pack_samples(target.at_times(times)))
+    fresh = TargetTrack(target, 0.01, 2)  # `row`, step after step, reads those rows
+    for step in range(0, 400, 7):
+        np.testing.assert_array_equal(fresh.row(step, times[step]), rows[step], f"step {step}")
+    off = pack_samples(TargetSample(*(x[None] for x in target.at(0.123))))[0]
+    np.testing.assert_array_equal(fresh.row(0, 0.123), off)  # a time off the table
