@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from typing import Any
 
+import numba
 import numpy as np
 
 from inertial_gym.controllers.hexarotor import HexarotorBaseline
@@ -21,6 +22,24 @@ from inertial_gym.models import so3
 from inertial_gym.models.frames import RigidState, quat_to_matrix
 from inertial_gym.models.hexarotor import HexarotorParams
 from inertial_gym.models.verification import hexarotor_case
+
+_exp = numba.njit(cache=True)(so3.exp_components)
+
+
+@numba.njit(cache=True)
+def _platform_poses(t, centre, amplitude, nu, phase, b, mu, chi, heading, ps, Rs):
+    """`HexarotorEnv._random_platform`'s pose at times t (n,) into ps (n, 3) and Rs (n, 3, 3):
+    p = centre + amplitude sin(nu t + phase), R = Exp(b sin(mu t + chi)) heading (each per
+    axis), compiled: a table's 5n stencil points in one call."""
+    for i in range(t.shape[0]):
+        for j in range(3):
+            ps[i, j] = centre[j] + amplitude[j] * np.sin(nu[j] * t[i] + phase[j])
+        m = _exp(b[0] * np.sin(mu[0] * t[i] + chi[0]), b[1] * np.sin(mu[1] * t[i] + chi[1]),
+                 b[2] * np.sin(mu[2] * t[i] + chi[2]))  # fmt: skip
+        for r in range(3):
+            for c in range(3):
+                Rs[i, r, c] = (m[3 * r] * heading[0, c] + m[3 * r + 1] * heading[1, c]
+                               + m[3 * r + 2] * heading[2, c])  # fmt: skip
 
 
 class HexarotorEnv(InertialEnv):
@@ -105,16 +124,38 @@ class HexarotorEnv(InertialEnv):
         nu, phase = rng.uniform(0.1, 0.5, 3), rng.uniform(0, 2 * np.pi, 3)
         b, mu, chi = rng.uniform(0, 1, 3), rng.uniform(0.2, 1.0, 3), rng.uniform(0, 2 * np.pi, 3)
         heading = so3.euler_to_matrix(np.array([0.0, 0.0, rng.uniform(-np.pi, np.pi)]))
+        return platform_target(centre, amplitude, nu, phase, b, mu, chi, heading)
 
-        def position(t: float | np.ndarray) -> np.ndarray:
-            t = np.asarray(t, dtype=float)[..., None]  # scalar or (n,) times
-            return centre + amplitude * np.sin(nu * t + phase)
 
-        def rotation(t: float | np.ndarray) -> np.ndarray:
-            t = np.asarray(t, dtype=float)[..., None]
-            return so3.exp(b * np.sin(mu * t + chi)) @ heading
+def platform_target(
+    centre: np.ndarray,
+    amplitude: np.ndarray,
+    nu: np.ndarray,
+    phase: np.ndarray,
+    b: np.ndarray,
+    mu: np.ndarray,
+    chi: np.ndarray,
+    heading: np.ndarray,
+) -> TrajectoryTarget:
+    """The platform p(t) = centre + amplitude sin(nu t + phase), R(t) = Exp(b sin(mu t + chi))
+    heading (per axis; (3,) arrays, heading (3, 3)), compiled (`_platform_poses`)."""
+    args = [np.ascontiguousarray(x, dtype=np.float64)
+            for x in (centre, amplitude, nu, phase, b, mu, chi, heading)]  # fmt: skip
 
-        return TrajectoryTarget(position, rotation, vectorized=True)
+    def pose(t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        t = np.asarray(t, dtype=np.float64)
+        ts = t.reshape(-1)  # scalar or (n,) times
+        ps, Rs = np.empty((len(ts), 3)), np.empty((len(ts), 3, 3))
+        _platform_poses(ts, *args, ps, Rs)
+        return ps.reshape(t.shape + (3,)), Rs.reshape(t.shape + (3, 3))
+
+    def position(t: float | np.ndarray) -> np.ndarray:
+        return pose(t)[0]
+
+    def rotation(t: float | np.ndarray) -> np.ndarray:
+        return pose(t)[1]
+
+    return TrajectoryTarget(position, rotation, vectorized=True, pose=pose)
 
 
 class HexarotorVectorEnv(InertialVectorEnv):

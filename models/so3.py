@@ -117,9 +117,14 @@ def exp(w: ArrayLike) -> Array:
 
 
 def _exp_one(w: Array) -> Array:
-    """`exp` of one vector: (1.5)(i) with the same coefficients as the array path, and
-    (ω∧)² = ω ωᵀ − ‖ω‖² I written out."""
-    x, y, z = w.tolist()
+    """`exp` of one vector (`exp_components` of its three floats)."""
+    return np.array(exp_components(*w.tolist())).reshape(3, 3)
+
+
+def exp_components(x: float, y: float, z: float) -> tuple[float, ...]:
+    """The nine entries (row-major) of Exp(x, y, z): (1.5)(i) with the same coefficients as
+    `exp`'s array path, and (ω∧)² = ω ωᵀ − ‖ω‖² I written out; floats, or numba (the
+    hexarotor's platform) running this Python."""
     a2 = x * x + y * y + z * z
     a = math.sqrt(a2)
     if a < _SMALL:
@@ -129,13 +134,11 @@ def _exp_one(w: Array) -> Array:
         s = math.sin(0.5 * a) / a
         c1, c2 = math.sin(a) / a, 2.0 * s * s
     xy, xz, yz = c2 * x * y, c2 * x * z, c2 * y * z
-    return np.array(
-        [
-            [1.0 - c2 * (y * y + z * z), xy - c1 * z, xz + c1 * y],
-            [xy + c1 * z, 1.0 - c2 * (x * x + z * z), yz - c1 * x],
-            [xz - c1 * y, yz + c1 * x, 1.0 - c2 * (x * x + y * y)],
-        ]
-    )
+    return (
+        1.0 - c2 * (y * y + z * z), xy - c1 * z, xz + c1 * y,
+        xy + c1 * z, 1.0 - c2 * (x * x + z * z), yz - c1 * x,
+        xz - c1 * y, yz + c1 * x, 1.0 - c2 * (x * x + y * y),
+    )  # fmt: skip
 
 
 def _angle(R: Array) -> tuple[Array, Array, Array, Array]:

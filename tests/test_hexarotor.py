@@ -236,3 +236,27 @@ def test_residual_error_is_the_control_hold(book_episode):
     ratio_pos = pos2[t2 > 15.0 - 1e-9].max() / pos1[t1 > 15.0 - 1e-9].max()
     ratio_att = att2[t2 > 15.0 - 1e-9].max() / att1[t1 > 15.0 - 1e-9].max()
     assert 1.7 <= ratio_pos <= 2.3 and 1.7 <= ratio_att <= 2.3, (ratio_pos, ratio_att)
+
+
+def test_the_compiled_platform_is_its_formula():
+    """`platform_target` (the random platform's pose, compiled) against its formula in numpy:
+    positions bit for bit (the same operations), rotations to 4e-15 (`so3.exp`'s array path
+    and the 3 x 3 products round in another order, each of some ten operations on entries of
+    size 1 within an ulp, 2.2e-16; 1.2e-15 seen for angles up to 3 rad), at scalar times and
+    arrays of times."""
+    from inertial_gym.envs.hexarotor import platform_target
+
+    rng = np.random.default_rng(5)
+    for _ in range(20):
+        centre, amplitude, nu, phase, b, mu, chi = rng.uniform(-3, 3, (7, 3))
+        heading = so3.exp(rng.normal(size=3))
+        target = platform_target(centre, amplitude, nu, phase, b, mu, chi, heading)
+        t = rng.uniform(0, 60, 200)
+        p = centre + amplitude * np.sin(nu * t[:, None] + phase)
+        R = so3.exp(b * np.sin(mu * t[:, None] + chi)) @ heading
+        ps, Rs = target.pose(t)
+        np.testing.assert_array_equal(ps, p)
+        np.testing.assert_allclose(Rs, R, rtol=0, atol=4e-15)
+        np.testing.assert_array_equal(target.position(t[3]), p[3])
+        np.testing.assert_array_equal(target.rotation(t[3]), Rs[3])
+        np.testing.assert_array_equal(target.pose(t.reshape(20, 10))[1], Rs.reshape(20, 10, 3, 3))
