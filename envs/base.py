@@ -699,7 +699,13 @@ class InertialEnv(MujocoEnv, utils.EzPickle):
 
     def baseline_hover_actions(self, samples: TargetSample) -> np.ndarray:
         """The baseline's command on each target, moving with it (`on_target`), clipped to
-        the action space (see `hover_actions`)."""
+        the action space (see `hover_actions`). One world (the single env's reset) takes the
+        formulas' one-world branches, a third of the batch's cost at W = 1 (~70 against
+        ~150 µs), with the same values (tests/test_reward.py)."""
+        if len(samples.p) == 1:
+            one = TargetSample(*(x[0] for x in samples))
+            obs = observe(on_target(one), one)[0]
+            return np.clip(self._trim_policy.act(obs), -1.0, 1.0)[None]
         obs, *_ = observe(on_target(samples), samples)
         return np.clip(self._trim_policy.act(obs), -1.0, 1.0)
 

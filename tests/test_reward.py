@@ -363,6 +363,9 @@ def test_a_closed_form_trim_is_the_baselines_command():
                 rows.append(pack_samples(TargetSample(*(x[None] for x in env.target()))))
         samples = unpack_samples(np.concatenate(rows))
         hover, baseline = env.hover_actions(samples), env.baseline_hover_actions(samples)
+        for i in range(0, len(baseline), 3):  # one world alone (its one-world branches): its row
+            alone = env.baseline_hover_actions(TargetSample(*(x[i : i + 1] for x in samples)))
+            np.testing.assert_array_equal(alone, baseline[i : i + 1])
         rest = env.rest_trim(samples)
         if rest is None:
             np.testing.assert_array_equal(hover, baseline)
