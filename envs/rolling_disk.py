@@ -17,13 +17,12 @@ from inertial_gym.models import rolling_disk as rolling_disk_model
 from inertial_gym.models import so3
 from inertial_gym.models.frames import (
     RigidState,
-    flip_rotation,
-    flip_vector,
     unit_quat_matrix_components,
 )
 from inertial_gym.models.rolling_disk import (
     RollingDiskParams,
     SteadyCircle,
+    circle_centre,
     from_mujoco,
     rigid_state,
     steady_heading_rate,
@@ -76,6 +75,27 @@ def _spun_target(qpos, row, out):
 def _spun_targets(qpos, rows, out):
     for i in range(qpos.shape[0]):
         _spun_target(qpos[i], rows[i], out[i])
+
+
+_circle_centre = numba.njit(cache=True)(circle_centre)
+
+
+@numba.njit(cache=True)
+def _circle_poses(t, centre, psi0, psi_dot, phi_dot, theta, rho, radius, ps, Rs):
+    """The target riding a steady circle at times t (n,) into ps (n, 3) and Rs (n, 3, 3), the
+    book's frames: the centre (`circle_centre`) at height r cos theta and R(phi' t, theta,
+    psi0 + psi' t) (2.1) (`SteadyCircle.state`'s), flipped from ex. 20's frames (T = diag(1,
+    -1, -1)), compiled: a table's 5n stencil points in one call."""
+    flip = (1.0, -1.0, -1.0)
+    height = radius * np.cos(theta)
+    for i in range(t.shape[0]):
+        psi = psi0 + psi_dot * t[i]
+        c1, c2 = _circle_centre(centre[0], centre[1], rho, psi)
+        ps[i, 0], ps[i, 1], ps[i, 2] = c1, -c2, -height
+        m = _euler_matrix(phi_dot * t[i], theta, psi)
+        for j in range(3):
+            for k in range(3):
+                Rs[i, j, k] = m[3 * j + k] * (flip[j] * flip[k])
 
 
 BOOK_START = np.array([2.0, 0.0, 0.0, 0.1, 0.0, 2.5, 0.0, 0.0])
@@ -222,21 +242,21 @@ class RollingDiskEnv(InertialEnv):
         p = self.params
         self._target_circle = circle
 
-        def position_of(x: np.ndarray) -> np.ndarray:
-            return flip_vector(np.stack([x[..., 0], x[..., 1], p.radius * np.cos(x[..., 3])], -1))
+        args = (np.array(circle.centre, dtype=np.float64), circle.psi0, circle.psi_dot,
+                circle.phi_dot, circle.theta, circle.rho(p), p.radius)  # fmt: skip
 
-        def rotation_of(x: np.ndarray) -> np.ndarray:
-            return flip_rotation(so3.euler_to_matrix(x[..., 2:5]))
+        def pose(t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+            t = np.asarray(t, dtype=np.float64)
+            ts = t.reshape(-1)  # scalar or (n,) times
+            ps, Rs = np.empty((len(ts), 3)), np.empty((len(ts), 3, 3))
+            _circle_poses(ts, *args, ps, Rs)
+            return ps.reshape(t.shape + (3,)), Rs.reshape(t.shape + (3, 3))
 
         def position(t: float | np.ndarray) -> np.ndarray:
-            return position_of(circle.state(t, p))  # scalar or (n,) times
+            return pose(t)[0]
 
         def rotation(t: float | np.ndarray) -> np.ndarray:
-            return rotation_of(circle.state(t, p))
-
-        def pose(t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:  # one state for both
-            x = circle.state(t, p)
-            return position_of(x), rotation_of(x)
+            return pose(t)[1]
 
         return TrajectoryTarget(position, rotation, vectorized=True, pose=pose)
 
@@ -257,7 +277,9 @@ class RollingDiskEnv(InertialEnv):
     def _random_task(self) -> tuple[RigidState, Any]:
         p, rng = self.params, self.np_random
         speed = rng.uniform(1.5, 3.0)
-        turn = rng.choice([-1.0, 1.0]) * speed / rng.uniform(5.0, 12.0)  # rad/s
+        # either way round: rng.choice([-1.0, 1.0])'s draw (its integers(0, 2)), at a quarter
+        # of its cost
+        turn = (-1.0, 1.0)[rng.integers(0, 2)] * speed / rng.uniform(5.0, 12.0)  # rad/s
         phi_dot = speed / p.radius
         theta = float(steady_lean(turn, phi_dot, p))
         phi_dot = speed / p.radius + np.sin(theta) * turn  # (20.3): the centre's speed is speed

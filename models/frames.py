@@ -37,7 +37,10 @@ class RigidState(NamedTuple):
 
 
 def stack_states(states: list[RigidState]) -> RigidState:
-    """One RigidState with a leading axis over `states` (each field stacked)."""
+    """One RigidState with a leading axis over `states` (each field stacked; one state's
+    fields as views with that axis added, without np.stack's cost)."""
+    if len(states) == 1:
+        return RigidState(*(np.asarray(field, dtype=np.float64)[None] for field in states[0]))
     return RigidState(*(np.stack(field) for field in zip(*states, strict=True)))
 
 

@@ -24,6 +24,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import mujoco
 import numpy as np
@@ -197,17 +198,21 @@ class SteadyCircle:
         """phi' - sin(theta) psi' (rad/s): r times it is the centre's speed (20.3, theta' = 0)."""
         return self.phi_dot - np.sin(self.theta) * self.psi_dot
 
+    def rho(self, params: RollingDiskParams) -> float:
+        """r rolling_rate / psi' (m): the signed radius of the centre's circle."""
+        return params.radius * self.rolling_rate / self.psi_dot
+
     def state(self, t: float | np.ndarray, params: RollingDiskParams) -> np.ndarray:
         """x(t) (..., 8) at times t (scalar or (n,)): c = centre - rho (cos psi, sin psi),
         rho = r rolling_rate / psi', solves (20.3)."""
         t = np.asarray(t, dtype=float)
         psi = self.psi0 + self.psi_dot * t
-        rho = params.radius * self.rolling_rate / self.psi_dot  # signed radius, centre's circle
+        c1, c2 = circle_centre(self.centre[0], self.centre[1], self.rho(params), psi)
         one = np.ones_like(t)
         return np.stack(
             [
-                self.centre[0] - rho * np.cos(psi),
-                self.centre[1] - rho * np.sin(psi),
+                c1,
+                c2,
                 self.phi_dot * t,
                 self.theta * one,
                 psi,
@@ -217,6 +222,12 @@ class SteadyCircle:
             ],
             axis=-1,
         )
+
+
+def circle_centre(centre1: Any, centre2: Any, rho: Any, psi: Any) -> tuple[Any, Any]:
+    """The disk's centre c = centre - rho (cos psi, sin psi) on a steady circle (20.3 with
+    theta' = 0), at headings psi: floats, arrays or numba (the env's target tables)."""
+    return centre1 - rho * np.cos(psi), centre2 - rho * np.sin(psi)
 
 
 def steady_heading_rate(theta: float, phi_dot: float, params: RollingDiskParams) -> float:

@@ -11,6 +11,7 @@ from conftest import load_script
 import inertial_gym.envs  # noqa: F401
 from inertial_gym.controllers import make_baseline
 from inertial_gym.models import rolling_disk_equations, so3
+from inertial_gym.models.frames import flip_rotation, flip_vector
 from inertial_gym.models.rolling_disk import (
     XML_PATH,
     RollingDiskParams,
@@ -269,3 +270,23 @@ def test_compiled_hooks_are_the_euler_formulas():
         one = TargetSample(*(x[i] for x in sample))
         np.testing.assert_array_equal(env.target_for_state(one, qpos[i], None).R, got[i])
         assert env.crashed_state(qpos[i], None, None) == fallen[i]
+
+
+@pytest.mark.parametrize("scenario", ["default", "book"])
+def test_the_compiled_target_is_the_steady_circle(scenario):
+    """The target's pose (compiled, `_circle_poses`) is its circle's state (`SteadyCircle.state`,
+    numpy) in the book's frames bit for bit: p = T (c1, c2, r cos theta), R = T R(phi, theta,
+    psi) T, at scalar times and arrays of times."""
+    env = gym.make("inertial_gym/RollingDisk-v2", scenario=scenario).unwrapped
+    for seed in range(5):
+        env.reset(seed=seed)
+        circle, target = env._target_circle, env.episode().track.target
+        t = np.random.default_rng(seed).uniform(0.0, 60.0, 300)
+        x = circle.state(t, PARAMS)
+        p = flip_vector(np.stack([x[:, 0], x[:, 1], PARAMS.radius * np.cos(x[:, 3])], -1))
+        R = flip_rotation(so3.euler_to_matrix(x[:, 2:5]))
+        ps, Rs = target.pose(t)
+        np.testing.assert_array_equal(ps, p)
+        np.testing.assert_array_equal(Rs, R)
+        np.testing.assert_array_equal(target.position(t[7]), p[7])
+        np.testing.assert_array_equal(target.rotation(t[7]), R[7])
