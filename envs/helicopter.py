@@ -10,7 +10,7 @@ from inertial_gym.controllers.helicopter import HelicopterBaseline, LoopPath
 from inertial_gym.envs.base import ROTORCRAFT_MAGNITUDES, InertialEnv
 from inertial_gym.envs.checks import check_integer
 from inertial_gym.envs.spec import VehicleSpec
-from inertial_gym.envs.targets import TrajectoryTarget
+from inertial_gym.envs.targets import TargetSample, TrajectoryTarget
 from inertial_gym.envs.vector import InertialVectorEnv
 from inertial_gym.models import helicopter as helicopter_model
 from inertial_gym.models import so3
@@ -118,6 +118,21 @@ class HelicopterEnv(InertialEnv):
     def action_to_ctrl(self, action: np.ndarray) -> np.ndarray:
         return self._u_low + (action + 1.0) / 2.0 * self._u_span  # the actuators take u
 
+    rest_trim_atol = 1e-7
+    """The baseline's command is hover there only as well as its target's rates, taken by the
+    tracks' 5-point stencils (|p''|, |omega|, |omega'| up to 7e-9 at step 0), allow: within
+    1.4e-9 over 200 episodes."""
+
+    def rest_trim(self, samples: TargetSample) -> tuple[np.ndarray, np.ndarray] | None:
+        """On a level target that neither accelerates nor turns (every episode's first, the
+        straight run before the loops: its rates within 1e-6 of 0), the baseline commands
+        hover, u = `HelicopterParams.hover_inputs` (thrust m g, no torque), as an action
+        (`action_to_ctrl` inverted)."""
+        rates = np.concatenate([samples.ddp, samples.omega, samples.domega], axis=-1)
+        rows = (np.abs(rates).max(axis=-1) < 1e-6) & (samples.R[..., 2, 2] > 1.0 - 1e-12)
+        action = 2.0 * (self.params.hover_inputs - self._u_low) / self._u_span - 1.0
+        return rows, action
+
     def _sample_task(self, scenario: str) -> tuple[RigidState, TrajectoryTarget]:
         start, self.path = self._book_task() if scenario == "book" else self._random_task()
         path = self.path
@@ -151,11 +166,12 @@ class HelicopterEnv(InertialEnv):
             loop_start_s=rng.uniform(2.0, 3.0),
             gravity=g,
         )
-        p = path.position(0.0) + rng.uniform(-self.start_offset_m, self.start_offset_m, 3)
+        p_d, R_d = path.pose(0.0)  # the path's start, one evaluation
+        p = p_d + rng.uniform(-self.start_offset_m, self.start_offset_m, 3)
         p[2] = min(p[2], -5.0)  # z down: at least 5 m above the floor
         noise = np.array([rng.uniform(-0.3, 0.3), rng.uniform(-0.3, 0.3), rng.uniform(-0.3, 0.3)])
-        R = path.rotation(0.0) @ so3.euler_to_matrix(noise)
-        v_r = R.T @ (speed * path.rotation(0.0)[:, 0]) + rng.uniform(-1.0, 1.0, 3)
+        R = R_d @ so3.euler_to_matrix(noise)
+        v_r = R.T @ (speed * R_d[:, 0]) + rng.uniform(-1.0, 1.0, 3)
         return RigidState(p, R, v_r, rng.uniform(-0.3, 0.3, 3)), path
 
 
