@@ -110,11 +110,11 @@ def check_actions(actions: Any, shape: tuple[int, ...]) -> np.ndarray:
         raise TypeError(f"actions must hold real numbers, got dtype {a.dtype}")
     if a.shape != shape:
         raise ValueError(f"actions must have shape {shape}, got {a.shape}")
-    if a.ndim == 1 and a.size <= 64:  # one world: its few numbers as Python floats (exact)
-        values = a.tolist()
+    if a.size <= 64:  # a few numbers (one world, a small batch): as Python floats (exact)
+        values = a.ravel().tolist()
         if math.isfinite(sum(values)):  # one cheap test (inf - inf and NaN fail it too)
             clipped = [-1.0 if x < -1.0 else 1.0 if x > 1.0 else x for x in values]
-            return np.array(clipped, dtype=np.float64)
+            return np.array(clipped, dtype=np.float64).reshape(shape)
     a = a.astype(np.float64, copy=False)
     total = sum(a.ravel().tolist()) if a.size <= 64 else a.sum()
     if not math.isfinite(total) and not np.isfinite(a).all():
