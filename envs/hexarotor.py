@@ -12,6 +12,7 @@ from inertial_gym.envs.base import ROTORCRAFT_MAGNITUDES, WIND_DRAG_AREA_M2, Ine
 from inertial_gym.envs.spec import VehicleSpec
 from inertial_gym.envs.targets import (
     TrajectoryTarget,
+    compiled_target,
     course_start,
     docking_attitude,
     docking_platform,
@@ -141,21 +142,7 @@ def platform_target(
     heading (per axis; (3,) arrays, heading (3, 3)), compiled (`_platform_poses`)."""
     args = [np.ascontiguousarray(x, dtype=np.float64)
             for x in (centre, amplitude, nu, phase, b, mu, chi, heading)]  # fmt: skip
-
-    def pose(t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        t = np.asarray(t, dtype=np.float64)
-        ts = t.reshape(-1)  # scalar or (n,) times
-        ps, Rs = np.empty((len(ts), 3)), np.empty((len(ts), 3, 3))
-        _platform_poses(ts, *args, ps, Rs)
-        return ps.reshape(t.shape + (3,)), Rs.reshape(t.shape + (3, 3))
-
-    def position(t: float | np.ndarray) -> np.ndarray:
-        return pose(t)[0]
-
-    def rotation(t: float | np.ndarray) -> np.ndarray:
-        return pose(t)[1]
-
-    return TrajectoryTarget(position, rotation, vectorized=True, pose=pose)
+    return compiled_target(_platform_poses, *args)
 
 
 class HexarotorVectorEnv(InertialVectorEnv):

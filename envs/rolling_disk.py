@@ -11,7 +11,7 @@ from inertial_gym.controllers.rolling_disk import RollingDiskBaseline
 from inertial_gym.envs.base import InertialEnv
 from inertial_gym.envs.checks import check_number
 from inertial_gym.envs.spec import VehicleSpec
-from inertial_gym.envs.targets import TargetSample, TrajectoryTarget
+from inertial_gym.envs.targets import TargetSample, TrajectoryTarget, compiled_target
 from inertial_gym.envs.vector import InertialVectorEnv
 from inertial_gym.models import rolling_disk as rolling_disk_model
 from inertial_gym.models import so3
@@ -242,23 +242,10 @@ class RollingDiskEnv(InertialEnv):
         p = self.params
         self._target_circle = circle
 
-        args = (np.array(circle.centre, dtype=np.float64), circle.psi0, circle.psi_dot,
-                circle.phi_dot, circle.theta, circle.rho(p), p.radius)  # fmt: skip
-
-        def pose(t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-            t = np.asarray(t, dtype=np.float64)
-            ts = t.reshape(-1)  # scalar or (n,) times
-            ps, Rs = np.empty((len(ts), 3)), np.empty((len(ts), 3, 3))
-            _circle_poses(ts, *args, ps, Rs)
-            return ps.reshape(t.shape + (3,)), Rs.reshape(t.shape + (3, 3))
-
-        def position(t: float | np.ndarray) -> np.ndarray:
-            return pose(t)[0]
-
-        def rotation(t: float | np.ndarray) -> np.ndarray:
-            return pose(t)[1]
-
-        return TrajectoryTarget(position, rotation, vectorized=True, pose=pose)
+        return compiled_target(
+            _circle_poses, np.array(circle.centre, dtype=np.float64), circle.psi0,
+            circle.psi_dot, circle.phi_dot, circle.theta, circle.rho(p), p.radius,
+        )  # fmt: skip
 
     def _sample_task(self, scenario: str) -> tuple[RigidState, Any]:
         p = self.params

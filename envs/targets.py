@@ -15,7 +15,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -190,6 +190,28 @@ class TrajectoryTarget:
         d2 = np.einsum("k,nk...->n...", _D2, ps), np.einsum("k,nk...->n...", _D2, Rs)
         omega, domega = target_rates(Rs[:, 2], d1[1], d2[1])
         return TargetSample(ps[:, 2], d1[0], d2[0], Rs[:, 2], omega, domega)
+
+
+def compiled_target(poses: Callable[..., None], *args: Any) -> TrajectoryTarget:
+    """The `TrajectoryTarget` of a compiled pose kernel `poses(t, *args, ps, Rs)`, which
+    writes the positions (n, 3) and rotations (n, 3, 3) at times t (n,): `pose` takes scalar
+    or any shape of times (a table's stencil points in one call), `position` and `rotation`
+    are its halves."""
+
+    def pose(t: float | np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        t = np.asarray(t, dtype=np.float64)
+        ts = t.reshape(-1)
+        ps, Rs = np.empty((len(ts), 3)), np.empty((len(ts), 3, 3))
+        poses(ts, *args, ps, Rs)
+        return ps.reshape(t.shape + (3,)), Rs.reshape(t.shape + (3, 3))
+
+    def position(t: float | np.ndarray) -> np.ndarray:
+        return pose(t)[0]
+
+    def rotation(t: float | np.ndarray) -> np.ndarray:
+        return pose(t)[1]
+
+    return TrajectoryTarget(position, rotation, vectorized=True, pose=pose)
 
 
 def course_start() -> RigidState:
