@@ -575,6 +575,14 @@ class InertialEnv(MujocoEnv, utils.EzPickle):
     the batched env's inputs of the next mj_step of n worlds (`plants` (n, len(mismatch_keys))
     the worlds' factors); None: `ctrl` is held over the env step."""
 
+    substep_world: Any = None
+    """The same vehicle's whole env step on one world's MjData, as its single env takes it:
+    `substep_world(model, data, u, plant, nstep, flow, wrench)` (`plant`: the world's factors,
+    as a row of `substep_controls`' `plants`; `flow` (3,), `wrench` (6,) or None), nstep
+    mj_steps with u held and the forces refreshed before each. A backend that steps its
+    worlds in the calling thread (`DirectBackend.step_each`, a batch of one) runs it instead
+    of one call per mj_step."""
+
     def _apply_plant(self, factors: dict[str, float]) -> None:
         """Write the vehicle-specific factors (beyond `MISMATCH_KEYS`) into the simulation."""
 

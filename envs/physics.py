@@ -180,6 +180,23 @@ class DirectBackend:
 
         return self._run(state, worlds, advance)
 
+    def step_each(
+        self,
+        state: np.ndarray,
+        worlds: np.ndarray | None,
+        advance: Callable[[int, mujoco.MjModel, mujoco.MjData], None],
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Each world of `worlds` (default all) from its row of `state`, advanced by the
+        caller's `advance(row, model, data)` on its own MjModel and MjData (a vehicle's step
+        of one world, `InertialEnv.substep_world`); the states, sensor data and whether
+        MuJoCo reset a world on the way (its warning counters, as `step_held` reads them)."""
+
+        def run(row: int, model: mujoco.MjModel, data: mujoco.MjData, counts) -> bool:
+            advance(row, model, data)
+            return _reset_by_mujoco(counts)
+
+        return self._run(state, worlds, run)
+
     def _run(
         self, state: np.ndarray, worlds: np.ndarray | None, advance: Callable[..., bool]
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

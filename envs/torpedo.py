@@ -199,6 +199,22 @@ class TorpedoEnv(InertialEnv):
                 body=self._vehicle_body,
             )
 
+    def substep_world(
+        self,
+        model: mujoco.MjModel,
+        data: mujoco.MjData,
+        u: np.ndarray,
+        plant: np.ndarray,
+        nstep: int,
+        flow: np.ndarray | None = None,
+        wrench: np.ndarray | None = None,
+    ) -> None:
+        """`step_mujoco`, the single env's call, on one world of the batched env (`plant`'s
+        columns follow `mismatch_keys`: the hull's drag and damping factors are 3 and 4, as
+        `substep_controls` reads them)."""
+        step_mujoco(model, data, u, self.params, nstep, (float(plant[3]), float(plant[4])), flow,
+                    wrench, gains=self._hull_gains, body=self._vehicle_body)  # fmt: skip
+
     def substep_controls(
         self,
         qpos: np.ndarray,

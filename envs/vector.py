@@ -507,8 +507,10 @@ class InertialVectorEnv(VectorEnv):
         """frame_skip steps of the worlds with `ctrl` (n, nu) held, or (n, frame_skip, nu) one
         row per step (a lagged actuator), and the disturbance `wrench` (n, 6; MuJoCo frame,
         the vehicle's xfrc_applied) held (a vehicle with state-dependent forces refreshes them
-        every step instead: `InertialEnv.substep_controls`, which also takes the `flow`);
-        returns the states, the sensor data and whether MuJoCo reset a world in a step."""
+        every step instead: `InertialEnv.substep_controls`, which also takes the `flow`; a
+        backend in the calling thread runs the vehicle's `substep_world` on each world, its
+        single env's call); returns the states, the sensor data and whether MuJoCo reset a
+        world in a step."""
         hook = self._sampler.substep_controls
         if hook is None:  # held controls: one backend call for the env step (`step_held`)
             spec, control = CTRL, ctrl
@@ -520,10 +522,23 @@ class InertialVectorEnv(VectorEnv):
             if ctrl.ndim == 2:
                 return self.backend.step_held(state, control, self._frame_skip, spec, worlds)
             return self.backend.step(state, control, spec, worlds)
+        plants = self._plant_arrays if worlds is None else self._plant_arrays[worlds]
+        each, world_step = getattr(self.backend, "step_each", None), self._sampler.substep_world
+        if each is not None and world_step is not None:  # the single env's call, world by world
+
+            def advance(row: int, model: mujoco.MjModel, data: mujoco.MjData) -> None:
+                f = None if flow is None else flow[row]
+                w = None if wrench is None else wrench[row]
+                if ctrl.ndim == 2:
+                    world_step(model, data, ctrl[row], plants[row], self._frame_skip, f, w)
+                    return
+                for u in ctrl[row]:  # a lagged actuator: one row per mj_step
+                    world_step(model, data, u, plants[row], 1, f, w)
+
+            return each(state, worlds, advance)
         reset = np.zeros(len(state), dtype=bool)
         for j in range(self._frame_skip):
             qpos, qvel = state[:, self._slices["qpos"]], state[:, self._slices["qvel"]]
-            plants = self._plant_arrays if worlds is None else self._plant_arrays[worlds]
             control, spec = hook(
                 qpos, qvel, ctrl if ctrl.ndim == 2 else ctrl[:, j], plants, flow, wrench
             )

@@ -547,3 +547,18 @@ def test_delay_lines_are_rings_that_keep_the_delay_laws(which):
     before = heads.copy()
     step(np.zeros((2, dim)), np.array([1, 4]))
     assert (heads != before).tolist() == [False, True, False, False, True, False]
+
+
+def test_a_batch_of_one_torpedo_with_every_perturbation_is_the_single_env():
+    """One world (`DirectBackend`): the torpedo's substeps run as its single env runs them
+    (`substep_world`, `step_mujoco` on the world's MjData), lag, current, pushes and a drawn
+    hull (drag, damping) included: bit-identical states, as for three worlds
+    (`substep_controls` on the pool)."""
+    env_id = "inertial_gym/Torpedo-v2"
+    hull = {"drag": (0.7, 1.3), "damping": (0.7, 1.3)}
+    batched, sync = batched_and_single(
+        env_id, 1, AutoresetMode.SAME_STEP, max_episode_steps=25, mismatch=hull,
+        **everything(env_id),
+    )  # fmt: skip
+    assert type(batched.unwrapped.backend).__name__ == "DirectBackend"
+    assert run_side_by_side(batched, sync, steps=60, seed=4, scale=0.3) >= 2
