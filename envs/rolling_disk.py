@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 from typing import Any, ClassVar
 
 import numba
@@ -199,7 +200,12 @@ class RollingDiskEnv(InertialEnv):
         return from_mujoco(self.data.qpos[:7], self.data.qvel[:6])
 
     def action_to_ctrl(self, action: np.ndarray) -> np.ndarray:
-        return action * np.array([self.params.drive_torque_max, self.params.steer_torque_max])
+        return action * self._torque_scale
+
+    @functools.cached_property
+    def _torque_scale(self) -> np.ndarray:
+        """The full-scale torques (N m), drive and steer (the nominal params: fixed)."""
+        return np.array([self.params.drive_torque_max, self.params.steer_torque_max])
 
     rest_trim_atol = 1e-5
     """The baseline commands 0 on its circles only as well as its target's rates, taken by the

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 from typing import Any, ClassVar
 
 import mujoco
@@ -177,8 +178,13 @@ class TorpedoEnv(InertialEnv):
     def action_to_ctrl(self, action: np.ndarray) -> np.ndarray:
         """The physical inputs u = (u0, u1, u2, u3) of (23.2); `_step_mujoco_simulation` turns
         them into MuJoCo's controls, which depend on the state (fin lift ~ v|v|)."""
+        return action * self._input_scale
+
+    @functools.cached_property
+    def _input_scale(self) -> np.ndarray:
+        """The inputs' full scales (the nominal params: fixed)."""
         p = self.params
-        return action * np.array([p.propeller_max, p.fin_max_rad, p.fin_max_rad, p.fin_max_rad])
+        return np.array([p.propeller_max, p.fin_max_rad, p.fin_max_rad, p.fin_max_rad])
 
     def _step_mujoco_simulation(self, ctrl: np.ndarray, n_frames: int) -> None:
         # The fin controls and the hull's xfrc_applied are refreshed before every mj_step; a
