@@ -612,16 +612,6 @@ class InertialEnv(MujocoEnv, utils.EzPickle):
         target moot (new rows then: the tracks' are not written)."""
         return rows
 
-    def target_for_state(
-        self, sample: TargetSample, qpos: np.ndarray, qvel: np.ndarray
-    ) -> TargetSample:
-        """`target_rows_for_state` of a sample (one world or a batch)."""
-        if type(self).target_rows_for_state is InertialEnv.target_rows_for_state:
-            return sample
-        one = qpos.ndim == 1
-        rows = pack_samples(TargetSample(*(x[None] for x in sample)) if one else sample)
-        return unpack_samples(self.target_rows_for_state(rows[0] if one else rows, qpos, qvel))
-
     # -- Gymnasium API --------------------------------------------------------------------------
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
         options = dict(options or {})
@@ -795,7 +785,7 @@ class InertialEnv(MujocoEnv, utils.EzPickle):
             self._step_mujoco_simulation(self.action_to_ctrl(applied[0]), self.frame_skip)
             disturbance.advance(ALL_WORLDS, np.zeros(1, dtype=np.int64))
         self._steps += 1
-        step, sane = self._observe(self._track.row(self._steps, self.data.time), action)
+        step, sane = self._observe(action)
         diverged = not sane or self._divergence_warning_count() != self._warnings_at_reset
         crashed = self._crashed()
         far = step.position_error > self.max_distance_m
@@ -845,9 +835,7 @@ class InertialEnv(MujocoEnv, utils.EzPickle):
         self._errors, self._last_obs = episode.errors, episode.last_obs
         self.perturbation = episode.perturbation
         self._disturbance = episode.disturbance
-        data = self.data  # the target, as a step compares the state with it
-        row = self._track.row(self._steps, data.time)
-        self._shown = self.target_rows_for_state(row, data.qpos, data.qvel)
+        self._shown = self._compared_row()  # the target, as a step compares the state with it
 
     # -- copies (copy.deepcopy, pickle) ----------------------------------------------------------
     def __getstate__(self) -> dict[str, Any]:
@@ -914,15 +902,23 @@ class InertialEnv(MujocoEnv, utils.EzPickle):
         """The vehicle's state in the book's frames (see `inertial_gym.models.frames`)."""
         return state_from_mujoco(self.data.qpos[:7], self.data.qvel[:6])
 
-    def _observe(self, row: np.ndarray, action: np.ndarray) -> tuple[Tracking, bool]:
+    def _compared_row(self) -> np.ndarray:
+        """The target at this step as the observation compares the state with it: the track's
+        row, through `target_rows_for_state`."""
+        data = self.data
+        return self.target_rows_for_state(
+            self._track.row(self._steps, data.time), data.qpos, data.qvel
+        )
+
+    def _observe(self, action: np.ndarray) -> tuple[Tracking, bool]:
         """A step's observation (book frames), reward, errors and reward terms against the
-        target's row (its track's), and whether the state is sane (`tracking_mujoco`, as the
+        target (`_compared_row`), and whether the state is sane (`tracking_mujoco`, as the
         batched env's); records the target compared with (`target`). With perturbations, the
         observation reads the sensed state and leaves the delay line (`Disturbances`); the
         reward and the errors read the true state."""
         data = self.data
         qpos, qvel = data.qpos, data.qvel
-        row = self.target_rows_for_state(row, qpos, qvel)
+        row = self._compared_row()
         step, sane = tracking_mujoco(
             qpos,
             qvel,
@@ -952,9 +948,7 @@ class InertialEnv(MujocoEnv, utils.EzPickle):
         if self._track is None:
             raise ResetNeeded("Cannot call env.observation() before calling env.reset()")
         data = self.data
-        row = self._track.row(self._steps, data.time)
-        row = self.target_rows_for_state(row, data.qpos, data.qvel)
-        return observe_mujoco(data.qpos, data.qvel, row, self.error_scale)[0]
+        return observe_mujoco(data.qpos, data.qvel, self._compared_row(), self.error_scale)[0]
 
     def sensed_observation(
         self,

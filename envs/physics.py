@@ -207,13 +207,14 @@ class DirectBackend:
         ids = range(self.num_worlds) if worlds is None else np.asarray(worlds).tolist()
         states, sensordata = np.empty((n, self.nstate)), np.empty((n, self.nsensordata))
         diverged = np.zeros(n, dtype=bool)
+        bad_qpos, bad_qvel, bad_qacc = DIVERGENCE_WARNINGS
         for row, i in enumerate(ids):
             model, data, counts = self._models[i], self._data[i], self._counts[i]
             if i in self._stale:
                 mujoco.mj_setConst(model, data)
                 self._stale.discard(i)
             mujoco.mj_setState(model, data, state[row], FULLPHYSICS)
-            counts[list(DIVERGENCE_WARNINGS)] = 0
+            counts[bad_qpos] = counts[bad_qvel] = counts[bad_qacc] = 0  # (a list index: 8x)
             diverged[row] = advance(row, model, data, counts)
             mujoco.mj_getState(model, data, states[row], FULLPHYSICS)
             sensordata[row] = data.sensordata

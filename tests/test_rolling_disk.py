@@ -242,10 +242,11 @@ def test_disk_angles_are_the_states_angles():
 
 def test_compiled_hooks_are_the_euler_formulas():
     """The compiled crash test and target spin (`RollingDiskEnv.crashed_state`,
-    `target_for_state`) against (2.1)-(2.2) with numpy (`disk_angles`, `so3.matrix_to_euler`,
+    `target_rows_for_state`) against (2.1)-(2.2) with numpy (`disk_angles`, `so3.matrix_to_euler`,
     `so3.euler_to_matrix`), one world and a batch: 1e-12 on rotation entries; the crash test
-    on leans and heights each side of its limits."""
-    from inertial_gym.envs.targets import TargetSample
+    on leans and heights each side of its limits; the spin writes R's columns of a copy of
+    the rows, the others as they were."""
+    from inertial_gym.envs.targets import TargetSample, pack_samples, unpack_samples
     from inertial_gym.models.frames import flip_rotation
 
     env = gym.make("inertial_gym/RollingDisk-v2").unwrapped
@@ -260,15 +261,21 @@ def test_compiled_hooks_are_the_euler_formulas():
     target_mj = so3.matrix_to_euler(flip_rotation(R))
     spun = np.stack([angles[:, 0], target_mj[:, 1], target_mj[:, 2]], axis=-1)
     expected = flip_rotation(so3.euler_to_matrix(spun))
-    got = env.target_for_state(sample, qpos, None).R
+    rows = pack_samples(sample)
+    before = rows.copy()
+    spun_rows = env.target_rows_for_state(rows, qpos, None)
+    np.testing.assert_array_equal(rows, before)  # the tracks' rows are not written
+    got = unpack_samples(spun_rows).R
     np.testing.assert_allclose(got, expected, rtol=0, atol=1e-12)
+    np.testing.assert_array_equal(np.delete(spun_rows, np.s_[9:18], axis=1),
+                                  np.delete(rows, np.s_[9:18], axis=1))  # fmt: skip
     rim = qpos[:, 2] - PARAMS.radius * np.cos(angles[:, 1])
     fallen = (np.abs(angles[:, 1]) > env.max_lean_rad) | (rim > 0.01)
     assert 0 < fallen.sum() < n
     np.testing.assert_array_equal(env.crashed_state(qpos, None, None), fallen)
     for i in range(n):
-        one = TargetSample(*(x[i] for x in sample))
-        np.testing.assert_array_equal(env.target_for_state(one, qpos[i], None).R, got[i])
+        np.testing.assert_array_equal(env.target_rows_for_state(rows[i], qpos[i], None),
+                                      spun_rows[i])  # fmt: skip
         assert env.crashed_state(qpos[i], None, None) == fallen[i]
 
 
