@@ -137,12 +137,16 @@ class Tracking(NamedTuple):
     """The reward's terms (`REWARD_TERMS`), whose sum is the reward."""
 
 
-_log = numba.njit(cache=True, error_model="numpy")(so3.log_components)
-_precision = numba.njit(cache=True, error_model="numpy")(precision)
+# inlined into the kernels (``inline="always"``): a call of the compiled log from the batch
+# loop cost ~200 ns a world (the loop's state spilled around it), inlined ~10 ns (the same
+# arithmetic, so the same bits)
+_log = numba.njit(cache=True, error_model="numpy", inline="always")(so3.log_components)
+_precision = numba.njit(cache=True, error_model="numpy", inline="always")(precision)
 
 
-SCRATCH_SIZE = 33
-"""The floats `_mujoco_world_into` works in: p, R, v_r, w of the state, then diff, att, m."""
+SCRATCH_SIZE = 15
+"""The floats `_mujoco_world_into` works in besides its two 3 × 3 matrices: p, v_r, w of the
+state, then diff and att."""
 
 
 @numba.njit(cache=True, error_model="numpy", inline="always")
@@ -266,13 +270,16 @@ def _sane(qpos, qvel, max_speed):
 @numba.njit(cache=True, error_model="numpy", inline="always")
 def _mujoco_world_into(
     qpos, qvel, max_speed, tp, tdp, tddp, tR, tw, tdw, action, trim, wt, limits, scale, o, terms,
-    scratch,
+    scratch, mats,
 ):  # fmt: skip
     """`_world` of the free body in (qpos, qvel) (`_free_body`), and `_sane` of the state,
-    with its scratch (`SCRATCH_SIZE`,) given: p, R, v_r, w, then `_world_into`'s diff, att and
-    m, as views (a batch allocates it once)."""
-    p, R, v_r, w = scratch[0:3], scratch[3:12].reshape((3, 3)), scratch[12:15], scratch[15:18]
-    diff, att, m = scratch[18:21], scratch[21:24], scratch[24:33].reshape((3, 3))
+    with its scratch given (a batch allocates it once): (`SCRATCH_SIZE`,) for p, v_r, w and
+    `_world_into`'s diff and att, and (2, 3, 3) for R and m. Slices and an index are views
+    that numba builds inline; a reshape would call into its runtime (~60 ns a call: two per
+    world made the batch kernel ~25 % slower)."""
+    p, v_r, w = scratch[0:3], scratch[3:6], scratch[6:9]
+    diff, att = scratch[9:12], scratch[12:15]
+    R, m = mats[0], mats[1]
     _free_body(qpos, qvel, p, R, v_r, w)
     total, e_p, e_a = _world_into(p, R, v_r, w, tp, tdp, tddp, tR, tw, tdw, action, trim, wt,
                                   limits, scale, o, terms, diff, m, att)  # fmt: skip
@@ -281,7 +288,7 @@ def _mujoco_world_into(
 
 @numba.njit(cache=True, error_model="numpy", inline="always")
 def _row_world_into(
-    qpos, qvel, max_speed, row, tR, action, trim, wt, limits, scale, o, terms, scratch
+    qpos, qvel, max_speed, row, tR, action, trim, wt, limits, scale, o, terms, scratch, mats
 ):  # fmt: skip
     """`_mujoco_world_into` of a target given as its row (TARGET_SIZE,) (`pack_samples`), R
     copied into tR (3, 3)."""
@@ -290,15 +297,15 @@ def _row_world_into(
             tR[j, k] = row[9 + 3 * j + k]
     return _mujoco_world_into(qpos, qvel, max_speed, row[0:3], row[3:6], row[6:9], tR,
                               row[18:21], row[21:24], action, trim, wt, limits, scale, o, terms,
-                              scratch)  # fmt: skip
+                              scratch, mats)  # fmt: skip
 
 
 @numba.njit(cache=True, error_model="numpy")
 def _mujoco_row(qpos, qvel, max_speed, row, action, trim, wt, limits, scale, o, terms):
     """`_row_world_into` of one world: the single env's step."""
-    scratch, tR = np.empty(SCRATCH_SIZE), np.empty((3, 3))
+    scratch, tR, mats = np.empty(SCRATCH_SIZE), np.empty((3, 3)), np.empty((2, 3, 3))
     return _row_world_into(qpos, qvel, max_speed, row, tR, action, trim, wt, limits, scale, o,
-                           terms, scratch)  # fmt: skip
+                           terms, scratch, mats)  # fmt: skip
 
 
 @numba.njit(cache=True, error_model="numpy")
@@ -309,12 +316,12 @@ def _mujoco_batch(
     """`_row_world_into` of each of n worlds, read in place from their state vectors (n,
     nstate: qpos at columns qpos_at to qpos_at + nq, qvel at qvel_at to qvel_at + nv) and
     their targets' rows (n, TARGET_SIZE); the other arguments with a leading world axis."""
-    scratch, tR = np.empty(SCRATCH_SIZE), np.empty((3, 3))
+    scratch, tR, mats = np.empty(SCRATCH_SIZE), np.empty((3, 3)), np.empty((2, 3, 3))
     for i in range(states.shape[0]):
         rewards[i], errors[i, 0], errors[i, 1], sane[i] = _row_world_into(
             states[i, qpos_at : qpos_at + nq], states[i, qvel_at : qvel_at + nv], max_speed,
             rows[i], tR, actions[i], trims[i], wt[i], limits[i], scale, obs[i], terms[i],
-            scratch,
+            scratch, mats,
         )  # fmt: skip
 
 

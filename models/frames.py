@@ -54,7 +54,7 @@ def flip_rotation(R: np.ndarray) -> np.ndarray:
     return np.asarray(R, dtype=float) * _FLIP_ROTATION
 
 
-@register_jitable  # numba compiles it where a compiled function calls it
+@register_jitable(inline="always")  # numba compiles it where a compiled function calls it
 def quat_matrix_components(w: Any, x: Any, y: Any, z: Any) -> tuple[Any, ...]:
     """The nine entries (row-major) of the rotation of a unit quaternion (w, x, y, z), MuJoCo's
     convention. Plain arithmetic: floats, arrays (`quat_to_matrix`) and the compiled kernels
@@ -72,7 +72,7 @@ def quat_matrix_components(w: Any, x: Any, y: Any, z: Any) -> tuple[Any, ...]:
     )
 
 
-@register_jitable
+@register_jitable(inline="always")
 def unit_quat_matrix_components(w: Any, x: Any, y: Any, z: Any) -> tuple[Any, ...]:
     """`quat_matrix_components` of the quaternion (w, x, y, z) normalised first, as
     `quat_to_matrix` normalises: the rotation of a free joint's qpos[3:7] in the compiled step
