@@ -129,6 +129,18 @@ def draw_uniform(rng: np.random.Generator, bounds: Sequence[tuple[float, float]]
     return low + width * rng.random(len(low))
 
 
+def draw_uniforms(
+    rngs: Sequence[np.random.Generator], bounds: Sequence[tuple[float, float]]
+) -> np.ndarray:
+    """`draw_uniform` of each generator of `rngs` (W, len(bounds)), row i from ``rngs[i]``
+    alone: the same doubles bit for bit, the bounds read once for all the worlds."""
+    low, width = _uniform_bounds(tuple(bounds))
+    u = np.empty((len(rngs), len(low)))
+    for row, rng in zip(u, rngs, strict=True):
+        rng.random(out=row)
+    return low + width * u
+
+
 @functools.lru_cache(maxsize=64)
 def _uniform_bounds(bounds: tuple[tuple[float, float], ...]) -> tuple[np.ndarray, np.ndarray]:
     """(low, high − low) of `draw_uniform`'s bounds, kept for the next episode's draw (its

@@ -12,7 +12,7 @@ from inertial_gym.envs.base import (
     ROTORCRAFT_MAGNITUDES,
     WIND_DRAG_AREA_M2,
     InertialEnv,
-    draw_uniform,
+    draw_uniforms,
 )
 from inertial_gym.envs.spec import VehicleSpec
 from inertial_gym.envs.targets import (
@@ -111,7 +111,7 @@ class QuadrotorEnv(InertialEnv):
         bounds = [(-2, 2), (-2, 2), (1.5, 3.5), (-np.pi, np.pi), *[offset] * 3,  # target, offset
                   (-0.3, 0.3), (-0.3, 0.3), (-np.pi, np.pi), *[(-0.5, 0.5)] * 3,
                   *[(-0.3, 0.3)] * 3]  # fmt: skip
-        u = np.stack([draw_uniform(rng, bounds) for rng in rngs])  # each world's 16 draws
+        u = draw_uniforms(rngs, bounds)  # each world's 16 draws
         target_p = np.stack([u[:, 0], u[:, 1], -u[:, 2]], axis=-1)
         zero = np.zeros(n)
         target_R = so3.euler_to_matrix(np.stack([zero, zero, u[:, 3]], axis=-1))
