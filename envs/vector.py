@@ -186,6 +186,7 @@ class InertialVectorEnv(VectorEnv):
         self.backend = _make_backend(backend, model, n, nthread, device)
         self._state = np.zeros((n, self.backend.nstate))
         self._obs = np.zeros((n, self.single_observation_space.shape[0]))
+        self._obs_returned = False  # `_obs` is the array the last step or reset returned
         self._errors = np.zeros((n, 2))  # position (m) and attitude (rad) errors of the last obs
         self._steps = np.zeros(n, dtype=np.int64)  # env steps since each world's reset
         self._rows = np.zeros((n, TABLE_STEPS, TARGET_SIZE))  # each world's target table
@@ -335,7 +336,7 @@ class InertialVectorEnv(VectorEnv):
         self._sampler.check_reset_options(options)
         infos = self._reset_worlds(worlds, [seeds[i] for i in worlds], options, {})
         self._needs_reset[worlds] = False
-        return self._obs.copy(), infos
+        return self._returned_obs(), infos
 
     def step(
         self, actions: np.ndarray
@@ -397,7 +398,7 @@ class InertialVectorEnv(VectorEnv):
             infos["_reward_terms"][resetting] = False
             if resetting.all():  # no world's info has them (as SyncVectorEnv's)
                 del infos["reward_terms"], infos["_reward_terms"]
-        return self._obs.copy(), rewards, terminated, truncated, infos
+        return self._returned_obs(), rewards, terminated, truncated, infos
 
     def render(self) -> np.ndarray | None:
         """World 0 through the sampler's renderer (``render_mode="rgb_array"``)."""
@@ -484,7 +485,12 @@ class InertialVectorEnv(VectorEnv):
             step, crashed, far = hold_diverged(
                 diverged, step, crashed, far, self._obs[sel], last_errors
             )
-        self._obs[sel] = step.obs
+        if one:  # (the formulas' observations are fresh arrays: they become `_obs`)
+            self._obs, self._obs_returned = step.obs[None], False
+        elif type(sel) is slice:  # every world
+            self._obs, self._obs_returned = step.obs, False
+        else:
+            self._owned_obs()[sel] = step.obs
         self._errors[sel, 0], self._errors[sel, 1] = step.position_error, step.attitude_error
         rewards[sel] = step.reward
         for key, value in step.terms.items():
@@ -549,6 +555,19 @@ class InertialVectorEnv(VectorEnv):
             reset |= reset_now
         return state, sensordata, reset
 
+    def _returned_obs(self) -> np.ndarray:
+        """`_obs`, given to the caller of `step` or `reset` without a copy (N × dim floats: at
+        4096 worlds a copy cost ~0.2 ms a step): nothing writes into it from then on
+        (`_owned_obs`), and the next step over every world makes a new one."""
+        self._obs_returned = True
+        return self._obs
+
+    def _owned_obs(self) -> np.ndarray:
+        """`_obs` to write into: a copy of it first if the caller holds it (`_returned_obs`)."""
+        if self._obs_returned:
+            self._obs, self._obs_returned = self._obs.copy(), False
+        return self._obs
+
     def _target_rows(self, sel: int | slice | np.ndarray) -> np.ndarray:
         """Each stepped world's target row at its step (a static target's one row, from
         `_static_rows`: a gather from the (N, TABLE_STEPS, TARGET_SIZE) tables would touch a
@@ -559,11 +578,11 @@ class InertialVectorEnv(VectorEnv):
             if self._steps[sel] - self._row_start[sel] >= self._row_count[sel]:
                 self._advance_track(sel)
             return self._rows[sel, self._steps[sel] - self._row_start[sel]]
+        static = self._static[sel]
+        if static.all():  # (read only, as every caller reads them: a view for a slice)
+            return self._static_rows[sel]
         worlds = self._world_index[sel]
-        static = self._static[worlds]
         out = self._static_rows[worlds]  # a copy; the moving targets' rows replace theirs
-        if static.all():
-            return out
         moving = worlds[~static]
         col = self._steps[moving] - self._row_start[moving]
         late = col >= self._row_count[moving]
@@ -624,7 +643,7 @@ class InertialVectorEnv(VectorEnv):
         state[:, self._slices["qvel"]] = qvel
         self._state[worlds] = state
         obs, errors = sampler.reset_observations(first, qpos, qvel, worlds, disturbance)
-        self._obs[worlds] = obs
+        self._owned_obs()[worlds] = obs
         self._errors[worlds] = errors
         never = np.zeros(len(worlds), dtype=bool)
         limits = (
@@ -725,7 +744,7 @@ class InertialVectorEnv(VectorEnv):
         self._task_rng_states[i] = episode.task_rng_state
         self._scenarios[i] = episode.scenario
         self._state[i] = episode.physics
-        self._obs[i] = episode.last_obs
+        self._owned_obs()[i] = episode.last_obs
         self._errors[i] = episode.errors
         self._steps[i] = episode.steps
         self._trims[i] = episode.trim

@@ -157,6 +157,44 @@ def test_reset_mask_resets_only_the_marked_worlds():
     assert info["_time"].tolist() == [False, True, False]
 
 
+@pytest.mark.parametrize(
+    "n, kwargs",
+    [
+        (1, {}),  # the one-world branch
+        (3, {}),
+        (3, {"autoreset_mode": AutoresetMode.SAME_STEP}),
+        (3, {"observation_delay": 2, "wind": {"speed": 1.0, "direction": 0.0}}),  # worlds apart
+    ],
+)
+def test_an_observation_returned_is_never_written_again(n, kwargs):
+    """`step` and `reset` return the env's own observation array, not a copy (`_returned_obs`):
+    nothing the env does afterwards may write into it: steps over every world or over some
+    (NEXT_STEP resets, perturbations), resets of some worlds, `call_world`."""
+    envs = gym.make_vec(
+        "inertial_gym/Quadrotor-v2",
+        num_envs=n,
+        vectorization_mode="vector_entry_point",
+        max_episode_steps=4,
+        **kwargs,
+    )
+    rng = np.random.default_rng(0)
+    obs, _ = envs.reset(seed=1)
+    kept = [(obs, obs.copy())]
+    for k in range(12):
+        obs = envs.step(rng.uniform(-1, 1, envs.action_space.shape))[0]
+        kept.append((obs, obs.copy()))
+        if k == 5:
+            mask = np.zeros(n, dtype=bool)
+            mask[-1] = True
+            obs = envs.reset(options={"reset_mask": mask})[0]
+            kept.append((obs, obs.copy()))
+        if k == 8:
+            envs.unwrapped.call_world("observation", [0])
+    assert len({id(array) for array, _ in kept}) == len(kept)  # each a new array
+    for array, copied in kept:
+        np.testing.assert_array_equal(array, copied)
+
+
 @pytest.mark.slow
 def test_baseline_on_1000_worlds_at_once():
     """The quadrotor's baseline flies 1000 worlds at once from their (N, 33) observations: in
