@@ -144,9 +144,15 @@ _log = numba.njit(cache=True, error_model="numpy", inline="always")(so3.log_comp
 _precision = numba.njit(cache=True, error_model="numpy", inline="always")(precision)
 
 
-SCRATCH_SIZE = 15
-"""The floats `_mujoco_world_into` works in besides its two 3 × 3 matrices: p, v_r, w of the
-state, then diff and att."""
+def _scratch() -> tuple[np.ndarray, np.ndarray]:
+    """What `_row_world_into` works in (a batch allocates it once): (10, 3) vectors (p, v_r, w
+    of the state, `_world_into`'s diff and att, the target's p, dp, ddp, ω, dω) and (3, 3, 3)
+    matrices (R, m, the target's R). Its pieces are taken by an index, views numba builds
+    inline (a reshape calls its runtime, ~60 ns a world)."""
+    return np.empty((10, 3)), np.empty((3, 3, 3))
+
+
+_new_scratch = numba.njit(cache=True)(_scratch)
 
 
 @numba.njit(cache=True, error_model="numpy", inline="always")
@@ -270,15 +276,11 @@ def _sane(qpos, qvel, max_speed):
 @numba.njit(cache=True, error_model="numpy", inline="always")
 def _mujoco_world_into(
     qpos, qvel, max_speed, tp, tdp, tddp, tR, tw, tdw, action, trim, wt, limits, scale, o, terms,
-    scratch, mats,
+    vectors, mats,
 ):  # fmt: skip
     """`_world` of the free body in (qpos, qvel) (`_free_body`), and `_sane` of the state,
-    with its scratch given (a batch allocates it once): (`SCRATCH_SIZE`,) for p, v_r, w and
-    `_world_into`'s diff and att, and (2, 3, 3) for R and m. Slices and an index are views
-    that numba builds inline; a reshape would call into its runtime (~60 ns a call: two per
-    world made the batch kernel ~25 % slower)."""
-    p, v_r, w = scratch[0:3], scratch[3:6], scratch[6:9]
-    diff, att = scratch[9:12], scratch[12:15]
+    in the scratch of `_scratch` (its first five vectors, its first two matrices)."""
+    p, v_r, w, diff, att = vectors[0], vectors[1], vectors[2], vectors[3], vectors[4]
     R, m = mats[0], mats[1]
     _free_body(qpos, qvel, p, R, v_r, w)
     total, e_p, e_a = _world_into(p, R, v_r, w, tp, tdp, tddp, tR, tw, tdw, action, trim, wt,
@@ -288,24 +290,29 @@ def _mujoco_world_into(
 
 @numba.njit(cache=True, error_model="numpy", inline="always")
 def _row_world_into(
-    qpos, qvel, max_speed, row, tR, action, trim, wt, limits, scale, o, terms, scratch, mats
+    qpos, qvel, max_speed, row, action, trim, wt, limits, scale, o, terms, vectors, mats
 ):  # fmt: skip
-    """`_mujoco_world_into` of a target given as its row (TARGET_SIZE,) (`pack_samples`), R
-    copied into tR (3, 3)."""
-    for j in range(3):
-        for k in range(3):
-            tR[j, k] = row[9 + 3 * j + k]
-    return _mujoco_world_into(qpos, qvel, max_speed, row[0:3], row[3:6], row[6:9], tR,
-                              row[18:21], row[21:24], action, trim, wt, limits, scale, o, terms,
-                              scratch, mats)  # fmt: skip
+    """`_mujoco_world_into` of a target given as its row (TARGET_SIZE,) (`pack_samples`),
+    copied into the scratch (`_scratch`'s last five vectors and last matrix) first: the
+    kernel then reads it ~40 % faster than through views of the row (190 -> 118 ns a world
+    at 4096 quadrotor worlds, hot; the same bits)."""
+    tp, tdp, tddp, tw, tdw = vectors[5], vectors[6], vectors[7], vectors[8], vectors[9]
+    tR = mats[2]
+    for k in range(3):
+        tp[k], tdp[k], tddp[k] = row[k], row[3 + k], row[6 + k]
+        tw[k], tdw[k] = row[18 + k], row[21 + k]
+        for j in range(3):
+            tR[k, j] = row[9 + 3 * k + j]
+    return _mujoco_world_into(qpos, qvel, max_speed, tp, tdp, tddp, tR, tw, tdw, action, trim,
+                              wt, limits, scale, o, terms, vectors, mats)  # fmt: skip
 
 
 @numba.njit(cache=True, error_model="numpy")
 def _mujoco_row(qpos, qvel, max_speed, row, action, trim, wt, limits, scale, o, terms):
     """`_row_world_into` of one world: the single env's step."""
-    scratch, tR, mats = np.empty(SCRATCH_SIZE), np.empty((3, 3)), np.empty((2, 3, 3))
-    return _row_world_into(qpos, qvel, max_speed, row, tR, action, trim, wt, limits, scale, o,
-                           terms, scratch, mats)  # fmt: skip
+    vectors, mats = _new_scratch()
+    return _row_world_into(qpos, qvel, max_speed, row, action, trim, wt, limits, scale, o,
+                           terms, vectors, mats)  # fmt: skip
 
 
 @numba.njit(cache=True, error_model="numpy")
@@ -316,12 +323,12 @@ def _mujoco_batch(
     """`_row_world_into` of each of n worlds, read in place from their state vectors (n,
     nstate: qpos at columns qpos_at to qpos_at + nq, qvel at qvel_at to qvel_at + nv) and
     their targets' rows (n, TARGET_SIZE); the other arguments with a leading world axis."""
-    scratch, tR, mats = np.empty(SCRATCH_SIZE), np.empty((3, 3)), np.empty((2, 3, 3))
+    vectors, mats = _new_scratch()
     for i in range(states.shape[0]):
         rewards[i], errors[i, 0], errors[i, 1], sane[i] = _row_world_into(
             states[i, qpos_at : qpos_at + nq], states[i, qvel_at : qvel_at + nv], max_speed,
-            rows[i], tR, actions[i], trims[i], wt[i], limits[i], scale, obs[i], terms[i],
-            scratch, mats,
+            rows[i], actions[i], trims[i], wt[i], limits[i], scale, obs[i], terms[i], vectors,
+            mats,
         )  # fmt: skip
 
 
