@@ -219,6 +219,7 @@ class InertialVectorEnv(VectorEnv):
             if config is None
             else Disturbances(config, n, model.nu, self.single_observation_space.shape[0])
         )
+        self._one_world = n == 1 and config is None  # `_step_one` steps it
 
     def __reduce_ex__(self, protocol: Any) -> Any:
         """Refused: copy.copy, copy.deepcopy and pickle all come here (see the class's
@@ -342,41 +343,23 @@ class InertialVectorEnv(VectorEnv):
         self, actions: np.ndarray
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
         actions = check_actions(actions, self.action_space.shape)
-        n = self.num_envs
-        stepped = resetting = None
-        if self.autoreset_mode == AutoresetMode.NEXT_STEP and self._needs_reset.any():
-            resetting = self._needs_reset.copy()
-            stepped = np.flatnonzero(~resetting)
-            if self._disturbance is None and 64 * (n - stepped.size) <= n:
-                # at most 1/64 of the worlds are being reset: all are stepped, and those few's
-                # results are dropped (zeroed below; their reset writes their state,
-                # observation and errors): arrays over all worlds cost less than gathers over
-                # all but a few (at 4096 worlds ~0.5 ms a step against ~0.1 ms of physics),
-                # and the others' steps are the same (each world's physics and formulas are
-                # its own). Not with perturbations: a world's step advances their draws.
-                stepped = None
-        # this step's arrays, each a row of one allocation (fresh every step: the caller keeps
-        # them): the reward and its terms, the time and the errors; the flags; the info's masks
-        values, bools = np.zeros((4 + len(REWARD_TERMS), n)), np.zeros((5, n), dtype=bool)
+        if self._one_world and not self._needs_reset[0]:
+            values, bools = self._step_one(actions[0])
+            resetting = None
+        else:
+            values, bools, resetting = self._step_batch(actions)
         rewards, terminated, truncated = values[0], bools[0], bools[1]
-        flags = dict(zip(("crashed", "out_of_arena", "diverged"), bools[2:], strict=True))
         terms = dict(zip(REWARD_TERMS, values[4:], strict=True))
-        if stepped is None or stepped.size:
-            self._step_worlds(actions, stepped, rewards, terminated, truncated, flags, terms)
-            if stepped is None and resetting is not None:  # the dropped results (above)
-                values[:, resetting], bools[:, resetting] = 0.0, False
-        values[1] = self._state[:, self._time_column]
-        values[2:4] = self._errors.T
         infos = step_info(
             values[1],
             values[2],
             values[3],
             (self._limits["success_position_m"], self._limits["success_attitude_rad"]),
-            flags["crashed"],
-            flags["out_of_arena"],
-            flags["diverged"],
+            bools[2],
+            bools[3],
+            bools[4],
         )
-        masks = np.ones((len(_INFO_MASKS) + len(_TERM_MASKS), n), dtype=bool)
+        masks = np.ones((len(_INFO_MASKS) + len(_TERM_MASKS), self.num_envs), dtype=bool)
         info_masks, term_masks = masks[: len(_INFO_MASKS)], masks[len(_INFO_MASKS) :]
         infos.update(zip(_INFO_MASKS, info_masks, strict=True))
         infos["reward_terms"] = terms
@@ -400,6 +383,33 @@ class InertialVectorEnv(VectorEnv):
                 del infos["reward_terms"], infos["_reward_terms"]
         return self._returned_obs(), rewards, terminated, truncated, infos
 
+    def _step_batch(self, actions: np.ndarray) -> tuple[np.ndarray, np.ndarray, Any]:
+        """The worlds' step as arrays: this step's values (rows: the reward, the time, the
+        errors, the reward's terms in `REWARD_TERMS`' order) and flags (rows: terminated,
+        truncated, crashed, out_of_arena, diverged), each (·, N) and fresh (the caller keeps
+        them), and the worlds NEXT_STEP resets instead of stepping them (a mask, or None)."""
+        n = self.num_envs
+        stepped = resetting = None
+        if self.autoreset_mode == AutoresetMode.NEXT_STEP and self._needs_reset.any():
+            resetting = self._needs_reset.copy()
+            stepped = np.flatnonzero(~resetting)
+            if self._disturbance is None and 64 * (n - stepped.size) <= n:
+                # at most 1/64 of the worlds are being reset: all are stepped, and those few's
+                # results are dropped (zeroed below; their reset writes their state,
+                # observation and errors): arrays over all worlds cost less than gathers over
+                # all but a few (at 4096 worlds ~0.5 ms a step against ~0.1 ms of physics),
+                # and the others' steps are the same (each world's physics and formulas are
+                # its own). Not with perturbations: a world's step advances their draws.
+                stepped = None
+        values, bools = np.zeros((4 + len(REWARD_TERMS), n)), np.zeros((5, n), dtype=bool)
+        if stepped is None or stepped.size:
+            self._step_worlds(actions, stepped, values, bools)
+            if stepped is None and resetting is not None:  # the dropped results (above)
+                values[:, resetting], bools[:, resetting] = 0.0, False
+        values[1] = self._state[:, self._time_column]
+        values[2:4] = self._errors.T
+        return values, bools, resetting
+
     def render(self) -> np.ndarray | None:
         """World 0 through the sampler's renderer (``render_mode="rgb_array"``)."""
         if self.render_mode is None:
@@ -418,29 +428,55 @@ class InertialVectorEnv(VectorEnv):
         self._sampler.close()
 
     # -- the hot path -----------------------------------------------------------------------
+    def _step_one(self, action: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """`_step_batch` of a batch of one world without perturbations, on the one-world
+        branches of the formulas (`tracking_mujoco`, `crashed_state`, `hold_diverged` on
+        floats and bools, as the single env runs them): at N = 1 the batched branches' arrays
+        and checks cost more than the world's step. The same values (tests/test_vector.py)."""
+        sampler, time_column = self._sampler, self._time_column
+        before = self._state[0]
+        expected_time = float(before[time_column])  # MuJoCo adds the timestep once per mj_step
+        for _ in range(self._frame_skip):
+            expected_time = expected_time + self._timestep
+        ctrl = sampler.action_to_ctrl(action)
+        states, sensordata, reset = self._physics(before[None], ctrl[None], None)
+        state, sensordata = states[0], sensordata[0]
+        self._state[0] = state
+        steps = int(self._steps[0]) + 1
+        self._steps[0] = steps
+        qpos, qvel = state[self._slices["qpos"]], state[self._slices["qvel"]]
+        rows = sampler.target_rows_for_state(self._target_rows(0), qpos, qvel)
+        task = (self._weight_table[0], self._trims[0], self._success_limits[0],
+                sampler.error_scale, sampler.max_speed)  # fmt: skip
+        step, sane = tracking_mujoco(qpos, qvel, rows, action, *task)
+        time = float(state[time_column])
+        diverged = bool(reset[0]) or time != expected_time or not sane  # as `_step_worlds`
+        crashed = bool(sampler.crashed_state(qpos, qvel, sensordata))
+        far = step.position_error > float(self._limits["max_distance_m"][0])
+        if diverged:
+            last_errors = (float(self._errors[0, 0]), float(self._errors[0, 1]))
+            step, crashed, far = hold_diverged(True, step, crashed, far, self._obs[0], last_errors)
+        self._obs, self._obs_returned = step.obs[None], False  # a fresh array (`_step_worlds`)
+        self._errors[0] = step.position_error, step.attitude_error
+        truncated = self.max_episode_steps is not None and steps >= self.max_episode_steps
+        values = [step.reward, time, step.position_error, step.attitude_error, *step.terms.values()]
+        flags = [diverged or crashed or far, truncated, crashed, far, diverged]
+        return np.array(values)[:, None], np.array(flags)[:, None]
+
     def _step_worlds(
         self,
         actions: np.ndarray,
         stepped: np.ndarray | None,
-        rewards: np.ndarray,
-        terminated: np.ndarray,
-        truncated: np.ndarray,
-        flags: dict[str, np.ndarray],
-        terms: dict[str, np.ndarray],
+        values: np.ndarray,
+        bools: np.ndarray,
     ) -> None:
-        """Step the worlds `stepped` (None: all) and write their results into the arrays.
-
-        A batch of one world (N = 1, no perturbations) is indexed by the int 0, not a slice:
-        every formula then takes its one-world branch, the single env's (`tracking_mujoco`,
-        `crashed_state`, `hold_diverged`), which costs a fraction of the batched branch's
-        allocations and checks at N = 1; the values are the same (tests/test_vector.py)."""
+        """Step the worlds `stepped` (None: all) and write their results into `values` and
+        `bools` (`_step_batch`'s rows)."""
         disturbance, sampler = self._disturbance, self._sampler
-        one = self.num_envs == 1 and stepped is None and disturbance is None
-        sel: Any = 0 if one else slice(None) if stepped is None else stepped
+        sel: Any = slice(None) if stepped is None else stepped
         action = actions[sel]
         before = self._state[sel]
-        # MuJoCo adds the timestep once per mj_step (one world: the same sums on a float)
-        expected_time = float(before[self._time_column]) if one else before[:, self._time_column]
+        expected_time = before[:, self._time_column]  # MuJoCo adds the timestep once per mj_step
         for _ in range(self._frame_skip):
             expected_time = expected_time + self._timestep
         if disturbance is None:
@@ -450,27 +486,21 @@ class InertialVectorEnv(VectorEnv):
                 action, before[:, self._slices["qvel"]][:, :3], sel, sampler.wind_drag
             )
             ctrl = sampler.action_to_ctrl(applied)
-        if one:
-            state, sensordata, reset = self._physics(before[None], ctrl[None], None)
-            state, sensordata, reset = state[0], sensordata[0], reset[0]
-        else:
-            state, sensordata, reset = self._physics(before, ctrl, stepped, wrench, flow)
+        state, sensordata, reset = self._physics(before, ctrl, stepped, wrench, flow)
         if disturbance is not None:
             disturbance.advance(sel, self._world_index[sel])
         self._state[sel] = state
         self._steps[sel] += 1
-        qpos, qvel = state[..., self._slices["qpos"]], state[..., self._slices["qvel"]]
+        qpos, qvel = state[:, self._slices["qpos"]], state[:, self._slices["qvel"]]
         rows = sampler.target_rows_for_state(self._target_rows(sel), qpos, qvel)
         task = (self._weight_table[sel], self._trims[sel], self._success_limits[sel],
                 sampler.error_scale, sampler.max_speed)  # fmt: skip
-        if one:
-            step, sane = tracking_mujoco(qpos, qvel, rows, action, *task)
-        else:  # the kernel reads the states and the rows in place (`tracking_states`)
-            states = self._state if stepped is None else self._state[sel]
-            step, sane = tracking_states(states, self._state_columns, rows, action, *task)
+        # the kernel reads the states and the rows in place (`tracking_states`)
+        states = self._state if stepped is None else self._state[sel]
+        step, sane = tracking_states(states, self._state_columns, rows, action, *task)
         # MuJoCo reset a world after a bad qpos/qvel/qacc (the backend's warning counters, or
         # its clock went back), or the state left sane bounds: the single env's test
-        diverged = reset | (state[..., self._time_column] != expected_time) | np.logical_not(sane)
+        diverged = reset | (state[:, self._time_column] != expected_time) | np.logical_not(sane)
         if disturbance is not None:
             obs = step.obs
             if disturbance.config.senses:
@@ -480,27 +510,23 @@ class InertialVectorEnv(VectorEnv):
             step = step._replace(obs=disturbance.delay_observation(obs, sel))
         crashed = sampler.crashed_state(qpos, qvel, sensordata)
         far = step.position_error > self._limits["max_distance_m"][sel]
-        if diverged if one else diverged.any():  # (else `hold_diverged` returns the step)
+        if diverged.any():  # (else `hold_diverged` returns the step)
             last_errors = (self._errors[sel, 0], self._errors[sel, 1])
             step, crashed, far = hold_diverged(
                 diverged, step, crashed, far, self._obs[sel], last_errors
             )
-        if one:  # (the formulas' observations are fresh arrays: they become `_obs`)
-            self._obs, self._obs_returned = step.obs[None], False
-        elif type(sel) is slice:  # every world
+        if type(sel) is slice:  # every world: the formulas' fresh array becomes `_obs`
             self._obs, self._obs_returned = step.obs, False
         else:
             self._owned_obs()[sel] = step.obs
         self._errors[sel, 0], self._errors[sel, 1] = step.position_error, step.attitude_error
-        rewards[sel] = step.reward
-        for key, value in step.terms.items():
-            terms[key][sel] = value
-        terminated[sel] = diverged | crashed | far
+        values[0, sel] = step.reward
+        for k, value in enumerate(step.terms.values()):  # in REWARD_TERMS' order
+            values[4 + k, sel] = value
+        bools[0, sel] = diverged | crashed | far
         if self.max_episode_steps is not None:
-            truncated[sel] = self._steps[sel] >= self.max_episode_steps
-        flags["crashed"][sel] = crashed
-        flags["out_of_arena"][sel] = far
-        flags["diverged"][sel] = diverged
+            bools[1, sel] = self._steps[sel] >= self.max_episode_steps
+        bools[2, sel], bools[3, sel], bools[4, sel] = crashed, far, diverged
 
     def _physics(
         self,
