@@ -136,6 +136,10 @@ class InertialVectorEnv(VectorEnv):
     and ``info["final_info"]``); every other keyword goes to the single env (scenario,
     mismatch, reward_weights, ...). `render_mode="rgb_array"` renders world 0.
 
+    The observations `step` and `reset` return are the env's own array, not a copy: the env
+    never writes into an array it has returned (a later write copies it first), so the
+    caller may keep it as SyncVectorEnv's.
+
     A batched env cannot be copied or pickled (a TypeError says so): its backend's MuJoCo
     batch, Warp arrays and threads cannot. Make another with the same arguments and seed (the
     same episodes, draw for draw); a single env copies and pickles mid-episode.
