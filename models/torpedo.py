@@ -359,7 +359,8 @@ def substep_components(
     origin). World (MuJoCo) <- book body is R_mj·T (T = diag(1, -1, -1), `frames`), so
     v_r = (R_mj T)^T v and a body vector x maps back as R_mj (x0, -x1, -x2).
     """
-    r00, r01, r02, r10, r11, r12, r20, r21, r22 = unit_quat_matrix_components(quat[0], quat[1], quat[2], quat[3])
+    q0, q1, q2, q3 = quat  # by name: numba cannot inline a call with *args
+    r00, r01, r02, r10, r11, r12, r20, r21, r22 = unit_quat_matrix_components(q0, q1, q2, q3)
     v0, v1, v2 = v
     v_r = (
         r00 * v0 + r10 * v1 + r20 * v2,
