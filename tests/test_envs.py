@@ -11,7 +11,7 @@ from gymnasium.utils.env_checker import check_env
 import inertial_gym.envs
 import inertial_gym.envs.tracking
 from inertial_gym.controllers import make_baseline
-from inertial_gym.envs.base import draw_uniform
+from inertial_gym.envs.base import draw_uniform, draw_uniforms
 from inertial_gym.envs.targets import TargetTrack
 from inertial_gym.models.frames import flip_rotation, flip_vector, quat_to_matrix
 
@@ -286,6 +286,12 @@ def test_draw_uniform_is_the_generators_own_uniform_calls_bit_for_bit():
         one_by_one = np.array([a.uniform(low, high) for low, high in bounds])
         np.testing.assert_array_equal(draw_uniform(b, bounds), one_by_one)
         assert a.random() == b.random()
+    # `draw_uniforms`: row i is `draw_uniform` of generator i, each left where it leaves it
+    rngs = [np.random.default_rng(seed) for seed in range(7)]
+    alone = [np.random.default_rng(seed) for seed in range(7)]
+    rows = draw_uniforms(rngs, bounds)
+    np.testing.assert_array_equal(rows, [draw_uniform(rng, bounds) for rng in alone])
+    assert [rng.random() for rng in rngs] == [rng.random() for rng in alone]
 
 
 @pytest.mark.parametrize("scenario", ["default", "book"])
