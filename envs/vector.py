@@ -463,7 +463,8 @@ class InertialVectorEnv(VectorEnv):
         self._obs, self._obs_returned = step.obs[None], False  # a fresh array (`_step_worlds`)
         self._errors[0] = step.position_error, step.attitude_error
         truncated = self.max_episode_steps is not None and steps >= self.max_episode_steps
-        values = [step.reward, time, step.position_error, step.attitude_error, *step.terms.values()]
+        terms = [step.terms[key] for key in REWARD_TERMS]
+        values = [step.reward, time, step.position_error, step.attitude_error, *terms]
         flags = [diverged or crashed or far, truncated, crashed, far, diverged]
         return np.array(values)[:, None], np.array(flags)[:, None]
 
@@ -525,8 +526,8 @@ class InertialVectorEnv(VectorEnv):
             self._owned_obs()[sel] = step.obs
         self._errors[sel, 0], self._errors[sel, 1] = step.position_error, step.attitude_error
         values[0, sel] = step.reward
-        for k, value in enumerate(step.terms.values()):  # in REWARD_TERMS' order
-            values[4 + k, sel] = value
+        for k, key in enumerate(REWARD_TERMS):
+            values[4 + k, sel] = step.terms[key]
         bools[0, sel] = diverged | crashed | far
         if self.max_episode_steps is not None:
             bools[1, sel] = self._steps[sel] >= self.max_episode_steps
