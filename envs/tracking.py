@@ -144,15 +144,13 @@ _log = numba.njit(cache=True, error_model="numpy", inline="always")(so3.log_comp
 _precision = numba.njit(cache=True, error_model="numpy", inline="always")(precision)
 
 
+@numba.njit(cache=True)
 def _scratch() -> tuple[np.ndarray, np.ndarray]:
     """What `_row_world_into` works in (a batch allocates it once): (10, 3) vectors (p, v_r, w
     of the state, `_world_into`'s diff and att, the target's p, dp, ddp, ω, dω) and (3, 3, 3)
     matrices (R, m, the target's R). Its pieces are taken by an index, views numba builds
     inline (a reshape calls its runtime, ~60 ns a world)."""
     return np.empty((10, 3)), np.empty((3, 3, 3))
-
-
-_new_scratch = numba.njit(cache=True)(_scratch)
 
 
 @numba.njit(cache=True, error_model="numpy", inline="always")
@@ -310,7 +308,7 @@ def _row_world_into(
 @numba.njit(cache=True, error_model="numpy")
 def _mujoco_row(qpos, qvel, max_speed, row, action, trim, wt, limits, scale, o, terms):
     """`_row_world_into` of one world: the single env's step."""
-    vectors, mats = _new_scratch()
+    vectors, mats = _scratch()
     return _row_world_into(qpos, qvel, max_speed, row, action, trim, wt, limits, scale, o,
                            terms, vectors, mats)  # fmt: skip
 
@@ -323,7 +321,7 @@ def _mujoco_batch(
     """`_row_world_into` of each of n worlds, read in place from their state vectors (n,
     nstate: qpos at columns qpos_at to qpos_at + nq, qvel at qvel_at to qvel_at + nv) and
     their targets' rows (n, TARGET_SIZE); the other arguments with a leading world axis."""
-    vectors, mats = _new_scratch()
+    vectors, mats = _scratch()
     for i in range(states.shape[0]):
         rewards[i], errors[i, 0], errors[i, 1], sane[i] = _row_world_into(
             states[i, qpos_at : qpos_at + nq], states[i, qvel_at : qvel_at + nv], max_speed,
