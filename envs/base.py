@@ -1005,7 +1005,7 @@ class InertialEnv(MujocoEnv, utils.EzPickle):
 
     def show_target(self, sample: TargetSample) -> None:
         """Move the target marker (the mocap body ``target``) to the sample's pose (one world)."""
-        self._shown = pack_samples(TargetSample(*(x[None] for x in sample)))[0]
+        self._shown = pack_samples(sample)
         self.data.mocap_pos[self._target_mocap] = flip_vector(sample.p)
         self.data.mocap_quat[self._target_mocap] = matrix_to_quat(flip_rotation(sample.R))
 

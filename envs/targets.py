@@ -86,9 +86,10 @@ pays for a table of 16 steps, not 128 (the cost is mostly per call: 120-190 µs 
 
 
 def pack_samples(sample: TargetSample) -> np.ndarray:
-    """A (n,)-batched sample as rows (n, TARGET_SIZE)."""
+    """A sample as rows (..., TARGET_SIZE): one sample's row (TARGET_SIZE,), a (n,)-batched
+    sample's (n, TARGET_SIZE); `unpack_samples` inverted."""
     p, dp, ddp, R, omega, domega = sample
-    return np.concatenate([p, dp, ddp, R.reshape(-1, 9), omega, domega], axis=-1)
+    return np.concatenate([p, dp, ddp, R.reshape(R.shape[:-2] + (9,)), omega, domega], axis=-1)
 
 
 def unpack_samples(rows: np.ndarray) -> TargetSample:
@@ -129,9 +130,9 @@ class TargetTrack:
     def _tabulate(self) -> None:
         """`rows` at `times` (a static target's one row, broadcast)."""
         if self.static:
-            row = pack_samples(TargetSample(*(x[None] for x in self.target.at(0.0))))
+            row = pack_samples(self.target.at(0.0))
             self.rows = np.broadcast_to(row, (TABLE_STEPS, TARGET_SIZE))
-            self._row = row[0]  # writable, as the kernels take their arrays (`row`)
+            self._row = row  # writable, as the kernels take their arrays (`row`)
         else:
             self.rows = pack_samples(self.target.at_times(self.times))
 
@@ -152,7 +153,7 @@ class TargetTrack:
             self.advance()
         k = step - self.start
         if k < 0 or self.times[k] != time:
-            return pack_samples(TargetSample(*(x[None] for x in self.target.at(time))))[0]
+            return pack_samples(self.target.at(time))
         return self.rows[k]
 
 

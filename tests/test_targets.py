@@ -18,6 +18,7 @@ from inertial_gym.envs.targets import (
     docking_platform,
     level,
     pack_samples,
+    unpack_samples,
 )
 from inertial_gym.envs.torpedo import arc_leader
 from inertial_gym.models import so3
@@ -61,6 +62,19 @@ def test_static_targets_rows_are_each_targets_track_rows():
         track = TargetTrack(targets[i], 0.01, 2)
         np.testing.assert_array_equal(rows[i], track.rows[0])
         np.testing.assert_array_equal(targets[i].at(3.0).R, rotations[i])
+
+
+def test_a_sample_packs_as_a_batch_of_one_does():
+    """`pack_samples` of one sample is the row of that sample as a batch of one, bit for bit,
+    and `unpack_samples` gives the sample back."""
+    rng = np.random.default_rng(0)
+    sample = TargetSample(*(rng.normal(size=3) for _ in range(3)), so3.exp(rng.normal(size=3)),
+                          rng.normal(size=3), rng.normal(size=3))  # fmt: skip
+    row = pack_samples(sample)
+    assert row.shape == (TARGET_SIZE,)
+    np.testing.assert_array_equal(row, pack_samples(TargetSample(*(x[None] for x in sample)))[0])
+    for field, unpacked in zip(sample, unpack_samples(row), strict=True):
+        np.testing.assert_array_equal(unpacked, field)
 
 
 @pytest.mark.parametrize("name", list(_targets()))
