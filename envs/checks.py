@@ -116,7 +116,8 @@ def check_actions(actions: Any, shape: tuple[int, ...]) -> np.ndarray:
             clipped = [-1.0 if x < -1.0 else 1.0 if x > 1.0 else x for x in values]
             return np.array(clipped, dtype=np.float64).reshape(shape)
     a = a.astype(np.float64, copy=False)
-    total = sum(a.ravel().tolist()) if a.size <= 64 else a.sum()
+    # a few numbers get here only when their sum above was not finite
+    total = math.inf if a.size <= 64 else a.sum()
     if not math.isfinite(total) and not np.isfinite(a).all():
         if a.ndim == 1:
             raise ValueError(f"actions must be finite, got {a}")
