@@ -11,7 +11,9 @@ from __future__ import annotations
 
 from typing import Any
 
+import numba
 import numpy as np
+from numba.extending import register_jitable
 
 from inertial_gym.controllers.base import unpack_observation
 from inertial_gym.models import so3
@@ -166,19 +168,49 @@ def orientator_body(
     return so3.cross(omega_r, omega_d_rd) + domega_d_rd + alpha1 * de_r + alpha0 * e_r
 
 
+@register_jitable(inline="always")  # numba compiles it where a compiled function calls it
+def rates_into(R_d: Any, dR_d: Any, ddR_d: Any, omega_d: Any, domega_d: Any) -> None:
+    """`target_rates` of one target: R_d, R_d', R_d'' (3, 3) in, omega_d and omega_d' (3,)
+    written (plain loops: `target_rates`' kernel and the targets' tables run it compiled).
+
+    vee(A) = ((a32 - a23)/2, (a13 - a31)/2, (a21 - a12)/2) (see `so3.vee`) needs only the
+    off-diagonal entries of A = R_d' R_d^T (step 1) and of R_d'' R_d^T (step 2, corrected: see
+    `target_rates`), each a sum over k in order."""
+    for axis in range(3):
+        i, j = (axis + 2) % 3, (axis + 1) % 3  # omega_x from a32 - a23, then y, z in turn
+        a_ij = a_ji = b_ij = b_ji = 0.0
+        for k in range(3):
+            a_ij += dR_d[i, k] * R_d[j, k]
+            a_ji += dR_d[j, k] * R_d[i, k]
+            b_ij += ddR_d[i, k] * R_d[j, k]
+            b_ji += ddR_d[j, k] * R_d[i, k]
+        omega_d[axis] = 0.5 * (a_ij - a_ji)
+        domega_d[axis] = 0.5 * (b_ij - b_ji)
+
+
+@numba.njit(cache=True)
+def _target_rates(R_d, dR_d, ddR_d, omega_d, domega_d):
+    for n in range(R_d.shape[0]):
+        rates_into(R_d[n], dR_d[n], ddR_d[n], omega_d[n], domega_d[n])
+
+
 def target_rates(
     R_d: np.ndarray, dR_d: np.ndarray, ddR_d: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray]:
-    """§5.3 steps 1-2: world-frame omega_d and omega_d' of a target R_d(t).
+    """§5.3 steps 1-2: world-frame omega_d and omega_d' of a target R_d(t) ((..., 3, 3) each,
+    broadcast; compiled, `rates_into`).
 
     Step 1: omega_d = vee(R_d' R_d^T).
     Step 2 as printed, vee(R_d' R_d^T + R_d'' R_d^T), is a misprint: differentiating step 1 gives
     d/dt (R_d' R_d^T) = R_d'' R_d^T + R_d' R_d'^T. The last term is symmetric, so with `so3.vee`
     taking the skew part, omega_d' = vee(R_d'' R_d^T) (checked against a numerical derivative).
     """
-    omega_d = so3.vee(dR_d @ np.swapaxes(R_d, -1, -2))
-    domega_d = so3.vee(ddR_d @ np.swapaxes(R_d, -1, -2) + dR_d @ np.swapaxes(dR_d, -1, -2))
-    return omega_d, domega_d
+    arrays = np.broadcast_arrays(*(np.asarray(x, dtype=np.float64) for x in (R_d, dR_d, ddR_d)))
+    shape = arrays[0].shape[:-2]
+    flat = [np.ascontiguousarray(x.reshape(-1, 3, 3)) for x in arrays]
+    omega_d, domega_d = np.empty((len(flat[0]), 3)), np.empty((len(flat[0]), 3))
+    _target_rates(*flat, omega_d, domega_d)
+    return omega_d.reshape(shape + (3,)), domega_d.reshape(shape + (3,))
 
 
 def orientator(

@@ -17,9 +17,10 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any, NamedTuple
 
+import numba
 import numpy as np
 
-from inertial_gym.controllers.inertial import target_rates
+from inertial_gym.controllers.inertial import rates_into
 from inertial_gym.models import so3
 from inertial_gym.models.frames import RigidState
 
@@ -134,7 +135,7 @@ class TargetTrack:
             self.rows = np.broadcast_to(row, (TABLE_STEPS, TARGET_SIZE))
             self._row = row  # writable, as the kernels take their arrays (`row`)
         else:
-            self.rows = pack_samples(self.target.at_times(self.times))
+            self.rows = self.target.rows_at(self.times)
 
     def advance(self) -> None:
         """Tabulate the next `TABLE_STEPS` steps."""
@@ -153,7 +154,7 @@ class TargetTrack:
             self.advance()
         k = step - self.start
         if k < 0 or self.times[k] != time:
-            return pack_samples(self.target.at(time))
+            return self.target.rows_at(np.array([time]))[0]
         return self.rows[k]
 
 
@@ -176,7 +177,13 @@ class TrajectoryTarget:
         return TargetSample(*(x[0] for x in sample))
 
     def at_times(self, times: np.ndarray) -> TargetSample:
-        """The samples at times (n,) s, each field with a leading axis n."""
+        """The samples at times (n,) s, each field with a leading axis n (views of `rows_at`)."""
+        return unpack_samples(self.rows_at(times))
+
+    def rows_at(self, times: np.ndarray) -> np.ndarray:
+        """The samples at times (n,) s packed as rows (n, TARGET_SIZE) (`pack_samples`), as a
+        `TargetTrack` tabulates them: the poses at each time's five stencil points (one call of
+        `pose` or of the vectorised functions for all of them), then `_stencil_rows`."""
         ts = times[:, None] + _OFFSETS  # (n, 5): the stencil around each time
         if self.pose is not None:
             ps, Rs = self.pose(ts.ravel())
@@ -187,10 +194,34 @@ class TrajectoryTarget:
         else:
             ps = np.array([[self.position(s) for s in row] for row in ts])
             Rs = np.array([[self.rotation(s) for s in row] for row in ts])
-        d1 = np.einsum("k,nk...->n...", _D1, ps), np.einsum("k,nk...->n...", _D1, Rs)
-        d2 = np.einsum("k,nk...->n...", _D2, ps), np.einsum("k,nk...->n...", _D2, Rs)
-        omega, domega = target_rates(Rs[:, 2], d1[1], d2[1])
-        return TargetSample(ps[:, 2], d1[0], d2[0], Rs[:, 2], omega, domega)
+        rows = np.empty((len(times), TARGET_SIZE))
+        _stencil_rows(np.ascontiguousarray(ps), np.ascontiguousarray(Rs), _D1, _D2, rows)
+        return rows
+
+
+@numba.njit(cache=True)
+def _stencil_rows(ps, Rs, d1, d2, rows):
+    """The rows (n, TARGET_SIZE) of poses at n times from their five stencil points each, ps
+    (n, 5, 3) and Rs (n, 5, 3, 3): p and R the middle point's, p', p'', R', R'' the stencils
+    `d1`, `d2` (sums over the points in order), omega_d and omega_d' from R, R', R''
+    (`controllers.inertial.rates_into`, §5.3 steps 1-2)."""
+    dR, ddR = np.empty((3, 3)), np.empty((3, 3))
+    for n in range(ps.shape[0]):
+        row = rows[n]
+        for j in range(3):
+            first = second = 0.0
+            for k in range(5):
+                first += d1[k] * ps[n, k, j]
+                second += d2[k] * ps[n, k, j]
+            row[j], row[3 + j], row[6 + j] = ps[n, 2, j], first, second
+        for i in range(3):
+            for j in range(3):
+                first = second = 0.0
+                for k in range(5):
+                    first += d1[k] * Rs[n, k, i, j]
+                    second += d2[k] * Rs[n, k, i, j]
+                row[9 + 3 * i + j], dR[i, j], ddR[i, j] = Rs[n, 2, i, j], first, second
+        rates_into(Rs[n, 2], dR, ddR, row[18:21], row[21:24])
 
 
 def compiled_target(poses: Callable[..., None], *args: Any) -> TrajectoryTarget:

@@ -91,6 +91,22 @@ def test_target_rates_match_numerical_derivative():
     assert np.linalg.norm(misprint - numerical) > 0.5
 
 
+def test_target_rates_are_the_vees_of_steps_1_and_2():
+    """The compiled `target_rates` (`rates_into`) against §5.3's steps in numpy, omega_d =
+    vee(R_d' R_d^T) and omega_d' = vee(R_d'' R_d^T) (step 2 corrected), on one target, a batch
+    and a broadcast R_d: sums of three products of entries below 3, so a few ulps of 10."""
+    rng = np.random.default_rng(4)
+    R = so3.exp(rng.normal(size=(4, 2, 3)))
+    dR, ddR = rng.normal(size=(2, 4, 2, 3, 3))
+    for args in ((R[0, 0], dR[0, 0], ddR[0, 0]), (R, dR, ddR), (R[1, 1], dR, ddR)):
+        R_d = np.broadcast_to(args[0], args[1].shape)
+        omega, domega = inertial.target_rates(*args)
+        assert omega.shape == domega.shape == args[1].shape[:-1]
+        R_t = np.swapaxes(R_d, -1, -2)
+        np.testing.assert_allclose(omega, so3.vee(args[1] @ R_t), rtol=0, atol=1e-14)
+        np.testing.assert_allclose(domega, so3.vee(args[2] @ R_t), rtol=0, atol=1e-14)
+
+
 def test_orientator_body_form_equals_listing():
     """The dropped term R_d'^T omega_d of step 5 is zero, so both forms agree."""
     R_d, dR_d, ddR_d = _moving_target(1.3)

@@ -32,7 +32,7 @@ def _targets() -> dict[str, TrajectoryTarget]:
         "docking, level": TrajectoryTarget(docking_platform, level, vectorized=True),
         "torpedo arc": arc_leader(np.array([1.0, 2.0, 8.0]), 0.3, 1.1, -0.04),
         "torpedo line": arc_leader(np.array([1.0, 2.0, 8.0]), -2.0, 0.9, 0.0),
-        "hexarotor platform": hexarotor._random_platform(),
+        "hexarotor platform": hexarotor.draw_episode("default").target,
     }
 
 
@@ -102,3 +102,30 @@ def test_track_tables_follow_each_other_and_keep_the_rows(name):
         np.testing.assert_array_equal(fresh.row(step, times[step]), rows[step], f"step {step}")
     off = pack_samples(TargetSample(*(x[None] for x in target.at(0.123))))[0]
     np.testing.assert_array_equal(fresh.row(0, 0.123), off)  # a time off the table
+
+
+def test_rows_hold_the_closed_form_derivatives():
+    """The compiled stencils (`rows_at`) against the derivatives in closed form: ex. 26.3's
+    platform p_d(t) and an attitude turning about a fixed axis u, R_d = Exp(a(t) u) with
+    a = 0.7 sin 1.3t, whose omega_d = a' u and omega_d' = a'' u (world frame). Tolerances: the
+    stencils' rounding, eps |x| times their weights' sums over h (1.5 / h for x', 5.3 / h^2 for
+    x''; |p| ~ 10 m): ~3e-12 and ~1e-8; their truncation (h^4) is far below."""
+    u = np.array([2.0, -1.0, 2.0]) / 3.0
+
+    def angle(t: np.ndarray) -> np.ndarray:
+        return 0.7 * np.sin(1.3 * t)
+
+    target = TrajectoryTarget(
+        docking_platform, lambda t: so3.exp(angle(t)[..., None] * u), vectorized=True
+    )
+    t = np.array([0.0, 0.37, 3.0, 12.5])
+    s = unpack_samples(target.rows_at(t))
+    dp = np.stack([0.3 * np.cos(0.3 * t), -0.4 * np.sin(0.4 * t), 0.03 * np.cos(0.3 * t)], -1)
+    ddp = np.stack([-0.09 * np.sin(0.3 * t), -0.16 * np.cos(0.4 * t), -0.009 * np.sin(0.3 * t)], -1)
+    np.testing.assert_array_equal(s.p, docking_platform(t))
+    np.testing.assert_array_equal(s.R, so3.exp(angle(t)[:, None] * u))
+    np.testing.assert_allclose(s.dp, dp, rtol=0, atol=1e-10)
+    np.testing.assert_allclose(s.ddp, ddp, rtol=0, atol=1e-7)
+    da, dda = 0.91 * np.cos(1.3 * t), -1.183 * np.sin(1.3 * t)
+    np.testing.assert_allclose(s.omega, da[:, None] * u, rtol=0, atol=1e-10)
+    np.testing.assert_allclose(s.domega, dda[:, None] * u, rtol=0, atol=1e-7)
