@@ -75,6 +75,14 @@ class HexarotorParams(RotorcraftParams):
         W.flags.writeable = False
         return W
 
+    @cached_property
+    def wrench_inverse(self) -> np.ndarray:
+        """W⁻¹ (6, 6), computed once (read-only): `forces_for` multiplies by it, a fifth of a
+        solve's cost on one wrench (cond(W) ~ 3: the same digits)."""
+        inverse = np.linalg.inv(self.wrench_matrix)
+        inverse.flags.writeable = False
+        return inverse
+
     @property
     def hover_forces(self) -> np.ndarray:
         """Rotor forces (6,) in N that hold the level body still: f_r = (0, 0, -m g), τ_r = 0.
@@ -97,7 +105,7 @@ def forces_for(f_r: np.ndarray, tau_r: np.ndarray, params: HexarotorParams) -> n
     The inverse of `body_wrench`. The result is not clipped: callers apply the actuator limits.
     """
     wrench = np.concatenate(np.broadcast_arrays(f_r, tau_r), axis=-1)
-    return np.linalg.solve(params.wrench_matrix, wrench[..., None])[..., 0]
+    return np.einsum("ij,...j->...i", params.wrench_inverse, wrench)
 
 
 def build_model(params: HexarotorParams | None = None, xml_path: Path = XML_PATH) -> mujoco.MjModel:
