@@ -8,7 +8,12 @@ import numba
 import numpy as np
 
 from inertial_gym.controllers.hexarotor import HexarotorBaseline
-from inertial_gym.envs.base import ROTORCRAFT_MAGNITUDES, WIND_DRAG_AREA_M2, InertialEnv
+from inertial_gym.envs.base import (
+    ROTORCRAFT_MAGNITUDES,
+    WIND_DRAG_AREA_M2,
+    InertialEnv,
+    draw_uniform,
+)
 from inertial_gym.envs.spec import VehicleSpec
 from inertial_gym.envs.targets import (
     TrajectoryTarget,
@@ -29,9 +34,9 @@ _exp = numba.njit(cache=True)(so3.exp_components)
 
 @numba.njit(cache=True)
 def _platform_poses(t, centre, amplitude, nu, phase, b, mu, chi, heading, ps, Rs):
-    """`HexarotorEnv._random_platform`'s pose at times t (n,) into ps (n, 3) and Rs (n, 3, 3):
-    p = centre + amplitude sin(nu t + phase), R = Exp(b sin(mu t + chi)) heading (each per
-    axis), compiled: a table's 5n stencil points in one call."""
+    """The random platform's pose (`platform_target`) at times t (n,) into ps (n, 3) and Rs
+    (n, 3, 3): p = centre + amplitude sin(nu t + phase), R = Exp(b sin(mu t + chi)) heading
+    (each per axis), compiled: a table's 5n stencil points in one call."""
     for i in range(t.shape[0]):
         for j in range(3):
             ps[i, j] = centre[j] + amplitude[j] * np.sin(nu[j] * t[i] + phase[j])
@@ -110,22 +115,34 @@ class HexarotorEnv(InertialEnv):
                 docking_platform, docking_attitude, vectorized=True
             )
         rng = self.np_random
-        target = self._random_platform()
-        p = target.position(0.0) + rng.uniform(-self.start_offset_m, self.start_offset_m, 3)
+        offset = (-self.start_offset_m, self.start_offset_m)
+        u = draw_uniform(rng, PLATFORM_BOUNDS + (offset,) * 3)  # the platform, the start's offset
+        target = _platform(u)
+        p = target.position(0.0) + u[22:]
         p[2] = min(p[2], -2.5)  # z down: at least 2.5 m above the floor (rotor tips reach 1.33 m)
         R = quat_to_matrix(rng.normal(size=4))  # a normalised Gaussian quaternion: uniform on SO(3)
-        start = RigidState(p, R, rng.uniform(-0.5, 0.5, 3), rng.uniform(-0.3, 0.3, 3))
+        rates = draw_uniform(rng, ((-0.5, 0.5),) * 3 + ((-0.3, 0.3),) * 3)
+        start = RigidState(p, R, rates[:3], rates[3:])
         return start, target
 
-    def _random_platform(self) -> TrajectoryTarget:
-        """A platform on random sinusoids in position and attitude (see Starting State)."""
-        rng = self.np_random
-        centre = np.array([rng.uniform(-2, 2), rng.uniform(-2, 2), -rng.uniform(4, 6)])
-        amplitude = rng.uniform(0, 1, 3) * np.array([1.0, 1.0, 0.5])
-        nu, phase = rng.uniform(0.1, 0.5, 3), rng.uniform(0, 2 * np.pi, 3)
-        b, mu, chi = rng.uniform(0, 1, 3), rng.uniform(0.2, 1.0, 3), rng.uniform(0, 2 * np.pi, 3)
-        heading = so3.euler_to_matrix(np.array([0.0, 0.0, rng.uniform(-np.pi, np.pi)]))
-        return platform_target(centre, amplitude, nu, phase, b, mu, chi, heading)
+
+PLATFORM_BOUNDS = (
+    (-2.0, 2.0), (-2.0, 2.0), (4.0, 6.0),  # centre x, y; altitude
+    *((0.0, 1.0),) * 3, *((0.1, 0.5),) * 3, *((0.0, 2 * np.pi),) * 3,  # amplitude, nu, phase
+    *((0.0, 1.0),) * 3, *((0.2, 1.0),) * 3, *((0.0, 2 * np.pi),) * 3,  # b, mu, chi
+    (-np.pi, np.pi),  # heading
+)  # fmt: skip
+"""The random platform's 22 uniform draws, in order (see Starting State)."""
+
+
+def _platform(u: np.ndarray) -> TrajectoryTarget:
+    """The platform of draws `u` (`PLATFORM_BOUNDS`, then anything): centre (the altitude made
+    negative: z down), amplitude (times (1, 1, 0.5)), nu, phase, b, mu, chi, heading."""
+    centre = np.array([u[0], u[1], -u[2]])
+    heading = so3.euler_to_matrix(np.array([0.0, 0.0, u[21]]))
+    amplitude = u[3:6] * np.array([1.0, 1.0, 0.5])
+    nu, phase, b, mu, chi = u[6:9], u[9:12], u[12:15], u[15:18], u[18:21]
+    return platform_target(centre, amplitude, nu, phase, b, mu, chi, heading)
 
 
 def platform_target(
