@@ -9,7 +9,7 @@ import numba
 import numpy as np
 
 from inertial_gym.controllers.rolling_disk import RollingDiskBaseline
-from inertial_gym.envs.base import InertialEnv
+from inertial_gym.envs.base import InertialEnv, draw_uniform
 from inertial_gym.envs.checks import check_number
 from inertial_gym.envs.spec import VehicleSpec
 from inertial_gym.envs.targets import TargetSample, TrajectoryTarget, compiled_target
@@ -271,24 +271,36 @@ class RollingDiskEnv(InertialEnv):
         p, rng = self.params, self.np_random
         speed = rng.uniform(1.5, 3.0)
         # either way round: rng.choice([-1.0, 1.0])'s draw (its integers(0, 2)), at a quarter
-        # of its cost
-        turn = (-1.0, 1.0)[rng.integers(0, 2)] * speed / rng.uniform(5.0, 12.0)  # rad/s
+        # of its cost; then the rest of the draws in one call (`draw_uniform`), in this order:
+        # the turn's radius, the circle's centre and start heading, the start's offsets
+        side = (-1.0, 1.0)[rng.integers(0, 2)]
+        offset = (-self.start_offset_m, self.start_offset_m)
+        u = draw_uniform(rng, _TASK_BOUNDS[:4] + (offset, offset) + _TASK_BOUNDS[4:])
+        turn = side * speed / u[0]  # rad/s
         phi_dot = speed / p.radius
         theta = float(steady_lean(turn, phi_dot, p))
         phi_dot = speed / p.radius + np.sin(theta) * turn  # (20.3): the centre's speed is speed
         theta = float(steady_lean(turn, phi_dot, p))
         psi_dot = steady_heading_rate(theta, phi_dot, p)
-        circle = SteadyCircle(
-            tuple(rng.uniform(-3.0, 3.0, 2)), theta, phi_dot, psi_dot, rng.uniform(-np.pi, np.pi)
-        )
+        circle = SteadyCircle((u[1], u[2]), theta, phi_dot, psi_dot, u[3])
         x = circle.state(0.0, p)
-        x[:2] += rng.uniform(-self.start_offset_m, self.start_offset_m, 2)
-        x[2] = rng.uniform(-np.pi, np.pi)
-        x[3] += rng.uniform(-0.05, 0.05)
-        x[4] += rng.uniform(-0.3, 0.3)
-        x[5] *= rng.uniform(0.8, 1.2)
-        x[6:8] += rng.uniform(-0.1, 0.1, 2)
+        x[:2] += u[4:6]
+        x[2] = u[6]
+        x[3] += u[7]
+        x[4] += u[8]
+        x[5] *= u[9]
+        x[6:8] += u[10:12]
         return rigid_state(x, p), self._target_for(circle)
+
+
+_TASK_BOUNDS = (
+    (5.0, 12.0), (-3.0, 3.0), (-3.0, 3.0), (-np.pi, np.pi),  # turn radius (m), centre, psi0
+    (-np.pi, np.pi), (-0.05, 0.05), (-0.3, 0.3), (0.8, 1.2), (-0.1, 0.1), (-0.1, 0.1),
+)  # fmt: skip
+"""`_random_task`'s uniform draws after the speed and the side, the start's two offsets
+(`start_offset_m`) left out after the first four: the turn's radius (speed / rate), the
+circle's centre and heading at t = 0, then the start's spin angle, its lean's and heading's
+offsets, its spin rate's factor and its lean and heading rates' offsets."""
 
 
 class RollingDiskVectorEnv(InertialVectorEnv):
