@@ -82,8 +82,8 @@ TABLE_STEPS = 128
 """Env steps a `TargetTrack` tabulates at once, after its first `FIRST_TABLE_STEPS`."""
 FIRST_TABLE_STEPS = 16
 """Env steps the first table holds: an episode that ends early (a learner's first episodes)
-pays for a table of 16 steps, not 128 (the cost is mostly per call: 120-190 µs against
-230-390 µs for the trajectories here); a long one pays one call more."""
+pays for a table of 16 steps, not 128 (20-155 µs against 55-265 µs for the trajectories here,
+mostly their poses: the stencils and rates are compiled); a long one pays one call more."""
 
 
 def pack_samples(sample: TargetSample) -> np.ndarray:
