@@ -79,11 +79,15 @@ TARGET_SIZE = 24
 """Length of a tabulated sample: p, p', p'' (3 each), R (9, row-major), omega, omega' (3 each)."""
 _FIELD_SLICES = (slice(0, 3), slice(3, 6), slice(6, 9), slice(9, 18), slice(18, 21), slice(21, 24))
 TABLE_STEPS = 128
-"""Env steps a `TargetTrack` tabulates at once, after its first `FIRST_TABLE_STEPS`."""
+"""The most env steps a `TargetTrack` tabulates at once (tables double from
+`FIRST_TABLE_STEPS` up to it)."""
 FIRST_TABLE_STEPS = 16
-"""Env steps the first table holds: an episode that ends early (a learner's first episodes)
-pays for a table of 16 steps, not 128 (20-155 µs against 55-265 µs for the trajectories here,
-mostly their poses: the stencils and rates are compiled); a long one pays one call more."""
+"""Env steps the first table holds; each next one holds twice the last, up to `TABLE_STEPS`
+(16, 32, 64, 128, 128, ...). A table costs a call (~20 µs) plus its rows' poses (~0.6 µs a row
+for the hexarotor's platform), so an episode that ends early (a learner's first episodes: the
+hexarotor's end after ~46 random steps) pays for 48 rows, not 144, and a long one a call or two
+more. First table against a 128-step one (min of 7 x 100): hexarotor 32/104 µs (book 83/265),
+rolling disk 21/61 (20/55), helicopter 145/237 (155/227), torpedo 71/159 (72/156)."""
 
 
 def pack_samples(sample: TargetSample) -> np.ndarray:
@@ -106,8 +110,9 @@ class TargetTrack:
     `timestep`: MuJoCo's (s); `frame_skip`: its steps per env step. Step k's time is the sum of
     k·frame_skip timesteps added one at a time from 0, as MuJoCo adds them, so the float equals
     MjData.time. `rows` (m, TARGET_SIZE) holds steps `start` to `start + m - 1` at `times`
-    (m = `FIRST_TABLE_STEPS` for the first table, `TABLE_STEPS` after; a static target's one
-    row, broadcast to `TABLE_STEPS`, its `times` [0]); `advance` tabulates the next ones.
+    (m = `FIRST_TABLE_STEPS` for the first table, then twice the last up to `TABLE_STEPS`; a
+    static target's one row, broadcast to `TABLE_STEPS`, its `times` [0]); `advance` tabulates
+    the next ones.
     """
 
     def __init__(
@@ -138,9 +143,10 @@ class TargetTrack:
             self.rows = self.target.rows_at(self.times)
 
     def advance(self) -> None:
-        """Tabulate the next `TABLE_STEPS` steps."""
+        """Tabulate the next steps: twice the last table's, up to `TABLE_STEPS`."""
+        size = min(2 * len(self.times), TABLE_STEPS)
         self.start += len(self.times)
-        self.times = self._step_times(self.times[-1], TABLE_STEPS)
+        self.times = self._step_times(self.times[-1], size)
         self._tabulate()
 
     def row(self, step: int, time: float) -> np.ndarray:

@@ -79,8 +79,8 @@ def test_a_sample_packs_as_a_batch_of_one_does():
 
 @pytest.mark.parametrize("name", list(_targets()))
 def test_track_tables_follow_each_other_and_keep_the_rows(name):
-    """A track's tables hold `FIRST_TABLE_STEPS`, then `TABLE_STEPS` steps each, one after
-    the other at MuJoCo's step times; every row equals the target tabulated over all those
+    """A track's tables hold `FIRST_TABLE_STEPS` steps, then twice the last up to
+    `TABLE_STEPS` (16, 32, 64, 128, 128, ...), one after the other at MuJoCo's step times; every row equals the target tabulated over all those
     times in one call, bit for bit (a row does not depend on the table it sits in), and `row`
     reads them step after step."""
     target = _targets()[name]
@@ -93,7 +93,8 @@ def test_track_tables_follow_each_other_and_keep_the_rows(name):
         sizes.append(len(track.rows))
         times.append(track.times)
         rows.append(track.rows)
-    assert sizes[:3] == [FIRST_TABLE_STEPS, TABLE_STEPS, TABLE_STEPS]
+    assert FIRST_TABLE_STEPS == 16 and TABLE_STEPS == 128
+    assert sizes[:6] == [16, 32, 64, 128, 128, 128]
     times, rows = np.concatenate(times), np.concatenate(rows)
     np.testing.assert_array_equal(np.diff(times) > 0, True)
     np.testing.assert_array_equal(rows, pack_samples(target.at_times(times)))
