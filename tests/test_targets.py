@@ -80,9 +80,9 @@ def test_a_sample_packs_as_a_batch_of_one_does():
 @pytest.mark.parametrize("name", list(_targets()))
 def test_track_tables_follow_each_other_and_keep_the_rows(name):
     """A track's tables hold `FIRST_TABLE_STEPS` steps, then twice the last up to
-    `TABLE_STEPS` (16, 32, 64, 128, 128, ...), one after the other at MuJoCo's step times; every row equals the target tabulated over all those
-    times in one call, bit for bit (a row does not depend on the table it sits in), and `row`
-    reads them step after step."""
+    `TABLE_STEPS` (16, 32, 64, 128, 128, ...), one after the other at MuJoCo's step times;
+    every row equals the target tabulated over all those times in one call, bit for bit (a
+    row does not depend on the table it sits in), and `row` reads them step after step."""
     target = _targets()[name]
     track = TargetTrack(target, 0.01, 2)
     sizes, times, rows = [len(track.rows)], [track.times], [track.rows]
