@@ -22,7 +22,9 @@ import math
 from dataclasses import dataclass
 from types import MappingProxyType
 
+import numba
 import numpy as np
+from numba.extending import register_jitable
 
 from inertial_gym.controllers.base import BaselinePolicy, unpack_observation
 from inertial_gym.controllers.inertial import (
@@ -117,24 +119,50 @@ def path_tracking_control(
     )
 
 
-def _ramp(tau: np.ndarray, ramp_s: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+@register_jitable  # numba compiles it where `_loop_motion` calls it
+def _ramp(tau: float, ramp_s: float) -> tuple[float, float, float]:
     """Integral, value and derivative of the smooth step s(x) = 35x^4 - 84x^5 + 70x^6 - 20x^7,
     x = tau/ramp_s clipped to [0, 1]: 0 before tau = 0, 1 after tau = ramp_s, its first three
     derivatives 0 at both ends (so a path built on its integral is C^4, and omega_d' continuous).
-    tau: s, scalar or any shape (an env tabulates many times at once)."""
-    tau = np.asarray(tau, dtype=float)
-    x = np.clip(tau / ramp_s, 0.0, 1.0)
-    x3 = x * x * x  # powers as products (Horner): numpy's ** with 3, 4, 5 calls pow()
+    tau: s, one time (floats; `_loop_motion` runs it compiled over a table's times)."""
+    x = min(max(tau / ramp_s, 0.0), 1.0)
+    x3 = x * x * x  # powers as products (Horner)
     x4 = x3 * x
-    integral = np.where(
-        tau >= ramp_s,
-        tau - ramp_s / 2,
-        ramp_s * x4 * x * (7.0 + x * (-14.0 + x * (10.0 - 2.5 * x))),
-    )
+    if tau >= ramp_s:
+        integral = tau - ramp_s / 2
+    else:
+        integral = ramp_s * x4 * x * (7.0 + x * (-14.0 + x * (10.0 - 2.5 * x)))
     value = x4 * (35.0 + x * (-84.0 + x * (70.0 - 20.0 * x)))
     one_minus = 1.0 - x
     slope = 140.0 * x3 * (one_minus * one_minus * one_minus) / ramp_s
     return integral, value, slope
+
+
+@numba.njit(cache=True)
+def _loop_motion(t, start, heading, speed, radius, rate, t0, t1, ramp_s, gravity, ps, Rs, accs):
+    """`LoopPath`'s p_d, R_d and p_d'' at times t (n,) into ps (n, 3), Rs (n, 3, 3) and accs
+    (n, 3): phi = Omega (ramp(t - t0) - ramp(t - t1)) and its two derivatives (`_ramp`), the
+    in-plane X = v t - r phi + r sin(phi), Z = r (1 - cos(phi)) and their second derivatives
+    (by hand), then p = start + X h + Z up, R = R_psi R_theta with theta the pitch of the force
+    per kg X'' h + (Z'' + g) up (see `LoopPath`). Compiled: a table's stencil points in one
+    call."""
+    cp, sp = math.cos(heading), math.sin(heading)
+    for i in range(t.shape[0]):
+        a0, a1, a2 = _ramp(t[i] - t0, ramp_s)
+        b0, b1, b2 = _ramp(t[i] - t1, ramp_s)
+        phi, dphi, ddphi = rate * (a0 - b0), rate * (a1 - b1), rate * (a2 - b2)
+        s, c = math.sin(phi), math.cos(phi)
+        x = speed * t[i] - radius * phi + radius * s
+        z = radius * (1.0 - c)
+        ddx = radius * ddphi * (c - 1.0) - radius * dphi * dphi * s
+        ddz = radius * ddphi * s + radius * dphi * dphi * c
+        ps[i, 0], ps[i, 1], ps[i, 2] = start[0] + x * cp, start[1] + x * sp, start[2] - z
+        accs[i, 0], accs[i, 1], accs[i, 2] = ddx * cp, ddx * sp, -ddz
+        theta = math.atan2(-ddx, ddz + gravity)
+        ct, st = math.cos(theta), math.sin(theta)
+        Rs[i, 0, 0], Rs[i, 0, 1], Rs[i, 0, 2] = cp * ct, -sp, cp * st
+        Rs[i, 1, 0], Rs[i, 1, 1], Rs[i, 1, 2] = sp * ct, cp, sp * st
+        Rs[i, 2, 0], Rs[i, 2, 1], Rs[i, 2, 2] = -st, 0.0, ct
 
 
 @dataclass(frozen=True)
@@ -186,48 +214,40 @@ class LoopPath:
         """The loop's lateral axis (world): the right of heading_rad, (-sin psi, cos psi, 0)."""
         return np.array([-math.sin(self.heading_rad), math.cos(self.heading_rad), 0.0])
 
-    def _phi(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """phi, phi', phi'' at t: Omega (ramp(t - t0) - ramp(t - t1)), t1 = t0 + 2 pi n / Omega."""
+    def motion(self, t: float | np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """p_d(t) (m), R_d(t) and p_d''(t) (m/s^2), world frame, for t scalar or any shape:
+        results (..., 3), (..., 3, 3), (..., 3), compiled (`_loop_motion`)."""
+        t = np.asarray(t, dtype=np.float64)
+        ts = np.ascontiguousarray(t.reshape(-1))
+        n = len(ts)
+        ps, Rs, accs = np.empty((n, 3)), np.empty((n, 3, 3)), np.empty((n, 3))
         t1 = self.loop_start_s + 2 * math.pi * self.n_loops / self.loop_rate
-        a = _ramp(t - self.loop_start_s, self.ramp_s)
-        b = _ramp(t - t1, self.ramp_s)
-        return tuple(self.loop_rate * (x - y) for x, y in zip(a, b, strict=True))
-
-    def _in_plane(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        """Along-heading and upward coordinates of p_d - start (m) and their second derivatives:
-        X = v t - r phi + r sin(phi), Z = r (1 - cos(phi)), differentiated by hand."""
-        t = np.asarray(t, dtype=float)
-        phi, dphi, ddphi = self._phi(t)
-        r, s, c = self.radius_m, np.sin(phi), np.cos(phi)
-        x = self.speed_mps * t - r * phi + r * s
-        ddx = r * ddphi * (c - 1.0) - r * dphi * dphi * s
-        ddz = r * ddphi * s + r * dphi * dphi * c
-        return x, r * (1.0 - c), ddx, ddz
+        _loop_motion(ts, np.asarray(self.start, dtype=np.float64), self.heading_rad,
+                     self.speed_mps, self.radius_m, self.loop_rate, self.loop_start_s, t1,
+                     self.ramp_s, self.gravity, ps, Rs, accs)  # fmt: skip
+        return (
+            ps.reshape(t.shape + (3,)),
+            Rs.reshape(t.shape + (3, 3)),
+            accs.reshape(t.shape + (3,)),
+        )
 
     def position(self, t: float | np.ndarray) -> np.ndarray:
         """p_d(t) (m, world): start + X h + Z up; t scalar or (n,), result (..., 3)."""
-        return self.pose(t)[0]
+        return self.motion(t)[0]
 
     def acceleration(self, t: float | np.ndarray) -> np.ndarray:
         """p_d''(t) (m/s^2, world): X'' h + Z'' up; result (..., 3)."""
-        _, _, ddx, ddz = self._in_plane(t)
-        return ddx[..., None] * self.heading - ddz[..., None] * np.array([0.0, 0.0, 1.0])
+        return self.motion(t)[2]
 
     def rotation(self, t: float | np.ndarray) -> np.ndarray:
         """R_d(t) = R_psi R_theta, (2.1) with no bank: the body's -z axis, (-sin theta) h +
         (cos theta) up, along the force per kg p_d'' - g = X'' h + (Z'' + g) up; (..., 3, 3)."""
-        return self.pose(t)[1]
+        return self.motion(t)[1]
 
     def pose(self, t: float | np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """`position` and `rotation` at once, from one evaluation of the in-plane motion."""
-        x, z, ddx, ddz = self._in_plane(t)
-        cp, sp = math.cos(self.heading_rad), math.sin(self.heading_rad)
-        p = np.stack([self.start[0] + x * cp, self.start[1] + x * sp, self.start[2] - z], -1)
-        theta = np.arctan2(-ddx, ddz + self.gravity)
-        ct, st = np.cos(theta), np.sin(theta)
-        zero = np.zeros_like(ct)
-        rows = [[cp * ct, zero - sp, cp * st], [sp * ct, zero + cp, sp * st], [-st, zero, ct]]
-        return p, np.stack([np.stack(row, -1) for row in rows], -2)
+        """`position` and `rotation` at once, from one evaluation of the motion."""
+        p, R, _ = self.motion(t)
+        return p, R
 
 
 class HelicopterBaseline(IntegralPositioner, BaselinePolicy):
