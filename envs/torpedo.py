@@ -6,18 +6,45 @@ import functools
 from typing import Any, ClassVar
 
 import mujoco
+import numba
 import numpy as np
 
 from inertial_gym.controllers.torpedo import TorpedoBaseline
 from inertial_gym.envs.base import MISMATCH_KEYS, InertialEnv, draw_uniform
 from inertial_gym.envs.physics import CTRL, XFRC_APPLIED
 from inertial_gym.envs.spec import VehicleSpec
-from inertial_gym.envs.targets import TrajectoryTarget
+from inertial_gym.envs.targets import TrajectoryTarget, compiled_target
 from inertial_gym.envs.vector import InertialVectorEnv
 from inertial_gym.models import so3
 from inertial_gym.models import torpedo as torpedo_model
 from inertial_gym.models.frames import RigidState
 from inertial_gym.models.torpedo import TorpedoParams, hull_gains, step_mujoco, substep_rows
+
+_euler_matrix = numba.njit(cache=True)(so3.euler_matrix_components)
+
+
+@numba.njit(cache=True)
+def _arc_poses(t, start, heading, speed, yaw_rate, ps, Rs):
+    """`arc_leader`'s pose at times t (n,) into ps (n, 3) and Rs (n, 3, 3): ψ = heading +
+    yaw_rate t; p = start + v t (cos ψ0, sin ψ0, 0) on a line (yaw_rate 0), else start + r (sin ψ
+    - sin ψ0, cos ψ0 - cos ψ, 0) with r = v / yaw_rate; R = R_euler(0, 0, ψ) (2.1). Compiled:
+    a table's stencil points in one call."""
+    for i in range(t.shape[0]):
+        psi = heading + yaw_rate * t[i]
+        if yaw_rate == 0.0:
+            d = speed * t[i]
+            ps[i, 0] = start[0] + d * np.cos(heading)
+            ps[i, 1] = start[1] + d * np.sin(heading)
+            ps[i, 2] = start[2] + d * 0.0
+        else:
+            r = speed / yaw_rate
+            ps[i, 0] = start[0] + r * (np.sin(psi) - np.sin(heading))
+            ps[i, 1] = start[1] + r * (np.cos(heading) - np.cos(psi))
+            ps[i, 2] = start[2] + r * 0.0
+        m = _euler_matrix(0.0, 0.0, psi)
+        for j in range(3):
+            for k in range(3):
+                Rs[i, j, k] = m[3 * j + k]
 
 
 def arc_leader(
@@ -25,30 +52,11 @@ def arc_leader(
 ) -> TrajectoryTarget:
     """A level leader from start_m (book frame) at heading_rad, speed_mps and a constant yaw
     rate (rad/s; < 0 turns left, the book's z points down); its attitude is the path's tangent
-    frame R_euler(0, 0, ψ(t)). A zero yaw rate is a straight line."""
-
-    def heading(t: np.ndarray) -> np.ndarray:
-        return heading_rad + yaw_rate_rps * t
-
-    def position(t: float | np.ndarray) -> np.ndarray:
-        t = np.asarray(t, dtype=float)  # scalar or (n,) times
-        if yaw_rate_rps == 0.0:
-            offset = (
-                speed_mps * t[..., None] * np.array([np.cos(heading_rad), np.sin(heading_rad), 0.0])
-            )
-        else:
-            r = speed_mps / yaw_rate_rps
-            psi, psi0 = heading(t), heading_rad
-            offset = r * np.stack(
-                [np.sin(psi) - np.sin(psi0), np.cos(psi0) - np.cos(psi), np.zeros_like(psi)], -1
-            )
-        return start_m + offset
-
-    def rotation(t: float | np.ndarray) -> np.ndarray:
-        psi = heading(np.asarray(t, dtype=float))
-        return so3.euler_to_matrix(np.stack([np.zeros_like(psi), np.zeros_like(psi), psi], -1))
-
-    return TrajectoryTarget(position, rotation, vectorized=True)
+    frame R_euler(0, 0, ψ(t)). A zero yaw rate is a straight line. Compiled (`_arc_poses`)."""
+    start = np.asarray(start_m, dtype=np.float64)
+    return compiled_target(
+        _arc_poses, start, float(heading_rad), float(speed_mps), float(yaw_rate_rps)
+    )
 
 
 class TorpedoEnv(InertialEnv):
