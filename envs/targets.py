@@ -86,8 +86,8 @@ FIRST_TABLE_STEPS = 16
 (16, 32, 64, 128, 128, ...). A table costs a call (~20 µs) plus its rows' poses (~0.6 µs a row
 for the hexarotor's platform), so an episode that ends early (a learner's first episodes: the
 hexarotor's end after ~46 random steps) pays for 48 rows, not 144, and a long one a call or two
-more. First table against a 128-step one (min of 7 x 100): hexarotor 32/104 µs (book 83/265),
-rolling disk 21/61 (20/55), helicopter 145/237 (155/227), torpedo 71/159 (72/156)."""
+more. First table against a 128-step one (min of 7 x 100): hexarotor 32/104 µs (the book's
+numpy platform 83/265), rolling disk 21/61, helicopter 12/14, torpedo 10/11."""
 
 
 def pack_samples(sample: TargetSample) -> np.ndarray:
