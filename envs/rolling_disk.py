@@ -31,7 +31,6 @@ from inertial_gym.models.rolling_disk import (
 )
 
 _euler = numba.njit(cache=True)(so3.euler_components)
-_euler_matrix = numba.njit(cache=True)(so3.euler_matrix_components)
 
 
 @numba.njit(cache=True)
@@ -66,7 +65,7 @@ def _spun_target(qpos, row, out):
     out[:] = row
     spin = _disk_euler(qpos)[0]
     _, theta, psi = _euler(row[9], -row[12], -row[15], row[16], row[17])
-    m = _euler_matrix(spin, theta, psi)
+    m = so3.euler_matrix_components(spin, theta, psi)
     for j in range(3):
         for k in range(3):
             out[9 + 3 * j + k] = m[3 * j + k] * (flip[j] * flip[k])
@@ -93,7 +92,7 @@ def _circle_poses(t, centre, psi0, psi_dot, phi_dot, theta, rho, radius, ps, Rs)
         psi = psi0 + psi_dot * t[i]
         c1, c2 = _circle_centre(centre[0], centre[1], rho, psi)
         ps[i, 0], ps[i, 1], ps[i, 2] = c1, -c2, -height
-        m = _euler_matrix(phi_dot * t[i], theta, psi)
+        m = so3.euler_matrix_components(phi_dot * t[i], theta, psi)
         for j in range(3):
             for k in range(3):
                 Rs[i, j, k] = m[3 * j + k] * (flip[j] * flip[k])

@@ -20,8 +20,6 @@ from inertial_gym.models import torpedo as torpedo_model
 from inertial_gym.models.frames import RigidState
 from inertial_gym.models.torpedo import TorpedoParams, hull_gains, step_mujoco, substep_rows
 
-_euler_matrix = numba.njit(cache=True)(so3.euler_matrix_components)
-
 
 @numba.njit(cache=True)
 def _arc_poses(t, start, heading, speed, yaw_rate, ps, Rs):
@@ -41,7 +39,7 @@ def _arc_poses(t, start, heading, speed, yaw_rate, ps, Rs):
             ps[i, 0] = start[0] + r * (np.sin(psi) - np.sin(heading))
             ps[i, 1] = start[1] + r * (np.cos(heading) - np.cos(psi))
             ps[i, 2] = start[2] + r * 0.0
-        m = _euler_matrix(0.0, 0.0, psi)
+        m = so3.euler_matrix_components(0.0, 0.0, psi)
         for j in range(3):
             for k in range(3):
                 Rs[i, j, k] = m[3 * j + k]

@@ -10,6 +10,7 @@ import math
 from typing import Any
 
 import numpy as np
+from numba.extending import register_jitable
 from numpy.typing import ArrayLike, NDArray
 
 __all__ = [
@@ -235,9 +236,11 @@ def log_components(
     return f * v0, f * v1, f * v2
 
 
+@register_jitable  # numba compiles it where a compiled function calls it
 def euler_matrix_components(phi: Any, theta: Any, psi: Any) -> tuple[Any, ...]:
     """The nine entries (row-major) of R(φ, θ, ψ) = R_ψ·R_θ·R_φ, (2.1) developed: floats,
-    arrays (`euler_to_matrix`) or numba (the rolling disk's step kernels) run this Python."""
+    arrays (`euler_to_matrix`) or the compiled kernels (the rolling disk's target spin and
+    circle, the torpedo's leader) run this Python."""
     cf, ct, cp = np.cos(phi), np.cos(theta), np.cos(psi)
     sf, st, sp = np.sin(phi), np.sin(theta), np.sin(psi)
     # (2.1), developed form of e^{ψk∧}·e^{θj∧}·e^{φi∧}
