@@ -94,9 +94,10 @@ def quat_to_matrix(q: np.ndarray) -> np.ndarray:
 
 
 @numba.njit(cache=True)
-def _shepperd(R: np.ndarray, q: np.ndarray) -> None:
+def shepperd_quat(R: np.ndarray, q: np.ndarray) -> None:
     """q (4,) = the unit quaternion (w, x, y, z), w >= 0, of one rotation R (3, 3): Shepperd's
-    method, from the largest of 4w², 4x², 4y², 4z² (trace and diagonal) for accuracy."""
+    method, from the largest of 4w², 4x², 4y², 4z² (trace and diagonal) for accuracy. Compiled:
+    `matrix_to_quat`'s batches and the compiled kernels that need a quaternion call it."""
     tr = R[0, 0] + R[1, 1] + R[2, 2]
     k, best = 0, tr
     for i in range(3):
@@ -124,12 +125,12 @@ def _shepperd(R: np.ndarray, q: np.ndarray) -> None:
 @numba.njit(cache=True)
 def _shepperd_batch(R: np.ndarray, q: np.ndarray) -> None:
     for n in range(R.shape[0]):
-        _shepperd(R[n], q[n])
+        shepperd_quat(R[n], q[n])
 
 
 def matrix_to_quat(R: np.ndarray) -> np.ndarray:
     """Unit quaternion (w, x, y, z) with w >= 0 of a rotation matrix: one (MuJoCo's
-    mju_mat2Quat) or a batch (..., 3, 3) (Shepperd's method, compiled: `_shepperd`)."""
+    mju_mat2Quat) or a batch (..., 3, 3) (Shepperd's method, compiled: `shepperd_quat`)."""
     R = np.asarray(R, dtype=float)
     if R.ndim == 2:
         q = np.empty(4)

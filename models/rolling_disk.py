@@ -27,11 +27,18 @@ from pathlib import Path
 from typing import Any
 
 import mujoco
+import numba
 import numpy as np
+from numba.extending import register_jitable
 
 from inertial_gym.models import rolling_disk_equations as eqs
 from inertial_gym.models import so3
-from inertial_gym.models.frames import RigidState, matrix_to_quat, quat_to_matrix, state_from_mujoco
+from inertial_gym.models.frames import (
+    RigidState,
+    quat_to_matrix,
+    shepperd_quat,
+    state_from_mujoco,
+)
 from inertial_gym.models.mjcf import vehicle_spec
 from inertial_gym.models.rigid_body import rk4
 
@@ -107,17 +114,32 @@ def to_mujoco(x: np.ndarray, params: RollingDiskParams) -> tuple[np.ndarray, np.
     """Free-joint (qpos, qvel) of the disk state x (..., 8) rolling on the plane z = 0.
 
     qpos = (c1, c2, r cos(theta), quat of R(phi, theta, psi)); qvel = (c', omega_body) with c'
-    from (20.3) (c3' = -r sin(theta) theta') and omega_body the inverse of (2.4).
+    from (20.3) (c3' = -r sin(theta) theta') and omega_body the inverse of (2.4). Compiled
+    (`_to_mujoco_rows`): an env's reset draws one start state a call.
     """
     x = np.asarray(x, dtype=float)
-    angles, rates = x[..., 2:5], x[..., 5:8]
-    R = so3.euler_to_matrix(angles)
-    c_dot = state_derivative(x, np.zeros(x.shape[:-1] + (2,)), params)[..., :2]
-    c3 = params.radius * np.cos(x[..., 3:4])
-    c3_dot = -params.radius * np.sin(x[..., 3:4]) * x[..., 6:7]
-    omega_body = np.linalg.solve(so3.euler_rate_matrix(angles), rates[..., None])[..., 0]
-    qpos = np.concatenate([x[..., :2], c3, matrix_to_quat(R)], axis=-1)
-    return qpos, np.concatenate([c_dot, c3_dot, omega_body], axis=-1)
+    rows = np.ascontiguousarray(x.reshape(-1, 8))
+    qpos, qvel = np.empty((len(rows), 7)), np.empty((len(rows), 6))
+    _to_mujoco_rows(rows, params.radius, qpos, qvel)
+    return qpos.reshape(x.shape[:-1] + (7,)), qvel.reshape(x.shape[:-1] + (6,))
+
+
+@numba.njit(cache=True)
+def _to_mujoco_rows(x, radius, qpos, qvel):
+    """`to_mujoco` of states x (n, 8) into qpos (n, 7) and qvel (n, 6)."""
+    R = np.empty((3, 3))
+    for n in range(x.shape[0]):
+        phi, theta, psi, phi_dot, theta_dot, psi_dot = x[n, 2:8]
+        m = so3.euler_matrix_components(phi, theta, psi)  # (2.1)
+        for k in range(9):
+            R[k // 3, k % 3] = m[k]
+        qpos[n, 0], qpos[n, 1], qpos[n, 2] = x[n, 0], x[n, 1], radius * np.cos(theta)
+        shepperd_quat(R, qpos[n, 3:7])
+        c1_dot, c2_dot = eqs.centre_velocity(theta, psi, phi_dot, theta_dot, psi_dot, radius)
+        qvel[n, 0], qvel[n, 1] = c1_dot, c2_dot  # (20.3)
+        qvel[n, 2] = -radius * np.sin(theta) * theta_dot
+        w = so3.body_rates_components(phi, theta, phi_dot, theta_dot, psi_dot)  # (2.4) inverted
+        qvel[n, 3], qvel[n, 4], qvel[n, 5] = w
 
 
 def attitude_state(R: np.ndarray, omega_body: np.ndarray) -> np.ndarray:
@@ -155,9 +177,16 @@ def lean_acceleration_terms(
 
     a = sin(2 theta)/2 (centrifugal), b = -6/5 cos(theta) phi' (gyroscopic), c = 4g/(5r) sin theta.
     """
+    return lean_terms(theta, phi_dot, params.radius, params.gravity)
+
+
+@register_jitable  # numba compiles it where a compiled function calls it
+def lean_terms(theta: Any, phi_dot: Any, radius: Any, gravity: Any) -> tuple[Any, Any, Any]:
+    """`lean_acceleration_terms` of a disk of `radius` (m) under `gravity` (m/s^2): floats,
+    arrays or compiled code."""
     a = 0.5 * np.sin(2 * theta)
     b = -1.2 * np.cos(theta) * phi_dot
-    c = 0.8 * params.gravity / params.radius * np.sin(theta)
+    c = 0.8 * gravity / radius * np.sin(theta)
     return a, b, c
 
 
@@ -170,7 +199,14 @@ def heading_rate_for(
     solution as a -> 0), in the cancellation-free form -2c/(b + sign(b) sqrt(b^2 - 4ac)); the
     discriminant is clipped at 0 (then psi' is the closest reachable value).
     """
-    a, b, c = lean_acceleration_terms(theta, phi_dot, params)
+    return heading_rate(theta, phi_dot, theta_ddot, params.radius, params.gravity)
+
+
+@register_jitable
+def heading_rate(theta: Any, phi_dot: Any, theta_ddot: Any, radius: Any, gravity: Any) -> Any:
+    """`heading_rate_for` of a disk of `radius` (m) under `gravity` (m/s^2): floats, arrays or
+    compiled code."""
+    a, b, c = lean_terms(theta, phi_dot, radius, gravity)
     c = c - theta_ddot
     sign_b = np.where(b >= 0.0, 1.0, -1.0)
     den = b + sign_b * np.sqrt(np.maximum(b * b - 4 * a * c, 0.0))
@@ -196,37 +232,59 @@ class SteadyCircle:
     @property
     def rolling_rate(self) -> float:
         """phi' - sin(theta) psi' (rad/s): r times it is the centre's speed (20.3, theta' = 0)."""
-        return self.phi_dot - np.sin(self.theta) * self.psi_dot
+        return steady_rolling_rate(self.theta, self.phi_dot, self.psi_dot)
 
     def rho(self, params: RollingDiskParams) -> float:
         """r rolling_rate / psi' (m): the signed radius of the centre's circle."""
-        return params.radius * self.rolling_rate / self.psi_dot
+        return circle_radius(self.theta, self.phi_dot, self.psi_dot, params.radius)
 
     def state(self, t: float | np.ndarray, params: RollingDiskParams) -> np.ndarray:
-        """x(t) (..., 8) at times t (scalar or (n,)): c = centre - rho (cos psi, sin psi),
-        rho = r rolling_rate / psi', solves (20.3)."""
-        t = np.asarray(t, dtype=float)
-        psi = self.psi0 + self.psi_dot * t
-        c1, c2 = circle_centre(self.centre[0], self.centre[1], self.rho(params), psi)
-        one = np.ones_like(t)
-        return np.stack(
-            [
-                c1,
-                c2,
-                self.phi_dot * t,
-                self.theta * one,
-                psi,
-                self.phi_dot * one,
-                0.0 * one,
-                self.psi_dot * one,
-            ],
-            axis=-1,
-        )
+        """x(t) (..., 8) at times t (scalar or (n,)): `steady_components`."""
+        parts = steady_components(
+            np.asarray(t, dtype=float), *self.centre, self.theta, self.phi_dot, self.psi_dot,
+            self.psi0, params.radius,
+        )  # fmt: skip
+        return np.stack(np.broadcast_arrays(*parts), axis=-1)
 
 
+@register_jitable  # numba compiles it where a compiled function calls it
+def steady_rolling_rate(theta: Any, phi_dot: Any, psi_dot: Any) -> Any:
+    """phi' - sin(theta) psi' (rad/s) (`SteadyCircle.rolling_rate`): floats, arrays or
+    compiled code."""
+    return phi_dot - np.sin(theta) * psi_dot
+
+
+@register_jitable
+def circle_radius(theta: Any, phi_dot: Any, psi_dot: Any, radius: Any) -> Any:
+    """rho = r (phi' - sin(theta) psi') / psi' (m): the signed radius of the centre's circle
+    on a steady motion (20.3 with theta' = 0; `SteadyCircle.rho`)."""
+    return radius * steady_rolling_rate(theta, phi_dot, psi_dot) / psi_dot
+
+
+@register_jitable
+def steady_components(
+    t: Any,
+    centre1: Any,
+    centre2: Any,
+    theta: Any,
+    phi_dot: Any,
+    psi_dot: Any,
+    psi0: Any,
+    radius: Any,
+) -> tuple[Any, ...]:
+    """The eight components of x(t) on a steady circle (`SteadyCircle.state`; floats, arrays
+    or compiled code): c = centre - rho (cos psi, sin psi) (`circle_centre`, `circle_radius`),
+    phi = phi' t, psi = psi0 + psi' t, which solves (20.3); theta, phi', psi' constant."""
+    psi = psi0 + psi_dot * t
+    rho = circle_radius(theta, phi_dot, psi_dot, radius)
+    c1, c2 = circle_centre(centre1, centre2, rho, psi)
+    return c1, c2, phi_dot * t, theta, psi, phi_dot, 0.0, psi_dot
+
+
+@register_jitable
 def circle_centre(centre1: Any, centre2: Any, rho: Any, psi: Any) -> tuple[Any, Any]:
     """The disk's centre c = centre - rho (cos psi, sin psi) on a steady circle (20.3 with
-    theta' = 0), at headings psi: floats, arrays or numba (the env's target tables)."""
+    theta' = 0), at headings psi: floats, arrays or compiled code (the env's target tables)."""
     return centre1 - rho * np.cos(psi), centre2 - rho * np.sin(psi)
 
 
@@ -235,17 +293,31 @@ def steady_heading_rate(theta: float, phi_dot: float, params: RollingDiskParams)
     return float(heading_rate_for(np.asarray(theta), np.asarray(phi_dot), 0.0, params))
 
 
+LEAN_ITERATIONS = 4
+"""`steady_lean`'s fixed-point iterations by default (from theta = 0; at least 1)."""
+
+
 def steady_lean(
-    heading_rate: np.ndarray, phi_dot: np.ndarray, params: RollingDiskParams, iterations: int = 4
+    heading_rate: np.ndarray,
+    phi_dot: np.ndarray,
+    params: RollingDiskParams,
+    iterations: int = LEAN_ITERATIONS,
 ) -> np.ndarray:
     """(20.7) solved for the lean: 4g/(5r) tan(theta) + sin(theta) psi'^2 = 6/5 phi' psi'.
 
     Fixed-point iteration on theta = atan((6/5 phi' psi' - sin(theta) psi'^2) 5r/(4g)), a
-    contraction for |psi'|^2 < 4g/(5r) (about 2.8 rad/s for ex. 20's disk).
+    contraction for |psi'|^2 < 4g/(5r) (about 2.8 rad/s for ex. 20's disk), from theta = 0.
     """
-    k = 0.8 * params.gravity / params.radius
-    theta = np.zeros(np.broadcast(heading_rate, phi_dot).shape)
-    for _ in range(iterations):
+    return lean_for(heading_rate, phi_dot, params.radius, params.gravity, iterations)
+
+
+@register_jitable
+def lean_for(heading_rate: Any, phi_dot: Any, radius: Any, gravity: Any, iterations: int) -> Any:
+    """`steady_lean` of a disk of `radius` (m) under `gravity` (m/s^2): floats, arrays or
+    compiled code. The first iteration from theta = 0 is written out (sin 0 = 0)."""
+    k = 0.8 * gravity / radius
+    theta = np.arctan(1.2 * phi_dot * heading_rate / k)
+    for _ in range(iterations - 1):
         theta = np.arctan((1.2 * phi_dot * heading_rate - np.sin(theta) * heading_rate**2) / k)
     return theta
 

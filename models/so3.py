@@ -122,10 +122,11 @@ def _exp_one(w: Array) -> Array:
     return np.array(exp_components(*w.tolist())).reshape(3, 3)
 
 
+@register_jitable  # numba compiles it where a compiled function calls it
 def exp_components(x: float, y: float, z: float) -> tuple[float, ...]:
     """The nine entries (row-major) of Exp(x, y, z): (1.5)(i) with the same coefficients as
-    `exp`'s array path, and (ω∧)² = ω ωᵀ − ‖ω‖² I written out; floats, or numba (the
-    hexarotor's platform) running this Python."""
+    `exp`'s array path, and (ω∧)² = ω ωᵀ − ‖ω‖² I written out; floats, or the compiled
+    kernels (the hexarotor's platform) running this Python."""
     a2 = x * x + y * y + z * z
     a = math.sqrt(a2)
     if a < _SMALL:
@@ -266,10 +267,11 @@ def euler_to_matrix(angles: ArrayLike) -> Array:
     return np.stack(entries, axis=-1).reshape((*q.shape[:-1], 3, 3))
 
 
+@register_jitable
 def euler_components(r00: Any, r10: Any, r20: Any, r21: Any, r22: Any) -> tuple[Any, Any, Any]:
-    """(φ, θ, ψ) of a rotation from the five entries (2.2) reads (floats, arrays or numba, as
-    `euler_matrix_components`); r20 is clipped to [-1, 1] so that rounding cannot push arcsin
-    out of its domain."""
+    """(φ, θ, ψ) of a rotation from the five entries (2.2) reads (floats, arrays or compiled
+    kernels, as `euler_matrix_components`); r20 is clipped to [-1, 1] so that rounding cannot
+    push arcsin out of its domain."""
     phi = np.arctan2(r21, r22)
     theta = -np.arcsin(np.minimum(np.maximum(r20, -1.0), 1.0))
     psi = np.arctan2(r10, r00)
@@ -300,6 +302,23 @@ def euler_rate_matrix(angles: ArrayLike) -> Array:
     # (2.4)
     return np.stack([one, tt * sf, tt * cf, o, cf, -sf, o, sf / ct, cf / ct], axis=-1).reshape(
         (*q.shape[:-1], 3, 3)
+    )
+
+
+@register_jitable  # numba compiles it where a compiled function calls it
+def body_rates_components(
+    phi: Any, theta: Any, phi_dot: Any, theta_dot: Any, psi_dot: Any
+) -> tuple[Any, Any, Any]:
+    """ω_r (rad/s, body frame) of the Euler rates (φ', θ', ψ') at (φ, θ): (2.4) inverted in
+    closed form, M(q)⁻¹ = [[1, 0, −sin θ], [0, cos φ, cos θ sin φ], [0, −sin φ, cos θ cos φ]]
+    (M·M⁻¹ = I by sin² + cos² = 1; defined at gimbal lock too). Floats, arrays or compiled
+    kernels (the rolling disk's start states)."""
+    cf, sf = np.cos(phi), np.sin(phi)
+    ct, st = np.cos(theta), np.sin(theta)
+    return (
+        phi_dot - st * psi_dot,
+        cf * theta_dot + ct * sf * psi_dot,
+        -sf * theta_dot + ct * cf * psi_dot,
     )
 
 

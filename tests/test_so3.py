@@ -252,6 +252,22 @@ def test_euler_rate_matrix_batched_and_singular() -> None:
     assert np.abs(so3.euler_rate_matrix([0.2, np.pi / 2 - 1e-9, 0.0])).max() > 1e8
 
 
+def test_body_rates_invert_the_euler_rate_matrix() -> None:
+    """`body_rates_components` is M(q)⁻¹ of (2.4): M·ω_r gives back the rates, and it agrees
+    with a linear solve, to rounding (entries of M up to 1/|cos θ| ≈ 4 here)."""
+    rng = np.random.default_rng(5)
+    q, rates = rng.uniform(-1.3, 1.3, (50, 3)), rng.uniform(-3.0, 3.0, (50, 3))
+    w = np.stack(so3.body_rates_components(q[:, 0], q[:, 1], *rates.T), axis=-1)
+    M = so3.euler_rate_matrix(q)
+    np.testing.assert_allclose(np.einsum("nij,nj->ni", M, w), rates, rtol=0, atol=1e-14)
+    solved = np.linalg.solve(M, rates[..., None])[..., 0]
+    np.testing.assert_allclose(w, solved, rtol=0, atol=1e-14)
+    # at gimbal lock M is singular, its inverse is not: pure heading rate about body -x
+    assert so3.body_rates_components(0.0, np.pi / 2, 0.0, 0.0, 1.0) == pytest.approx(
+        (-1.0, 0.0, 0.0), abs=1e-15
+    )
+
+
 # ----------------------------------------------------------------------------------------------
 # project
 
