@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from typing import Any
 
 import numba
@@ -12,7 +13,7 @@ from inertial_gym.envs.base import (
     ROTORCRAFT_MAGNITUDES,
     WIND_DRAG_AREA_M2,
     InertialEnv,
-    draw_uniform,
+    draw_uniforms,
 )
 from inertial_gym.envs.spec import VehicleSpec
 from inertial_gym.envs.targets import (
@@ -25,27 +26,30 @@ from inertial_gym.envs.targets import (
 from inertial_gym.envs.vector import InertialVectorEnv
 from inertial_gym.models import hexarotor as hexarotor_model
 from inertial_gym.models import so3
-from inertial_gym.models.frames import RigidState, quat_to_matrix
+from inertial_gym.models.frames import RigidState, stack_states, unit_quat_matrix_components
 from inertial_gym.models.hexarotor import HexarotorParams
 from inertial_gym.models.verification import hexarotor_case
 
-_exp = numba.njit(cache=True)(so3.exp_components)
-
 
 @numba.njit(cache=True)
-def _platform_poses(t, centre, amplitude, nu, phase, b, mu, chi, heading, ps, Rs):
-    """The random platform's pose (`platform_target`) at times t (n,) into ps (n, 3) and Rs
+def _platform_poses(t, bounds, centre, amplitude, nu, phase, b, mu, chi, heading, ps, Rs):
+    """The random platforms' poses (`platform_target`; `compiled_target`'s K platforms:
+    argument [k] is platform k's, its times t[bounds[k]:bounds[k + 1]]) into ps (n, 3) and Rs
     (n, 3, 3): p = centre + amplitude sin(nu t + phase), R = Exp(b sin(mu t + chi)) heading
-    (each per axis), compiled: a table's 5n stencil points in one call."""
-    for i in range(t.shape[0]):
-        for j in range(3):
-            ps[i, j] = centre[j] + amplitude[j] * np.sin(nu[j] * t[i] + phase[j])
-        m = _exp(b[0] * np.sin(mu[0] * t[i] + chi[0]), b[1] * np.sin(mu[1] * t[i] + chi[1]),
-                 b[2] * np.sin(mu[2] * t[i] + chi[2]))  # fmt: skip
-        for r in range(3):
-            for c in range(3):
-                Rs[i, r, c] = (m[3 * r] * heading[0, c] + m[3 * r + 1] * heading[1, c]
-                               + m[3 * r + 2] * heading[2, c])  # fmt: skip
+    (each per axis), compiled: tables' 5n stencil points in one call."""
+    for n in range(bounds.shape[0] - 1):
+        c, a, f, ph, bb, m_, ch, h = (centre[n], amplitude[n], nu[n], phase[n], b[n], mu[n],
+                                      chi[n], heading[n])  # fmt: skip
+        for i in range(bounds[n], bounds[n + 1]):
+            for j in range(3):
+                ps[i, j] = c[j] + a[j] * np.sin(f[j] * t[i] + ph[j])
+            m = so3.exp_components(bb[0] * np.sin(m_[0] * t[i] + ch[0]),
+                                   bb[1] * np.sin(m_[1] * t[i] + ch[1]),
+                                   bb[2] * np.sin(m_[2] * t[i] + ch[2]))  # fmt: skip
+            for r in range(3):
+                for k in range(3):
+                    Rs[i, r, k] = (m[3 * r] * h[0, k] + m[3 * r + 1] * h[1, k]
+                                   + m[3 * r + 2] * h[2, k])  # fmt: skip
 
 
 class HexarotorEnv(InertialEnv):
@@ -109,21 +113,29 @@ class HexarotorEnv(InertialEnv):
     def action_to_ctrl(self, action: np.ndarray) -> np.ndarray:
         return self.params.f_max * action  # the actuators take f_i in N (see hexarotor.xml)
 
-    def _sample_task(self, scenario: str) -> tuple[RigidState, Any]:
+    def _sample_tasks(
+        self, scenario: str, rngs: Sequence[np.random.Generator]
+    ) -> tuple[RigidState, Sequence[Any]]:
+        n = len(rngs)
         if scenario == "book":
-            return course_start(), TrajectoryTarget(
-                docking_platform, docking_attitude, vectorized=True
-            )
-        rng = self.np_random
+            target = TrajectoryTarget(docking_platform, docking_attitude, vectorized=True)
+            return stack_states([course_start()] * n), [target] * n
         offset = (-self.start_offset_m, self.start_offset_m)
-        u = draw_uniform(rng, PLATFORM_BOUNDS + (offset,) * 3)  # the platform, the start's offset
-        target = _platform(u)
-        p = target.position(0.0) + u[22:]
-        p[2] = min(p[2], -2.5)  # z down: at least 2.5 m above the floor (rotor tips reach 1.33 m)
-        R = quat_to_matrix(rng.normal(size=4))  # a normalised Gaussian quaternion: uniform on SO(3)
-        rates = draw_uniform(rng, ((-0.5, 0.5),) * 3 + ((-0.3, 0.3),) * 3)
-        start = RigidState(p, R, rates[:3], rates[3:])
-        return start, target
+        # each world's generator in turn: the platform and the start's offset, a Gaussian
+        # quaternion, the start's rates (the arrays' arithmetic is per world, elementwise)
+        u = draw_uniforms(rngs, PLATFORM_BOUNDS + (offset,) * 3)
+        quaternions = np.empty((n, 4))
+        for row, rng in zip(quaternions, rngs, strict=True):
+            rng.standard_normal(out=row)  # rng.normal(size=4)'s doubles
+        rates = draw_uniforms(rngs, ((-0.5, 0.5),) * 3 + ((-0.3, 0.3),) * 3)
+        args = _platform_arguments(u)
+        p, _ = _platform_poses_of(np.zeros(n), args)
+        p += u[:, 22:]
+        p[:, 2] = np.minimum(p[:, 2], -2.5)  # z down: 2.5 m above the floor (rotor tips 1.33 m)
+        R = np.empty((n, 3, 3))  # normalised Gaussian quaternions: uniform on SO(3)
+        _quaternion_rotations(quaternions, R)
+        targets = [platform_target(*(x[k] for x in args)) for k in range(n)]
+        return RigidState(p, R, rates[:, :3], rates[:, 3:]), targets
 
 
 PLATFORM_BOUNDS = (
@@ -135,14 +147,45 @@ PLATFORM_BOUNDS = (
 """The random platform's 22 uniform draws, in order (see Starting State)."""
 
 
-def _platform(u: np.ndarray) -> TrajectoryTarget:
-    """The platform of draws `u` (`PLATFORM_BOUNDS`, then anything): centre (the altitude made
-    negative: z down), amplitude (times (1, 1, 0.5)), nu, phase, b, mu, chi, heading."""
-    centre = np.array([u[0], u[1], -u[2]])
-    heading = so3.euler_to_matrix(np.array([0.0, 0.0, u[21]]))
-    amplitude = u[3:6] * np.array([1.0, 1.0, 0.5])
-    nu, phase, b, mu, chi = u[6:9], u[9:12], u[12:15], u[15:18], u[18:21]
-    return platform_target(centre, amplitude, nu, phase, b, mu, chi, heading)
+def _platform_arguments(u: np.ndarray) -> tuple[np.ndarray, ...]:
+    """The arguments of `_platform_poses` (centre, amplitude, nu, phase, b, mu, chi, heading,
+    each with a leading axis of n platforms) of draws u (n, >= 22) (`PLATFORM_BOUNDS`, then
+    anything), compiled (`_platform_arguments_into`)."""
+    n = len(u)
+    args = tuple(np.empty((n, 3)) for _ in range(7)) + (np.empty((n, 3, 3)),)
+    _platform_arguments_into(u, *args)
+    return args
+
+
+@numba.njit(cache=True)
+def _platform_arguments_into(u, centre, amplitude, nu, phase, b, mu, chi, heading):
+    """`_platform_arguments` into its arrays: the altitude made negative (z down), the
+    amplitudes times (1, 1, 0.5), the heading R_euler(0, 0, u[21]) (2.1)."""
+    for n in range(u.shape[0]):
+        for j in range(3):
+            amplitude[n, j] = u[n, 3 + j] * (0.5 if j == 2 else 1.0)
+            nu[n, j], phase[n, j] = u[n, 6 + j], u[n, 9 + j]
+            b[n, j], mu[n, j], chi[n, j] = u[n, 12 + j], u[n, 15 + j], u[n, 18 + j]
+        centre[n, 0], centre[n, 1], centre[n, 2] = u[n, 0], u[n, 1], -u[n, 2]
+        m = so3.euler_matrix_components(0.0, 0.0, u[n, 21])
+        for k in range(9):
+            heading[n, k // 3, k % 3] = m[k]
+
+
+@numba.njit(cache=True)
+def _quaternion_rotations(q, R):
+    """R (n, 3, 3): the rotations of the quaternions q (n, 4) (w, x, y, z), normalised."""
+    for n in range(q.shape[0]):
+        m = unit_quat_matrix_components(q[n, 0], q[n, 1], q[n, 2], q[n, 3])
+        for k in range(9):
+            R[n, k // 3, k % 3] = m[k]
+
+
+def _platform_poses_of(t: np.ndarray, args: tuple[np.ndarray, ...]) -> tuple[np.ndarray, ...]:
+    """The poses (n, 3), (n, 3, 3) of n platforms (`_platform_arguments`) at one time each."""
+    ps, Rs = np.empty((len(t), 3)), np.empty((len(t), 3, 3))
+    _platform_poses(t, np.arange(len(t) + 1), *args, ps, Rs)
+    return ps, Rs
 
 
 def platform_target(
@@ -156,10 +199,9 @@ def platform_target(
     heading: np.ndarray,
 ) -> TrajectoryTarget:
     """The platform p(t) = centre + amplitude sin(nu t + phase), R(t) = Exp(b sin(mu t + chi))
-    heading (per axis; (3,) arrays, heading (3, 3)), compiled (`_platform_poses`)."""
-    args = [np.ascontiguousarray(x, dtype=np.float64)
-            for x in (centre, amplitude, nu, phase, b, mu, chi, heading)]  # fmt: skip
-    return compiled_target(_platform_poses, *args)
+    heading (per axis; (3,) arrays, heading (3, 3)), compiled (`_platform_poses`): one of
+    `_sample_tasks`' platforms."""
+    return compiled_target(_platform_poses, centre, amplitude, nu, phase, b, mu, chi, heading)
 
 
 class HexarotorVectorEnv(InertialVectorEnv):

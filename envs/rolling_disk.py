@@ -21,16 +21,14 @@ from inertial_gym.models.frames import (
     unit_quat_matrix_components,
 )
 from inertial_gym.models.rolling_disk import (
+    LEAN_ITERATIONS,
     RollingDiskParams,
     SteadyCircle,
     circle_centre,
     from_mujoco,
     rigid_state,
     steady_heading_rate,
-    steady_lean,
 )
-
-_euler = numba.njit(cache=True)(so3.euler_components)
 
 
 @numba.njit(cache=True)
@@ -38,7 +36,7 @@ def _disk_euler(qpos):
     """`disk_angles` of one world: (2.2) of the free joint's rotation, MuJoCo's (ex. 20's)
     frames, the quaternion normalised first (as `frames.quat_to_matrix`)."""
     m = unit_quat_matrix_components(qpos[3], qpos[4], qpos[5], qpos[6])
-    return _euler(m[0], m[3], m[6], m[7], m[8])
+    return so3.euler_components(m[0], m[3], m[6], m[7], m[8])
 
 
 @numba.njit(cache=True)
@@ -64,7 +62,7 @@ def _spun_target(qpos, row, out):
     flip = (1.0, -1.0, -1.0)
     out[:] = row
     spin = _disk_euler(qpos)[0]
-    _, theta, psi = _euler(row[9], -row[12], -row[15], row[16], row[17])
+    _, theta, psi = so3.euler_components(row[9], -row[12], -row[15], row[16], row[17])
     m = so3.euler_matrix_components(spin, theta, psi)
     for j in range(3):
         for k in range(3):
@@ -77,25 +75,53 @@ def _spun_targets(qpos, rows, out):
         _spun_target(qpos[i], rows[i], out[i])
 
 
-_circle_centre = numba.njit(cache=True)(circle_centre)
+@numba.njit(cache=True)
+def _circle_poses(t, bounds, centre, psi0, psi_dot, phi_dot, theta, rho, radius, ps, Rs):
+    """Targets riding steady circles (`compiled_target`'s K targets: argument [k] is target
+    k's, its times t[bounds[k]:bounds[k + 1]]) into ps (n, 3) and Rs (n, 3, 3), the book's
+    frames: the centre (`circle_centre`) at height r cos theta and R(phi' t, theta, psi0 +
+    psi' t) (2.1) (`SteadyCircle.state`'s), flipped from ex. 20's frames (T = diag(1, -1,
+    -1)), compiled: tables' 5n stencil points in one call."""
+    flip = (1.0, -1.0, -1.0)
+    for n in range(bounds.shape[0] - 1):
+        height = radius[n] * np.cos(theta[n])
+        for i in range(bounds[n], bounds[n + 1]):
+            psi = psi0[n] + psi_dot[n] * t[i]
+            c1, c2 = circle_centre(centre[n, 0], centre[n, 1], rho[n], psi)
+            ps[i, 0], ps[i, 1], ps[i, 2] = c1, -c2, -height
+            m = so3.euler_matrix_components(phi_dot[n] * t[i], theta[n], psi)
+            for j in range(3):
+                for k in range(3):
+                    Rs[i, j, k] = m[3 * j + k] * (flip[j] * flip[k])
 
 
 @numba.njit(cache=True)
-def _circle_poses(t, centre, psi0, psi_dot, phi_dot, theta, rho, radius, ps, Rs):
-    """The target riding a steady circle at times t (n,) into ps (n, 3) and Rs (n, 3, 3), the
-    book's frames: the centre (`circle_centre`) at height r cos theta and R(phi' t, theta,
-    psi0 + psi' t) (2.1) (`SteadyCircle.state`'s), flipped from ex. 20's frames (T = diag(1,
-    -1, -1)), compiled: a table's 5n stencil points in one call."""
-    flip = (1.0, -1.0, -1.0)
-    height = radius * np.cos(theta)
-    for i in range(t.shape[0]):
-        psi = psi0 + psi_dot * t[i]
-        c1, c2 = _circle_centre(centre[0], centre[1], rho, psi)
-        ps[i, 0], ps[i, 1], ps[i, 2] = c1, -c2, -height
-        m = so3.euler_matrix_components(phi_dot * t[i], theta, psi)
-        for j in range(3):
-            for k in range(3):
-                Rs[i, j, k] = m[3 * j + k] * (flip[j] * flip[k])
+def _random_start(side, speed, u, radius, gravity, x):
+    """`_random_task`'s numbers from its draws `u` (`_TASK_BOUNDS`' order, the start's offsets
+    after the first four), compiled: the steady circle (20.7) turning at side * speed / u[0]
+    rad/s with the centre rolling at `speed` m/s, its (theta, phi', psi') returned
+    (`rolling_disk_model.lean_for` and `heading_rate`), and the start state x (8,) on it at
+    t = 0 (`steady_components`) moved by the draws' offsets."""
+    turn = side * speed / u[0]
+    phi_dot = speed / radius
+    theta = rolling_disk_model.lean_for(turn, phi_dot, radius, gravity, LEAN_ITERATIONS)
+    phi_dot = speed / radius + np.sin(theta) * turn  # (20.3): the centre's speed is speed
+    theta = rolling_disk_model.lean_for(turn, phi_dot, radius, gravity, LEAN_ITERATIONS)
+    psi_dot = rolling_disk_model.heading_rate(theta, phi_dot, 0.0, radius, gravity)
+    on_circle = rolling_disk_model.steady_components(
+        0.0, u[1], u[2], theta, phi_dot, psi_dot, u[3], radius
+    )
+    for k in range(8):
+        x[k] = on_circle[k]
+    x[0] += u[4]
+    x[1] += u[5]
+    x[2] = u[6]
+    x[3] += u[7]
+    x[4] += u[8]
+    x[5] *= u[9]
+    x[6] += u[10]
+    x[7] += u[11]
+    return theta, phi_dot, psi_dot
 
 
 BOOK_START = np.array([2.0, 0.0, 0.0, 0.1, 0.0, 2.5, 0.0, 0.0])
@@ -248,8 +274,8 @@ class RollingDiskEnv(InertialEnv):
         self._target_circle = circle
 
         return compiled_target(
-            _circle_poses, np.array(circle.centre, dtype=np.float64), circle.psi0,
-            circle.psi_dot, circle.phi_dot, circle.theta, circle.rho(p), p.radius,
+            _circle_poses, circle.centre, circle.psi0, circle.psi_dot, circle.phi_dot,
+            circle.theta, circle.rho(p), p.radius,
         )  # fmt: skip
 
     def _sample_task(self, scenario: str) -> tuple[RigidState, Any]:
@@ -275,20 +301,9 @@ class RollingDiskEnv(InertialEnv):
         side = (-1.0, 1.0)[rng.integers(0, 2)]
         offset = (-self.start_offset_m, self.start_offset_m)
         u = draw_uniform(rng, _TASK_BOUNDS[:4] + (offset, offset) + _TASK_BOUNDS[4:])
-        turn = side * speed / u[0]  # rad/s
-        phi_dot = speed / p.radius
-        theta = float(steady_lean(turn, phi_dot, p))
-        phi_dot = speed / p.radius + np.sin(theta) * turn  # (20.3): the centre's speed is speed
-        theta = float(steady_lean(turn, phi_dot, p))
-        psi_dot = steady_heading_rate(theta, phi_dot, p)
+        x = np.empty(8)
+        theta, phi_dot, psi_dot = _random_start(side, speed, u, p.radius, p.gravity, x)
         circle = SteadyCircle((u[1], u[2]), theta, phi_dot, psi_dot, u[3])
-        x = circle.state(0.0, p)
-        x[:2] += u[4:6]
-        x[2] = u[6]
-        x[3] += u[7]
-        x[4] += u[8]
-        x[5] *= u[9]
-        x[6:8] += u[10:12]
         return rigid_state(x, p), self._target_for(circle)
 
 

@@ -83,11 +83,11 @@ TABLE_STEPS = 128
 `FIRST_TABLE_STEPS` up to it)."""
 FIRST_TABLE_STEPS = 16
 """Env steps the first table holds; each next one holds twice the last, up to `TABLE_STEPS`
-(16, 32, 64, 128, 128, ...). A table costs a call (~20 µs) plus its rows' poses (~0.6 µs a row
-for the hexarotor's platform), so an episode that ends early (a learner's first episodes: the
-hexarotor's end after ~46 random steps) pays for 48 rows, not 144, and a long one a call or two
-more. First table against a 128-step one (min of 7 x 100): hexarotor 32/104 µs (the book's
-numpy platform 83/265), rolling disk 21/61, helicopter 12/14, torpedo 10/11."""
+(16, 32, 64, 128, 128, ...). A table costs a few compiled calls (~6 µs hot, 2-4x that just
+after a step's physics) plus its rows' poses, so an episode that ends early (a learner's first
+episodes: the hexarotor's end after ~46 random steps) pays for 48 rows, not 144, and a long
+one a call or two more. First table against a 128-step one (min of 7 x 100, hot): hexarotor
+11/17 µs (the book's numpy platform 41/55), rolling disk 7/9, helicopter 8/10, torpedo 6/7."""
 
 
 def pack_samples(sample: TargetSample) -> np.ndarray:
@@ -116,38 +116,49 @@ class TargetTrack:
     """
 
     def __init__(
-        self, target: StaticTarget | TrajectoryTarget, timestep: float, frame_skip: int
+        self,
+        target: StaticTarget | TrajectoryTarget,
+        timestep: float,
+        frame_skip: int,
+        rows: np.ndarray | None = None,
     ) -> None:
+        """`rows`: the first table's, already made (`make_tracks`: `target.rows_at` of
+        `first_times`); by default the track makes them."""
         self.target, self.timestep, self.frame_skip = target, timestep, frame_skip
         self.static = isinstance(target, StaticTarget)
         self.start = 0
         if self.static:  # one row, read at every step: no step times to tabulate
             self.times = np.zeros(1)
-        else:
-            self.times = np.concatenate([[0.0], self._step_times(0.0, FIRST_TABLE_STEPS - 1)])
-        self._tabulate()
-
-    def _step_times(self, first: float, n: int) -> np.ndarray:
-        """The times of the n env steps after time `first` (np.cumsum adds in sequence)."""
-        substeps = np.full(n * self.frame_skip + 1, self.timestep)
-        substeps[0] = first
-        return np.cumsum(substeps)[self.frame_skip :: self.frame_skip]
-
-    def _tabulate(self) -> None:
-        """`rows` at `times` (a static target's one row, broadcast)."""
-        if self.static:
             row = pack_samples(self.target.at(0.0))
             self.rows = np.broadcast_to(row, (TABLE_STEPS, TARGET_SIZE))
             self._row = row  # writable, as the kernels take their arrays (`row`)
-        else:
-            self.rows = self.target.rows_at(self.times)
+            return
+        self.times = self.first_times(timestep, frame_skip)
+        self.rows = target.rows_at(self.times) if rows is None else rows
+
+    @staticmethod
+    def first_times(timestep: float, frame_skip: int) -> np.ndarray:
+        """The first table's times: step 0 at time 0, then `FIRST_TABLE_STEPS` - 1 steps."""
+        times = np.empty(FIRST_TABLE_STEPS)
+        times[0] = 0.0
+        _step_times(0.0, timestep, frame_skip, times[1:])
+        return times
+
+    def following_times(self) -> tuple[int, np.ndarray]:
+        """The next table's first step and times (twice the last table's steps, up to
+        `TABLE_STEPS`), the track unchanged (`advance` then `take_table`)."""
+        times = np.empty(min(2 * len(self.times), TABLE_STEPS))
+        _step_times(self.times[-1], self.timestep, self.frame_skip, times)
+        return self.start + len(self.times), times
+
+    def take_table(self, start: int, times: np.ndarray, rows: np.ndarray) -> None:
+        """Hold the table of steps `start`... at `times` (`following_times`), its `rows`."""
+        self.start, self.times, self.rows = start, times, rows
 
     def advance(self) -> None:
         """Tabulate the next steps: twice the last table's, up to `TABLE_STEPS`."""
-        size = min(2 * len(self.times), TABLE_STEPS)
-        self.start += len(self.times)
-        self.times = self._step_times(self.times[-1], size)
-        self._tabulate()
+        start, times = self.following_times()
+        self.take_table(start, times, self.target.rows_at(times))
 
     def row(self, step: int, time: float) -> np.ndarray:
         """The target at env step `step` (0: the reset), MjData.time `time`, as its row
@@ -171,12 +182,15 @@ class TrajectoryTarget:
     `vectorized`: the functions also take an array of times (n,) and return (n, 3) and
     (n, 3, 3); the five stencil points are then one call each instead of five. `pose`, if
     given, returns both at once (vectorised), for a path whose two share their work.
+    `kernel`: (poses, args) of a compiled target (`compiled_target`), which `rows_at_together`
+    runs for many targets of the same kernel in one call.
     """
 
     position: Callable[[float], np.ndarray]
     rotation: Callable[[float], np.ndarray]
     vectorized: bool = False
     pose: Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]] | None = None
+    kernel: tuple[Callable[..., None], tuple[np.ndarray, ...]] | None = None
 
     def at(self, t: float) -> TargetSample:
         sample = self.at_times(np.array([t]))
@@ -190,19 +204,137 @@ class TrajectoryTarget:
         """The samples at times (n,) s packed as rows (n, TARGET_SIZE) (`pack_samples`), as a
         `TargetTrack` tabulates them: the poses at each time's five stencil points (one call of
         `pose` or of the vectorised functions for all of them), then `_stencil_rows`."""
-        ts = times[:, None] + _OFFSETS  # (n, 5): the stencil around each time
+        ts = _stencil_points(times)
         if self.pose is not None:
             ps, Rs = self.pose(ts.ravel())
-            ps, Rs = ps.reshape(*ts.shape, 3), Rs.reshape(*ts.shape, 3, 3)
         elif self.vectorized:
-            ps = self.position(ts.ravel()).reshape(*ts.shape, 3)
-            Rs = self.rotation(ts.ravel()).reshape(*ts.shape, 3, 3)
+            ps, Rs = self.position(ts.ravel()), self.rotation(ts.ravel())
         else:
             ps = np.array([[self.position(s) for s in row] for row in ts])
             Rs = np.array([[self.rotation(s) for s in row] for row in ts])
-        rows = np.empty((len(times), TARGET_SIZE))
-        _stencil_rows(np.ascontiguousarray(ps), np.ascontiguousarray(Rs), _D1, _D2, rows)
-        return rows
+        return _rows_of_poses(ps, Rs, len(times))
+
+
+def _stencil_points(times: np.ndarray) -> np.ndarray:
+    """(n, 5): the stencil's five points around each of the times (n,)."""
+    ts = np.empty((len(times), len(_OFFSETS)))
+    _stencil_times(times, _OFFSETS, ts)
+    return ts
+
+
+def _rows_of_poses(ps: np.ndarray, Rs: np.ndarray, n: int) -> np.ndarray:
+    """The rows (n, TARGET_SIZE) of n times' poses at their five stencil points each, ps
+    (5n, 3) or (n, 5, 3) and Rs (5n, 3, 3) or (n, 5, 3, 3) (`_stencil_rows`)."""
+    rows = np.empty((n, TARGET_SIZE))
+    ps = np.ascontiguousarray(ps).reshape(n, len(_OFFSETS), 3)
+    Rs = np.ascontiguousarray(Rs).reshape(n, len(_OFFSETS), 3, 3)
+    _stencil_rows(ps, Rs, _D1, _D2, rows)
+    return rows
+
+
+def rows_at_together(
+    targets: Sequence[TrajectoryTarget], times: Sequence[np.ndarray]
+) -> list[np.ndarray]:
+    """`targets[k].rows_at(times[k])` for every k, bit for bit: the compiled targets of one
+    kernel (`compiled_target`) in calls of it over many targets' stencil points at once (up
+    to `_CHUNK_ROWS` rows a call: the batched env's new and next tables of a step), any other
+    target alone."""
+    out: list[np.ndarray | None] = [None] * len(targets)
+    groups: dict[Any, list[int]] = {}
+    for k, target in enumerate(targets):
+        if target.kernel is None:
+            out[k] = target.rows_at(times[k])
+        else:
+            groups.setdefault(target.kernel[0], []).append(k)
+    for poses, members in groups.items():
+        for chunk in _chunks(members, [len(times[k]) for k in members]):
+            rows = _kernel_rows(poses, [targets[k] for k in chunk], [times[k] for k in chunk])
+            for k, part in zip(chunk, rows, strict=True):
+                out[k] = part
+    return out  # type: ignore[return-value]
+
+
+_CHUNK_ROWS = 2048
+"""The most rows `rows_at_together` makes in one kernel call: their stencil points' poses
+(~1 MB) stay in the cache between the kernel writing them and the stencils reading them. A
+batched step that advanced 1,024 tables of 128 rows at once (the baseline flying: every
+world's table ends at the same step) wrote 63 MB of poses before reading them, and its
+stencils took 74 ms against 6 ms for the same rows one table at a time."""
+
+
+def _chunks(members: list[int], sizes: list[int]) -> list[list[int]]:
+    """`members` in consecutive runs of at most `_CHUNK_ROWS` rows (a larger table alone)."""
+    chunks, chunk, rows = [], [], 0
+    for k, size in zip(members, sizes, strict=True):
+        if chunk and rows + size > _CHUNK_ROWS:
+            chunks.append(chunk)
+            chunk, rows = [], 0
+        chunk.append(k)
+        rows += size
+    return [*chunks, chunk] if chunk else chunks
+
+
+def _kernel_rows(
+    poses: Callable[..., None], targets: list[TrajectoryTarget], times: list[np.ndarray]
+) -> list[np.ndarray]:
+    """Each target's rows at its times, its poses from one call of their shared kernel."""
+    sizes = np.array([len(t) for t in times])
+    ts = _stencil_points(np.concatenate(times))
+    bounds = np.zeros(len(targets) + 1, dtype=np.int64)
+    np.cumsum(sizes * len(_OFFSETS), out=bounds[1:])
+    columns = zip(*(target.kernel[1] for target in targets), strict=True)
+    args = [np.concatenate(column) for column in columns]
+    ps, Rs = np.empty((ts.size, 3)), np.empty((ts.size, 3, 3))
+    poses(ts.ravel(), bounds, *args, ps, Rs)
+    rows = _rows_of_poses(ps, Rs, len(ts))
+    return np.split(rows, np.cumsum(sizes)[:-1])
+
+
+def make_tracks(
+    targets: Sequence[StaticTarget | TrajectoryTarget], timestep: float, frame_skip: int
+) -> list[TargetTrack]:
+    """`TargetTrack(target, timestep, frame_skip)` of each target, bit for bit, their first
+    tables made together (`rows_at_together`)."""
+    moving = [k for k, target in enumerate(targets) if not isinstance(target, StaticTarget)]
+    first = TargetTrack.first_times(timestep, frame_skip)
+    rows = dict(
+        zip(
+            moving,
+            rows_at_together([targets[k] for k in moving], [first] * len(moving)),
+            strict=True,
+        )
+    )
+    return [
+        TargetTrack(target, timestep, frame_skip, rows.get(k)) for k, target in enumerate(targets)
+    ]
+
+
+def advance_tracks(tracks: Sequence[TargetTrack]) -> None:
+    """`advance` each of the (moving targets') tracks, bit for bit, their next tables made
+    together (`rows_at_together`)."""
+    following = [track.following_times() for track in tracks]
+    rows = rows_at_together([track.target for track in tracks], [t for _, t in following])
+    for track, (start, times), table in zip(tracks, following, rows, strict=True):
+        track.take_table(start, times, table)
+
+
+@numba.njit(cache=True)
+def _step_times(first, timestep, frame_skip, out):
+    """The times (n,) of the n env steps after time `first`, into `out`: frame_skip timesteps
+    added one at a time to the sum, as MuJoCo adds them (the same floats as MjData.time)."""
+    t = first
+    for k in range(out.shape[0]):
+        for _ in range(frame_skip):
+            t += timestep
+        out[k] = t
+
+
+@numba.njit(cache=True)
+def _stencil_times(times, offsets, out):
+    """out (n, 5): each of the times (n,) plus the stencil's `offsets` (5,)."""
+    for n in range(times.shape[0]):
+        for k in range(offsets.shape[0]):
+            out[n, k] = times[n] + offsets[k]
 
 
 @numba.njit(cache=True)
@@ -231,16 +363,20 @@ def _stencil_rows(ps, Rs, d1, d2, rows):
 
 
 def compiled_target(poses: Callable[..., None], *args: Any) -> TrajectoryTarget:
-    """The `TrajectoryTarget` of a compiled pose kernel `poses(t, *args, ps, Rs)`, which
-    writes the positions (n, 3) and rotations (n, 3, 3) at times t (n,): `pose` takes scalar
-    or any shape of times (a table's stencil points in one call), `position` and `rotation`
-    are its halves."""
+    """The `TrajectoryTarget` of a compiled pose kernel `poses(t, bounds, *args, ps, Rs)`:
+    for K targets, each argument with a leading axis K (target k's own value at [k]), it
+    writes the positions (n, 3) and rotations (n, 3, 3) at times t (n,), target k's at
+    t[bounds[k]:bounds[k + 1]] (bounds (K + 1,) int64). This target is K = 1 (`args` given
+    without the axis): `pose` takes scalar or any shape of times (a table's stencil points in
+    one call), `position` and `rotation` are its halves; `rows_at_together` runs the kernel
+    once for many such targets."""
+    own = tuple(np.asarray(arg, dtype=np.float64)[None] for arg in args)
 
     def pose(t: float | np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         t = np.asarray(t, dtype=np.float64)
         ts = t.reshape(-1)
         ps, Rs = np.empty((len(ts), 3)), np.empty((len(ts), 3, 3))
-        poses(ts, *args, ps, Rs)
+        poses(ts, np.array([0, len(ts)]), *own, ps, Rs)
         return ps.reshape(t.shape + (3,)), Rs.reshape(t.shape + (3, 3))
 
     def position(t: float | np.ndarray) -> np.ndarray:
@@ -249,7 +385,7 @@ def compiled_target(poses: Callable[..., None], *args: Any) -> TrajectoryTarget:
     def rotation(t: float | np.ndarray) -> np.ndarray:
         return pose(t)[1]
 
-    return TrajectoryTarget(position, rotation, vectorized=True, pose=pose)
+    return TrajectoryTarget(position, rotation, vectorized=True, pose=pose, kernel=(poses, own))
 
 
 def course_start() -> RigidState:

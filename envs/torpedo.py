@@ -22,27 +22,30 @@ from inertial_gym.models.torpedo import TorpedoParams, hull_gains, step_mujoco, 
 
 
 @numba.njit(cache=True)
-def _arc_poses(t, start, heading, speed, yaw_rate, ps, Rs):
-    """`arc_leader`'s pose at times t (n,) into ps (n, 3) and Rs (n, 3, 3): ψ = heading +
-    yaw_rate t; p = start + v t (cos ψ0, sin ψ0, 0) on a line (yaw_rate 0), else start + r (sin ψ
-    - sin ψ0, cos ψ0 - cos ψ, 0) with r = v / yaw_rate; R = R_euler(0, 0, ψ) (2.1). Compiled:
-    a table's stencil points in one call."""
-    for i in range(t.shape[0]):
-        psi = heading + yaw_rate * t[i]
-        if yaw_rate == 0.0:
-            d = speed * t[i]
-            ps[i, 0] = start[0] + d * np.cos(heading)
-            ps[i, 1] = start[1] + d * np.sin(heading)
-            ps[i, 2] = start[2] + d * 0.0
-        else:
-            r = speed / yaw_rate
-            ps[i, 0] = start[0] + r * (np.sin(psi) - np.sin(heading))
-            ps[i, 1] = start[1] + r * (np.cos(heading) - np.cos(psi))
-            ps[i, 2] = start[2] + r * 0.0
-        m = so3.euler_matrix_components(0.0, 0.0, psi)
-        for j in range(3):
-            for k in range(3):
-                Rs[i, j, k] = m[3 * j + k]
+def _arc_poses(t, bounds, start, heading, speed, yaw_rate, ps, Rs):
+    """`arc_leader`'s poses (`compiled_target`'s K leaders: argument [k] is leader k's, its
+    times t[bounds[k]:bounds[k + 1]]) into ps (n, 3) and Rs (n, 3, 3): ψ = heading + yaw_rate
+    t; p = start + v t (cos ψ0, sin ψ0, 0) on a line (yaw_rate 0), else start + r (sin ψ - sin
+    ψ0, cos ψ0 - cos ψ, 0) with r = v / yaw_rate; R = R_euler(0, 0, ψ) (2.1). Compiled: tables'
+    stencil points in one call."""
+    for n in range(bounds.shape[0] - 1):
+        p0, psi0, v, rate = start[n], heading[n], speed[n], yaw_rate[n]
+        for i in range(bounds[n], bounds[n + 1]):
+            psi = psi0 + rate * t[i]
+            if rate == 0.0:
+                d = v * t[i]
+                ps[i, 0] = p0[0] + d * np.cos(psi0)
+                ps[i, 1] = p0[1] + d * np.sin(psi0)
+                ps[i, 2] = p0[2] + d * 0.0
+            else:
+                r = v / rate
+                ps[i, 0] = p0[0] + r * (np.sin(psi) - np.sin(psi0))
+                ps[i, 1] = p0[1] + r * (np.cos(psi0) - np.cos(psi))
+                ps[i, 2] = p0[2] + r * 0.0
+            m = so3.euler_matrix_components(0.0, 0.0, psi)
+            for j in range(3):
+                for k in range(3):
+                    Rs[i, j, k] = m[3 * j + k]
 
 
 def arc_leader(
@@ -51,10 +54,7 @@ def arc_leader(
     """A level leader from start_m (book frame) at heading_rad, speed_mps and a constant yaw
     rate (rad/s; < 0 turns left, the book's z points down); its attitude is the path's tangent
     frame R_euler(0, 0, ψ(t)). A zero yaw rate is a straight line. Compiled (`_arc_poses`)."""
-    start = np.asarray(start_m, dtype=np.float64)
-    return compiled_target(
-        _arc_poses, start, float(heading_rad), float(speed_mps), float(yaw_rate_rps)
-    )
+    return compiled_target(_arc_poses, start_m, heading_rad, speed_mps, yaw_rate_rps)
 
 
 class TorpedoEnv(InertialEnv):

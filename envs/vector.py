@@ -64,6 +64,8 @@ from inertial_gym.envs.targets import (
     TARGET_SIZE,
     StaticTargets,
     TargetTrack,
+    advance_tracks,
+    make_tracks,
     unpack_samples,
 )
 from inertial_gym.envs.tracking import (
@@ -618,8 +620,7 @@ class InertialVectorEnv(VectorEnv):
         col = self._steps[moving] - self._row_start[moving]
         late = col >= self._row_count[moving]
         if late.any():
-            for i in moving[late]:
-                self._advance_track(int(i))
+            self._advance_tracks(moving[late].tolist())
             col = self._steps[moving] - self._row_start[moving]
         out[~static] = self._rows[moving, col]
         return out
@@ -628,6 +629,14 @@ class InertialVectorEnv(VectorEnv):
         track = self._tracks[world]
         track.advance()
         self._set_rows(world, track)
+
+    def _advance_tracks(self, worlds: list[int]) -> None:
+        """`_advance_track` of each world, their next tables made together (`advance_tracks`:
+        one call per pose kernel)."""
+        tracks = [self._tracks[i] for i in worlds]
+        advance_tracks(tracks)
+        for i, track in zip(worlds, tracks, strict=True):
+            self._set_rows(i, track)
 
     # -- resets -----------------------------------------------------------------------------
     def _reset_worlds(
@@ -713,9 +722,10 @@ class InertialVectorEnv(VectorEnv):
         """The resetting worlds' targets (`EpisodeDraws.targets`): each one's track, or for a
         batch of static poses (`StaticTargets`) their rows at once, each world's track made
         only when it is asked for (`_track`)."""
-        if not isinstance(targets, StaticTargets):
-            for i, target in zip(worlds.tolist(), targets, strict=True):
-                self._set_track(i, TargetTrack(target, self._timestep, self._frame_skip))
+        if not isinstance(targets, StaticTargets):  # their first tables made together
+            tracks = make_tracks(targets, self._timestep, self._frame_skip)
+            for i, track in zip(worlds.tolist(), tracks, strict=True):
+                self._set_track(i, track)
             return
         self._static_rows[worlds] = targets.rows()
         self._static[worlds], self._row_start[worlds] = True, 0

@@ -14,10 +14,13 @@ from inertial_gym.envs.targets import (
     TargetSample,
     TargetTrack,
     TrajectoryTarget,
+    advance_tracks,
     docking_attitude,
     docking_platform,
     level,
+    make_tracks,
     pack_samples,
+    rows_at_together,
     unpack_samples,
 )
 from inertial_gym.envs.torpedo import arc_leader
@@ -103,6 +106,50 @@ def test_track_tables_follow_each_other_and_keep_the_rows(name):
         np.testing.assert_array_equal(fresh.row(step, times[step]), rows[step], f"step {step}")
     off = pack_samples(TargetSample(*(x[None] for x in target.at(0.123))))[0]
     np.testing.assert_array_equal(fresh.row(0, 0.123), off)  # a time off the table
+
+
+def _mixed_targets() -> list:
+    """Targets of three compiled kernels (several of two), numpy ones and a static pose, in
+    an order that interleaves them."""
+    rng = np.random.default_rng(7)
+    disk = gym.make("inertial_gym/RollingDisk-v2").unwrapped
+    hexarotor = gym.make("inertial_gym/Hexarotor-v2").unwrapped
+    platforms = [hexarotor.draw_episode("default", rng).target for _ in range(3)]
+    circles = [disk.draw_episode("default", rng).target for _ in range(2)]
+    leaders = [arc_leader(rng.normal(size=3), 0.3, 1.1, rate) for rate in (-0.04, 0.0, 0.02)]
+    docking = TrajectoryTarget(docking_platform, docking_attitude, vectorized=True)
+    still = StaticTargets(rng.normal(size=(1, 3)), np.eye(3)[None])[0]
+    return [platforms[0], leaders[0], docking, circles[0], platforms[1], leaders[1], still,
+            platforms[2], circles[1], leaders[2]]  # fmt: skip
+
+
+def test_rows_at_together_are_each_targets_rows():
+    """`rows_at_together` (one kernel call per pose kernel for all its targets) gives each
+    target its own `rows_at`, bit for bit, whatever the other targets and their times."""
+    targets = [t for t in _mixed_targets() if isinstance(t, TrajectoryTarget)]
+    rng = np.random.default_rng(1)
+    times = [np.sort(rng.uniform(0.0, 30.0, size)) for size in (5, 16, 1, 32, 7, 64, 3, 2, 9)]
+    together = rows_at_together(targets, times)
+    assert len(together) == len(targets)
+    for target, t, rows in zip(targets, times, together, strict=True):
+        np.testing.assert_array_equal(rows, target.rows_at(t))
+
+
+def test_tracks_made_and_advanced_together_are_each_tracks():
+    """`make_tracks` and `advance_tracks` (the batched env's resets and advances) hold the
+    tables `TargetTrack` and its `advance` make one track at a time, bit for bit."""
+    targets = _mixed_targets()
+    together = make_tracks(targets, 0.01, 2)
+    alone = [TargetTrack(target, 0.01, 2) for target in targets]
+    for _ in range(4):
+        for a, b in zip(together, alone, strict=True):
+            assert a.start == b.start and a.static == b.static
+            np.testing.assert_array_equal(a.times, b.times)
+            np.testing.assert_array_equal(a.rows, b.rows)
+        moving = [k for k, track in enumerate(together) if not track.static][1:]  # not all
+        advance_tracks([together[k] for k in moving])
+        for k in moving:
+            alone[k].advance()
 
 
 def test_rows_hold_the_closed_form_derivatives():
