@@ -206,3 +206,40 @@ def test_train_command_writes_how_it_was_run(tmp_path: Path) -> None:
     inertial_gym.cli.main(["train", *args])
     metadata = yaml.safe_load((tmp_path / "run" / "model.yml").read_text())
     assert metadata["command"] == f"inertial-gym train {' '.join(args)}"
+
+
+PRIVATE_READS_ALLOWED = {
+    # a copy of its own class's instance, set up as the class's constructor would
+    ("envs/perturbations.py", "one._index"),
+    # the base class's own hooks, compared with a subclass's to refuse a vehicle without a task
+    ("envs/base.py", "base._sample_task"),
+    ("envs/base.py", "base._sample_tasks"),
+    # Warp's flag for a batched model field, set as mujoco_warp.put_model sets it
+    ("envs/physics_warp.py", "array._is_batched"),
+}
+"""The package's reads of another object's private names, each justified (issue 24: at most
+5); namedtuples' `_replace` is their public API and not counted."""
+
+
+def test_no_module_reads_another_objects_private_names() -> None:
+    """Attributes named `_x` read on anything but self, cls or super(), across the package's
+    sources (envs, models, controllers, inertial_gym), against `PRIVATE_READS_ALLOWED`: a new
+    reach-in (a module's private function, another object's state) fails here."""
+    import ast
+
+    found = set()
+    for folder in ("envs", "models", "controllers", "inertial_gym"):
+        for path in sorted((ROOT / folder).rglob("*.py")):
+            for node in ast.walk(ast.parse(path.read_text())):
+                if not isinstance(node, ast.Attribute) or not node.attr.startswith("_"):
+                    continue
+                if node.attr.startswith("__") or node.attr == "_replace":
+                    continue
+                owner = node.value
+                if isinstance(owner, ast.Name) and owner.id in ("self", "cls"):
+                    continue
+                if isinstance(owner, ast.Call) and getattr(owner.func, "id", None) == "super":
+                    continue
+                found.add((path.relative_to(ROOT).as_posix(), ast.unparse(node)))
+    assert found == PRIVATE_READS_ALLOWED
+    assert len(PRIVATE_READS_ALLOWED) <= 5
