@@ -222,15 +222,20 @@ PRIVATE_READS_ALLOWED = {
 
 
 def test_no_module_reads_another_objects_private_names() -> None:
-    """Attributes named `_x` read on anything but self, cls or super(), across the package's
-    sources (envs, models, controllers, inertial_gym), against `PRIVATE_READS_ALLOWED`: a new
-    reach-in (a module's private function, another object's state) fails here."""
+    """Attributes named `_x` read on anything but self, cls or super(), and names `_x`
+    imported from another module, across the package's sources (envs, models, controllers,
+    inertial_gym), against `PRIVATE_READS_ALLOWED`: a new reach-in (a module's private
+    function, another object's state) fails here."""
     import ast
 
     found = set()
     for folder in ("envs", "models", "controllers", "inertial_gym"):
         for path in sorted((ROOT / folder).rglob("*.py")):
             for node in ast.walk(ast.parse(path.read_text())):
+                if isinstance(node, ast.ImportFrom) and node.module != "__future__":
+                    for alias in node.names:
+                        if alias.name.startswith("_") and not alias.name.startswith("__"):
+                            found.add((path.relative_to(ROOT).as_posix(), alias.name))
                 if not isinstance(node, ast.Attribute) or not node.attr.startswith("_"):
                     continue
                 if node.attr.startswith("__") or node.attr == "_replace":

@@ -22,9 +22,9 @@ from inertial_gym.models.frames import (
 )
 from inertial_gym.models.verification.metrics import observed_order
 from inertial_gym.models.verification.reference import (
-    _set_free_state,
-    _steps_per_hold,
     prepare_model,
+    set_free_state,
+    steps_per_hold,
     world_velocity,
 )
 
@@ -68,8 +68,8 @@ def record_imu(
     """
     m = prepare_model(model, timestep, integrator)
     d = mujoco.MjData(m)
-    _set_free_state(m, d, start_state, body)
-    k = _steps_per_hold(hold_s, m.opt.timestep)
+    set_free_state(m, d, start_state, body)
+    k = steps_per_hold(hold_s, m.opt.timestep)
     sid = m.site(site).id
     ga, aa = int(m.sensor(gyro).adr[0]), int(m.sensor(accelerometer).adr[0])
     ctrls = np.asarray(ctrls, dtype=float)

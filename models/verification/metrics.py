@@ -23,9 +23,9 @@ from inertial_gym.models.frames import (
 )
 from inertial_gym.models.verification.reference import (
     ControlWrench,
-    _free_joint,
-    _get_free_state,
-    _set_free_state,
+    free_joint,
+    get_free_state,
+    set_free_state,
     simulate_mujoco,
     world_velocity,
 )
@@ -149,7 +149,7 @@ def mujoco_body_wrench(
     f_r = T·(R_mjᵀ·qfrc[0:3]) and τ_r = T·qfrc[3:6], T = diag(1, -1, -1) (`frames`). The torque is
     about the centre of mass only if the body origin is there (`model_consistency`).
     """
-    _, vadr = _free_joint(model, body)
+    _, vadr = free_joint(model, body)
     q = getattr(data, field)[vadr : vadr + 6]
     R_mj = data.xmat[model.body(body).id].reshape(3, 3)
     return flip_vector(R_mj.T @ q[0:3]), flip_vector(q[3:6])
@@ -206,7 +206,7 @@ def actuator_wrench_check(
     for i in range(n):
         mujoco.mj_resetData(model, d)
         state = RigidState(np.zeros(3), attitudes[i], np.zeros(3), np.zeros(3))
-        _set_free_state(model, d, state, body)
+        set_free_state(model, d, state, body)
         d.ctrl[:] = ctrl[i]
         mujoco.mj_forward(model, d)
         fm[i], tm[i] = mujoco_body_wrench(model, d, body)
@@ -231,13 +231,13 @@ def hover_drift(
     the keyframe's ctrl for `seconds` and report the drift of the free body."""
     d = mujoco.MjData(model)
     mujoco.mj_resetDataKeyframe(model, d, model.key(key).id)
-    q0, v0 = _get_free_state(model, d, body)
+    q0, v0 = get_free_state(model, d, body)
     s0 = state_from_mujoco(q0, v0)
     n = round(seconds / model.opt.timestep)
     qpos, qvel = np.empty((n, 7)), np.empty((n, 6))
     for i in range(n):
         mujoco.mj_step(model, d)
-        qpos[i], qvel[i] = _get_free_state(model, d, body)
+        qpos[i], qvel[i] = get_free_state(model, d, body)
     s = state_from_mujoco(qpos, qvel)
     return HoverDrift(
         position=_max_norm(s.p - s0.p),

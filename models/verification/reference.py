@@ -57,7 +57,7 @@ def prepare_model(
     return m
 
 
-def _free_joint(model: mujoco.MjModel, body: str) -> tuple[int, int]:
+def free_joint(model: mujoco.MjModel, body: str) -> tuple[int, int]:
     """(qpos address, dof address) of the free joint of `body`."""
     bid = model.body(body).id
     jid = int(model.body_jntadr[bid])
@@ -66,22 +66,25 @@ def _free_joint(model: mujoco.MjModel, body: str) -> tuple[int, int]:
     return int(model.jnt_qposadr[jid]), int(model.jnt_dofadr[jid])
 
 
-def _steps_per_hold(hold_s: float, timestep: float) -> int:
+def steps_per_hold(hold_s: float, timestep: float) -> int:
+    """The timesteps in one hold of the controls (`hold_s` a whole multiple of `timestep`)."""
     k = round(hold_s / timestep)
     if k < 1 or abs(k * timestep - hold_s) > 1e-9 * hold_s:
         raise ValueError(f"hold_s = {hold_s} s is not a multiple of the timestep {timestep} s")
     return k
 
 
-def _set_free_state(model, data, state: RigidState, body: str) -> None:
-    qadr, vadr = _free_joint(model, body)
+def set_free_state(model, data, state: RigidState, body: str) -> None:
+    """Put `state` (book frames) into `body`'s free joint of `data` (`state_to_mujoco`)."""
+    qadr, vadr = free_joint(model, body)
     qpos, qvel = state_to_mujoco(state)
     data.qpos[qadr : qadr + 7] = qpos
     data.qvel[vadr : vadr + 6] = qvel
 
 
-def _get_free_state(model, data, body: str) -> tuple[np.ndarray, np.ndarray]:
-    qadr, vadr = _free_joint(model, body)
+def get_free_state(model, data, body: str) -> tuple[np.ndarray, np.ndarray]:
+    """Copies of `body`'s free-joint (qpos (7,), qvel (6,)) in `data`."""
+    qadr, vadr = free_joint(model, body)
     return data.qpos[qadr : qadr + 7].copy(), data.qvel[vadr : vadr + 6].copy()
 
 
@@ -104,17 +107,17 @@ def simulate_mujoco(
     """
     m = prepare_model(model, timestep, integrator, contacts)
     d = mujoco.MjData(m)
-    _set_free_state(m, d, start_state, body)
-    k = _steps_per_hold(hold_s, m.opt.timestep)
+    set_free_state(m, d, start_state, body)
+    k = steps_per_hold(hold_s, m.opt.timestep)
     ctrls = np.asarray(ctrls, dtype=float)
     qpos = np.empty((len(ctrls) + 1, 7))
     qvel = np.empty((len(ctrls) + 1, 6))
-    qpos[0], qvel[0] = _get_free_state(m, d, body)
+    qpos[0], qvel[0] = get_free_state(m, d, body)
     for i, c in enumerate(ctrls):
         d.ctrl[:] = c
         for _ in range(k):
             mujoco.mj_step(m, d)
-        qpos[i + 1], qvel[i + 1] = _get_free_state(m, d, body)
+        qpos[i + 1], qvel[i + 1] = get_free_state(m, d, body)
     return state_from_mujoco(qpos, qvel)
 
 
